@@ -1,0 +1,399 @@
+//! Method A: the dual-linear Kalman filter (paper §3, Fig 2): a gravity stage and a magnetic
+//! stage, two independent filters sharing one gyro propagation, plus the extensions of
+//! docs/extensions.md, each a setting.
+
+use crate::magnetic::Context;
+use crate::real::{all_finite, checked_vector};
+use crate::rest::lowpass_gain;
+use crate::stage::{transition, StageState, VectorKf};
+use crate::state::{BiasState, GravityState, MagneticState, State};
+use crate::vector::{from_na, to_na};
+use crate::{
+    Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real, Rejection, Report, Settings,
+    SettingsError, Vec3,
+};
+use nalgebra::{Matrix3, Vector3};
+
+/// Values derived once from [`Settings`] (VQF's "coefficients"): what the update equations use.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients<T> {
+    /// Gyro white-noise power spectral density per axis, (rad/s)²/Hz: `density²` (`S` of Eq 18).
+    pub gyro_psd: Vec3<T>,
+    /// Nominal accelerometer variance `σ_a²`, (m/s²)².
+    pub accel_variance: T,
+    /// Magnetometer variance `σ_m²`, magnetometer units².
+    pub mag_variance: T,
+}
+
+/// A [`State`] that [`Dlkf::set_state`] refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StateError;
+
+impl core::fmt::Display for StateError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("state has a non-finite value or a covariance that is not symmetric positive definite")
+    }
+}
+
+/// Method A: the dual-linear Kalman filter of Zhang et al. (Sensors 2016).
+///
+/// ```
+/// use dlkf::{Dlkf, OrientationFilter, Settings};
+/// let mut f = Dlkf::<f64>::new(Settings::default()).unwrap();
+/// // level and at rest, x pointing to magnetic north (FRD body, NED frame):
+/// let (gyro, accel, mag) = ([0.0; 3], [0.0, 0.0, -9.81], [20.0, 0.0, 40.0]);
+/// for _ in 0..100 {
+///     f.update(gyro, accel, Some(mag), 0.01);
+/// }
+/// let e = f.estimate().unwrap();
+/// assert!(e.roll().abs() < 1e-9 && e.pitch().abs() < 1e-9 && e.heading().unwrap().abs() < 1e-9);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Dlkf<T: Real> {
+    settings: Settings<T>,
+    coefficients: Coefficients<T>,
+    state: State<T>,
+}
+
+impl<T: Real> Dlkf<T> {
+    /// A filter with the given settings, not yet initialised.
+    pub fn new(settings: Settings<T>) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(Self::uninitialised(settings))
+    }
+
+    /// A filter with validated settings and no estimate yet.
+    fn uninitialised(settings: Settings<T>) -> Self {
+        Self {
+            coefficients: Coefficients {
+                gyro_psd: settings.gyro_noise_density.map(|d| d * d),
+                accel_variance: settings.accel_noise_std * settings.accel_noise_std,
+                mag_variance: settings.mag_noise_std * settings.mag_noise_std,
+            },
+            state: State {
+                bias: settings.rest_bias.map(|r| BiasState::initial(&r)).unwrap_or_default(),
+                ..State::default()
+            },
+            settings,
+        }
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &Settings<T> {
+        &self.settings
+    }
+
+    /// The coefficients derived from the settings.
+    pub fn coefficients(&self) -> &Coefficients<T> {
+        &self.coefficients
+    }
+
+    /// The current state (for inspection, logging, or resuming later with [`Dlkf::set_state`]).
+    pub fn state(&self) -> &State<T> {
+        &self.state
+    }
+
+    /// Restores a state saved with [`Dlkf::state`]. Refuses (and changes nothing) when a value is
+    /// not finite or a covariance is not symmetric positive definite.
+    pub fn set_state(&mut self, state: &State<T>) -> Result<(), StateError> {
+        if !state.is_valid() {
+            return Err(StateError);
+        }
+        self.state = *state;
+        Ok(())
+    }
+
+    /// Forgets the estimate; the next accelerometer sample initialises the filter again.
+    /// The gyro bias estimate is kept (it belongs to the sensor, not to the motion).
+    pub fn reset(&mut self) {
+        let bias = self.state.bias;
+        *self = Self::uninitialised(self.settings);
+        self.state.bias = bias;
+    }
+
+    /// The gyro bias estimate, rad/s per body axis (zero when bias estimation is off).
+    pub fn bias(&self) -> Vec3<T> {
+        self.state.bias.bias
+    }
+
+    /// The one-sigma uncertainty of each bias component, rad/s.
+    pub fn bias_std(&self) -> T {
+        self.state.bias.variance.sqrt()
+    }
+
+    /// Sets the gyro bias (rad/s) and its one-sigma uncertainty (rad/s), e.g. restored from
+    /// non-volatile memory. Refuses non-finite or negative values.
+    pub fn set_bias(&mut self, bias: Vec3<T>, std: T) -> Result<(), StateError> {
+        if !(all_finite(&bias) && std.is_finite() && std >= T::zero()) {
+            return Err(StateError);
+        }
+        self.state.bias = BiasState {
+            bias,
+            variance: std * std,
+        };
+        Ok(())
+    }
+
+    /// Whether the rest detector currently reports the sensor at rest.
+    pub fn at_rest(&self) -> bool {
+        self.state.rest.at_rest
+    }
+
+    /// Whether the filter is in its start-up phase (fast convergence, gates bypassed).
+    pub fn in_startup(&self) -> bool {
+        self.startup_fast_time().is_some()
+    }
+
+    /// `Some(fast_time)` while in the start-up phase.
+    fn startup_fast_time(&self) -> Option<T> {
+        let s = self.settings.startup?;
+        (self.state.gravity.is_some() && self.state.time < s.duration).then_some(s.fast_time)
+    }
+
+    fn magnetic_context(&self, down: Vector3<T>) -> Context<T> {
+        Context {
+            down,
+            dt: self.state.last_dt,
+            rate: to_na(self.state.last_rate).norm(),
+            startup_fast_time: self.startup_fast_time(),
+            growing_memory: self.settings.startup.is_some(),
+        }
+    }
+
+    /// The gravity measurement: the raw `z₁`, or the low-passed one (E1) after feeding `z`.
+    fn gravity_measurement(&self, g: &mut GravityState<T>, z: &Vector3<T>) -> Vector3<T> {
+        let Some(tau) = self.settings.accel_lowpass_time else {
+            return *z;
+        };
+        g.samples += T::one();
+        let mut a = lowpass_gain(self.state.last_dt, tau);
+        if self.settings.startup.is_some() {
+            a = a.max(T::one() / g.samples);
+        }
+        let f = to_na(g.filtered);
+        let f = f + (z - f) * a;
+        g.filtered = from_na(&f);
+        f
+    }
+
+    /// The accelerometer variance for this sample, or why it is skipped: the §3 norm rule on
+    /// the raw sample, then the innovation gate with its bounded gyro-only time.
+    fn accel_variance(&self, g: &GravityState<T>, z: &Vector3<T>) -> Result<T, Rejection> {
+        if self.in_startup() {
+            return Ok(self.coefficients.accel_variance);
+        }
+        let rate = self.state.last_gyro.map(|w| to_na(w).norm());
+        let r = self.settings.accel_variance(z.norm(), rate)?;
+        if let Some(gate) = &self.settings.accel_innovation_gate {
+            let x = to_na(g.kf.vector);
+            let cos = z.dot(&x) / (z.norm() * x.norm());
+            let off = cos < gate.max_angle.cos();
+            if off && g.gyro_only_time <= gate.max_gyro_only_time {
+                return Err(Rejection::AccelerationInnovation);
+            }
+        }
+        Ok(r)
+    }
+
+    fn init_gravity(&mut self, z: &Vector3<T>, accel: &Vector3<T>) -> Report<T> {
+        let std = self.settings.startup.map_or(self.settings.initial_gravity_std, |s| s.gravity_std);
+        self.state.gravity = Some(GravityState {
+            kf: VectorKf::new(*z, std * std).state(),
+            filtered: from_na(z),
+            samples: T::one(),
+            gyro_only_time: T::zero(),
+        });
+        self.state.time = T::zero();
+        if self.settings.rest_bias.is_some() {
+            self.state.rest.accel_lowpass = Some(from_na(accel));
+        }
+        Report::outcome(Outcome::Initialised)
+    }
+
+    /// Rest detection and the bias update at rest (gyro and accelerometer only).
+    fn update_rest(&mut self, accel: &Vector3<T>) {
+        let (Some(s), Some(gyro)) = (self.settings.rest_bias, self.state.last_gyro) else {
+            return;
+        };
+        let gyro = to_na(gyro);
+        if self.state.rest.feed_accel(&s, accel, &gyro, self.state.last_dt) {
+            self.state.bias.update_at_rest(&s, &gyro);
+        }
+    }
+}
+
+/// The report of a measurement that a gate rejected, with the innovation it would have had.
+fn gated<T: Real>(reason: Rejection, z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
+    Report {
+        outcome: Outcome::Rejected(reason),
+        innovation: Some(from_na(&(z - x))),
+    }
+}
+
+fn accepted<T: Real>(z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
+    Report {
+        outcome: Outcome::Accepted,
+        innovation: Some(from_na(&(z - x))),
+    }
+}
+
+impl<T: Real> OrientationFilter<T> for Dlkf<T> {
+    fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
+        if !all_finite(&gyro) {
+            return Report::rejected(Rejection::NonFinite);
+        }
+        if !(dt.is_finite() && dt > T::zero()) {
+            return Report::rejected(Rejection::InvalidDt);
+        }
+        let raw = to_na(gyro);
+        let measured = match (self.settings.gyro_sample, self.state.last_gyro) {
+            (GyroSample::MeanOfLastTwo, Some(prev)) => (to_na(prev) + raw) * T::lit(0.5),
+            _ => raw,
+        };
+        let omega = measured - to_na(self.state.bias.bias);
+        let phi: Matrix3<T> = transition(&omega, dt);
+        let q_scale = self.settings.q_scale(dt);
+        let psd = to_na(self.coefficients.gyro_psd);
+        let lowpass = self.settings.accel_lowpass_time.is_some();
+        let gravity = match self.state.gravity.map(|g| predict_gravity(&g, &phi, &psd, q_scale, lowpass)) {
+            Some(None) => return Report::rejected(Rejection::Numerical),
+            g => g.flatten(),
+        };
+        let down = gravity.map(|g| to_na(g.kf.vector).normalize());
+        let magnetic = match (self.state.magnetic, down) {
+            (Some(m), Some(down)) => match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &down) {
+                None => return Report::rejected(Rejection::Numerical),
+                some => some,
+            },
+            (m, _) => m,
+        };
+        let s = &mut self.state;
+        s.last_gyro = Some(gyro);
+        s.last_rate = from_na(&omega);
+        s.last_dt = dt;
+        if let Some(r) = self.settings.rest_bias {
+            s.rest.feed_gyro(&r, &raw, dt);
+            s.bias.predict(&r, dt);
+        }
+        let Some(mut gravity) = gravity else {
+            return Report::rejected(Rejection::NotInitialised);
+        };
+        gravity.gyro_only_time += dt;
+        s.gravity = Some(gravity);
+        s.magnetic = magnetic;
+        s.time += dt;
+        Report::outcome(Outcome::Accepted)
+    }
+
+    fn update_accel(&mut self, accel: Vec3<T>) -> Report<T> {
+        let f = match checked_vector(&accel) {
+            Ok(f) => f,
+            Err(r) => return Report::rejected(r),
+        };
+        let z = -f; // z₁ = −f: the gravity vector (method-notes §1.3)
+        let Some(mut g) = self.state.gravity else {
+            return self.init_gravity(&z, &f);
+        };
+        let saved = self.state;
+        self.update_rest(&f);
+        let measurement = self.gravity_measurement(&mut g, &z);
+        let before = to_na(g.kf.vector);
+        let report = match self.accel_variance(&g, &z) {
+            Err(reason) => gated(reason, &measurement, &before),
+            Ok(r) => {
+                let mut kf = VectorKf::from_state(&g.kf);
+                if kf.correct(&measurement, r) {
+                    g.kf = kf.state();
+                    g.gyro_only_time = T::zero();
+                    accepted(&measurement, &before)
+                } else {
+                    gated(Rejection::Numerical, &measurement, &before)
+                }
+            }
+        };
+        if let Some(m) = &mut self.state.magnetic {
+            m.tilt_couple(&before, &to_na(g.kf.vector));
+        }
+        self.state.gravity = Some(g);
+        let finite = g.is_finite() && self.state.rest.is_finite() && self.state.magnetic.is_none_or(|m| m.is_finite());
+        if !finite {
+            self.state = saved;
+            return gated(Rejection::Numerical, &measurement, &before);
+        }
+        report
+    }
+
+    fn update_mag(&mut self, mag: Vec3<T>) -> Report<T> {
+        if !self.settings.magnetic_stage {
+            return Report::rejected(Rejection::StageDisabled);
+        }
+        let m = match checked_vector(&mag) {
+            Ok(m) => m,
+            Err(r) => return Report::rejected(r),
+        };
+        let Some(gravity) = &self.state.gravity else {
+            return Report::rejected(Rejection::NotInitialised);
+        };
+        let down = to_na(gravity.kf.vector).normalize();
+        let Some(mut stage) = self.state.magnetic else {
+            self.state.magnetic = Some(MagneticState::new(&self.settings, &m, &down));
+            return Report::outcome(Outcome::Initialised);
+        };
+        let repeated = stage.last_sample == mag;
+        stage.last_sample = mag;
+        let x = stage.vector();
+        if repeated && self.settings.skip_repeated_mag {
+            self.state.magnetic = Some(stage);
+            return gated(Rejection::RepeatedSample, &m, &x);
+        }
+        let ctx = self.magnetic_context(down);
+        let mut verdict = match &self.settings.mag_gate {
+            Some(g) => stage.gate(g, &m, &ctx),
+            None => Ok(()),
+        };
+        if let (Ok(()), MagneticModel::Heading(h)) = (verdict, &self.settings.magnetic_model) {
+            if let Some(threshold) = h.innovation_gate {
+                verdict = stage.heading_gate(threshold, h.max_gyro_only_time, &ctx);
+            }
+        }
+        let verdict = verdict.and_then(|()| stage.correct(&self.settings, &m, &ctx));
+        if !stage.is_finite() {
+            return gated(Rejection::Numerical, &m, &x);
+        }
+        self.state.magnetic = Some(stage);
+        match verdict {
+            Ok(()) => accepted(&m, &x),
+            Err(reason) => gated(reason, &m, &x),
+        }
+    }
+
+    fn estimate(&self) -> Option<Estimate<T>> {
+        let g = self.state.gravity.as_ref()?;
+        let gv = to_na(g.kf.vector);
+        let down = gv.normalize();
+        let field = self.state.magnetic.map(|m| (m.vector(), m.heading_variance(&down)));
+        let s = &self.settings;
+        Some(Estimate::new(s.frame, s.declination, (gv, crate::vector::mat_to_na(&g.kf.covariance)), field))
+    }
+
+    fn set_magnetic_stage(&mut self, enabled: bool) {
+        self.settings.magnetic_stage = enabled;
+        if !enabled {
+            self.state.magnetic = None;
+        }
+    }
+}
+
+/// The gravity stage's time update: the Kalman filter (Eq 10) and the rotation of the
+/// accelerometer low-pass into the new body frame. `None` when not finite.
+fn predict_gravity<T: Real>(
+    g: &GravityState<T>,
+    phi: &Matrix3<T>,
+    psd: &Vector3<T>,
+    q_scale: T,
+    lowpass: bool,
+) -> Option<GravityState<T>> {
+    let kf: StageState<T> = VectorKf::from_state(&g.kf).predicted(phi, psd, q_scale)?.state();
+    let filtered = if lowpass { from_na(&(phi * to_na(g.filtered))) } else { g.filtered };
+    all_finite(&filtered).then_some(GravityState { kf, filtered, ..*g })
+}

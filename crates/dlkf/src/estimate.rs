@@ -1,0 +1,123 @@
+//! The filter's outputs, computed on demand from the two estimated vectors (paper Eq 12).
+
+use crate::frame::{horizontal_axes, zero_yaw_axes};
+use crate::vector::{from_na, Mat3};
+use crate::{EulerAngles, NavigationFrame, Quaternion, Real, Vec3};
+use nalgebra::{Matrix3, Vector3};
+
+/// A snapshot of the filter's estimate. Every output (angles, quaternions, uncertainties) is
+/// computed on demand from the estimated gravity and field vectors, so a caller that only needs
+/// the quaternion does not pay for the Euler angles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate<T: Real> {
+    frame: NavigationFrame,
+    declination: T,
+    gravity: Vector3<T>,
+    gravity_covariance: Matrix3<T>,
+    /// The field vector and the variance of its heading, rad².
+    field: Option<(Vector3<T>, T)>,
+}
+
+impl<T: Real> Estimate<T> {
+    pub(crate) fn new(
+        frame: NavigationFrame,
+        declination: T,
+        gravity: (Vector3<T>, Matrix3<T>),
+        field: Option<(Vector3<T>, T)>,
+    ) -> Self {
+        Self {
+            frame,
+            declination,
+            gravity: gravity.0,
+            gravity_covariance: gravity.1,
+            field,
+        }
+    }
+
+    fn down(&self) -> Vector3<T> {
+        self.gravity / self.gravity.norm()
+    }
+
+    /// `C_b^n` with heading, or `None` without a usable field estimate.
+    fn full_matrix(&self) -> Option<Mat3<T>> {
+        let (m, _) = self.field.as_ref()?;
+        let down = self.down();
+        let (north, east) = horizontal_axes(&down, m, self.declination)?;
+        Some(self.frame.matrix(&north, &east, &down))
+    }
+
+    /// `C_b^n` with zero yaw.
+    fn tilt_matrix(&self) -> Mat3<T> {
+        let down = self.down();
+        let (north, east) = zero_yaw_axes(&down);
+        self.frame.matrix(&north, &east, &down)
+    }
+
+    /// Roll, rad: the ZYX Euler angle in the chosen navigation frame, from gravity only (Eq 12).
+    pub fn roll(&self) -> T {
+        let c = self.tilt_matrix();
+        c[2][1].atan2(c[2][2])
+    }
+
+    /// Pitch, rad, in `[−π/2, π/2]`: the ZYX Euler angle, from gravity only (Eq 12).
+    pub fn pitch(&self) -> T {
+        EulerAngles::from_rotation_matrix(&self.tilt_matrix()).pitch
+    }
+
+    /// Yaw, rad: the heading (magnetic, plus the declination setting) in the chosen frame's ZYX
+    /// convention (NED: clockwise from north; ENU: counter-clockwise from east). `None` when the
+    /// magnetic stage is off or not initialised, or the field is vertical.
+    pub fn heading(&self) -> Option<T> {
+        self.full_matrix().map(|c| c[1][0].atan2(c[0][0]))
+    }
+
+    /// Roll, pitch and yaw together; yaw is 0 when there is no heading (see [`Self::heading`]).
+    pub fn euler(&self) -> EulerAngles<T> {
+        let tilt = EulerAngles::from_rotation_matrix(&self.tilt_matrix());
+        EulerAngles::new(tilt.roll, tilt.pitch, self.heading().unwrap_or(T::zero()))
+    }
+
+    /// The full orientation, body → navigation (Hamilton, w first), from both vectors (TRIAD).
+    /// `None` without heading.
+    pub fn quaternion(&self) -> Option<Quaternion<T>> {
+        self.full_matrix().map(|c| Quaternion::from_rotation_matrix(&c))
+    }
+
+    /// The attitude with zero yaw: `C_b^n = Ry(pitch)·Rx(roll)` in NED, or the same physical
+    /// orientation expressed in ENU. Defined without a magnetometer.
+    pub fn tilt_quaternion(&self) -> Quaternion<T> {
+        Quaternion::from_rotation_matrix(&self.tilt_matrix())
+    }
+
+    /// [`Self::quaternion`] when heading is available, otherwise [`Self::tilt_quaternion`].
+    pub fn best_quaternion(&self) -> Quaternion<T> {
+        self.quaternion().unwrap_or_else(|| self.tilt_quaternion())
+    }
+
+    /// The estimated gravity vector `g^b` in body axes, m/s² (points down).
+    pub fn gravity(&self) -> Vec3<T> {
+        from_na(&self.gravity)
+    }
+
+    /// The estimated field vector `m^b` in body axes, magnetometer units, when available.
+    pub fn field(&self) -> Option<Vec3<T>> {
+        self.field.as_ref().map(|(m, _)| from_na(m))
+    }
+
+    /// One-sigma tilt error, rad: `√(tr P₁ − ĝᵀP₁ĝ) / ‖g^b‖`, the gravity covariance across the
+    /// gravity direction.
+    pub fn tilt_std(&self) -> T {
+        let down = self.down();
+        let p = &self.gravity_covariance;
+        let across = p.trace() - (p * down).dot(&down);
+        across.max(T::zero()).sqrt() / self.gravity.norm()
+    }
+
+    /// One-sigma heading error, rad (the tilt uncertainty is not included): for the vector model
+    /// `√(êᵀP₂ê)/‖m_h‖` with `ê` the estimated east axis and `m_h` the horizontal field; for the
+    /// heading model the heading filter's own sigma. `None` without heading.
+    pub fn heading_std(&self) -> Option<T> {
+        self.full_matrix()?;
+        self.field.map(|(_, var)| var.max(T::zero()).sqrt())
+    }
+}

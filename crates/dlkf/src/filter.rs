@@ -1,0 +1,38 @@
+//! The update API shared by Method A ([`crate::Dlkf`]) and Method B ([`crate::Zhu`]).
+
+use crate::{Estimate, Real, Report, UpdateReport, Vec3};
+
+/// An orientation filter fed with separate gyro, accelerometer and magnetometer samples, so
+/// sensors at different rates and non-uniform sampling work.
+pub trait OrientationFilter<T: Real> {
+    /// Propagates the estimate with one gyro sample `gyro` (rad/s, body axes), the mean rate
+    /// over the interval of length `dt` (s, > 0) that ends now (Eq 11).
+    fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T>;
+
+    /// Corrects the gravity estimate with one accelerometer sample: the specific force as the
+    /// sensor reports it, m/s², body axes (about `+g` on the axis pointing up at rest).
+    /// The first valid sample initialises the filter.
+    fn update_accel(&mut self, accel: Vec3<T>) -> Report<T>;
+
+    /// Corrects the field (heading) estimate with one magnetometer sample, body axes, in the
+    /// units of the magnetometer settings. Never changes roll or pitch in Method A.
+    fn update_mag(&mut self, mag: Vec3<T>) -> Report<T>;
+
+    /// One full step: gyro propagation over `dt`, then the accelerometer and, when given, the
+    /// magnetometer update.
+    fn update(&mut self, gyro: Vec3<T>, accel: Vec3<T>, mag: Option<Vec3<T>>, dt: T) -> UpdateReport<T> {
+        UpdateReport {
+            gyro: self.update_gyro(gyro, dt),
+            accel: self.update_accel(accel),
+            mag: mag.map(|m| self.update_mag(m)),
+        }
+    }
+
+    /// The current outputs, or `None` before the first valid accelerometer sample.
+    fn estimate(&self) -> Option<Estimate<T>>;
+
+    /// Switches the magnetic (heading) stage on or off at run time. Switched off, its state is
+    /// discarded and heading is not reported; switched on again, the next magnetometer sample
+    /// re-initialises it. Roll and pitch are not affected in Method A.
+    fn set_magnetic_stage(&mut self, enabled: bool);
+}

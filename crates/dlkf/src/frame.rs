@@ -1,0 +1,71 @@
+//! Navigation frames and the construction of the attitude from the two estimated vectors.
+
+use crate::vector::Mat3;
+use crate::Real;
+use nalgebra::Vector3;
+
+/// The navigation (earth) frame in which orientations are expressed.
+///
+/// The body frame is whatever right-handed frame the sensor axes form (FRD in the paper);
+/// only the navigation frame is chosen here.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+pub enum NavigationFrame {
+    /// North, East, Down (the paper's frame; gravity is `[0, 0, +g]`). The default.
+    #[default]
+    Ned,
+    /// East, North, Up (gravity is `[0, 0, −g]`), as used by ROS and the BROAD benchmark.
+    Enu,
+}
+
+impl NavigationFrame {
+    /// The rotation matrix `C_b^n` in this frame from the unit axes of the local NED frame
+    /// expressed in body coordinates (`north`, `east`, `down`).
+    pub(crate) fn matrix<T: Real>(
+        self,
+        north: &Vector3<T>,
+        east: &Vector3<T>,
+        down: &Vector3<T>,
+    ) -> Mat3<T> {
+        let row = |v: &Vector3<T>| [v.x, v.y, v.z];
+        match self {
+            Self::Ned => [row(north), row(east), row(down)],
+            Self::Enu => [row(east), row(north), row(&-down)],
+        }
+    }
+}
+
+/// The horizontal axes (north, east) in body coordinates given the unit down vector `down`.
+///
+/// With a magnetic field vector `field`, north is its horizontal direction (TRIAD:
+/// `east = down × field`, `north = east × down`), rotated by `declination` (rad, positive east)
+/// to true north. Returns `None` when the field is parallel to the vertical.
+pub(crate) fn horizontal_axes<T: Real>(
+    down: &Vector3<T>,
+    field: &Vector3<T>,
+    declination: T,
+) -> Option<(Vector3<T>, Vector3<T>)> {
+    let east_m = down.cross(field);
+    let n = east_m.norm();
+    let well_defined = n > T::default_epsilon() * field.norm();
+    if !well_defined {
+        return None;
+    }
+    let east_m = east_m / n;
+    let north_m = east_m.cross(down);
+    let (s, c) = declination.sin_cos();
+    Some((north_m * c - east_m * s, north_m * s + east_m * c))
+}
+
+/// The horizontal axes of the zero-yaw attitude (`yaw = 0`, i.e. `Rz(0)·Ry(θ)·Rx(φ)`) with the
+/// given unit down vector: east is `[0, cos φ, −sin φ]` and north completes the frame.
+pub(crate) fn zero_yaw_axes<T: Real>(down: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+    let r = (down.y * down.y + down.z * down.z).sqrt();
+    let east = if r > T::zero() {
+        Vector3::new(T::zero(), down.z / r, -down.y / r)
+    } else {
+        Vector3::new(T::zero(), T::one(), T::zero())
+    };
+    (east.cross(down), east)
+}

@@ -1,0 +1,279 @@
+//! The magnetic (heading) stage: the paper's vector filter or the heading-only model, and the
+//! magnetometer gate with its online reference.
+
+use crate::rest::lowpass_gain;
+use crate::stage::VectorKf;
+use crate::state::{FieldCandidate, FieldState, MagneticState};
+use crate::vector::{from_na, to_na};
+use crate::{FieldReference, MagGate, MagneticModel, Real, Rejection, Settings};
+use nalgebra::{Matrix3, Vector3};
+
+/// What the magnetic stage needs to know about the moment of a magnetometer sample.
+pub(crate) struct Context<T> {
+    /// Unit down vector of the gravity estimate, body axes.
+    pub down: Vector3<T>,
+    /// The last gyro time step, s.
+    pub dt: T,
+    /// The last bias-corrected angular rate magnitude, rad/s.
+    pub rate: T,
+    /// `Some(fast_time)` during the start-up phase.
+    pub startup_fast_time: Option<T>,
+    /// Whether start-up is configured at all (growing-memory gains).
+    pub growing_memory: bool,
+}
+
+/// The dip angle of field `m` below the horizontal plane of unit down vector `down`, rad.
+pub(crate) fn dip_angle<T: Real>(m: &Vector3<T>, down: &Vector3<T>) -> T {
+    (m.dot(down) / m.norm()).max(-T::one()).min(T::one()).asin()
+}
+
+/// The heading variance of a vector field estimate: `êᵀPê / ‖m_h‖²` (ê: east), rad².
+pub(crate) fn heading_variance<T: Real>(down: &Vector3<T>, m: &Vector3<T>, p: &Matrix3<T>) -> T {
+    let horizontal = m - down * m.dot(down);
+    let east = down.cross(m);
+    let n2 = horizontal.norm_squared();
+    if n2 > T::zero() {
+        (p * east).dot(&east) / (east.norm_squared() * n2)
+    } else {
+        T::zero()
+    }
+}
+
+/// The signed angle from `a` to `b` about the unit axis `u`, both projected on the plane ⟂ u.
+fn angle_about<T: Real>(u: &Vector3<T>, a: &Vector3<T>, b: &Vector3<T>) -> T {
+    let ha = a - u * u.dot(a);
+    let hb = b - u * u.dot(b);
+    ha.cross(&hb).dot(u).atan2(ha.dot(&hb))
+}
+
+/// A low-pass gain `dt/τ`, with the growing-memory floor `1/(n+1)` when start-up is configured.
+fn gain<T: Real>(ctx: &Context<T>, tau: T, n: T) -> T {
+    let a = lowpass_gain(ctx.dt, tau);
+    if ctx.growing_memory {
+        a.max(T::one() / (n + T::one()))
+    } else {
+        a
+    }
+}
+
+impl<T: Real> MagneticState<T> {
+    /// A stage initialised to the sample `m` (field units) with gravity's down vector `down`.
+    pub(crate) fn new(settings: &Settings<T>, m: &Vector3<T>, down: &Vector3<T>) -> Self {
+        let field = match settings.magnetic_model {
+            MagneticModel::Vector => {
+                let var = settings.initial_mag_std * settings.initial_mag_std;
+                FieldState::Vector(VectorKf::new(*m, var).state())
+            }
+            MagneticModel::Heading(_) => {
+                let horizontal = (m - down * m.dot(down)).norm();
+                let from_noise = settings.mag_noise_std / horizontal;
+                let std = settings.startup.map_or(from_noise, |s| s.heading_std);
+                FieldState::Heading {
+                    vector: from_na(m),
+                    heading_variance: std * std,
+                }
+            }
+        };
+        let (norm, dip) = match settings.mag_gate.map(|g| g.reference) {
+            Some(FieldReference::Known { norm, dip }) => (norm, dip.unwrap_or_else(|| dip_angle(m, down))),
+            _ => (m.norm(), dip_angle(m, down)),
+        };
+        Self {
+            field,
+            filtered: from_na(m),
+            reference_norm: norm,
+            reference_dip: dip,
+            accepted: T::one(),
+            samples: T::one(),
+            candidate: FieldCandidate {
+                norm,
+                dip,
+                ..FieldCandidate::default()
+            },
+            heading_rejected_time: T::zero(),
+            last_sample: from_na(m),
+        }
+    }
+
+    /// The field vector estimate in body axes.
+    pub(crate) fn vector(&self) -> Vector3<T> {
+        match &self.field {
+            FieldState::Vector(s) => to_na(s.vector),
+            FieldState::Heading { vector, .. } => to_na(*vector),
+        }
+    }
+
+    /// The heading variance, rad², given gravity's unit down vector.
+    pub(crate) fn heading_variance(&self, down: &Vector3<T>) -> T {
+        match &self.field {
+            FieldState::Vector(s) => heading_variance(down, &to_na(s.vector), &crate::vector::mat_to_na(&s.covariance)),
+            FieldState::Heading { heading_variance, .. } => *heading_variance,
+        }
+    }
+
+    /// The time update over one gyro step (Eq 10 for the vector model; rotation plus heading
+    /// variance growth `q_scale·uᵀSu + process_noise·dt`, `u` the vertical, for the heading
+    /// model). `None` when the result would not be finite.
+    pub(crate) fn predicted(
+        &self,
+        settings: &Settings<T>,
+        phi: &Matrix3<T>,
+        psd: &Vector3<T>,
+        q_scale: T,
+        dt: T,
+        down: &Vector3<T>,
+    ) -> Option<Self> {
+        let mut next = *self;
+        next.field = match (&self.field, &settings.magnetic_model) {
+            (FieldState::Vector(s), _) => FieldState::Vector(VectorKf::from_state(s).predicted(phi, psd, q_scale)?.state()),
+            (FieldState::Heading { vector, heading_variance }, model) => {
+                let m = phi * to_na(*vector);
+                let extra = match model {
+                    MagneticModel::Heading(h) => h.process_noise * dt,
+                    MagneticModel::Vector => T::zero(),
+                };
+                // gyro noise about the vertical: uᵀ S u
+                let vertical_psd = psd.dot(&down.component_mul(down));
+                FieldState::Heading {
+                    vector: from_na(&m),
+                    heading_variance: *heading_variance + q_scale * vertical_psd + extra,
+                }
+            }
+        };
+        if settings.mag_gate.is_some_and(|g| g.filter_time.is_some()) {
+            next.filtered = from_na(&(phi * to_na(self.filtered)));
+        }
+        let v = next.vector();
+        let finite = v.iter().chain(next.filtered.iter()).all(|x| x.is_finite());
+        finite.then_some(next)
+    }
+
+    /// Applies the gravity stage's tilt correction (the rotation taking `before` to `after`) to
+    /// the carried field vector, to first order: `m ← m + d × m`, `d = (g⁻ × g⁺)/(‖g⁻‖‖g⁺‖)`.
+    pub(crate) fn tilt_couple(&mut self, before: &Vector3<T>, after: &Vector3<T>) {
+        if let FieldState::Heading { vector, .. } = &mut self.field {
+            let d = before.cross(after) / (before.norm() * after.norm());
+            let m = to_na(*vector);
+            *vector = from_na(&(m + d.cross(&m)));
+        }
+    }
+
+    /// The magnetometer gate for sample `m`: `Ok` to use it. Also feeds the low-pass, learns the
+    /// reference from accepted samples and adopts a new steady field.
+    pub(crate) fn gate(&mut self, g: &MagGate<T>, m: &Vector3<T>, ctx: &Context<T>) -> Result<(), Rejection> {
+        let z = match g.filter_time {
+            Some(tau) => {
+                let f = to_na(self.filtered);
+                let f = f + (m - f) * gain(ctx, tau, self.samples);
+                self.filtered = from_na(&f);
+                f
+            }
+            None => *m,
+        };
+        self.samples += T::one();
+        let (norm, dip) = (z.norm(), dip_angle(&z, &ctx.down));
+        let norm_ok = (norm - self.reference_norm).abs() < g.norm_threshold * self.reference_norm;
+        let dip_ok = g.dip_threshold.is_none_or(|t| (dip - self.reference_dip).abs() < t);
+        let mut verdict = match (norm_ok, dip_ok) {
+            (true, true) => Ok(()),
+            (false, _) => Err(Rejection::MagneticNorm),
+            (true, false) => Err(Rejection::MagneticDip),
+        };
+        if ctx.startup_fast_time.is_some() {
+            verdict = Ok(());
+        }
+        if let Some(t_new) = g.new_field_time {
+            if self.track_candidate(g, norm, dip, norm_ok && dip_ok, t_new, ctx.dt) {
+                verdict = Ok(());
+            }
+        }
+        if let (Ok(()), Some(tau)) = (verdict, g.learning_time) {
+            self.accepted += T::one();
+            let mut a = gain(ctx, tau, self.accepted);
+            if let Some(fast) = ctx.startup_fast_time {
+                a = a.max(lowpass_gain(ctx.dt, fast));
+            }
+            self.reference_norm += (norm - self.reference_norm) * a;
+            self.reference_dip += (dip - self.reference_dip) * a;
+        }
+        verdict
+    }
+
+    /// Tracks the candidate new field; returns `true` when it has just become the reference.
+    fn track_candidate(&mut self, g: &MagGate<T>, norm: T, dip: T, accepted: bool, t_new: T, dt: T) -> bool {
+        let c = &mut self.candidate;
+        let a = lowpass_gain(dt, t_new / T::lit(3.0));
+        c.norm += (norm - c.norm) * a;
+        c.dip += (dip - c.dip) * a;
+        c.norm_variance += ((norm - c.norm) * (norm - c.norm) - c.norm_variance) * a;
+        c.dip_variance += ((dip - c.dip) * (dip - c.dip) - c.dip_variance) * a;
+        let rejected = if accepted { T::zero() } else { T::one() };
+        c.rejected_fraction += (rejected - c.rejected_fraction) * a;
+        let half = T::lit(0.5);
+        let norm_steady = c.norm_variance.sqrt() < half * g.norm_threshold * c.norm;
+        let dip_steady = g.dip_threshold.is_none_or(|t| c.dip_variance.sqrt() < half * t);
+        let steady = norm_steady && dip_steady && c.rejected_fraction > half;
+        c.steady_time = if steady { c.steady_time + dt } else { T::zero() };
+        if c.steady_time > t_new {
+            self.reference_norm = c.norm;
+            self.reference_dip = c.dip;
+            c.steady_time = T::zero();
+            c.rejected_fraction = T::zero();
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The heading-innovation gate: rejects a sample whose (low-passed) heading differs from the
+    /// carried one by more than `threshold`, for at most `max_time` seconds in a row.
+    pub(crate) fn heading_gate(&mut self, threshold: T, max_time: T, ctx: &Context<T>) -> Result<(), Rejection> {
+        let u = -ctx.down;
+        let off = angle_about(&u, &self.vector(), &to_na(self.filtered)).abs() > threshold;
+        if !off || ctx.startup_fast_time.is_some() {
+            self.heading_rejected_time = T::zero();
+            return Ok(());
+        }
+        self.heading_rejected_time += ctx.dt;
+        if self.heading_rejected_time > max_time {
+            Ok(())
+        } else {
+            Err(Rejection::HeadingInnovation)
+        }
+    }
+
+    /// The measurement update with an accepted sample `m`.
+    pub(crate) fn correct(&mut self, settings: &Settings<T>, m: &Vector3<T>, ctx: &Context<T>) -> Result<(), Rejection> {
+        let r = settings.mag_noise_std * settings.mag_noise_std;
+        match (&mut self.field, &settings.magnetic_model) {
+            (FieldState::Vector(s), _) => {
+                let mut kf = VectorKf::from_state(s);
+                if !kf.correct(m, r) {
+                    return Err(Rejection::Numerical);
+                }
+                *s = kf.state();
+            }
+            (FieldState::Heading { vector, heading_variance }, model) => {
+                let u = -ctx.down;
+                let horizontal = (m - u * u.dot(m)).norm();
+                if !(horizontal > T::zero()) {
+                    return Err(Rejection::Numerical);
+                }
+                let timing = match model {
+                    MagneticModel::Heading(h) => h.timing_uncertainty.map_or(T::zero(), |t| t * ctx.dt * ctx.rate),
+                    MagneticModel::Vector => T::zero(),
+                };
+                let r_heading = r / (horizontal * horizontal) + timing * timing;
+                let mut k = *heading_variance / (*heading_variance + r_heading);
+                if let Some(fast) = ctx.startup_fast_time {
+                    k = k.max(lowpass_gain(ctx.dt, fast));
+                }
+                let v = to_na(*vector);
+                let dpsi = angle_about(&u, &v, m);
+                *vector = from_na(&(v + u.cross(&v) * (k * dpsi)));
+                *heading_variance *= T::one() - k;
+            }
+        }
+        Ok(())
+    }
+}

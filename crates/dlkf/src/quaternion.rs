@@ -1,0 +1,164 @@
+//! Unit quaternions: Hamilton convention, scalar first, rotating body coordinates into
+//! navigation coordinates (`v_n = q ⊗ v_b ⊗ q*`).
+
+use crate::vector::{from_na, mat_from_na, mat_to_na, to_na, Mat3, Vec3};
+use crate::{EulerAngles, Real};
+use core::ops::Mul;
+use nalgebra::{Quaternion as NaQuaternion, Rotation3, UnitQuaternion};
+
+/// An orientation as a unit quaternion, Hamilton convention, `w` first.
+///
+/// In dlkf a quaternion always rotates **body** coordinates into **navigation** coordinates:
+/// `v_n = q ⊗ v_b ⊗ q*`, i.e. its rotation matrix is `C_b^n`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Quaternion<T> {
+    /// Scalar part.
+    pub w: T,
+    /// First vector component.
+    pub x: T,
+    /// Second vector component.
+    pub y: T,
+    /// Third vector component.
+    pub z: T,
+}
+
+impl<T: Real> Quaternion<T> {
+    /// A quaternion from its four components (not normalised).
+    pub fn new(w: T, x: T, y: T, z: T) -> Self {
+        Self { w, x, y, z }
+    }
+
+    /// The identity rotation.
+    pub fn identity() -> Self {
+        Self::new(T::one(), T::zero(), T::zero(), T::zero())
+    }
+
+    /// The rotation by `angle` (rad, right-handed) about `axis` (any non-zero length).
+    /// Returns the identity for a zero axis.
+    pub fn from_axis_angle(axis: Vec3<T>, angle: T) -> Self {
+        let a = to_na(axis);
+        let n = a.norm();
+        if n <= T::zero() {
+            return Self::identity();
+        }
+        let half = angle / T::lit(2.0);
+        let s = half.sin() / n;
+        Self::new(half.cos(), a.x * s, a.y * s, a.z * s)
+    }
+
+    /// The quaternion of a rotation matrix `C_b^n` (row-major, orthonormal with det +1).
+    pub fn from_rotation_matrix(m: &Mat3<T>) -> Self {
+        let r = Rotation3::from_matrix_unchecked(mat_to_na(m));
+        Self::from_na(&UnitQuaternion::from_rotation_matrix(&r)).canonical()
+    }
+
+    /// The rotation matrix `C_b^n` (row-major).
+    pub fn to_rotation_matrix(&self) -> Mat3<T> {
+        mat_from_na(self.to_na().to_rotation_matrix().matrix())
+    }
+
+    /// The quaternion of ZYX (yaw, pitch, roll) Euler angles: `C_b^n = Rz(yaw) Ry(pitch) Rx(roll)`
+    /// (paper Eq 2–3).
+    pub fn from_euler(e: EulerAngles<T>) -> Self {
+        let z = Self::from_axis_angle([T::zero(), T::zero(), T::one()], e.yaw);
+        let y = Self::from_axis_angle([T::zero(), T::one(), T::zero()], e.pitch);
+        let x = Self::from_axis_angle([T::one(), T::zero(), T::zero()], e.roll);
+        (z * y * x).canonical()
+    }
+
+    /// The ZYX Euler angles of this rotation (see [`EulerAngles::from_rotation_matrix`]).
+    pub fn to_euler(&self) -> EulerAngles<T> {
+        EulerAngles::from_rotation_matrix(&self.to_rotation_matrix())
+    }
+
+    /// The conjugate, which for a unit quaternion is the inverse rotation.
+    pub fn conjugate(&self) -> Self {
+        Self::new(self.w, -self.x, -self.y, -self.z)
+    }
+
+    /// The Euclidean norm of the four components.
+    pub fn norm(&self) -> T {
+        (self.w * self.w + self.x * self.x + self.y * self.y + self.z * self.z).sqrt()
+    }
+
+    /// This quaternion scaled to unit norm.
+    pub fn normalized(&self) -> Self {
+        let n = self.norm();
+        Self::new(self.w / n, self.x / n, self.y / n, self.z / n)
+    }
+
+    /// The same rotation with `w ≥ 0` (q and −q describe the same rotation).
+    pub fn canonical(self) -> Self {
+        if self.w < T::zero() {
+            Self::new(-self.w, -self.x, -self.y, -self.z)
+        } else {
+            self
+        }
+    }
+
+    /// Rotates a body-frame vector into the navigation frame: `q ⊗ v ⊗ q*`.
+    pub fn rotate(&self, v: Vec3<T>) -> Vec3<T> {
+        from_na(&(self.to_na() * to_na(v)))
+    }
+
+    /// The angle of the rotation `self ⊗ other*` (rad, in `[0, π]`): the distance between two
+    /// orientations.
+    pub fn angle_to(&self, other: &Self) -> T {
+        let e = *self * other.conjugate();
+        let w = (e.w.abs() / e.norm()).min(T::one());
+        T::lit(2.0) * w.acos()
+    }
+
+    /// Converts to a normalised nalgebra quaternion (internal).
+    pub(crate) fn to_na(self) -> UnitQuaternion<T> {
+        UnitQuaternion::from_quaternion(NaQuaternion::new(self.w, self.x, self.y, self.z))
+    }
+
+    pub(crate) fn from_na(q: &UnitQuaternion<T>) -> Self {
+        Self::new(q.w, q.i, q.j, q.k)
+    }
+}
+
+impl<T: Real> Mul for Quaternion<T> {
+    type Output = Self;
+
+    /// The Hamilton product `self ⊗ rhs` (apply `rhs` first, then `self`).
+    fn mul(self, r: Self) -> Self {
+        let l = self;
+        Self::new(
+            l.w * r.w - l.x * r.x - l.y * r.y - l.z * r.z,
+            l.w * r.x + l.x * r.w + l.y * r.z - l.z * r.y,
+            l.w * r.y - l.x * r.z + l.y * r.w + l.z * r.x,
+            l.w * r.z + l.x * r.y - l.y * r.x + l.z * r.w,
+        )
+    }
+}
+
+#[cfg(feature = "mint")]
+impl<T: Real> From<Quaternion<T>> for mint::Quaternion<T> {
+    fn from(q: Quaternion<T>) -> Self {
+        mint::Quaternion { s: q.w, v: mint::Vector3 { x: q.x, y: q.y, z: q.z } }
+    }
+}
+
+#[cfg(feature = "mint")]
+impl<T: Real> From<mint::Quaternion<T>> for Quaternion<T> {
+    fn from(q: mint::Quaternion<T>) -> Self {
+        Self::new(q.s, q.v.x, q.v.y, q.v.z)
+    }
+}
+
+#[cfg(feature = "nalgebra")]
+impl<T: Real> From<Quaternion<T>> for UnitQuaternion<T> {
+    fn from(q: Quaternion<T>) -> Self {
+        q.to_na()
+    }
+}
+
+#[cfg(feature = "nalgebra")]
+impl<T: Real> From<UnitQuaternion<T>> for Quaternion<T> {
+    fn from(q: UnitQuaternion<T>) -> Self {
+        Self::from_na(&q)
+    }
+}

@@ -1,0 +1,54 @@
+//! The scalar type the filter is generic over (`f32` for a Cortex-M4F, `f64` on a PC).
+
+/// A floating-point scalar: `f32` or `f64`.
+///
+/// The trait is sealed: it is implemented for exactly those two types, whose arithmetic and
+/// elementary functions (through `libm` in `no_std`) nalgebra provides.
+pub trait Real: nalgebra::RealField + Copy + Default + sealed::Sealed {
+    /// Converts an `f64` constant to this type (rounding to nearest for `f32`).
+    fn lit(x: f64) -> Self;
+    /// Converts this value to `f64` exactly.
+    fn to_f64(self) -> f64;
+}
+
+impl Real for f32 {
+    fn lit(x: f64) -> Self {
+        x as f32
+    }
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+impl Real for f64 {
+    fn lit(x: f64) -> Self {
+        x
+    }
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+/// `true` when every component is finite (neither NaN nor infinite).
+pub(crate) fn all_finite<T: Real>(v: &[T]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// A measurement vector checked to be finite and non-zero, as an nalgebra vector.
+pub(crate) fn checked_vector<T: Real>(v: &[T; 3]) -> Result<nalgebra::Vector3<T>, crate::Rejection> {
+    if !all_finite(v) {
+        return Err(crate::Rejection::NonFinite);
+    }
+    let v = nalgebra::Vector3::new(v[0], v[1], v[2]);
+    if v.norm_squared() > T::zero() {
+        Ok(v)
+    } else {
+        Err(crate::Rejection::ZeroNorm)
+    }
+}

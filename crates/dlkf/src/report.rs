@@ -1,0 +1,113 @@
+//! Diagnostics returned by every update: whether a measurement was used and, if not, why.
+
+use crate::Vec3;
+
+/// Why an input was not used. The filter state is unchanged by a rejected input.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Rejection {
+    /// A component is NaN or infinite.
+    NonFinite,
+    /// The vector has zero length, so it carries no direction.
+    ZeroNorm,
+    /// The time step is zero, negative or not finite.
+    InvalidDt,
+    /// The stage this input feeds has not been initialised yet (the magnetic stage waits for the
+    /// gravity stage's first accelerometer sample).
+    NotInitialised,
+    /// The accelerometer's norm deviation `| ‖a‖ − g |` is at or beyond `reject_above`
+    /// (linear acceleration).
+    AccelerationNorm,
+    /// The angular rate exceeds the accelerometer adaptation's `max_rate`.
+    AccelerationRate,
+    /// Eq 14: `| ‖m‖ − ‖h‖ | ≥ ξ_m` (magnetic disturbance).
+    MagneticNorm,
+    /// The measured dip angle differs from the reference by the gate width or more.
+    MagneticDip,
+    /// The heading of the (low-passed) field disagrees with the gyro-propagated heading by more
+    /// than the heading gate.
+    HeadingInnovation,
+    /// The angle between the measured and the predicted gravity exceeds the innovation gate.
+    AccelerationInnovation,
+    /// The magnetometer sample is bit-identical to the previous one (a held value, not a new
+    /// measurement).
+    RepeatedSample,
+    /// The magnetic stage is switched off.
+    StageDisabled,
+    /// The update would overflow or the innovation covariance could not be inverted (e.g. an
+    /// absurd but finite rate or time step such as 1e150 rad/s); never expected with real data.
+    Numerical,
+}
+
+impl core::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::NonFinite => "non-finite input",
+            Self::ZeroNorm => "zero-norm vector",
+            Self::InvalidDt => "time step not finite and positive",
+            Self::NotInitialised => "stage not initialised",
+            Self::AccelerationNorm => "accelerometer norm far from gravity",
+            Self::AccelerationRate => "angular rate above the accelerometer limit",
+            Self::MagneticNorm => "magnetometer norm far from the reference field",
+            Self::MagneticDip => "magnetometer dip angle far from the reference",
+            Self::HeadingInnovation => "magnetometer heading far from the gyro-propagated heading",
+            Self::AccelerationInnovation => "accelerometer direction far from the predicted gravity",
+            Self::RepeatedSample => "magnetometer sample repeats the previous one",
+            Self::StageDisabled => "magnetic stage switched off",
+            Self::Numerical => "innovation covariance not invertible",
+        })
+    }
+}
+
+/// What happened to one input.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// The input was used (propagation, or a measurement update).
+    Accepted,
+    /// The input initialised its stage (its state is set to the measurement).
+    Initialised,
+    /// The input was skipped; the state is unchanged.
+    Rejected(Rejection),
+}
+
+/// The report of one `update_gyro`, `update_accel` or `update_mag` call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Report<T> {
+    /// Used, initialised, or rejected and why.
+    pub outcome: Outcome,
+    /// For a measurement update that was attempted: the innovation `z − x⁻` (measurement minus
+    /// predicted vector, in body axes, in the measurement's units). `None` otherwise.
+    pub innovation: Option<Vec3<T>>,
+}
+
+impl<T> Report<T> {
+    /// `true` when the input changed the state (accepted or initialised).
+    pub fn used(&self) -> bool {
+        !matches!(self.outcome, Outcome::Rejected(_))
+    }
+
+    pub(crate) fn rejected(reason: Rejection) -> Self {
+        Self {
+            outcome: Outcome::Rejected(reason),
+            innovation: None,
+        }
+    }
+
+    pub(crate) fn outcome(outcome: Outcome) -> Self {
+        Self {
+            outcome,
+            innovation: None,
+        }
+    }
+}
+
+/// The reports of one combined [`crate::OrientationFilter::update`] call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UpdateReport<T> {
+    /// The gyro propagation.
+    pub gyro: Report<T>,
+    /// The accelerometer update.
+    pub accel: Report<T>,
+    /// The magnetometer update, when a magnetometer sample was given.
+    pub mag: Option<Report<T>>,
+}

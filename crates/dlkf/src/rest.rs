@@ -1,0 +1,65 @@
+//! Gyro bias estimation at rest (beyond the paper): a rest detector on gyro and accelerometer
+//! steadiness and a scalar-covariance Kalman filter on the bias.
+
+use crate::state::{BiasState, RestState};
+use crate::vector::{from_na, to_na};
+use crate::{Real, RestBias};
+use nalgebra::Vector3;
+
+/// The gain `dt/τ` of a first-order low-pass, at most 1.
+pub(crate) fn lowpass_gain<T: Real>(dt: T, tau: T) -> T {
+    (dt / tau).min(T::one())
+}
+
+impl<T: Real> RestState<T> {
+    /// Feeds one gyro sample (bias included, rad/s) to the gyro low-pass.
+    pub(crate) fn feed_gyro(&mut self, s: &RestBias<T>, gyro: &Vector3<T>, dt: T) {
+        let lp = to_na(self.gyro_lowpass);
+        self.gyro_lowpass = from_na(&(lp + (gyro - lp) * lowpass_gain(dt, s.filter_time)));
+    }
+
+    /// Feeds one accelerometer sample (m/s²) with the last gyro sample and time step; returns
+    /// whether the sensor is at rest: every sample within the deviation thresholds of its
+    /// low-pass and the low-passed rate below `max_rate`, continuously for `min_duration`.
+    pub(crate) fn feed_accel(&mut self, s: &RestBias<T>, accel: &Vector3<T>, gyro: &Vector3<T>, dt: T) -> bool {
+        let Some(alp) = self.accel_lowpass.map(to_na) else {
+            self.accel_lowpass = Some(from_na(accel));
+            return false;
+        };
+        let alp = alp + (accel - alp) * lowpass_gain(dt, s.filter_time);
+        self.accel_lowpass = Some(from_na(&alp));
+        let glp = to_na(self.gyro_lowpass);
+        let sq = |x: T| x * x;
+        let steady = (gyro - glp).norm_squared() < sq(s.max_gyro_deviation)
+            && (accel - alp).norm_squared() < sq(s.max_accel_deviation)
+            && glp.norm_squared() < sq(s.max_rate);
+        self.steady_time = if steady { self.steady_time + dt } else { T::zero() };
+        self.at_rest = self.steady_time >= s.min_duration;
+        self.at_rest
+    }
+}
+
+impl<T: Real> BiasState<T> {
+    /// The initial estimate: zero bias with the settings' initial uncertainty.
+    pub(crate) fn initial(s: &RestBias<T>) -> Self {
+        Self {
+            bias: [T::zero(); 3],
+            variance: s.initial_std * s.initial_std,
+        }
+    }
+
+    /// Random-walk growth of the variance over `dt` seconds.
+    pub(crate) fn predict(&mut self, s: &RestBias<T>, dt: T) {
+        self.variance += s.random_walk * s.random_walk * dt;
+    }
+
+    /// At rest the gyro measures the bias: `z = ω`, `R = measurement_std²`; the estimate is then
+    /// clipped to `±clip` per axis.
+    pub(crate) fn update_at_rest(&mut self, s: &RestBias<T>, gyro: &Vector3<T>) {
+        let k = self.variance / (self.variance + s.measurement_std * s.measurement_std);
+        let b = to_na(self.bias);
+        let b = b + (gyro - b) * k;
+        self.bias = from_na(&b.map(|v| v.max(-s.clip).min(s.clip)));
+        self.variance *= T::one() - k;
+    }
+}

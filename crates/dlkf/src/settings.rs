@@ -1,0 +1,514 @@
+//! What the user tunes: [`Settings`], with every field's meaning, unit and default, and
+//! [`Settings::validate`].
+
+use crate::{NavigationFrame, Real, Rejection};
+
+/// How the discrete process noise `Q` is formed from the gyro noise (paper Eq 17–18).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum ProcessNoiseModel {
+    /// `Q = dt² · L R_g Lᵀ` with `R_g = density²/dt` the per-sample gyro variance, i.e.
+    /// `Q = dt · L S Lᵀ`: the correctly discretised form (method-notes §1.4). The default.
+    #[default]
+    Discretised,
+    /// `Q = L R_g Lᵀ` exactly as printed in the paper (Eq 17, units inconsistent; about 1/dt² too
+    /// large), kept to reproduce the paper literally.
+    PaperLiteral,
+}
+
+/// Which gyro sample drives the propagation `Φ_k = exp(−[ω×]·dt)` (paper Eq 11).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum GyroSample {
+    /// The sample passed to `update_gyro`, taken as the mean rate over the interval that ends at
+    /// it (how IMUs with internal averaging deliver it). The default.
+    #[default]
+    Current,
+    /// The mean of the previous and the current sample (trapezoidal), for sensors that report
+    /// instantaneous rates.
+    MeanOfLastTwo,
+}
+
+/// Adaptive accelerometer covariance (method-notes §3), driven by the norm deviation
+/// `e = | ‖a‖ − g |` (m/s²), a lower bound on the linear acceleration.
+///
+/// `R_a = σ_a²·I` when `e ≤ inflate_above`; `R_a = (σ_a² + inflation_gain·e²)·I` up to
+/// `reject_above`; beyond it the update is skipped (gyro-only propagation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct AccelAdaptation<T> {
+    /// Norm deviation below which the accelerometer gets its nominal covariance, m/s².
+    /// Default 0.1 m/s² (≈ 5 σ_a).
+    pub inflate_above: T,
+    /// Norm deviation at or beyond which the sample is rejected, m/s². Default 1.5 m/s² (≈ 0.15 g).
+    pub reject_above: T,
+    /// Factor `c` of the inflation `c·e²` added to the variance, dimensionless. Default 1.
+    pub inflation_gain: T,
+    /// Angular rate above which the sample is rejected (centripetal terms), rad/s.
+    /// `None` (the default): no rate test.
+    pub max_rate: Option<T>,
+}
+
+/// Where the magnetometer gate's reference field (magnitude `‖h‖` of Eq 14, and dip angle) comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum FieldReference<T> {
+    /// The magnetometer sample that initialised the magnetic stage (with the gravity estimate of
+    /// that moment for the dip).
+    FirstSample,
+    /// Known values, e.g. from `dlkf calib mag`: magnitude in magnetometer units and dip in rad
+    /// (positive when the field points below the horizon; `None`: taken from the first sample).
+    Known {
+        /// Field magnitude `‖h‖`, magnetometer units.
+        norm: T,
+        /// Dip (inclination) angle, rad.
+        dip: Option<T>,
+    },
+}
+
+/// The magnetometer gate: Eq 14 on the norm, optionally a dip-angle gate (method-notes §1.5),
+/// a reference learned online, a low-passed field for the test, and acceptance of a new steady
+/// field. A sample outside the gate is skipped, never applied with a large covariance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MagGate<T> {
+    /// Norm gate width `ξ_m` as a fraction of the reference magnitude, dimensionless:
+    /// accept when `| ‖m‖ − ‖h‖ | < norm_threshold·‖h‖`. Default 0.05.
+    pub norm_threshold: T,
+    /// Dip gate width, rad: accept when the field's dip below the estimated horizontal plane is
+    /// within this of the reference dip. `None`: no dip gate. Default 4° (0.0698 rad).
+    pub dip_threshold: Option<T>,
+    /// Where the reference starts from. Default [`FieldReference::FirstSample`].
+    pub reference: FieldReference<T>,
+    /// Time constant with which the reference follows accepted samples, s (online learning of
+    /// the local field, so no calibration file is needed). `None`: fixed reference. Default 10 s.
+    pub learning_time: Option<T>,
+    /// Time constant of the low-pass (in the gyro-propagated frame) of the field that the gate
+    /// tests, s: a disturbance must persist to pass. `None`: test raw samples. Default 0.3 s.
+    pub filter_time: Option<T>,
+    /// Accept a new steady field ("moved to another room") after this long, s: when most samples
+    /// have been rejected while the field's norm and dip were steady (spread below half the gate
+    /// widths) for this long, the steady values become the reference. `None`: never. Default 30 s.
+    pub new_field_time: Option<T>,
+}
+
+/// The magnetic stage's model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum MagneticModel<T> {
+    /// The paper's 3-state linear Kalman filter on `m^b` with `H = I` (Eqs 8–13).
+    Vector,
+    /// Heading only (beyond the paper): `m^b` is propagated by the gyro and turned with the
+    /// gravity stage's tilt corrections; a magnetometer sample only rotates it about the estimated
+    /// vertical, through a scalar Kalman filter on the heading error. The magnetometer can then
+    /// never change tilt, and a tilt error cannot leak into heading (by `tan(dip)`).
+    Heading(HeadingModel<T>),
+}
+
+/// Parameters of [`MagneticModel::Heading`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct HeadingModel<T> {
+    /// Extra heading process noise, rad²/s, added to the gyro's (absorbs gyro scale-factor and
+    /// vertical-bias errors). Default 5e-8 rad²/s (heading time constant ≈ 10 s).
+    pub process_noise: T,
+    /// Uncertainty of the magnetometer sample's timing in gyro sample periods: the heading
+    /// measurement variance grows by `(timing·dt·‖ω‖)²` during fast rotation. `None`: off.
+    /// Default 1 sample.
+    pub timing_uncertainty: Option<T>,
+    /// Heading-innovation gate, rad: skip samples whose heading disagrees with the
+    /// gyro-propagated one by more than this (a disturbance that keeps norm and dip).
+    /// `None`: off. Default 20° (0.349 rad).
+    pub innovation_gate: Option<T>,
+    /// Longest time heading may run on the gyro alone because of the innovation gate, s; then
+    /// samples are accepted again. Default 20 s.
+    pub max_gyro_only_time: T,
+}
+
+/// Gyro bias estimation from rest phases (beyond the paper): a rest detector on gyro and
+/// accelerometer steadiness, and a Kalman filter on the bias fed by the gyro at rest.
+/// Uses gyro and accelerometer only, so roll and pitch never depend on the magnetometer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RestBias<T> {
+    /// Time constant of the low-passes of gyro and accelerometer that the detector compares
+    /// against, s. Default 0.5 s.
+    pub filter_time: T,
+    /// Largest deviation of a gyro sample from its low-pass at rest, rad/s. Default 2 °/s.
+    pub max_gyro_deviation: T,
+    /// Largest deviation of an accelerometer sample from its low-pass at rest, m/s². Default 0.5 m/s².
+    pub max_accel_deviation: T,
+    /// Largest low-passed angular rate at rest (bias included), rad/s. Default 3 °/s.
+    pub max_rate: T,
+    /// How long the sensor must be steady before it counts as at rest, s. Default 1.5 s.
+    pub min_duration: T,
+    /// One-sigma noise of a gyro sample as a bias measurement at rest, rad/s. Default 0.005 rad/s.
+    pub measurement_std: T,
+    /// Bias random walk, rad/s/√s. Default 1e-4.
+    pub random_walk: T,
+    /// Initial one-sigma bias uncertainty, rad/s. Default 0.5 °/s.
+    pub initial_std: T,
+    /// Largest plausible bias magnitude per axis, rad/s; estimates are clipped to it. Default 2 °/s.
+    pub clip: T,
+}
+
+/// Accelerometer innovation gate with a bounded gyro-only time (beyond the paper; off by
+/// default: on the BROAD recordings it made the filter worse, see docs/extensions.md).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct AccelInnovationGate<T> {
+    /// Skip the update when the angle between the measured and the predicted gravity exceeds
+    /// this, rad. Suggested 10°.
+    pub max_angle: T,
+    /// After this long of consecutive skips, s, samples are used again. Suggested 2 s.
+    pub max_gyro_only_time: T,
+}
+
+/// Fast convergence after initialisation (beyond the paper).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Startup<T> {
+    /// Length of the start-up phase after the first accelerometer sample, s. During it the
+    /// magnetometer gates are bypassed and the heading gain is at least `dt/fast_time`.
+    /// Default 5 s.
+    pub duration: T,
+    /// Initial one-sigma of each gravity-state component, m/s². Default 1 m/s².
+    pub gravity_std: T,
+    /// Initial one-sigma heading uncertainty for [`MagneticModel::Heading`], rad. Default 1 rad.
+    pub heading_std: T,
+    /// Fastest time constant used during start-up (heading gain floor, field reference), s.
+    /// Default 1 s.
+    pub fast_time: T,
+}
+
+/// Every tunable parameter of the dual-linear Kalman filter (Method A).
+///
+/// [`Settings::default`] is the recommended configuration; [`Settings::paper`] is the filter as
+/// printed in the paper (with its errors corrected, method-notes §8). Units: SI (rad, s, m/s²);
+/// magnetometer quantities in whatever unit the magnetometer samples use (µT in the CLI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
+pub struct Settings<T> {
+    /// Navigation frame of the outputs (quaternion, Euler angles). Default [`NavigationFrame::Ned`].
+    pub frame: NavigationFrame,
+    /// Local gravity magnitude `g`, m/s². Default 9.80665.
+    pub gravity: T,
+    /// Gyro white-noise density (angle random walk) per body axis, rad/s/√Hz (= rad/√s).
+    /// The per-sample variance of Eq 18 is `R_g = density²/dt`. Paper 2.157e-4 on every axis
+    /// (Table 1 Model 1, σ² = 4.654e-6 (rad/s)² at 100 Hz; 0.74 °/√h); default 1.0e-4
+    /// (0.34 °/√h, a current consumer MEMS gyro).
+    pub gyro_noise_density: [T; 3],
+    /// How `Q` is discretised (Eq 17). Default [`ProcessNoiseModel::Discretised`].
+    pub process_noise: ProcessNoiseModel,
+    /// Which gyro sample drives `Φ` (Eq 11). Default [`GyroSample::Current`].
+    pub gyro_sample: GyroSample,
+    /// Accelerometer noise, one sigma per axis per sample at the data rate, m/s². `R_a = σ_a²·I`.
+    /// With `accel_lowpass_time`, the one-sigma error of the low-passed vector. Paper and
+    /// default 0.02 m/s².
+    pub accel_noise_std: T,
+    /// Adaptive accelerometer covariance on the norm deviation (method-notes §3); `None`: always
+    /// `R_a = σ_a²·I`. Paper: `Some` with the [`AccelAdaptation`] defaults. Default `None`
+    /// (the low-pass below handles linear accelerations better).
+    pub accel_adaptation: Option<AccelAdaptation<T>>,
+    /// Time constant of the accelerometer low-pass in the gyro-propagated frame, s: the gravity
+    /// stage is corrected with `a_f ← Φa_f + (dt/τ)(z₁ − Φa_f)` instead of the raw sample, so a
+    /// linear acceleration (whose mean over τ is bounded by Δv/τ) is averaged out while rotation
+    /// is not smeared. `None` (paper): raw samples. Default 2 s (with `accel_noise_std` then the
+    /// error of the filtered vector).
+    pub accel_lowpass_time: Option<T>,
+    /// Innovation gate with bounded gyro-only time. `None` (paper and default): off.
+    pub accel_innovation_gate: Option<AccelInnovationGate<T>>,
+    /// Gyro bias estimation at rest. `None` (paper): the gyro is used as it comes.
+    /// Default `Some` with the [`RestBias`] defaults.
+    pub rest_bias: Option<RestBias<T>>,
+    /// Magnetometer noise, one sigma per axis per sample, magnetometer units. `R_m = σ_m²·I`.
+    /// Paper 0.5, default 0.7 (µT).
+    pub mag_noise_std: T,
+    /// The magnetic stage's model. Paper [`MagneticModel::Vector`]; default
+    /// [`MagneticModel::Heading`] with the [`HeadingModel`] defaults.
+    pub magnetic_model: MagneticModel<T>,
+    /// The magnetometer gate; `None`: every finite non-zero sample is used. Paper: Eq 14 only
+    /// (5 % of the first sample's norm); default: norm and dip against a reference learned online
+    /// from a low-passed field, with new-field acceptance (the [`MagGate`] defaults).
+    pub mag_gate: Option<MagGate<T>>,
+    /// Skip a magnetometer sample that is bit-identical to the previous one (a sensor that
+    /// repeats its last value between readings delivers no new measurement). Paper `false`,
+    /// default `true`.
+    pub skip_repeated_mag: bool,
+    /// Fast start-up. `None` (paper): initial covariances as below. Default `Some` with the
+    /// [`Startup`] defaults.
+    pub startup: Option<Startup<T>>,
+    /// Magnetic declination added to the magnetic heading to give true heading, rad, positive
+    /// east. Default 0 (magnetic heading).
+    pub declination: T,
+    /// Initial one-sigma uncertainty of each gravity-state component, m/s² (`P₁,₀ = σ²·I`),
+    /// unless `startup` sets its own. Default 0.02 m/s² (= `R_a`, method-notes §1.6).
+    pub initial_gravity_std: T,
+    /// Initial one-sigma uncertainty of each magnetic-state component for
+    /// [`MagneticModel::Vector`], magnetometer units (`P₂,₀ = σ²·I`). Default 0.5 (= `R_m`).
+    pub initial_mag_std: T,
+    /// Whether the magnetic (heading) stage runs; it can also be switched at run time.
+    /// Default `true`.
+    pub magnetic_stage: bool,
+}
+
+/// A setting that [`Settings::validate`] refused, with the field's name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SettingsError {
+    /// The offending field, e.g. `"accel_noise_std"`.
+    pub field: &'static str,
+    /// What the field must satisfy.
+    pub requirement: &'static str,
+}
+
+impl core::fmt::Display for SettingsError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "setting `{}` must be {}", self.field, self.requirement)
+    }
+}
+
+impl<T: Real> Default for AccelAdaptation<T> {
+    fn default() -> Self {
+        Self {
+            inflate_above: T::lit(0.1),
+            reject_above: T::lit(1.5),
+            inflation_gain: T::one(),
+            max_rate: None,
+        }
+    }
+}
+
+impl<T: Real> Default for MagGate<T> {
+    fn default() -> Self {
+        Self {
+            norm_threshold: T::lit(0.05),
+            dip_threshold: Some(T::lit(4.0_f64.to_radians())),
+            reference: FieldReference::FirstSample,
+            learning_time: Some(T::lit(10.0)),
+            filter_time: Some(T::lit(0.3)),
+            new_field_time: Some(T::lit(30.0)),
+        }
+    }
+}
+
+impl<T: Real> MagGate<T> {
+    /// The paper's Eq 14: a 5 % norm gate around the first sample's magnitude, nothing else.
+    pub fn paper() -> Self {
+        Self {
+            norm_threshold: T::lit(0.05),
+            dip_threshold: None,
+            reference: FieldReference::FirstSample,
+            learning_time: None,
+            filter_time: None,
+            new_field_time: None,
+        }
+    }
+}
+
+impl<T: Real> Default for HeadingModel<T> {
+    fn default() -> Self {
+        Self {
+            process_noise: T::lit(5e-8),
+            timing_uncertainty: Some(T::one()),
+            innovation_gate: Some(T::lit(20.0_f64.to_radians())),
+            max_gyro_only_time: T::lit(20.0),
+        }
+    }
+}
+
+impl<T: Real> Default for RestBias<T> {
+    fn default() -> Self {
+        let dps = |x: f64| T::lit(x.to_radians());
+        Self {
+            filter_time: T::lit(0.5),
+            max_gyro_deviation: dps(2.0),
+            max_accel_deviation: T::lit(0.5),
+            max_rate: dps(3.0),
+            min_duration: T::lit(1.5),
+            measurement_std: T::lit(0.005),
+            random_walk: T::lit(1e-4),
+            initial_std: dps(0.5),
+            clip: dps(2.0),
+        }
+    }
+}
+
+impl<T: Real> Default for Startup<T> {
+    fn default() -> Self {
+        Self {
+            duration: T::lit(5.0),
+            gravity_std: T::one(),
+            heading_std: T::one(),
+            fast_time: T::one(),
+        }
+    }
+}
+
+impl<T: Real> Default for Settings<T> {
+    /// The recommended settings: the paper's filter plus the extensions of docs/extensions.md
+    /// (accelerometer low-pass, rest bias estimation, heading-only magnetic stage with learned
+    /// gates, fast start-up), chosen once for all recordings.
+    fn default() -> Self {
+        Self {
+            gyro_noise_density: [T::lit(1.0e-4); 3],
+            accel_noise_std: T::lit(0.02),
+            accel_adaptation: None,
+            accel_lowpass_time: Some(T::lit(2.0)),
+            rest_bias: Some(RestBias::default()),
+            mag_noise_std: T::lit(0.7),
+            magnetic_model: MagneticModel::Heading(HeadingModel::default()),
+            mag_gate: Some(MagGate::default()),
+            skip_repeated_mag: true,
+            startup: Some(Startup::default()),
+            ..Self::paper()
+        }
+    }
+}
+
+impl<T: Real> Settings<T> {
+    /// The paper's filter as printed (Eqs 4–18, with the corrections of method-notes §8: `Q` with
+    /// `dt²`, `z₁ = −f`, atan2), the §3 adaptive accelerometer covariance and the Eq 14 gate, with
+    /// the paper's Table 1 gyro noise. No extension is enabled.
+    pub fn paper() -> Self {
+        Self {
+            frame: NavigationFrame::Ned,
+            gravity: T::lit(9.80665),
+            gyro_noise_density: [T::lit(2.157e-4); 3],
+            process_noise: ProcessNoiseModel::Discretised,
+            gyro_sample: GyroSample::Current,
+            accel_noise_std: T::lit(0.02),
+            accel_adaptation: Some(AccelAdaptation::default()),
+            accel_lowpass_time: None,
+            accel_innovation_gate: None,
+            rest_bias: None,
+            mag_noise_std: T::lit(0.5),
+            magnetic_model: MagneticModel::Vector,
+            mag_gate: Some(MagGate::paper()),
+            skip_repeated_mag: false,
+            declination: T::zero(),
+            initial_gravity_std: T::lit(0.02),
+            initial_mag_std: T::lit(0.5),
+            startup: None,
+            magnetic_stage: true,
+        }
+    }
+
+    /// Checks every field, returning the first one that is out of range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let positive = |x: T| x.is_finite() && x > T::zero();
+        let non_negative = |x: T| x.is_finite() && x >= T::zero();
+        let opt_positive = |x: Option<T>| x.is_none_or(positive);
+        let check = |ok: bool, field, requirement| {
+            if ok {
+                Ok(())
+            } else {
+                Err(SettingsError { field, requirement })
+            }
+        };
+        check(positive(self.gravity), "gravity", "finite and > 0 (m/s²)")?;
+        check(
+            self.gyro_noise_density.iter().all(|&d| positive(d)),
+            "gyro_noise_density",
+            "finite and > 0 on every axis (rad/s/√Hz)",
+        )?;
+        check(positive(self.accel_noise_std), "accel_noise_std", "finite and > 0 (m/s²)")?;
+        check(positive(self.mag_noise_std), "mag_noise_std", "finite and > 0")?;
+        check(self.declination.is_finite(), "declination", "finite (rad)")?;
+        check(positive(self.initial_gravity_std), "initial_gravity_std", "finite and > 0")?;
+        check(positive(self.initial_mag_std), "initial_mag_std", "finite and > 0")?;
+        check(opt_positive(self.accel_lowpass_time), "accel_lowpass_time", "finite and > 0 (s)")?;
+        if let Some(a) = &self.accel_adaptation {
+            check(non_negative(a.inflate_above), "accel_adaptation.inflate_above", "finite and ≥ 0")?;
+            check(
+                a.reject_above.is_finite() && a.reject_above >= a.inflate_above,
+                "accel_adaptation.reject_above",
+                "finite and ≥ inflate_above",
+            )?;
+            check(non_negative(a.inflation_gain), "accel_adaptation.inflation_gain", "finite and ≥ 0")?;
+            check(opt_positive(a.max_rate), "accel_adaptation.max_rate", "finite and > 0")?;
+        }
+        if let Some(g) = &self.accel_innovation_gate {
+            check(positive(g.max_angle), "accel_innovation_gate.max_angle", "finite and > 0 (rad)")?;
+            check(
+                non_negative(g.max_gyro_only_time),
+                "accel_innovation_gate.max_gyro_only_time",
+                "finite and ≥ 0 (s)",
+            )?;
+        }
+        if let Some(r) = &self.rest_bias {
+            let all = [
+                r.filter_time,
+                r.max_gyro_deviation,
+                r.max_accel_deviation,
+                r.max_rate,
+                r.min_duration,
+                r.measurement_std,
+                r.random_walk,
+                r.initial_std,
+                r.clip,
+            ];
+            check(all.into_iter().all(positive), "rest_bias", "all fields finite and > 0")?;
+        }
+        if let MagneticModel::Heading(h) = &self.magnetic_model {
+            check(non_negative(h.process_noise), "magnetic_model.process_noise", "finite and ≥ 0")?;
+            check(opt_positive(h.timing_uncertainty), "magnetic_model.timing_uncertainty", "finite and > 0")?;
+            check(opt_positive(h.innovation_gate), "magnetic_model.innovation_gate", "finite and > 0 (rad)")?;
+            check(non_negative(h.max_gyro_only_time), "magnetic_model.max_gyro_only_time", "finite and ≥ 0")?;
+        }
+        if let Some(g) = &self.mag_gate {
+            check(positive(g.norm_threshold), "mag_gate.norm_threshold", "finite and > 0")?;
+            check(opt_positive(g.dip_threshold), "mag_gate.dip_threshold", "finite and > 0 (rad)")?;
+            check(opt_positive(g.learning_time), "mag_gate.learning_time", "finite and > 0 (s)")?;
+            check(opt_positive(g.filter_time), "mag_gate.filter_time", "finite and > 0 (s)")?;
+            check(opt_positive(g.new_field_time), "mag_gate.new_field_time", "finite and > 0 (s)")?;
+            if let FieldReference::Known { norm, dip } = g.reference {
+                check(positive(norm), "mag_gate.reference.norm", "finite and > 0")?;
+                let dip_ok = dip.is_none_or(|d| d.is_finite() && d.abs() <= T::frac_pi_2());
+                check(dip_ok, "mag_gate.reference.dip", "finite and within ±π/2 (rad)")?;
+            }
+        }
+        if let Some(s) = &self.startup {
+            let all = [s.duration, s.gravity_std, s.heading_std, s.fast_time];
+            check(all.into_iter().all(positive), "startup", "all fields finite and > 0")?;
+        }
+        Ok(())
+    }
+}
+
+impl<T: Real> Settings<T> {
+    /// The `Q` scale for one step of `dt` seconds: `dt` for the discretised model, `1/dt` for the
+    /// paper-literal one (method-notes §1.4), so that `Q = scale · L S Lᵀ`.
+    pub(crate) fn q_scale(&self, dt: T) -> T {
+        match self.process_noise {
+            ProcessNoiseModel::Discretised => dt,
+            ProcessNoiseModel::PaperLiteral => T::one() / dt,
+        }
+    }
+
+    /// The accelerometer variance `R_a` (per axis) for a gravity measurement of norm `z_norm`
+    /// (m/s²) at angular rate `rate` (rad/s), or why the sample is rejected (method-notes §3).
+    pub(crate) fn accel_variance(&self, z_norm: T, rate: Option<T>) -> Result<T, Rejection> {
+        let base = self.accel_noise_std * self.accel_noise_std;
+        let Some(a) = &self.accel_adaptation else {
+            return Ok(base);
+        };
+        let e = (z_norm - self.gravity).abs();
+        if a.max_rate.zip(rate).is_some_and(|(max, w)| w > max) {
+            Err(Rejection::AccelerationRate)
+        } else if e >= a.reject_above {
+            Err(Rejection::AccelerationNorm)
+        } else if e > a.inflate_above {
+            Ok(base + a.inflation_gain * e * e)
+        } else {
+            Ok(base)
+        }
+    }
+}

@@ -1,0 +1,188 @@
+//! What changes from sample to sample: the inspectable, restorable [`State`] of [`crate::Dlkf`].
+
+use crate::stage::StageState;
+use crate::{Real, Vec3};
+
+/// The complete state of Method A. Everything the filter remembers is here, so a copy taken with
+/// [`crate::Dlkf::state`] can be logged, inspected, saved and restored with
+/// [`crate::Dlkf::set_state`] to resume exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct State<T> {
+    /// The gravity stage; `None` until the first valid accelerometer sample.
+    pub gravity: Option<GravityState<T>>,
+    /// The magnetic stage; `None` until initialised, and while switched off.
+    pub magnetic: Option<MagneticState<T>>,
+    /// The gyro bias estimate (zero and unused when bias estimation is off).
+    pub bias: BiasState<T>,
+    /// The rest detector.
+    pub rest: RestState<T>,
+    /// Time since initialisation (sum of the accepted gyro time steps), s.
+    pub time: T,
+    /// The last accepted gyro sample as given (bias included), rad/s.
+    pub last_gyro: Option<Vec3<T>>,
+    /// The bias-corrected rate of the last gyro update, rad/s (what drove `Φ`).
+    pub last_rate: Vec3<T>,
+    /// The time step of the last gyro update, s.
+    pub last_dt: T,
+}
+
+/// The gravity stage: `x₁ = g^b` (m/s², body axes, pointing down) and its covariance, plus the
+/// accelerometer low-pass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct GravityState<T> {
+    /// The Kalman filter's vector and covariance (m/s², (m/s²)²).
+    pub kf: StageState<T>,
+    /// The low-passed gravity measurement `a_f` in body axes, m/s² (the first measurement when
+    /// the low-pass is off).
+    pub filtered: Vec3<T>,
+    /// Number of accelerometer samples the low-pass has seen (for the growing-memory gain).
+    pub samples: T,
+    /// Time since the last accepted accelerometer update, s.
+    pub gyro_only_time: T,
+}
+
+/// The field estimate of the magnetic stage, by model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum FieldState<T> {
+    /// [`crate::MagneticModel::Vector`]: the 3-state filter on `m^b`.
+    Vector(StageState<T>),
+    /// [`crate::MagneticModel::Heading`]: the carried field vector (magnetometer units, body
+    /// axes) and the variance of its heading, rad².
+    Heading {
+        /// Field vector in body axes.
+        vector: Vec3<T>,
+        /// Heading error variance, rad².
+        heading_variance: T,
+    },
+}
+
+/// The magnetic stage: the field estimate and the gate's memory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MagneticState<T> {
+    /// The field estimate.
+    pub field: FieldState<T>,
+    /// The low-passed field the gate tests (body axes, magnetometer units).
+    pub filtered: Vec3<T>,
+    /// The gate's reference magnitude `‖h‖`, magnetometer units.
+    pub reference_norm: T,
+    /// The gate's reference dip angle, rad.
+    pub reference_dip: T,
+    /// Number of magnetometer samples the gate accepted (for the growing-memory gain).
+    pub accepted: T,
+    /// Number of magnetometer samples seen by the gate.
+    pub samples: T,
+    /// A possible new steady field (see [`crate::MagGate::new_field_time`]).
+    pub candidate: FieldCandidate<T>,
+    /// Time during which the heading-innovation gate has rejected every sample, s.
+    pub heading_rejected_time: T,
+    /// The previous magnetometer sample (for skipping repeated samples).
+    pub last_sample: Vec3<T>,
+}
+
+/// The running statistics of the field that might become the new reference.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct FieldCandidate<T> {
+    /// Low-passed magnitude, magnetometer units.
+    pub norm: T,
+    /// Low-passed dip, rad.
+    pub dip: T,
+    /// Low-passed squared deviation of the magnitude, units².
+    pub norm_variance: T,
+    /// Low-passed squared deviation of the dip, rad².
+    pub dip_variance: T,
+    /// Low-passed fraction of samples the gate rejected, 0…1.
+    pub rejected_fraction: T,
+    /// How long the candidate has been steady while most samples were rejected, s.
+    pub steady_time: T,
+}
+
+/// The gyro bias estimate, rad/s, with an isotropic variance (rad/s)².
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BiasState<T> {
+    /// Estimated gyro bias per body axis, rad/s (subtracted from every gyro sample).
+    pub bias: Vec3<T>,
+    /// Variance of each bias component, (rad/s)².
+    pub variance: T,
+}
+
+/// The rest detector's memory.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RestState<T> {
+    /// Low-passed gyro sample (bias included), rad/s.
+    pub gyro_lowpass: Vec3<T>,
+    /// Low-passed accelerometer sample, m/s²; `None` before the first one.
+    pub accel_lowpass: Option<Vec3<T>>,
+    /// How long the sensor has been steady, s.
+    pub steady_time: T,
+    /// Whether the sensor is currently at rest.
+    pub at_rest: bool,
+}
+
+fn finite<T: Real>(v: &[T]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl<T: Real> GravityState<T> {
+    /// `true` when every number is finite (a cheap check; [`State::is_valid`] also checks the
+    /// covariance).
+    pub fn is_finite(&self) -> bool {
+        let p = &self.kf.covariance;
+        finite(&self.kf.vector) && finite(&p[0]) && finite(&p[1]) && finite(&p[2]) && finite(&self.filtered)
+            && finite(&[self.samples, self.gyro_only_time])
+    }
+}
+
+impl<T: Real> MagneticState<T> {
+    /// `true` when every number is finite (a cheap check; [`State::is_valid`] also checks the
+    /// covariance).
+    pub fn is_finite(&self) -> bool {
+        let field_ok = match &self.field {
+            FieldState::Vector(s) => {
+                let p = &s.covariance;
+                finite(&s.vector) && finite(&p[0]) && finite(&p[1]) && finite(&p[2])
+            }
+            FieldState::Heading { vector, heading_variance } => finite(vector) && heading_variance.is_finite(),
+        };
+        let c = &self.candidate;
+        field_ok
+            && finite(&self.filtered)
+            && finite(&self.last_sample)
+            && finite(&[self.reference_norm, self.reference_dip, self.accepted, self.samples, self.heading_rejected_time])
+            && finite(&[c.norm, c.dip, c.norm_variance, c.dip_variance, c.rejected_fraction, c.steady_time])
+    }
+}
+
+impl<T: Real> RestState<T> {
+    /// `true` when every number is finite.
+    pub fn is_finite(&self) -> bool {
+        finite(&self.gyro_lowpass) && self.accel_lowpass.is_none_or(|a| finite(&a)) && self.steady_time.is_finite()
+    }
+}
+
+impl<T: Real> State<T> {
+    /// `true` when every number in the state is finite and every covariance is symmetric
+    /// positive definite.
+    pub fn is_valid(&self) -> bool {
+        let gravity_ok = self.gravity.is_none_or(|g| g.is_finite() && crate::stage::valid_stage_state(&g.kf));
+        let magnetic_ok = self.magnetic.is_none_or(|m| {
+            m.is_finite()
+                && match m.field {
+                    FieldState::Vector(s) => crate::stage::valid_stage_state(&s),
+                    FieldState::Heading { heading_variance, .. } => heading_variance >= T::zero(),
+                }
+        });
+        let bias_ok = finite(&self.bias.bias) && self.bias.variance.is_finite() && self.bias.variance >= T::zero();
+        let clock_ok = finite(&[self.time, self.last_dt])
+            && finite(&self.last_rate)
+            && self.last_gyro.is_none_or(|g| finite(&g));
+        gravity_ok && magnetic_ok && bias_ok && self.rest.is_finite() && clock_ok
+    }
+}

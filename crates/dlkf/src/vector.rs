@@ -1,0 +1,36 @@
+//! Conversions between the public `[T; 3]` arrays and nalgebra's fixed-size types.
+
+use crate::Real;
+use nalgebra::{Matrix3, Vector3};
+
+/// A 3-vector as it appears in the public API.
+pub type Vec3<T> = [T; 3];
+
+/// A 3×3 matrix as it appears in the public API: row-major, `m[row][column]`.
+pub type Mat3<T> = [[T; 3]; 3];
+
+pub(crate) fn to_na<T: Real>(v: Vec3<T>) -> Vector3<T> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+pub(crate) fn from_na<T: Real>(v: &Vector3<T>) -> Vec3<T> {
+    [v.x, v.y, v.z]
+}
+
+pub(crate) fn mat_to_na<T: Real>(m: &Mat3<T>) -> Matrix3<T> {
+    Matrix3::from_fn(|r, c| m[r][c])
+}
+
+pub(crate) fn mat_from_na<T: Real>(m: &Matrix3<T>) -> Mat3<T> {
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
+}
+
+/// The skew-symmetric cross-product matrix `[v×]`, so that `[v×] u = v × u`.
+pub(crate) fn skew<T: Real>(v: &Vector3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    Matrix3::new(z, -v.z, v.y, v.z, z, -v.x, -v.y, v.x, z)
+}

@@ -1,0 +1,175 @@
+//! Bad input never corrupts the state; magnetometer updates never tilt; covariances stay healthy.
+
+mod common;
+use common::*;
+use dlkf::{Dlkf, FieldState, OrientationFilter, Outcome, Quaternion, Rejection, Settings, StageState, Zhu, ZhuSettings};
+use proptest::prelude::*;
+
+/// Any f64 bit pattern: NaNs, infinities, subnormals, zeros and huge values included.
+fn any_bits() -> impl Strategy<Value = f64> {
+    any::<u64>().prop_map(f64::from_bits)
+}
+
+fn any_vec() -> impl Strategy<Value = [f64; 3]> {
+    [any_bits(), any_bits(), any_bits()]
+}
+
+fn initialised(seed: u64, preset: Settings<f64>) -> Dlkf<f64> {
+    let q = q_deg(10.0, -20.0, 30.0);
+    let mut f = Dlkf::new(preset).unwrap();
+    let mut rng = common::Rng::new(seed);
+    for _ in 0..50 {
+        f.update(rng.gauss3(0.01), add(accel_at_rest(&q), rng.gauss3(0.02)), Some(mag_reading(&q)), 0.01);
+    }
+    f
+}
+
+fn degenerate(v: &[f64; 3]) -> bool {
+    v.iter().any(|x| !x.is_finite()) || v.iter().all(|x| *x == 0.0)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// Non-finite or zero inputs are rejected and leave the state bit-for-bit unchanged; any
+    /// input at all leaves the state finite.
+    #[test]
+    fn arbitrary_inputs_never_corrupt_the_state(
+        gyro in any_vec(), dt in any_bits(), accel in any_vec(), mag in any_vec(), paper in any::<bool>(),
+    ) {
+        let mut f = initialised(1, if paper { Settings::paper() } else { Settings::default() });
+        let before = *f.state();
+        let r = f.update_gyro(gyro, dt);
+        if degenerate(&gyro) && gyro.iter().any(|x| !x.is_finite()) || !(dt.is_finite() && dt > 0.0) {
+            prop_assert!(!r.used());
+            prop_assert_eq!(*f.state(), before);
+        }
+        let before = *f.state();
+        let r = f.update_accel(accel);
+        if degenerate(&accel) {
+            prop_assert!(!r.used());
+            prop_assert_eq!(*f.state(), before);
+        }
+        let before = *f.state();
+        let r = f.update_mag(mag);
+        if degenerate(&mag) {
+            prop_assert!(!r.used());
+            prop_assert_eq!(*f.state(), before);
+        }
+        prop_assert!(f.state().is_valid());
+        if let Some(e) = f.estimate() {
+            prop_assert!(e.roll().is_finite() && e.pitch().is_finite() && e.tilt_std().is_finite());
+        }
+    }
+
+    /// The same for Method B.
+    #[test]
+    fn arbitrary_inputs_never_corrupt_method_b(gyro in any_vec(), dt in any_bits(), accel in any_vec(), mag in any_vec()) {
+        let q = q_deg(10.0, -20.0, 30.0);
+        let mut f = Zhu::new(ZhuSettings::default()).unwrap();
+        for _ in 0..20 {
+            f.update([0.01, 0.0, 0.0], accel_at_rest(&q), Some(mag_reading(&q)), 0.01);
+        }
+        let before = f.estimate();
+        let r = f.update(gyro, accel, Some(mag), dt);
+        if degenerate(&accel) && degenerate(&mag) && (!r.gyro.used()) {
+            prop_assert_eq!(f.estimate(), before);
+        }
+        let e = f.estimate().unwrap();
+        prop_assert!(e.roll().is_finite() && e.pitch().is_finite() && e.gravity().iter().all(|v| v.is_finite()));
+    }
+
+    /// A magnetometer update never changes the gravity stage (roll, pitch), whatever the sample.
+    #[test]
+    fn magnetometer_never_changes_roll_or_pitch(
+        roll in -179.0..179.0f64, pitch in -89.0..89.0f64, yaw in -179.0..179.0f64,
+        mag in any_vec(), field in prop::array::uniform3(-100.0..100.0f64), paper in any::<bool>(),
+    ) {
+        let q = q_deg(roll, pitch, yaw);
+        let mut f = Dlkf::new(if paper { Settings::paper() } else { Settings::default() }).unwrap();
+        f.update_accel(accel_at_rest(&q));
+        f.update_mag(mag_reading(&q));
+        let gravity = f.state().gravity;
+        let (r0, p0) = { let e = f.estimate().unwrap(); (e.roll(), e.pitch()) };
+        for m in [mag, field] {
+            f.update_mag(m);
+            prop_assert_eq!(f.state().gravity, gravity);
+            let e = f.estimate().unwrap();
+            prop_assert_eq!((e.roll().to_bits(), e.pitch().to_bits()), (r0.to_bits(), p0.to_bits()));
+        }
+    }
+}
+
+#[test]
+fn rejections_name_their_reason() {
+    let mut f = initialised(2, Settings::default());
+    assert_eq!(f.update_gyro([f64::NAN, 0.0, 0.0], 0.01).outcome, Outcome::Rejected(Rejection::NonFinite));
+    assert_eq!(f.update_gyro([0.0; 3], 0.0).outcome, Outcome::Rejected(Rejection::InvalidDt));
+    assert_eq!(f.update_gyro([0.0; 3], -0.01).outcome, Outcome::Rejected(Rejection::InvalidDt));
+    assert_eq!(f.update_accel([0.0; 3]).outcome, Outcome::Rejected(Rejection::ZeroNorm));
+    assert_eq!(f.update_mag([f64::INFINITY, 0.0, 0.0]).outcome, Outcome::Rejected(Rejection::NonFinite));
+    let mut g = Dlkf::<f64>::new(Settings::default()).unwrap();
+    assert_eq!(g.update_mag([1.0, 0.0, 0.0]).outcome, Outcome::Rejected(Rejection::NotInitialised));
+    assert_eq!(g.update_gyro([0.0; 3], 0.01).outcome, Outcome::Rejected(Rejection::NotInitialised));
+}
+
+fn assert_spd(s: &StageState<f64>) {
+    let p = s.covariance;
+    for (r, row) in p.iter().enumerate() {
+        for (c, v) in row.iter().enumerate() {
+            assert!(v.is_finite());
+            assert!((v - p[c][r]).abs() <= 1e-12 * (p[r][r] * p[c][c]).sqrt());
+        }
+    }
+    // Sylvester's criterion on the leading minors
+    let m1 = p[0][0];
+    let m2 = p[0][0] * p[1][1] - p[0][1] * p[1][0];
+    let m3 = p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) - p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0])
+        + p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+    assert!(m1 > 0.0 && m2 > 0.0 && m3 > 0.0, "not positive definite: {p:?}");
+}
+
+fn assert_healthy(f: &Dlkf<f64>) {
+    let s = f.state();
+    assert!(s.is_valid());
+    assert_spd(&s.gravity.unwrap().kf);
+    match s.magnetic.unwrap().field {
+        FieldState::Vector(m) => assert_spd(&m),
+        FieldState::Heading { heading_variance, .. } => assert!(heading_variance > 0.0),
+    }
+}
+
+#[test]
+fn covariances_stay_symmetric_positive_definite_over_ten_million_updates() {
+    // 10⁷ full 9D steps of a tumbling sensor with noise, occasional accelerations and
+    // disturbances (so gates fire too), for each preset; checked every 10⁵ steps and at the end.
+    for preset in [Settings::paper(), Settings::default()] {
+        let mut f = Dlkf::new(preset).unwrap();
+        let mut rng = common::Rng::new(3);
+        let mut truth = q_deg(0.0, 0.0, 0.0);
+        let dt = 0.01;
+        for k in 0..10_000_000u64 {
+            let t = (k % 100_000) as f64 * dt;
+            let omega = [2.0 * (0.37 * t).sin(), 1.5 * (0.21 * t).cos(), (0.13 * t).sin()];
+            let w = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+            truth = (truth * Quaternion::from_axis_angle(omega, w * dt)).normalized();
+            let mut accel = accel_at_rest(&truth);
+            if k % 1000 < 50 {
+                accel[0] += 1.0;
+            }
+            let mut mag = mag_reading(&truth);
+            if k % 5000 >= 4000 && k % 5000 < 4300 {
+                mag[1] += 20.0;
+            }
+            let noise = rng.uniform() - 0.5;
+            let gyro = [omega[0] + 0.002 * noise, omega[1] - 0.002 * noise, omega[2]];
+            f.update(gyro, [accel[0] + 0.02 * noise, accel[1], accel[2]], Some(mag), dt);
+            if k % 100_000 == 0 && k > 0 {
+                assert_healthy(&f);
+            }
+        }
+        assert_healthy(&f);
+        let err = f.estimate().unwrap().quaternion().unwrap().angle_to(&truth).to_degrees();
+        assert!(err < 2.0, "still tracking after 10⁷ steps: {err}°");
+    }
+}
