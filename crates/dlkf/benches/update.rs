@@ -14,19 +14,31 @@ fn record<T: Real>() -> Vec<([T; 3], [T; 3], [T; 3])> {
     (0..N)
         .map(|k| {
             let t = k as f64 * dt;
-            let w = [1.5 * (0.7 * t).sin(), 1.0 * (0.4 * t).cos(), 0.5 + 0.3 * (0.2 * t).sin()];
+            let w = [
+                1.5 * (0.7 * t).sin(),
+                1.0 * (0.4 * t).cos(),
+                0.5 + 0.3 * (0.2 * t).sin(),
+            ];
             let n = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
             q = (q * Quaternion::from_axis_angle(w, n * dt)).normalized();
             let g = q.conjugate().rotate([0.0, 0.0, 9.80665]);
             let m = q.conjugate().rotate([30.0, 0.0, 40.0]);
             let wiggle = 0.01 * ((k * 7919) % 13) as f64;
             let c = |v: [f64; 3], s: f64| [T::lit(v[0] + s), T::lit(v[1] - s), T::lit(v[2])];
-            (c(w, 0.001 * wiggle), c([-g[0], -g[1], -g[2]], wiggle), c(m, 10.0 * wiggle))
+            (
+                c(w, 0.001 * wiggle),
+                c([-g[0], -g[1], -g[2]], wiggle),
+                c(m, 10.0 * wiggle),
+            )
         })
         .collect()
 }
 
-fn run<T: Real, F: OrientationFilter<T>>(filter: &mut F, data: &[([T; 3], [T; 3], [T; 3])], mag: bool) -> T {
+fn run<T: Real, F: OrientationFilter<T>>(
+    filter: &mut F,
+    data: &[([T; 3], [T; 3], [T; 3])],
+    mag: bool,
+) -> T {
     let dt = T::lit(0.01);
     let mut acc = T::zero();
     for (g, a, m) in data {
@@ -46,7 +58,10 @@ fn bench_type<T: Real>(c: &mut Criterion, name: &str) {
     for (label, mag) in [("dual6d", false), ("dual9d", true)] {
         group.bench_function(BenchmarkId::from_parameter(label), |b| {
             b.iter(|| {
-                let s = Settings { magnetic_stage: mag, ..Settings::default() };
+                let s = Settings {
+                    magnetic_stage: mag,
+                    ..Settings::default()
+                };
                 let mut f = Dlkf::<T>::new(s).expect("valid");
                 black_box(run(&mut f, black_box(&data), mag))
             })

@@ -6,11 +6,11 @@ use crate::magnetic::Context;
 use crate::real::{all_finite, checked_vector};
 use crate::rest::lowpass_gain;
 use crate::stage::{transition, StageState, VectorKf};
-use crate::state::{BiasState, GravityState, MagneticState, State};
+use crate::state::{BiasState, GravityState, MagneticState, RestState, State};
 use crate::vector::{from_na, to_na};
 use crate::{
-    Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real, Rejection, Report, Settings,
-    SettingsError, Vec3,
+    Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real, Rejection, Report,
+    Settings, SettingsError, Vec3,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -23,6 +23,8 @@ pub struct Coefficients<T> {
     pub accel_variance: T,
     /// Magnetometer variance `σ_m²`, magnetometer units².
     pub mag_variance: T,
+    /// Sine and cosine of the heading-innovation gate width, when that gate is on.
+    pub heading_gate: Option<[T; 2]>,
 }
 
 /// A [`State`] that [`Dlkf::set_state`] refused.
@@ -31,7 +33,9 @@ pub struct StateError;
 
 impl core::fmt::Display for StateError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str("state has a non-finite value or a covariance that is not symmetric positive definite")
+        f.write_str(
+            "state has a non-finite value or a covariance that is not symmetric positive definite",
+        )
     }
 }
 
@@ -69,9 +73,16 @@ impl<T: Real> Dlkf<T> {
                 gyro_psd: settings.gyro_noise_density.map(|d| d * d),
                 accel_variance: settings.accel_noise_std * settings.accel_noise_std,
                 mag_variance: settings.mag_noise_std * settings.mag_noise_std,
+                heading_gate: match settings.magnetic_model {
+                    MagneticModel::Heading(h) => h.innovation_gate.map(|t| [t.sin(), t.cos()]),
+                    MagneticModel::Vector => None,
+                },
             },
             state: State {
-                bias: settings.rest_bias.map(|r| BiasState::initial(&r)).unwrap_or_default(),
+                bias: settings
+                    .rest_bias
+                    .map(|r| BiasState::initial(&r))
+                    .unwrap_or_default(),
                 ..State::default()
             },
             settings,
@@ -196,7 +207,10 @@ impl<T: Real> Dlkf<T> {
     }
 
     fn init_gravity(&mut self, z: &Vector3<T>, accel: &Vector3<T>) -> Report<T> {
-        let std = self.settings.startup.map_or(self.settings.initial_gravity_std, |s| s.gravity_std);
+        let std = self
+            .settings
+            .startup
+            .map_or(self.settings.initial_gravity_std, |s| s.gravity_std);
         self.state.gravity = Some(GravityState {
             kf: VectorKf::new(*z, std * std).state(),
             filtered: from_na(z),
@@ -210,15 +224,17 @@ impl<T: Real> Dlkf<T> {
         Report::outcome(Outcome::Initialised)
     }
 
-    /// Rest detection and the bias update at rest (gyro and accelerometer only).
-    fn update_rest(&mut self, accel: &Vector3<T>) {
-        let (Some(s), Some(gyro)) = (self.settings.rest_bias, self.state.last_gyro) else {
-            return;
-        };
-        let gyro = to_na(gyro);
-        if self.state.rest.feed_accel(&s, accel, &gyro, self.state.last_dt) {
-            self.state.bias.update_at_rest(&s, &gyro);
+    /// Rest detection and the bias update at rest (gyro and accelerometer only): the new rest
+    /// detector and bias states.
+    fn rest_and_bias(&self, accel: &Vector3<T>) -> (RestState<T>, BiasState<T>) {
+        let (mut rest, mut bias) = (self.state.rest, self.state.bias);
+        if let (Some(s), Some(gyro)) = (self.settings.rest_bias, self.state.last_gyro) {
+            let gyro = to_na(gyro);
+            if rest.feed_accel(&s, accel, &gyro, self.state.last_dt) {
+                bias.update_at_rest(&s, &gyro);
+            }
         }
+        (rest, bias)
     }
 }
 
@@ -255,16 +271,22 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let q_scale = self.settings.q_scale(dt);
         let psd = to_na(self.coefficients.gyro_psd);
         let lowpass = self.settings.accel_lowpass_time.is_some();
-        let gravity = match self.state.gravity.map(|g| predict_gravity(&g, &phi, &psd, q_scale, lowpass)) {
+        let gravity = match self
+            .state
+            .gravity
+            .map(|g| predict_gravity(&g, &phi, &psd, q_scale, lowpass))
+        {
             Some(None) => return Report::rejected(Rejection::Numerical),
             g => g.flatten(),
         };
         let down = gravity.map(|g| to_na(g.kf.vector).normalize());
         let magnetic = match (self.state.magnetic, down) {
-            (Some(m), Some(down)) => match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &down) {
-                None => return Report::rejected(Rejection::Numerical),
-                some => some,
-            },
+            (Some(m), Some(down)) => {
+                match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &down) {
+                    None => return Report::rejected(Rejection::Numerical),
+                    some => some,
+                }
+            }
             (m, _) => m,
         };
         let s = &mut self.state;
@@ -294,8 +316,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let Some(mut g) = self.state.gravity else {
             return self.init_gravity(&z, &f);
         };
-        let saved = self.state;
-        self.update_rest(&f);
+        let (rest, bias) = self.rest_and_bias(&f);
         let measurement = self.gravity_measurement(&mut g, &z);
         let before = to_na(g.kf.vector);
         let report = match self.accel_variance(&g, &z) {
@@ -311,15 +332,19 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
                 }
             }
         };
-        if let Some(m) = &mut self.state.magnetic {
+        let mut magnetic = self.state.magnetic;
+        if let Some(m) = &mut magnetic {
             m.tilt_couple(&before, &to_na(g.kf.vector));
         }
-        self.state.gravity = Some(g);
-        let finite = g.is_finite() && self.state.rest.is_finite() && self.state.magnetic.is_none_or(|m| m.is_finite());
+        let finite = g.is_finite()
+            && rest.is_finite()
+            && all_finite(&bias.bias)
+            && magnetic.is_none_or(|m| m.is_finite());
         if !finite {
-            self.state = saved;
             return gated(Rejection::Numerical, &measurement, &before);
         }
+        let s = &mut self.state;
+        (s.gravity, s.magnetic, s.rest, s.bias) = (Some(g), magnetic, rest, bias);
         report
     }
 
@@ -351,10 +376,12 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             Some(g) => stage.gate(g, &m, &ctx),
             None => Ok(()),
         };
-        if let (Ok(()), MagneticModel::Heading(h)) = (verdict, &self.settings.magnetic_model) {
-            if let Some(threshold) = h.innovation_gate {
-                verdict = stage.heading_gate(threshold, h.max_gyro_only_time, &ctx);
-            }
+        if let (Ok(()), MagneticModel::Heading(h), Some(gate)) = (
+            verdict,
+            &self.settings.magnetic_model,
+            self.coefficients.heading_gate,
+        ) {
+            verdict = stage.heading_gate(gate, h.max_gyro_only_time, &ctx);
         }
         let verdict = verdict.and_then(|()| stage.correct(&self.settings, &m, &ctx));
         if !stage.is_finite() {
@@ -371,9 +398,17 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let g = self.state.gravity.as_ref()?;
         let gv = to_na(g.kf.vector);
         let down = gv.normalize();
-        let field = self.state.magnetic.map(|m| (m.vector(), m.heading_variance(&down)));
+        let field = self
+            .state
+            .magnetic
+            .map(|m| (m.vector(), m.heading_variance(&down)));
         let s = &self.settings;
-        Some(Estimate::new(s.frame, s.declination, (gv, crate::vector::mat_to_na(&g.kf.covariance)), field))
+        Some(Estimate::new(
+            s.frame,
+            s.declination,
+            (gv, crate::vector::mat_to_na(&g.kf.covariance)),
+            field,
+        ))
     }
 
     fn set_magnetic_stage(&mut self, enabled: bool) {
@@ -393,7 +428,13 @@ fn predict_gravity<T: Real>(
     q_scale: T,
     lowpass: bool,
 ) -> Option<GravityState<T>> {
-    let kf: StageState<T> = VectorKf::from_state(&g.kf).predicted(phi, psd, q_scale)?.state();
-    let filtered = if lowpass { from_na(&(phi * to_na(g.filtered))) } else { g.filtered };
+    let kf: StageState<T> = VectorKf::from_state(&g.kf)
+        .predicted(phi, psd, q_scale)?
+        .state();
+    let filtered = if lowpass {
+        from_na(&(phi * to_na(g.filtered)))
+    } else {
+        g.filtered
+    };
     all_finite(&filtered).then_some(GravityState { kf, filtered, ..*g })
 }

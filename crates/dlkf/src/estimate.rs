@@ -80,7 +80,8 @@ impl<T: Real> Estimate<T> {
     /// The full orientation, body → navigation (Hamilton, w first), from both vectors (TRIAD).
     /// `None` without heading.
     pub fn quaternion(&self) -> Option<Quaternion<T>> {
-        self.full_matrix().map(|c| Quaternion::from_rotation_matrix(&c))
+        self.full_matrix()
+            .map(|c| Quaternion::from_rotation_matrix(&c))
     }
 
     /// The attitude with zero yaw: `C_b^n = Ry(pitch)·Rx(roll)` in NED, or the same physical

@@ -20,7 +20,13 @@ pub trait OrientationFilter<T: Real> {
 
     /// One full step: gyro propagation over `dt`, then the accelerometer and, when given, the
     /// magnetometer update.
-    fn update(&mut self, gyro: Vec3<T>, accel: Vec3<T>, mag: Option<Vec3<T>>, dt: T) -> UpdateReport<T> {
+    fn update(
+        &mut self,
+        gyro: Vec3<T>,
+        accel: Vec3<T>,
+        mag: Option<Vec3<T>>,
+        dt: T,
+    ) -> UpdateReport<T> {
         UpdateReport {
             gyro: self.update_gyro(gyro, dt),
             accel: self.update_accel(accel),

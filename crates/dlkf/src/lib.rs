@@ -67,10 +67,12 @@ pub use quaternion::Quaternion;
 pub use real::Real;
 pub use report::{Outcome, Rejection, Report, UpdateReport};
 pub use settings::{
-    AccelAdaptation, AccelInnovationGate, FieldReference, GyroSample, HeadingModel, MagGate, MagneticModel,
-    ProcessNoiseModel, RestBias, Settings, SettingsError, Startup,
+    AccelAdaptation, AccelInnovationGate, FieldReference, GyroSample, HeadingModel, MagGate,
+    MagneticModel, ProcessNoiseModel, RestBias, Settings, SettingsError, Startup,
 };
 pub use stage::StageState;
-pub use state::{BiasState, FieldCandidate, FieldState, GravityState, MagneticState, RestState, State};
+pub use state::{
+    BiasState, FieldCandidate, FieldState, GravityState, MagneticState, RestState, State,
+};
 pub use vector::{Mat3, Vec3};
 pub use zhu::{Zhu, ZhuSettings, ZhuTransition};

@@ -1,6 +1,7 @@
 //! The magnetic (heading) stage: the paper's vector filter or the heading-only model, and the
 //! magnetometer gate with its online reference.
 
+use crate::real::all_finite;
 use crate::rest::lowpass_gain;
 use crate::stage::VectorKf;
 use crate::state::{FieldCandidate, FieldState, MagneticState};
@@ -39,11 +40,12 @@ pub(crate) fn heading_variance<T: Real>(down: &Vector3<T>, m: &Vector3<T>, p: &M
     }
 }
 
-/// The signed angle from `a` to `b` about the unit axis `u`, both projected on the plane ⟂ u.
-fn angle_about<T: Real>(u: &Vector3<T>, a: &Vector3<T>, b: &Vector3<T>) -> T {
+/// Sine and cosine (both scaled by the product of the horizontal lengths) of the signed angle
+/// from `a` to `b` about the unit axis `u`, after projecting both on the plane ⟂ u.
+fn sin_cos_about<T: Real>(u: &Vector3<T>, a: &Vector3<T>, b: &Vector3<T>) -> (T, T) {
     let ha = a - u * u.dot(a);
     let hb = b - u * u.dot(b);
-    ha.cross(&hb).dot(u).atan2(ha.dot(&hb))
+    (ha.cross(&hb).dot(u), ha.dot(&hb))
 }
 
 /// A low-pass gain `dt/τ`, with the growing-memory floor `1/(n+1)` when start-up is configured.
@@ -75,7 +77,9 @@ impl<T: Real> MagneticState<T> {
             }
         };
         let (norm, dip) = match settings.mag_gate.map(|g| g.reference) {
-            Some(FieldReference::Known { norm, dip }) => (norm, dip.unwrap_or_else(|| dip_angle(m, down))),
+            Some(FieldReference::Known { norm, dip }) => {
+                (norm, dip.unwrap_or_else(|| dip_angle(m, down)))
+            }
             _ => (m.norm(), dip_angle(m, down)),
         };
         Self {
@@ -106,8 +110,14 @@ impl<T: Real> MagneticState<T> {
     /// The heading variance, rad², given gravity's unit down vector.
     pub(crate) fn heading_variance(&self, down: &Vector3<T>) -> T {
         match &self.field {
-            FieldState::Vector(s) => heading_variance(down, &to_na(s.vector), &crate::vector::mat_to_na(&s.covariance)),
-            FieldState::Heading { heading_variance, .. } => *heading_variance,
+            FieldState::Vector(s) => heading_variance(
+                down,
+                &to_na(s.vector),
+                &crate::vector::mat_to_na(&s.covariance),
+            ),
+            FieldState::Heading {
+                heading_variance, ..
+            } => *heading_variance,
         }
     }
 
@@ -125,8 +135,18 @@ impl<T: Real> MagneticState<T> {
     ) -> Option<Self> {
         let mut next = *self;
         next.field = match (&self.field, &settings.magnetic_model) {
-            (FieldState::Vector(s), _) => FieldState::Vector(VectorKf::from_state(s).predicted(phi, psd, q_scale)?.state()),
-            (FieldState::Heading { vector, heading_variance }, model) => {
+            (FieldState::Vector(s), _) => FieldState::Vector(
+                VectorKf::from_state(s)
+                    .predicted(phi, psd, q_scale)?
+                    .state(),
+            ),
+            (
+                FieldState::Heading {
+                    vector,
+                    heading_variance,
+                },
+                model,
+            ) => {
                 let m = phi * to_na(*vector);
                 let extra = match model {
                     MagneticModel::Heading(h) => h.process_noise * dt,
@@ -134,9 +154,11 @@ impl<T: Real> MagneticState<T> {
                 };
                 // gyro noise about the vertical: uᵀ S u
                 let vertical_psd = psd.dot(&down.component_mul(down));
+                // a heading can be no more uncertain than ±π
+                let variance = *heading_variance + q_scale * vertical_psd + extra;
                 FieldState::Heading {
                     vector: from_na(&m),
-                    heading_variance: *heading_variance + q_scale * vertical_psd + extra,
+                    heading_variance: variance.min(T::pi() * T::pi()),
                 }
             }
         };
@@ -144,8 +166,7 @@ impl<T: Real> MagneticState<T> {
             next.filtered = from_na(&(phi * to_na(self.filtered)));
         }
         let v = next.vector();
-        let finite = v.iter().chain(next.filtered.iter()).all(|x| x.is_finite());
-        finite.then_some(next)
+        (all_finite(v.as_slice()) && all_finite(&next.filtered)).then_some(next)
     }
 
     /// Applies the gravity stage's tilt correction (the rotation taking `before` to `after`) to
@@ -160,7 +181,12 @@ impl<T: Real> MagneticState<T> {
 
     /// The magnetometer gate for sample `m`: `Ok` to use it. Also feeds the low-pass, learns the
     /// reference from accepted samples and adopts a new steady field.
-    pub(crate) fn gate(&mut self, g: &MagGate<T>, m: &Vector3<T>, ctx: &Context<T>) -> Result<(), Rejection> {
+    pub(crate) fn gate(
+        &mut self,
+        g: &MagGate<T>,
+        m: &Vector3<T>,
+        ctx: &Context<T>,
+    ) -> Result<(), Rejection> {
         let z = match g.filter_time {
             Some(tau) => {
                 let f = to_na(self.filtered);
@@ -173,7 +199,9 @@ impl<T: Real> MagneticState<T> {
         self.samples += T::one();
         let (norm, dip) = (z.norm(), dip_angle(&z, &ctx.down));
         let norm_ok = (norm - self.reference_norm).abs() < g.norm_threshold * self.reference_norm;
-        let dip_ok = g.dip_threshold.is_none_or(|t| (dip - self.reference_dip).abs() < t);
+        let dip_ok = g
+            .dip_threshold
+            .is_none_or(|t| (dip - self.reference_dip).abs() < t);
         let mut verdict = match (norm_ok, dip_ok) {
             (true, true) => Ok(()),
             (false, _) => Err(Rejection::MagneticNorm),
@@ -200,7 +228,15 @@ impl<T: Real> MagneticState<T> {
     }
 
     /// Tracks the candidate new field; returns `true` when it has just become the reference.
-    fn track_candidate(&mut self, g: &MagGate<T>, norm: T, dip: T, accepted: bool, t_new: T, dt: T) -> bool {
+    fn track_candidate(
+        &mut self,
+        g: &MagGate<T>,
+        norm: T,
+        dip: T,
+        accepted: bool,
+        t_new: T,
+        dt: T,
+    ) -> bool {
         let c = &mut self.candidate;
         let a = lowpass_gain(dt, t_new / T::lit(3.0));
         c.norm += (norm - c.norm) * a;
@@ -211,9 +247,15 @@ impl<T: Real> MagneticState<T> {
         c.rejected_fraction += (rejected - c.rejected_fraction) * a;
         let half = T::lit(0.5);
         let norm_steady = c.norm_variance.sqrt() < half * g.norm_threshold * c.norm;
-        let dip_steady = g.dip_threshold.is_none_or(|t| c.dip_variance.sqrt() < half * t);
+        let dip_steady = g
+            .dip_threshold
+            .is_none_or(|t| c.dip_variance.sqrt() < half * t);
         let steady = norm_steady && dip_steady && c.rejected_fraction > half;
-        c.steady_time = if steady { c.steady_time + dt } else { T::zero() };
+        c.steady_time = if steady {
+            c.steady_time + dt
+        } else {
+            T::zero()
+        };
         if c.steady_time > t_new {
             self.reference_norm = c.norm;
             self.reference_dip = c.dip;
@@ -227,9 +269,17 @@ impl<T: Real> MagneticState<T> {
 
     /// The heading-innovation gate: rejects a sample whose (low-passed) heading differs from the
     /// carried one by more than `threshold`, for at most `max_time` seconds in a row.
-    pub(crate) fn heading_gate(&mut self, threshold: T, max_time: T, ctx: &Context<T>) -> Result<(), Rejection> {
+    /// `threshold` is given as its sine and cosine.
+    pub(crate) fn heading_gate(
+        &mut self,
+        threshold: [T; 2],
+        max_time: T,
+        ctx: &Context<T>,
+    ) -> Result<(), Rejection> {
         let u = -ctx.down;
-        let off = angle_about(&u, &self.vector(), &to_na(self.filtered)).abs() > threshold;
+        let (sin, cos) = sin_cos_about(&u, &self.vector(), &to_na(self.filtered));
+        // |angle| > threshold without atan2: |sin|·cos(th) > cos·sin(th) (both scaled by ‖a‖‖b‖)
+        let off = sin.abs() * threshold[1] > cos * threshold[0];
         if !off || ctx.startup_fast_time.is_some() {
             self.heading_rejected_time = T::zero();
             return Ok(());
@@ -243,7 +293,12 @@ impl<T: Real> MagneticState<T> {
     }
 
     /// The measurement update with an accepted sample `m`.
-    pub(crate) fn correct(&mut self, settings: &Settings<T>, m: &Vector3<T>, ctx: &Context<T>) -> Result<(), Rejection> {
+    pub(crate) fn correct(
+        &mut self,
+        settings: &Settings<T>,
+        m: &Vector3<T>,
+        ctx: &Context<T>,
+    ) -> Result<(), Rejection> {
         let r = settings.mag_noise_std * settings.mag_noise_std;
         match (&mut self.field, &settings.magnetic_model) {
             (FieldState::Vector(s), _) => {
@@ -253,14 +308,22 @@ impl<T: Real> MagneticState<T> {
                 }
                 *s = kf.state();
             }
-            (FieldState::Heading { vector, heading_variance }, model) => {
+            (
+                FieldState::Heading {
+                    vector,
+                    heading_variance,
+                },
+                model,
+            ) => {
                 let u = -ctx.down;
                 let horizontal = (m - u * u.dot(m)).norm();
-                if !(horizontal > T::zero()) {
+                if horizontal.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
                     return Err(Rejection::Numerical);
                 }
                 let timing = match model {
-                    MagneticModel::Heading(h) => h.timing_uncertainty.map_or(T::zero(), |t| t * ctx.dt * ctx.rate),
+                    MagneticModel::Heading(h) => h
+                        .timing_uncertainty
+                        .map_or(T::zero(), |t| t * ctx.dt * ctx.rate),
                     MagneticModel::Vector => T::zero(),
                 };
                 let r_heading = r / (horizontal * horizontal) + timing * timing;
@@ -269,7 +332,8 @@ impl<T: Real> MagneticState<T> {
                     k = k.max(lowpass_gain(ctx.dt, fast));
                 }
                 let v = to_na(*vector);
-                let dpsi = angle_about(&u, &v, m);
+                let (sin, cos) = sin_cos_about(&u, &v, m);
+                let dpsi = sin.atan2(cos);
                 *vector = from_na(&(v + u.cross(&v) * (k * dpsi)));
                 *heading_variance *= T::one() - k;
             }

@@ -138,7 +138,14 @@ impl<T: Real> Mul for Quaternion<T> {
 #[cfg(feature = "mint")]
 impl<T: Real> From<Quaternion<T>> for mint::Quaternion<T> {
     fn from(q: Quaternion<T>) -> Self {
-        mint::Quaternion { s: q.w, v: mint::Vector3 { x: q.x, y: q.y, z: q.z } }
+        mint::Quaternion {
+            s: q.w,
+            v: mint::Vector3 {
+                x: q.x,
+                y: q.y,
+                z: q.z,
+            },
+        }
     }
 }
 

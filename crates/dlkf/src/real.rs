@@ -35,13 +35,16 @@ mod sealed {
     impl Sealed for f64 {}
 }
 
-/// `true` when every component is finite (neither NaN nor infinite).
+/// `true` when every component is finite (neither NaN nor infinite), without branches: `x·0` is
+/// 0 for a finite `x` and NaN for a NaN or an infinity, so the sum is 0 exactly when all are finite.
 pub(crate) fn all_finite<T: Real>(v: &[T]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    v.iter().fold(T::zero(), |acc, x| acc + *x * T::zero()) == T::zero()
 }
 
 /// A measurement vector checked to be finite and non-zero, as an nalgebra vector.
-pub(crate) fn checked_vector<T: Real>(v: &[T; 3]) -> Result<nalgebra::Vector3<T>, crate::Rejection> {
+pub(crate) fn checked_vector<T: Real>(
+    v: &[T; 3],
+) -> Result<nalgebra::Vector3<T>, crate::Rejection> {
     if !all_finite(v) {
         return Err(crate::Rejection::NonFinite);
     }

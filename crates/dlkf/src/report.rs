@@ -51,7 +51,9 @@ impl core::fmt::Display for Rejection {
             Self::MagneticNorm => "magnetometer norm far from the reference field",
             Self::MagneticDip => "magnetometer dip angle far from the reference",
             Self::HeadingInnovation => "magnetometer heading far from the gyro-propagated heading",
-            Self::AccelerationInnovation => "accelerometer direction far from the predicted gravity",
+            Self::AccelerationInnovation => {
+                "accelerometer direction far from the predicted gravity"
+            }
             Self::RepeatedSample => "magnetometer sample repeats the previous one",
             Self::StageDisabled => "magnetic stage switched off",
             Self::Numerical => "innovation covariance not invertible",

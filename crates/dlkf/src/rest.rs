@@ -21,7 +21,13 @@ impl<T: Real> RestState<T> {
     /// Feeds one accelerometer sample (m/s²) with the last gyro sample and time step; returns
     /// whether the sensor is at rest: every sample within the deviation thresholds of its
     /// low-pass and the low-passed rate below `max_rate`, continuously for `min_duration`.
-    pub(crate) fn feed_accel(&mut self, s: &RestBias<T>, accel: &Vector3<T>, gyro: &Vector3<T>, dt: T) -> bool {
+    pub(crate) fn feed_accel(
+        &mut self,
+        s: &RestBias<T>,
+        accel: &Vector3<T>,
+        gyro: &Vector3<T>,
+        dt: T,
+    ) -> bool {
         let Some(alp) = self.accel_lowpass.map(to_na) else {
             self.accel_lowpass = Some(from_na(accel));
             return false;
@@ -33,7 +39,11 @@ impl<T: Real> RestState<T> {
         let steady = (gyro - glp).norm_squared() < sq(s.max_gyro_deviation)
             && (accel - alp).norm_squared() < sq(s.max_accel_deviation)
             && glp.norm_squared() < sq(s.max_rate);
-        self.steady_time = if steady { self.steady_time + dt } else { T::zero() };
+        self.steady_time = if steady {
+            self.steady_time + dt
+        } else {
+            T::zero()
+        };
         self.at_rest = self.steady_time >= s.min_duration;
         self.at_rest
     }
@@ -48,16 +58,25 @@ impl<T: Real> BiasState<T> {
         }
     }
 
-    /// Random-walk growth of the variance over `dt` seconds.
+    /// Random-walk growth of the variance over `dt` seconds, up to the initial uncertainty (the
+    /// prior on any sensor's bias).
     pub(crate) fn predict(&mut self, s: &RestBias<T>, dt: T) {
-        self.variance += s.random_walk * s.random_walk * dt;
+        let grown = self.variance + s.random_walk * s.random_walk * dt;
+        self.variance = grown.min(s.initial_std * s.initial_std);
     }
 
     /// At rest the gyro measures the bias: `z = ω`, `R = measurement_std²`; the estimate is then
     /// clipped to `±clip` per axis.
     pub(crate) fn update_at_rest(&mut self, s: &RestBias<T>, gyro: &Vector3<T>) {
-        let k = self.variance / (self.variance + s.measurement_std * s.measurement_std);
+        let innovation_variance = self.variance + s.measurement_std * s.measurement_std;
         let b = to_na(self.bias);
+        // innovation gate (χ², 3 dof, p ≈ 0.001): a sample that disagrees with the bias estimate
+        // by more than its uncertainty allows is motion, not bias (e.g. the slow start of a move
+        // that the detector, lagging by its low-pass, still calls rest)
+        if (gyro - b).norm_squared() > T::lit(16.0) * innovation_variance {
+            return;
+        }
+        let k = self.variance / innovation_variance;
         let b = b + (gyro - b) * k;
         self.bias = from_na(&b.map(|v| v.max(-s.clip).min(s.clip)));
         self.variance *= T::one() - k;

@@ -419,24 +419,60 @@ impl<T: Real> Settings<T> {
             "gyro_noise_density",
             "finite and > 0 on every axis (rad/s/√Hz)",
         )?;
-        check(positive(self.accel_noise_std), "accel_noise_std", "finite and > 0 (m/s²)")?;
-        check(positive(self.mag_noise_std), "mag_noise_std", "finite and > 0")?;
+        check(
+            positive(self.accel_noise_std),
+            "accel_noise_std",
+            "finite and > 0 (m/s²)",
+        )?;
+        check(
+            positive(self.mag_noise_std),
+            "mag_noise_std",
+            "finite and > 0",
+        )?;
         check(self.declination.is_finite(), "declination", "finite (rad)")?;
-        check(positive(self.initial_gravity_std), "initial_gravity_std", "finite and > 0")?;
-        check(positive(self.initial_mag_std), "initial_mag_std", "finite and > 0")?;
-        check(opt_positive(self.accel_lowpass_time), "accel_lowpass_time", "finite and > 0 (s)")?;
+        check(
+            positive(self.initial_gravity_std),
+            "initial_gravity_std",
+            "finite and > 0",
+        )?;
+        check(
+            positive(self.initial_mag_std),
+            "initial_mag_std",
+            "finite and > 0",
+        )?;
+        check(
+            opt_positive(self.accel_lowpass_time),
+            "accel_lowpass_time",
+            "finite and > 0 (s)",
+        )?;
         if let Some(a) = &self.accel_adaptation {
-            check(non_negative(a.inflate_above), "accel_adaptation.inflate_above", "finite and ≥ 0")?;
+            check(
+                non_negative(a.inflate_above),
+                "accel_adaptation.inflate_above",
+                "finite and ≥ 0",
+            )?;
             check(
                 a.reject_above.is_finite() && a.reject_above >= a.inflate_above,
                 "accel_adaptation.reject_above",
                 "finite and ≥ inflate_above",
             )?;
-            check(non_negative(a.inflation_gain), "accel_adaptation.inflation_gain", "finite and ≥ 0")?;
-            check(opt_positive(a.max_rate), "accel_adaptation.max_rate", "finite and > 0")?;
+            check(
+                non_negative(a.inflation_gain),
+                "accel_adaptation.inflation_gain",
+                "finite and ≥ 0",
+            )?;
+            check(
+                opt_positive(a.max_rate),
+                "accel_adaptation.max_rate",
+                "finite and > 0",
+            )?;
         }
         if let Some(g) = &self.accel_innovation_gate {
-            check(positive(g.max_angle), "accel_innovation_gate.max_angle", "finite and > 0 (rad)")?;
+            check(
+                positive(g.max_angle),
+                "accel_innovation_gate.max_angle",
+                "finite and > 0 (rad)",
+            )?;
             check(
                 non_negative(g.max_gyro_only_time),
                 "accel_innovation_gate.max_gyro_only_time",
@@ -455,29 +491,77 @@ impl<T: Real> Settings<T> {
                 r.initial_std,
                 r.clip,
             ];
-            check(all.into_iter().all(positive), "rest_bias", "all fields finite and > 0")?;
+            check(
+                all.into_iter().all(positive),
+                "rest_bias",
+                "all fields finite and > 0",
+            )?;
         }
         if let MagneticModel::Heading(h) = &self.magnetic_model {
-            check(non_negative(h.process_noise), "magnetic_model.process_noise", "finite and ≥ 0")?;
-            check(opt_positive(h.timing_uncertainty), "magnetic_model.timing_uncertainty", "finite and > 0")?;
-            check(opt_positive(h.innovation_gate), "magnetic_model.innovation_gate", "finite and > 0 (rad)")?;
-            check(non_negative(h.max_gyro_only_time), "magnetic_model.max_gyro_only_time", "finite and ≥ 0")?;
+            check(
+                non_negative(h.process_noise),
+                "magnetic_model.process_noise",
+                "finite and ≥ 0",
+            )?;
+            check(
+                opt_positive(h.timing_uncertainty),
+                "magnetic_model.timing_uncertainty",
+                "finite and > 0",
+            )?;
+            check(
+                opt_positive(h.innovation_gate),
+                "magnetic_model.innovation_gate",
+                "finite and > 0 (rad)",
+            )?;
+            check(
+                non_negative(h.max_gyro_only_time),
+                "magnetic_model.max_gyro_only_time",
+                "finite and ≥ 0",
+            )?;
         }
         if let Some(g) = &self.mag_gate {
-            check(positive(g.norm_threshold), "mag_gate.norm_threshold", "finite and > 0")?;
-            check(opt_positive(g.dip_threshold), "mag_gate.dip_threshold", "finite and > 0 (rad)")?;
-            check(opt_positive(g.learning_time), "mag_gate.learning_time", "finite and > 0 (s)")?;
-            check(opt_positive(g.filter_time), "mag_gate.filter_time", "finite and > 0 (s)")?;
-            check(opt_positive(g.new_field_time), "mag_gate.new_field_time", "finite and > 0 (s)")?;
+            check(
+                positive(g.norm_threshold),
+                "mag_gate.norm_threshold",
+                "finite and > 0",
+            )?;
+            check(
+                opt_positive(g.dip_threshold),
+                "mag_gate.dip_threshold",
+                "finite and > 0 (rad)",
+            )?;
+            check(
+                opt_positive(g.learning_time),
+                "mag_gate.learning_time",
+                "finite and > 0 (s)",
+            )?;
+            check(
+                opt_positive(g.filter_time),
+                "mag_gate.filter_time",
+                "finite and > 0 (s)",
+            )?;
+            check(
+                opt_positive(g.new_field_time),
+                "mag_gate.new_field_time",
+                "finite and > 0 (s)",
+            )?;
             if let FieldReference::Known { norm, dip } = g.reference {
                 check(positive(norm), "mag_gate.reference.norm", "finite and > 0")?;
                 let dip_ok = dip.is_none_or(|d| d.is_finite() && d.abs() <= T::frac_pi_2());
-                check(dip_ok, "mag_gate.reference.dip", "finite and within ±π/2 (rad)")?;
+                check(
+                    dip_ok,
+                    "mag_gate.reference.dip",
+                    "finite and within ±π/2 (rad)",
+                )?;
             }
         }
         if let Some(s) = &self.startup {
             let all = [s.duration, s.gravity_std, s.heading_std, s.fast_time];
-            check(all.into_iter().all(positive), "startup", "all fields finite and > 0")?;
+            check(
+                all.into_iter().all(positive),
+                "startup",
+                "all fields finite and > 0",
+            )?;
         }
         Ok(())
     }

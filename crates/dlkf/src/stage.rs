@@ -1,6 +1,7 @@
 //! One 3-state linear Kalman filter tracking a navigation-fixed vector in body axes
 //! (paper Eqs 10–13 with `H = I`). The gravity stage and the magnetic stage are two of these.
 
+use crate::real::all_finite;
 use crate::vector::{from_na, mat_from_na, mat_to_na, skew, to_na, Mat3, Vec3};
 use crate::Real;
 use nalgebra::{Matrix3, Vector3};
@@ -83,34 +84,61 @@ impl<T: Real> VectorKf<T> {
 
     /// Time update: `x⁻ = Φx`, `P⁻ = ΦPΦᵀ + Q(x̂_{k−1})` (Eq 10, Q evaluated at the previous
     /// posterior, method-notes §1.4). The predicted stage, or `None` if it would not be finite.
+    ///
+    /// An uncertainty larger than the vector itself carries no information, so when
+    /// `tr P⁻ > ‖x‖²` (after a gap of minutes without measurements) `P⁻` is reset to `‖x‖²/3·I`;
+    /// this keeps `P⁻ + R` well conditioned for the next update.
     pub(crate) fn predicted(&self, phi: &Matrix3<T>, psd: &Vector3<T>, q_scale: T) -> Option<Self> {
         let q = process_noise(&self.x, psd, q_scale);
-        let next = Self {
+        let mut next = Self {
             x: phi * self.x,
             p: phi * self.p * phi.transpose() + q,
         };
-        let finite = next.x.iter().chain(next.p.iter()).all(|v| v.is_finite());
-        finite.then_some(next)
+        let cap = self.x.norm_squared();
+        if next.p.trace() > cap {
+            next.p = Matrix3::identity() * (cap / T::lit(3.0));
+        }
+        (all_finite(next.x.as_slice()) && all_finite(next.p.as_slice())).then_some(next)
     }
 
-    /// Measurement update with `H = I`, `R = r·I` (Eq 13) in Joseph form, symmetrised.
-    /// Returns `false` (state unchanged) when `P⁻ + R` cannot be inverted.
+    /// Measurement update with `H = I`, `R = r·I` (Eq 13): `K = P⁻(P⁻ + rI)⁻¹`,
+    /// `x = x⁻ + K(z − x⁻)`. Because `P⁻` and `P⁻ + rI` commute, `K` is symmetric and the Joseph
+    /// form `(I−K)P⁻(I−K)ᵀ + rKKᵀ` equals `(I−K)P⁻ = r·K` exactly; the posterior is taken as
+    /// `r·(K + Kᵀ)/2`, which is symmetric and positive definite by construction.
+    /// Returns `false` (state unchanged) when `P⁻ + rI` cannot be inverted.
     pub(crate) fn correct(&mut self, z: &Vector3<T>, r: T) -> bool {
-        let s = self.p + Matrix3::identity() * r;
-        let Some(s_inv) = s.try_inverse() else {
+        let Some(s_inv) = symmetric_inverse(&(self.p + Matrix3::identity() * r)) else {
             return false;
         };
         let k = self.p * s_inv;
         let x = self.x + k * (z - self.x);
-        let i_k = Matrix3::identity() - k;
-        let p = i_k * self.p * i_k.transpose() + k * k.transpose() * r;
-        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite())) {
+        let p = (k + k.transpose()) * (r * T::lit(0.5));
+        if !(all_finite(x.as_slice()) && all_finite(p.as_slice())) {
             return false;
         }
         self.x = x;
-        self.p = (p + p.transpose()) * T::lit(0.5);
+        self.p = p;
         true
     }
+}
+
+/// The inverse of a symmetric 3×3 matrix by cofactors (6 unique entries), or `None` when its
+/// determinant is not positive and finite (an innovation covariance is positive definite).
+fn symmetric_inverse<T: Real>(s: &Matrix3<T>) -> Option<Matrix3<T>> {
+    let (a, b, c) = (s[(0, 0)], s[(0, 1)], s[(0, 2)]);
+    let (d, e, f) = (s[(1, 1)], s[(1, 2)], s[(2, 2)]);
+    let c00 = d * f - e * e;
+    let c01 = c * e - b * f;
+    let c02 = b * e - c * d;
+    let det = a * c00 + b * c01 + c * c02;
+    if !(det > T::zero() && det.is_finite()) {
+        return None;
+    }
+    let i = T::one() / det;
+    let c11 = a * f - c * c;
+    let c12 = b * c - a * e;
+    let c22 = a * d - b * b;
+    Some(Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22) * i)
 }
 
 /// `true` when `s` is finite and its covariance symmetric (to 1e-6 relative) with a positive
@@ -121,7 +149,8 @@ pub(crate) fn valid_stage_state<T: Real>(s: &StageState<T>) -> bool {
     let finite = s.vector.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite());
     let symmetric = (p - p.transpose()).norm() <= T::lit(1e-6) * p.norm();
     let bounded = (0..3).all(|r| {
-        p[(r, r)] > T::zero() && (0..3).all(|c| p[(r, c)] * p[(r, c)] <= p[(r, r)] * p[(c, c)] * T::lit(1.000_001))
+        p[(r, r)] > T::zero()
+            && (0..3).all(|c| p[(r, c)] * p[(r, c)] <= p[(r, r)] * p[(c, c)] * T::lit(1.000_001))
     });
     finite && symmetric && bounded
 }
@@ -151,6 +180,8 @@ mod tests {
         }
         assert!((transition(&w, 0.37) - sum).norm() < 1e-14);
         let tiny = Vector3::new(1e-12, 0.0, 0.0);
-        assert!((transition(&tiny, 0.01) - (Matrix3::identity() - skew(&tiny) * 0.01)).norm() < 1e-20);
+        assert!(
+            (transition(&tiny, 0.01) - (Matrix3::identity() - skew(&tiny) * 0.01)).norm() < 1e-20
+        );
     }
 }

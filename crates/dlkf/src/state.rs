@@ -127,7 +127,7 @@ pub struct RestState<T> {
 }
 
 fn finite<T: Real>(v: &[T]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    crate::real::all_finite(v)
 }
 
 impl<T: Real> GravityState<T> {
@@ -135,7 +135,11 @@ impl<T: Real> GravityState<T> {
     /// covariance).
     pub fn is_finite(&self) -> bool {
         let p = &self.kf.covariance;
-        finite(&self.kf.vector) && finite(&p[0]) && finite(&p[1]) && finite(&p[2]) && finite(&self.filtered)
+        finite(&self.kf.vector)
+            && finite(&p[0])
+            && finite(&p[1])
+            && finite(&p[2])
+            && finite(&self.filtered)
             && finite(&[self.samples, self.gyro_only_time])
     }
 }
@@ -149,21 +153,39 @@ impl<T: Real> MagneticState<T> {
                 let p = &s.covariance;
                 finite(&s.vector) && finite(&p[0]) && finite(&p[1]) && finite(&p[2])
             }
-            FieldState::Heading { vector, heading_variance } => finite(vector) && heading_variance.is_finite(),
+            FieldState::Heading {
+                vector,
+                heading_variance,
+            } => finite(vector) && heading_variance.is_finite(),
         };
         let c = &self.candidate;
         field_ok
             && finite(&self.filtered)
             && finite(&self.last_sample)
-            && finite(&[self.reference_norm, self.reference_dip, self.accepted, self.samples, self.heading_rejected_time])
-            && finite(&[c.norm, c.dip, c.norm_variance, c.dip_variance, c.rejected_fraction, c.steady_time])
+            && finite(&[
+                self.reference_norm,
+                self.reference_dip,
+                self.accepted,
+                self.samples,
+                self.heading_rejected_time,
+            ])
+            && finite(&[
+                c.norm,
+                c.dip,
+                c.norm_variance,
+                c.dip_variance,
+                c.rejected_fraction,
+                c.steady_time,
+            ])
     }
 }
 
 impl<T: Real> RestState<T> {
     /// `true` when every number is finite.
     pub fn is_finite(&self) -> bool {
-        finite(&self.gyro_lowpass) && self.accel_lowpass.is_none_or(|a| finite(&a)) && self.steady_time.is_finite()
+        finite(&self.gyro_lowpass)
+            && self.accel_lowpass.is_none_or(|a| finite(&a))
+            && self.steady_time.is_finite()
     }
 }
 
@@ -171,15 +193,21 @@ impl<T: Real> State<T> {
     /// `true` when every number in the state is finite and every covariance is symmetric
     /// positive definite.
     pub fn is_valid(&self) -> bool {
-        let gravity_ok = self.gravity.is_none_or(|g| g.is_finite() && crate::stage::valid_stage_state(&g.kf));
+        let gravity_ok = self
+            .gravity
+            .is_none_or(|g| g.is_finite() && crate::stage::valid_stage_state(&g.kf));
         let magnetic_ok = self.magnetic.is_none_or(|m| {
             m.is_finite()
                 && match m.field {
                     FieldState::Vector(s) => crate::stage::valid_stage_state(&s),
-                    FieldState::Heading { heading_variance, .. } => heading_variance >= T::zero(),
+                    FieldState::Heading {
+                        heading_variance, ..
+                    } => heading_variance >= T::zero(),
                 }
         });
-        let bias_ok = finite(&self.bias.bias) && self.bias.variance.is_finite() && self.bias.variance >= T::zero();
+        let bias_ok = finite(&self.bias.bias)
+            && self.bias.variance.is_finite()
+            && self.bias.variance >= T::zero();
         let clock_ok = finite(&[self.time, self.last_dt])
             && finite(&self.last_rate)
             && self.last_gyro.is_none_or(|g| finite(&g));

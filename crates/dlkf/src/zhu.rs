@@ -7,13 +7,13 @@
 //! A forgetting factor `λ` inflates the predicted covariance (fading memory). There is no Eq 14
 //! gate; the accelerometer uses the same adaptive covariance as Method A.
 
-use crate::real::{all_finite, checked_vector};
 use crate::magnetic::heading_variance;
+use crate::real::{all_finite, checked_vector};
 use crate::stage::transition;
 use crate::vector::{from_na, skew, to_na};
 use crate::{
-    Estimate, OrientationFilter, Outcome, Real, Rejection, Report, Settings, SettingsError, UpdateReport,
-    Vec3,
+    Estimate, OrientationFilter, Outcome, Real, Rejection, Report, Settings, SettingsError,
+    UpdateReport, Vec3,
 };
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
@@ -114,11 +114,15 @@ impl<T: Real> Zhu<T> {
 
     fn init_block(&mut self, at: usize, z: &Vector3<T>, std: T) {
         self.x.fixed_rows_mut::<3>(at).copy_from(z);
-        self.p.fixed_view_mut::<3, 3>(at, at).copy_from(&(Matrix3::identity() * (std * std)));
+        self.p
+            .fixed_view_mut::<3, 3>(at, at)
+            .copy_from(&(Matrix3::identity() * (std * std)));
     }
 
     fn accel_variance(&self, z: &Vector3<T>) -> Result<T, Rejection> {
-        self.settings.base.accel_variance(z.norm(), Some(self.last_rate))
+        self.settings
+            .base
+            .accel_variance(z.norm(), Some(self.last_rate))
     }
 
     /// Kalman update of `N` measured components selected by `h` (rows of I₆), Joseph form.
@@ -146,7 +150,11 @@ impl<T: Real> Zhu<T> {
 
     /// The stacked measurement `[m; −a]` and its variances when both stages are initialised and
     /// both samples are usable, for the joint 6×6 update.
-    fn joint_measurement(&self, accel: &Vec3<T>, mag: &Vec3<T>) -> Option<(Vector6<T>, Vector6<T>)> {
+    fn joint_measurement(
+        &self,
+        accel: &Vec3<T>,
+        mag: &Vec3<T>,
+    ) -> Option<(Vector6<T>, Vector6<T>)> {
         if !(self.gravity_ready && self.field_ready && self.settings.base.magnetic_stage) {
             return None;
         }
@@ -173,7 +181,6 @@ impl<T: Real> Zhu<T> {
             None => Report::rejected(Rejection::Numerical),
         }
     }
-
 }
 
 impl<T: Real> OrientationFilter<T> for Zhu<T> {
@@ -197,14 +204,17 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
         let scale = b.q_scale(dt);
         // G = [L(m̂); L(ĝ)] (6×3), Q₆ = scale · G S Gᵀ (method-notes §2).
         let mut g = SMatrix::<T, 6, 3>::zeros();
-        g.fixed_view_mut::<3, 3>(FIELD, 0).copy_from(&skew(&self.block(FIELD)));
-        g.fixed_view_mut::<3, 3>(GRAVITY, 0).copy_from(&skew(&self.block(GRAVITY)));
+        g.fixed_view_mut::<3, 3>(FIELD, 0)
+            .copy_from(&skew(&self.block(FIELD)));
+        g.fixed_view_mut::<3, 3>(GRAVITY, 0)
+            .copy_from(&skew(&self.block(GRAVITY)));
         let psd = Vector3::from(b.gyro_noise_density.map(|d| d * d));
         let gs = SMatrix::<T, 6, 3>::from_fn(|r, c| g[(r, c)] * psd[c]);
         let q = gs * g.transpose() * scale;
         let mut phi6 = Matrix6::zeros();
         phi6.fixed_view_mut::<3, 3>(FIELD, FIELD).copy_from(&phi);
-        phi6.fixed_view_mut::<3, 3>(GRAVITY, GRAVITY).copy_from(&phi);
+        phi6.fixed_view_mut::<3, 3>(GRAVITY, GRAVITY)
+            .copy_from(&phi);
         let x = phi6 * self.x;
         let p = phi6 * self.p * phi6.transpose() / self.settings.forgetting_factor + q;
         if !x.iter().chain(p.iter()).all(|v| v.is_finite()) {
@@ -251,7 +261,13 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
     }
 
     /// One step with the joint 6×6 update of Zhu et al. when both measurements are usable.
-    fn update(&mut self, gyro: Vec3<T>, accel: Vec3<T>, mag: Option<Vec3<T>>, dt: T) -> UpdateReport<T> {
+    fn update(
+        &mut self,
+        gyro: Vec3<T>,
+        accel: Vec3<T>,
+        mag: Option<Vec3<T>>,
+        dt: T,
+    ) -> UpdateReport<T> {
         let gyro_report = self.update_gyro(gyro, dt);
         let Some((z, r)) = mag.and_then(|m| self.joint_measurement(&accel, &m)) else {
             return UpdateReport {
@@ -271,7 +287,10 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
                     innovation: Some([nu[0], nu[1], nu[2]]),
                 },
             ),
-            None => (Report::rejected(Rejection::Numerical), Report::rejected(Rejection::Numerical)),
+            None => (
+                Report::rejected(Rejection::Numerical),
+                Report::rejected(Rejection::Numerical),
+            ),
         };
         UpdateReport {
             gyro: gyro_report,
@@ -289,7 +308,9 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
         let m = self.block(FIELD);
         let pm = self.p.fixed_view::<3, 3>(FIELD, FIELD).into_owned();
         let b = &self.settings.base;
-        let field = self.field_ready.then(|| (m, heading_variance(&g.normalize(), &m, &pm)));
+        let field = self
+            .field_ready
+            .then(|| (m, heading_variance(&g.normalize(), &m, &pm)));
         Some(Estimate::new(b.frame, b.declination, (g, pg), field))
     }
 

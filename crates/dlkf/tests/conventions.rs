@@ -62,10 +62,18 @@ fn hamilton_product_composes_rotations() {
 #[test]
 fn accelerometer_sign_level_sensor_reads_minus_g_on_down_axis() {
     // FRD body level at rest: the z axis points down, the specific force is −g on z
-    assert!(close(accel_at_rest(&Quaternion::identity()), [0.0, 0.0, -G], EPS));
+    assert!(close(
+        accel_at_rest(&Quaternion::identity()),
+        [0.0, 0.0, -G],
+        EPS
+    ));
 }
 
-fn estimate_at(q: &Quaternion<f64>, frame: NavigationFrame, declination: f64) -> dlkf::Estimate<f64> {
+fn estimate_at(
+    q: &Quaternion<f64>,
+    frame: NavigationFrame,
+    declination: f64,
+) -> dlkf::Estimate<f64> {
     let mut f = Dlkf::new(Settings {
         frame,
         declination,
@@ -86,8 +94,9 @@ fn ned_estimate_matches_the_paper_eq12_with_atan2() {
     let m = mag_reading(&q);
     let theta = (-g[0] / (g[1] * g[1] + g[2] * g[2]).sqrt()).atan();
     let phi = g[1].atan2(g[2]);
-    let psi = (-m[1] * phi.cos() + m[2] * phi.sin())
-        .atan2(m[0] * theta.cos() + m[1] * phi.sin() * theta.sin() + m[2] * phi.cos() * theta.sin());
+    let psi = (-m[1] * phi.cos() + m[2] * phi.sin()).atan2(
+        m[0] * theta.cos() + m[1] * phi.sin() * theta.sin() + m[2] * phi.cos() * theta.sin(),
+    );
     assert!((e.roll() - phi).abs() < 1e-12 && (e.pitch() - theta).abs() < 1e-12);
     assert!((e.heading().unwrap() - psi).abs() < 1e-9);
     assert!((e.roll().to_degrees() - 17.19).abs() < 1e-9 && (psi.to_degrees() + 63.0).abs() < 1e-9);
@@ -96,8 +105,12 @@ fn ned_estimate_matches_the_paper_eq12_with_atan2() {
 #[test]
 fn enu_and_ned_describe_the_same_physical_orientation() {
     let q = q_deg(-25.0, 40.0, 123.0);
-    let ned = estimate_at(&q, NavigationFrame::Ned, 0.0).quaternion().unwrap();
-    let enu = estimate_at(&q, NavigationFrame::Enu, 0.0).quaternion().unwrap();
+    let ned = estimate_at(&q, NavigationFrame::Ned, 0.0)
+        .quaternion()
+        .unwrap();
+    let enu = estimate_at(&q, NavigationFrame::Enu, 0.0)
+        .quaternion()
+        .unwrap();
     // body forward: NED components (n, e, d) must appear in ENU as (e, n, −d)
     let f_ned = ned.rotate([1.0, 0.0, 0.0]);
     let f_enu = enu.rotate([1.0, 0.0, 0.0]);
@@ -105,7 +118,9 @@ fn enu_and_ned_describe_the_same_physical_orientation() {
     // and the NED estimate is the truth
     assert!(ned.angle_to(&q) < 1e-9);
     // in ENU a heading of 123° (clockwise from north) is a yaw of 90° − 123° = −33°
-    let yaw_enu = estimate_at(&q_deg(0.0, 0.0, 123.0), NavigationFrame::Enu, 0.0).heading().unwrap();
+    let yaw_enu = estimate_at(&q_deg(0.0, 0.0, 123.0), NavigationFrame::Enu, 0.0)
+        .heading()
+        .unwrap();
     assert!((yaw_enu.to_degrees() + 33.0).abs() < 1e-9);
 }
 
@@ -122,5 +137,7 @@ fn tilt_quaternion_has_zero_yaw_and_the_estimated_tilt() {
     let e = estimate_at(&q, NavigationFrame::Ned, 0.0);
     let t = e.tilt_quaternion().to_euler();
     assert!(t.yaw.abs() < 1e-12);
-    assert!((t.roll.to_degrees() - 12.0).abs() < 1e-9 && (t.pitch.to_degrees() + 34.0).abs() < 1e-9);
+    assert!(
+        (t.roll.to_degrees() - 12.0).abs() < 1e-9 && (t.pitch.to_degrees() + 34.0).abs() < 1e-9
+    );
 }

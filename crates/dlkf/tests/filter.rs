@@ -3,7 +3,8 @@
 mod common;
 use common::*;
 use dlkf::{
-    Dlkf, MagGate, OrientationFilter, Outcome, ProcessNoiseModel, Quaternion, Rejection, Settings, Zhu, ZhuSettings,
+    Dlkf, MagGate, OrientationFilter, Outcome, ProcessNoiseModel, Quaternion, Rejection, Settings,
+    Zhu, ZhuSettings,
 };
 
 fn rest_filter(q: &Quaternion<f64>, settings: Settings<f64>, steps: usize, seed: u64) -> Dlkf<f64> {
@@ -24,23 +25,26 @@ fn static_attitudes_over_the_grid_converge_to_the_truth() {
     // Table-1 gyro noise, σ_a = 0.02 m/s², σ_m = 0.5 µT. Over these 648 poses the error must
     // stay within 6 of the filter's own one-sigma figures (and below 0.2°), and average < 0.05°.
     for preset in [Settings::paper(), Settings::default()] {
-    let mut sum = 0.0;
-    let mut n = 0.0;
-    for roll in (-80..=80).step_by(20) {
-        for pitch in (-80..=80).step_by(20) {
-            for yaw in (0..360).step_by(50) {
-                let q = q_deg(roll as f64, pitch as f64, yaw as f64);
-                let seed = (roll * 1000 + pitch * 10 + yaw) as u64;
-                let e = rest_filter(&q, preset, 1000, seed).estimate().unwrap();
-                let err = e.quaternion().unwrap().angle_to(&q).to_degrees();
-                let sigma = e.tilt_std().hypot(e.heading_std().unwrap()).to_degrees();
-                assert!(err < 0.2 && err < 6.0 * sigma, "roll {roll} pitch {pitch} yaw {yaw}: {err}° (σ {sigma}°)");
-                sum += err;
-                n += 1.0;
+        let mut sum = 0.0;
+        let mut n = 0.0;
+        for roll in (-80..=80).step_by(20) {
+            for pitch in (-80..=80).step_by(20) {
+                for yaw in (0..360).step_by(50) {
+                    let q = q_deg(roll as f64, pitch as f64, yaw as f64);
+                    let seed = (roll * 1000 + pitch * 10 + yaw) as u64;
+                    let e = rest_filter(&q, preset, 1000, seed).estimate().unwrap();
+                    let err = e.quaternion().unwrap().angle_to(&q).to_degrees();
+                    let sigma = e.tilt_std().hypot(e.heading_std().unwrap()).to_degrees();
+                    assert!(
+                        err < 0.2 && err < 6.0 * sigma,
+                        "roll {roll} pitch {pitch} yaw {yaw}: {err}° (σ {sigma}°)"
+                    );
+                    sum += err;
+                    n += 1.0;
+                }
             }
         }
-    }
-    assert!(sum / n < 0.05, "mean error {}°", sum / n);
+        assert!(sum / n < 0.05, "mean error {}°", sum / n);
     }
 }
 
@@ -78,12 +82,20 @@ fn magnetic_stage_off_keeps_roll_and_pitch_bit_identical() {
     // A disturbed record: the field turns by 60° for a while. Roll/pitch with the stage on and
     // off must be the same to the last bit, and heading must be absent when off.
     let run = |mag_on: bool, preset: Settings<f64>| {
-        let mut f = Dlkf::new(Settings { magnetic_stage: mag_on, ..preset }).unwrap();
+        let mut f = Dlkf::new(Settings {
+            magnetic_stage: mag_on,
+            ..preset
+        })
+        .unwrap();
         let mut rng = Rng::new(7);
         let mut out = Vec::new();
         for k in 0..3000 {
             let t = k as f64 * 0.01;
-            let q = q_deg(20.0 * (0.5 * t).sin(), 10.0 * (0.3 * t).cos(), 40.0 * t.sin());
+            let q = q_deg(
+                20.0 * (0.5 * t).sin(),
+                10.0 * (0.3 * t).cos(),
+                40.0 * t.sin(),
+            );
             let disturbed = (1000..2000).contains(&k);
             let mut m = mag_reading(&q);
             if disturbed {
@@ -106,17 +118,17 @@ fn magnetic_stage_off_keeps_roll_and_pitch_bit_identical() {
 #[test]
 fn switching_the_magnetic_stage_at_run_time() {
     for preset in [Settings::paper(), Settings::default()] {
-    let q = q_deg(5.0, -5.0, 45.0);
-    let mut f = rest_filter(&q, preset, 200, 1);
-    assert!(f.estimate().unwrap().heading().is_some());
-    f.set_magnetic_stage(false);
-    assert!(f.estimate().unwrap().heading().is_none());
-    let r = f.update_mag(mag_reading(&q));
-    assert_eq!(r.outcome, Outcome::Rejected(Rejection::StageDisabled));
-    f.set_magnetic_stage(true);
-    assert_eq!(f.update_mag(mag_reading(&q)).outcome, Outcome::Initialised);
-    let h = f.estimate().unwrap().heading().unwrap().to_degrees();
-    assert!((h - 45.0).abs() < 0.1, "heading after re-enabling: {h}");
+        let q = q_deg(5.0, -5.0, 45.0);
+        let mut f = rest_filter(&q, preset, 200, 1);
+        assert!(f.estimate().unwrap().heading().is_some());
+        f.set_magnetic_stage(false);
+        assert!(f.estimate().unwrap().heading().is_none());
+        let r = f.update_mag(mag_reading(&q));
+        assert_eq!(r.outcome, Outcome::Rejected(Rejection::StageDisabled));
+        f.set_magnetic_stage(true);
+        assert_eq!(f.update_mag(mag_reading(&q)).outcome, Outcome::Initialised);
+        let h = f.estimate().unwrap().heading().unwrap().to_degrees();
+        assert!((h - 45.0).abs() < 0.1, "heading after re-enabling: {h}");
     }
 }
 
@@ -130,11 +142,29 @@ fn eq14_gate_rejects_a_field_of_the_wrong_norm_and_dip_gate_a_turned_field() {
     assert_eq!(r.outcome, Outcome::Rejected(Rejection::MagneticNorm));
     assert!(r.innovation.is_some());
     // same norm, dip turned from 45° to 25°: passes Eq 14, caught by the dip gate when enabled
-    let turned = [50.0 * 25f64.to_radians().cos(), 0.0, 50.0 * 25f64.to_radians().sin()];
+    let turned = [
+        50.0 * 25f64.to_radians().cos(),
+        0.0,
+        50.0 * 25f64.to_radians().sin(),
+    ];
     assert_eq!(f.update_mag(turned).outcome, Outcome::Accepted);
-    let dip_gate = MagGate { dip_threshold: Some(5f64.to_radians()), ..MagGate::paper() };
-    let mut g = rest_filter(&q, Settings { mag_gate: Some(dip_gate), ..Settings::paper() }, 100, 2);
-    assert_eq!(g.update_mag(turned).outcome, Outcome::Rejected(Rejection::MagneticDip));
+    let dip_gate = MagGate {
+        dip_threshold: Some(5f64.to_radians()),
+        ..MagGate::paper()
+    };
+    let mut g = rest_filter(
+        &q,
+        Settings {
+            mag_gate: Some(dip_gate),
+            ..Settings::paper()
+        },
+        100,
+        2,
+    );
+    assert_eq!(
+        g.update_mag(turned).outcome,
+        Outcome::Rejected(Rejection::MagneticDip)
+    );
 }
 
 #[test]
@@ -145,7 +175,10 @@ fn adaptive_accelerometer_covariance_skips_high_accelerations() {
     let r = f.update_accel([0.0, 0.0, -9.80665 - 3.0]);
     assert_eq!(r.outcome, Outcome::Rejected(Rejection::AccelerationNorm));
     assert_eq!(f.state().gravity, before.gravity);
-    assert_eq!(f.update_accel([0.3, 0.0, -9.80665]).outcome, Outcome::Accepted);
+    assert_eq!(
+        f.update_accel([0.3, 0.0, -9.80665]).outcome,
+        Outcome::Accepted
+    );
 }
 
 #[test]
@@ -153,7 +186,11 @@ fn method_a_and_b_agree_without_disturbance() {
     // Slow rotation, modest noise, no disturbance, λ = 1: the 6-state filter and the two 3-state
     // filters estimate the same orientation to within 0.05°.
     let mut a = Dlkf::new(Settings::paper()).unwrap();
-    let mut b = Zhu::new(ZhuSettings { forgetting_factor: 1.0, ..ZhuSettings::default() }).unwrap();
+    let mut b = Zhu::new(ZhuSettings {
+        forgetting_factor: 1.0,
+        ..ZhuSettings::default()
+    })
+    .unwrap();
     let mut rng = Rng::new(11);
     let mut truth = q_deg(10.0, -20.0, 30.0);
     let dt = 0.01;
@@ -180,8 +217,14 @@ fn method_a_and_b_agree_without_disturbance() {
 #[test]
 fn f32_agrees_with_f64() {
     for (a, b) in [
-        (Dlkf::<f64>::new(Settings::paper()), Dlkf::<f32>::new(Settings::paper())),
-        (Dlkf::<f64>::new(Settings::default()), Dlkf::<f32>::new(Settings::default())),
+        (
+            Dlkf::<f64>::new(Settings::paper()),
+            Dlkf::<f32>::new(Settings::paper()),
+        ),
+        (
+            Dlkf::<f64>::new(Settings::default()),
+            Dlkf::<f32>::new(Settings::default()),
+        ),
     ] {
         f32_agrees_with_f64_for(a.unwrap(), b.unwrap());
     }
@@ -200,7 +243,12 @@ fn f32_agrees_with_f64_for(mut a: Dlkf<f64>, mut b: Dlkf<f32>) {
         let accel = add(accel_at_rest(&truth), rng.gauss3(0.02));
         let mag = add(mag_reading(&truth), rng.gauss3(0.5));
         a.update(gyro, accel, Some(mag), 0.01);
-        b.update(gyro.map(|v| v as f32), accel.map(|v| v as f32), Some(mag.map(|v| v as f32)), 0.01);
+        b.update(
+            gyro.map(|v| v as f32),
+            accel.map(|v| v as f32),
+            Some(mag.map(|v| v as f32)),
+            0.01,
+        );
         let qa = a.estimate().unwrap().quaternion().unwrap();
         let q32 = b.estimate().unwrap().quaternion().unwrap();
         let qb = Quaternion::new(q32.w as f64, q32.x as f64, q32.y as f64, q32.z as f64);
@@ -208,13 +256,20 @@ fn f32_agrees_with_f64_for(mut a: Dlkf<f64>, mut b: Dlkf<f32>) {
     }
     // f32 keeps ~7 digits; with the default's smaller gains (longer memory) rounding accumulates
     // to ~0.01°, two orders below the filter's accuracy.
-    assert!(worst < 0.02, "largest f32–f64 difference {worst}° with {:?}", a.settings());
+    assert!(
+        worst < 0.02,
+        "largest f32–f64 difference {worst}° with {:?}",
+        a.settings()
+    );
 }
 
 #[test]
 fn paper_literal_process_noise_is_larger_by_one_over_dt_squared() {
     let q = q_deg(10.0, 10.0, 10.0);
-    let lit = Settings { process_noise: ProcessNoiseModel::PaperLiteral, ..Settings::paper() };
+    let lit = Settings {
+        process_noise: ProcessNoiseModel::PaperLiteral,
+        ..Settings::paper()
+    };
     let mut a = rest_filter(&q, Settings::paper(), 1, 1);
     let mut b = rest_filter(&q, lit, 1, 1);
     let pa0 = a.state().gravity.unwrap().kf.covariance;
@@ -230,54 +285,71 @@ fn paper_literal_process_noise_is_larger_by_one_over_dt_squared() {
 fn non_uniform_sampling_uses_each_dt() {
     // The same rotation sampled at irregular intervals (1–19 ms) integrates to the same attitude.
     for preset in [Settings::paper(), Settings::default()] {
-    let q0 = Quaternion::identity();
-    let mut f = Dlkf::new(preset).unwrap();
-    f.update_accel(accel_at_rest(&q0));
-    let omega = [0.0, 0.0, 1.0];
-    let mut t = 0.0;
-    let mut k = 0u32;
-    while t < 3.0 {
-        let dt = 0.001 * (1 + (k * 7) % 19) as f64;
-        f.update_gyro(omega, dt);
-        t += dt;
-        k += 1;
-    }
-    f.update_mag(mag_reading(&Quaternion::identity()));
-    let g = f.estimate().unwrap().gravity();
-    assert!((g[2] - 9.80665).abs() < 1e-9, "gravity unchanged by a yaw rotation: {g:?}");
-    let gyro_time: f64 = f.state().time;
-    assert!((gyro_time - t).abs() < 1e-12);
+        let q0 = Quaternion::identity();
+        let mut f = Dlkf::new(preset).unwrap();
+        f.update_accel(accel_at_rest(&q0));
+        let omega = [0.0, 0.0, 1.0];
+        let mut t = 0.0;
+        let mut k = 0u32;
+        while t < 3.0 {
+            let dt = 0.001 * (1 + (k * 7) % 19) as f64;
+            f.update_gyro(omega, dt);
+            t += dt;
+            k += 1;
+        }
+        f.update_mag(mag_reading(&Quaternion::identity()));
+        let g = f.estimate().unwrap().gravity();
+        assert!(
+            (g[2] - 9.80665).abs() < 1e-9,
+            "gravity unchanged by a yaw rotation: {g:?}"
+        );
+        let gyro_time: f64 = f.state().time;
+        assert!((gyro_time - t).abs() < 1e-12);
     }
 }
 
 #[test]
 fn state_can_be_saved_and_restored() {
     for preset in [Settings::paper(), Settings::default()] {
-    let q = q_deg(3.0, 4.0, 5.0);
-    let mut f = rest_filter(&q, preset, 300, 9);
-    let saved = *f.state();
-    let mut g = f.clone();
-    for _ in 0..50 {
-        g.update([0.01, 0.0, 0.0], accel_at_rest(&q), Some(mag_reading(&q)), 0.01);
-    }
-    g.set_state(&saved).unwrap();
-    assert_eq!(*g.state(), saved);
-    assert_eq!(g.estimate(), f.estimate());
-    let mut bad = saved;
-    bad.gravity.as_mut().unwrap().kf.covariance[0][1] = 1.0; // not symmetric
-    assert!(f.set_state(&bad).is_err());
-    assert_eq!(*f.state(), saved);
-    f.reset();
-    assert!(f.estimate().is_none());
+        let q = q_deg(3.0, 4.0, 5.0);
+        let mut f = rest_filter(&q, preset, 300, 9);
+        let saved = *f.state();
+        let mut g = f.clone();
+        for _ in 0..50 {
+            g.update(
+                [0.01, 0.0, 0.0],
+                accel_at_rest(&q),
+                Some(mag_reading(&q)),
+                0.01,
+            );
+        }
+        g.set_state(&saved).unwrap();
+        assert_eq!(*g.state(), saved);
+        assert_eq!(g.estimate(), f.estimate());
+        let mut bad = saved;
+        bad.gravity.as_mut().unwrap().kf.covariance[0][1] = 1.0; // not symmetric
+        assert!(f.set_state(&bad).is_err());
+        assert_eq!(*f.state(), saved);
+        f.reset();
+        assert!(f.estimate().is_none());
     }
 }
 
 #[test]
 fn invalid_settings_are_refused_with_the_field_name() {
-    let s = Settings::<f64> { accel_noise_std: -1.0, ..Settings::default() };
+    let s = Settings::<f64> {
+        accel_noise_std: -1.0,
+        ..Settings::default()
+    };
     assert_eq!(Dlkf::new(s).unwrap_err().field, "accel_noise_std");
-    let s = Settings::<f64> { gyro_noise_density: [1e-4, f64::NAN, 1e-4], ..Settings::default() };
+    let s = Settings::<f64> {
+        gyro_noise_density: [1e-4, f64::NAN, 1e-4],
+        ..Settings::default()
+    };
     assert_eq!(Dlkf::new(s).unwrap_err().field, "gyro_noise_density");
-    let z = ZhuSettings::<f64> { forgetting_factor: 1.5, ..ZhuSettings::default() };
+    let z = ZhuSettings::<f64> {
+        forgetting_factor: 1.5,
+        ..ZhuSettings::default()
+    };
     assert_eq!(Zhu::new(z).unwrap_err().field, "forgetting_factor");
 }

@@ -2,7 +2,10 @@
 
 mod common;
 use common::*;
-use dlkf::{Dlkf, FieldState, OrientationFilter, Outcome, Quaternion, Rejection, Settings, StageState, Zhu, ZhuSettings};
+use dlkf::{
+    Dlkf, FieldState, OrientationFilter, Outcome, Quaternion, Rejection, Settings, StageState, Zhu,
+    ZhuSettings,
+};
 use proptest::prelude::*;
 
 /// Any f64 bit pattern: NaNs, infinities, subnormals, zeros and huge values included.
@@ -19,7 +22,12 @@ fn initialised(seed: u64, preset: Settings<f64>) -> Dlkf<f64> {
     let mut f = Dlkf::new(preset).unwrap();
     let mut rng = common::Rng::new(seed);
     for _ in 0..50 {
-        f.update(rng.gauss3(0.01), add(accel_at_rest(&q), rng.gauss3(0.02)), Some(mag_reading(&q)), 0.01);
+        f.update(
+            rng.gauss3(0.01),
+            add(accel_at_rest(&q), rng.gauss3(0.02)),
+            Some(mag_reading(&q)),
+            0.01,
+        );
     }
     f
 }
@@ -103,14 +111,35 @@ proptest! {
 #[test]
 fn rejections_name_their_reason() {
     let mut f = initialised(2, Settings::default());
-    assert_eq!(f.update_gyro([f64::NAN, 0.0, 0.0], 0.01).outcome, Outcome::Rejected(Rejection::NonFinite));
-    assert_eq!(f.update_gyro([0.0; 3], 0.0).outcome, Outcome::Rejected(Rejection::InvalidDt));
-    assert_eq!(f.update_gyro([0.0; 3], -0.01).outcome, Outcome::Rejected(Rejection::InvalidDt));
-    assert_eq!(f.update_accel([0.0; 3]).outcome, Outcome::Rejected(Rejection::ZeroNorm));
-    assert_eq!(f.update_mag([f64::INFINITY, 0.0, 0.0]).outcome, Outcome::Rejected(Rejection::NonFinite));
+    assert_eq!(
+        f.update_gyro([f64::NAN, 0.0, 0.0], 0.01).outcome,
+        Outcome::Rejected(Rejection::NonFinite)
+    );
+    assert_eq!(
+        f.update_gyro([0.0; 3], 0.0).outcome,
+        Outcome::Rejected(Rejection::InvalidDt)
+    );
+    assert_eq!(
+        f.update_gyro([0.0; 3], -0.01).outcome,
+        Outcome::Rejected(Rejection::InvalidDt)
+    );
+    assert_eq!(
+        f.update_accel([0.0; 3]).outcome,
+        Outcome::Rejected(Rejection::ZeroNorm)
+    );
+    assert_eq!(
+        f.update_mag([f64::INFINITY, 0.0, 0.0]).outcome,
+        Outcome::Rejected(Rejection::NonFinite)
+    );
     let mut g = Dlkf::<f64>::new(Settings::default()).unwrap();
-    assert_eq!(g.update_mag([1.0, 0.0, 0.0]).outcome, Outcome::Rejected(Rejection::NotInitialised));
-    assert_eq!(g.update_gyro([0.0; 3], 0.01).outcome, Outcome::Rejected(Rejection::NotInitialised));
+    assert_eq!(
+        g.update_mag([1.0, 0.0, 0.0]).outcome,
+        Outcome::Rejected(Rejection::NotInitialised)
+    );
+    assert_eq!(
+        g.update_gyro([0.0; 3], 0.01).outcome,
+        Outcome::Rejected(Rejection::NotInitialised)
+    );
 }
 
 fn assert_spd(s: &StageState<f64>) {
@@ -124,9 +153,13 @@ fn assert_spd(s: &StageState<f64>) {
     // Sylvester's criterion on the leading minors
     let m1 = p[0][0];
     let m2 = p[0][0] * p[1][1] - p[0][1] * p[1][0];
-    let m3 = p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) - p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0])
+    let m3 = p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1])
+        - p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0])
         + p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
-    assert!(m1 > 0.0 && m2 > 0.0 && m3 > 0.0, "not positive definite: {p:?}");
+    assert!(
+        m1 > 0.0 && m2 > 0.0 && m3 > 0.0,
+        "not positive definite: {p:?}"
+    );
 }
 
 fn assert_healthy(f: &Dlkf<f64>) {
@@ -135,7 +168,9 @@ fn assert_healthy(f: &Dlkf<f64>) {
     assert_spd(&s.gravity.unwrap().kf);
     match s.magnetic.unwrap().field {
         FieldState::Vector(m) => assert_spd(&m),
-        FieldState::Heading { heading_variance, .. } => assert!(heading_variance > 0.0),
+        FieldState::Heading {
+            heading_variance, ..
+        } => assert!(heading_variance > 0.0),
     }
 }
 
@@ -150,7 +185,11 @@ fn covariances_stay_symmetric_positive_definite_over_ten_million_updates() {
         let dt = 0.01;
         for k in 0..10_000_000u64 {
             let t = (k % 100_000) as f64 * dt;
-            let omega = [2.0 * (0.37 * t).sin(), 1.5 * (0.21 * t).cos(), (0.13 * t).sin()];
+            let omega = [
+                2.0 * (0.37 * t).sin(),
+                1.5 * (0.21 * t).cos(),
+                (0.13 * t).sin(),
+            ];
             let w = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
             truth = (truth * Quaternion::from_axis_angle(omega, w * dt)).normalized();
             let mut accel = accel_at_rest(&truth);
@@ -163,13 +202,24 @@ fn covariances_stay_symmetric_positive_definite_over_ten_million_updates() {
             }
             let noise = rng.uniform() - 0.5;
             let gyro = [omega[0] + 0.002 * noise, omega[1] - 0.002 * noise, omega[2]];
-            f.update(gyro, [accel[0] + 0.02 * noise, accel[1], accel[2]], Some(mag), dt);
+            f.update(
+                gyro,
+                [accel[0] + 0.02 * noise, accel[1], accel[2]],
+                Some(mag),
+                dt,
+            );
             if k % 100_000 == 0 && k > 0 {
                 assert_healthy(&f);
             }
         }
         assert_healthy(&f);
-        let err = f.estimate().unwrap().quaternion().unwrap().angle_to(&truth).to_degrees();
+        let err = f
+            .estimate()
+            .unwrap()
+            .quaternion()
+            .unwrap()
+            .angle_to(&truth)
+            .to_degrees();
         assert!(err < 2.0, "still tracking after 10⁷ steps: {err}°");
     }
 }

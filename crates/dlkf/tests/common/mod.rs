@@ -55,7 +55,11 @@ impl Rng {
         self.0.random::<f64>()
     }
     pub fn gauss3(&mut self, sigma: f64) -> [f64; 3] {
-        [self.gauss() * sigma, self.gauss() * sigma, self.gauss() * sigma]
+        [
+            self.gauss() * sigma,
+            self.gauss() * sigma,
+            self.gauss() * sigma,
+        ]
     }
 }
 
