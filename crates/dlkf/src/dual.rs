@@ -187,23 +187,25 @@ impl<T: Real> Dlkf<T> {
         f
     }
 
-    /// The accelerometer variance for this sample, or why it is skipped: the §3 norm rule on
-    /// the raw sample, then the innovation gate with its bounded gyro-only time.
-    fn accel_variance(&self, g: &GravityState<T>, z: &Vector3<T>) -> Result<T, Rejection> {
+    /// The accelerometer variance for this sample and whether it lies inside the innovation
+    /// gate, or why it is skipped: the §3 norm rule on the raw sample, then the innovation gate,
+    /// which after `max_gyro_only_time` of skips lets samples through again (recovery) until one
+    /// falls inside the gate.
+    fn accel_variance(&self, g: &GravityState<T>, z: &Vector3<T>) -> Result<(T, bool), Rejection> {
         if self.in_startup() {
-            return Ok(self.coefficients.accel_variance);
+            return Ok((self.coefficients.accel_variance, true));
         }
         let rate = self.state.last_gyro.map(|w| to_na(w).norm());
         let r = self.settings.accel_variance(z.norm(), rate)?;
-        if let Some(gate) = &self.settings.accel_innovation_gate {
-            let x = to_na(g.kf.vector);
-            let cos = z.dot(&x) / (z.norm() * x.norm());
-            let off = cos < gate.max_angle.cos();
-            if off && g.gyro_only_time <= gate.max_gyro_only_time {
-                return Err(Rejection::AccelerationInnovation);
-            }
+        let Some(gate) = &self.settings.accel_innovation_gate else {
+            return Ok((r, true));
+        };
+        let x = to_na(g.kf.vector);
+        let inside = z.dot(&x) >= gate.max_angle.cos() * z.norm() * x.norm();
+        if !inside && g.gyro_only_time <= gate.max_gyro_only_time {
+            return Err(Rejection::AccelerationInnovation);
         }
-        Ok(r)
+        Ok((r, inside))
     }
 
     fn init_gravity(&mut self, z: &Vector3<T>, accel: &Vector3<T>) -> Report<T> {
@@ -321,11 +323,13 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let before = to_na(g.kf.vector);
         let report = match self.accel_variance(&g, &z) {
             Err(reason) => gated(reason, &measurement, &before),
-            Ok(r) => {
+            Ok((r, inside)) => {
                 let mut kf = VectorKf::from_state(&g.kf);
                 if kf.correct(&measurement, r) {
                     g.kf = kf.state();
-                    g.gyro_only_time = T::zero();
+                    if inside {
+                        g.gyro_only_time = T::zero();
+                    }
                     accepted(&measurement, &before)
                 } else {
                     gated(Rejection::Numerical, &measurement, &before)

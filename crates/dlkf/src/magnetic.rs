@@ -92,7 +92,7 @@ impl<T: Real> MagneticState<T> {
             candidate: FieldCandidate {
                 norm,
                 dip,
-                ..FieldCandidate::default()
+                steady_time: T::zero(),
             },
             heading_rejected_time: T::zero(),
             last_sample: from_na(m),
@@ -228,6 +228,9 @@ impl<T: Real> MagneticState<T> {
     }
 
     /// Tracks the candidate new field; returns `true` when it has just become the reference.
+    /// A sample the gate rejects either agrees with the candidate (within the gate widths around
+    /// it: the candidate's mean follows it with time constant 1 s and its steady time grows) or
+    /// restarts the candidate at itself; a candidate steady for `t_new` seconds is adopted.
     fn track_candidate(
         &mut self,
         g: &MagGate<T>,
@@ -238,29 +241,24 @@ impl<T: Real> MagneticState<T> {
         dt: T,
     ) -> bool {
         let c = &mut self.candidate;
-        let a = lowpass_gain(dt, t_new / T::lit(3.0));
+        let near = (norm - c.norm).abs() < g.norm_threshold * c.norm
+            && g.dip_threshold.is_none_or(|t| (dip - c.dip).abs() < t);
+        if accepted || !near {
+            *c = FieldCandidate {
+                norm,
+                dip,
+                steady_time: T::zero(),
+            };
+            return false;
+        }
+        let a = lowpass_gain(dt, T::one());
         c.norm += (norm - c.norm) * a;
         c.dip += (dip - c.dip) * a;
-        c.norm_variance += ((norm - c.norm) * (norm - c.norm) - c.norm_variance) * a;
-        c.dip_variance += ((dip - c.dip) * (dip - c.dip) - c.dip_variance) * a;
-        let rejected = if accepted { T::zero() } else { T::one() };
-        c.rejected_fraction += (rejected - c.rejected_fraction) * a;
-        let half = T::lit(0.5);
-        let norm_steady = c.norm_variance.sqrt() < half * g.norm_threshold * c.norm;
-        let dip_steady = g
-            .dip_threshold
-            .is_none_or(|t| c.dip_variance.sqrt() < half * t);
-        let steady = norm_steady && dip_steady && c.rejected_fraction > half;
-        c.steady_time = if steady {
-            c.steady_time + dt
-        } else {
-            T::zero()
-        };
+        c.steady_time += dt;
         if c.steady_time > t_new {
             self.reference_norm = c.norm;
             self.reference_dip = c.dip;
             c.steady_time = T::zero();
-            c.rejected_fraction = T::zero();
             true
         } else {
             false

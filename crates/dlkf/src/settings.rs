@@ -89,9 +89,10 @@ pub struct MagGate<T> {
     /// Time constant of the low-pass (in the gyro-propagated frame) of the field that the gate
     /// tests, s: a disturbance must persist to pass. `None`: test raw samples. Default 0.3 s.
     pub filter_time: Option<T>,
-    /// Accept a new steady field ("moved to another room") after this long, s: when most samples
-    /// have been rejected while the field's norm and dip were steady (spread below half the gate
-    /// widths) for this long, the steady values become the reference. `None`: never. Default 30 s.
+    /// Accept a new steady field ("moved to another room") after this long, s: when the gate has
+    /// rejected every sample for this long while they agreed with each other (norm and dip within
+    /// the gate widths of their own running mean), that mean becomes the reference.
+    /// `None`: never. Default 30 s.
     pub new_field_time: Option<T>,
 }
 
@@ -164,7 +165,8 @@ pub struct AccelInnovationGate<T> {
     /// Skip the update when the angle between the measured and the predicted gravity exceeds
     /// this, rad. Suggested 10°.
     pub max_angle: T,
-    /// After this long of consecutive skips, s, samples are used again. Suggested 2 s.
+    /// After this long of consecutive skips, s, samples are used again (recovery) until one
+    /// falls inside the gate. Suggested 2 s.
     pub max_gyro_only_time: T,
 }
 

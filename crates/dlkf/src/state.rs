@@ -39,7 +39,8 @@ pub struct GravityState<T> {
     pub filtered: Vec3<T>,
     /// Number of accelerometer samples the low-pass has seen (for the growing-memory gain).
     pub samples: T,
-    /// Time since the last accepted accelerometer update, s.
+    /// Time since the last accelerometer update that was inside the innovation gate (or since
+    /// the last update, without that gate), s.
     pub gyro_only_time: T,
 }
 
@@ -84,21 +85,16 @@ pub struct MagneticState<T> {
     pub last_sample: Vec3<T>,
 }
 
-/// The running statistics of the field that might become the new reference.
+/// The field that might become the new reference: the steady field of the samples the gate
+/// has been rejecting.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FieldCandidate<T> {
-    /// Low-passed magnitude, magnetometer units.
+    /// Low-passed magnitude of the rejected samples, magnetometer units.
     pub norm: T,
-    /// Low-passed dip, rad.
+    /// Low-passed dip of the rejected samples, rad.
     pub dip: T,
-    /// Low-passed squared deviation of the magnitude, units².
-    pub norm_variance: T,
-    /// Low-passed squared deviation of the dip, rad².
-    pub dip_variance: T,
-    /// Low-passed fraction of samples the gate rejected, 0…1.
-    pub rejected_fraction: T,
-    /// How long the candidate has been steady while most samples were rejected, s.
+    /// How long the rejected samples have agreed with the candidate, s.
     pub steady_time: T,
 }
 
@@ -169,14 +165,7 @@ impl<T: Real> MagneticState<T> {
                 self.samples,
                 self.heading_rejected_time,
             ])
-            && finite(&[
-                c.norm,
-                c.dip,
-                c.norm_variance,
-                c.dip_variance,
-                c.rejected_fraction,
-                c.steady_time,
-            ])
+            && finite(&[c.norm, c.dip, c.steady_time])
     }
 }
 

@@ -1,0 +1,290 @@
+//! The extensions beyond the paper (docs/extensions.md), each checked against known truth.
+
+mod common;
+use common::*;
+use dlkf::{
+    AccelInnovationGate, Dlkf, OrientationFilter, Outcome, Quaternion, Rejection, RestBias,
+    Settings,
+};
+
+const DT: f64 = 0.01;
+
+/// A sensor at rest at orientation `q` with gyro bias `bias` and noise, for `steps` samples.
+fn feed_rest(f: &mut Dlkf<f64>, q: &Quaternion<f64>, bias: [f64; 3], steps: usize, rng: &mut Rng) {
+    for _ in 0..steps {
+        let gyro = add(bias, rng.gauss3(1.7e-3));
+        let accel = add(accel_at_rest(q), rng.gauss3(0.05));
+        let mag = add(mag_reading(q), rng.gauss3(0.5));
+        f.update(gyro, accel, Some(mag), DT);
+    }
+}
+
+#[test]
+fn gyro_bias_is_estimated_at_rest_and_can_be_saved() {
+    // true bias 0.4 °/s on x, −0.3 on y, 0.2 on z; 20 s at rest
+    let bias = [
+        0.4f64.to_radians(),
+        -0.3f64.to_radians(),
+        0.2f64.to_radians(),
+    ];
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(1);
+    let q = q_deg(10.0, 5.0, 30.0);
+    feed_rest(&mut f, &q, bias, 2000, &mut rng);
+    assert!(f.at_rest());
+    let est = f.bias();
+    // after ~18 s of rest (≥1800 samples) σ ≈ 1.7e-3/√1800 = 4e-5 rad/s: allow 5σ
+    for i in 0..3 {
+        assert!(
+            (est[i] - bias[i]).abs() < 2e-4,
+            "axis {i}: {} vs {}",
+            est[i],
+            bias[i]
+        );
+    }
+    // steady state of the bias random walk q = 1e-8 (rad/s)²/s against R = 0.005²:
+    // σ = (q·dt·R)^¼ = 2.2e-4 rad/s
+    assert!(f.bias_std() < 2.5e-4, "bias σ {}", f.bias_std());
+    // save and restore across runs
+    let (b, s) = (f.bias(), f.bias_std());
+    let mut g = Dlkf::new(Settings::default()).unwrap();
+    g.set_bias(b, s).unwrap();
+    assert_eq!(g.bias(), b);
+    assert!(g.set_bias([f64::NAN, 0.0, 0.0], 0.1).is_err());
+}
+
+#[test]
+fn bias_estimate_is_clipped_to_the_plausible_range() {
+    // a 5 °/s "bias" (beyond the 2 °/s clip) at rest
+    let rest = RestBias {
+        max_rate: 10f64.to_radians(),
+        ..RestBias::default()
+    };
+    let mut f = Dlkf::new(Settings {
+        rest_bias: Some(rest),
+        ..Settings::default()
+    })
+    .unwrap();
+    let mut rng = Rng::new(2);
+    feed_rest(
+        &mut f,
+        &Quaternion::identity(),
+        [5f64.to_radians(), 0.0, 0.0],
+        2000,
+        &mut rng,
+    );
+    assert!(f.bias()[0] <= 2f64.to_radians() + 1e-12);
+}
+
+#[test]
+fn bias_estimation_removes_the_tilt_drift_of_a_biased_gyro() {
+    // rest, then a long gyro-only stretch (accelerometer absent): with the bias estimated at
+    // rest the tilt stays put; without it the 0.5 °/s bias tilts the estimate by ~5° in 10 s.
+    let bias = [0.5f64.to_radians(), 0.0, 0.0];
+    let drift = |settings: Settings<f64>| {
+        let mut f = Dlkf::new(settings).unwrap();
+        let mut rng = Rng::new(3);
+        let q = Quaternion::identity();
+        feed_rest(&mut f, &q, bias, 1500, &mut rng);
+        for _ in 0..1000 {
+            f.update_gyro(add(bias, rng.gauss3(1.7e-3)), DT);
+        }
+        f.estimate()
+            .unwrap()
+            .tilt_quaternion()
+            .angle_to(&q)
+            .to_degrees()
+    };
+    let with = drift(Settings::default());
+    let without = drift(Settings {
+        rest_bias: None,
+        ..Settings::default()
+    });
+    assert!(with < 0.3, "with bias estimation: {with}°");
+    assert!(without > 3.0, "without: {without}°");
+}
+
+#[test]
+fn roll_and_pitch_never_depend_on_the_magnetometer_even_through_the_bias() {
+    // rest with a biased gyro (bias estimation active), then motion; a wildly disturbed
+    // magnetometer in one run, none at all in the other: roll/pitch and bias bit-identical.
+    let run = |mag_mode: u8| {
+        let mut f = Dlkf::new(Settings::default()).unwrap();
+        let mut rng = Rng::new(4);
+        let mut truth = q_deg(5.0, -3.0, 20.0);
+        let bias = [
+            0.3f64.to_radians(),
+            -0.2f64.to_radians(),
+            0.4f64.to_radians(),
+        ];
+        let mut out = Vec::new();
+        for k in 0..6000 {
+            let t = k as f64 * DT;
+            let omega = if t < 20.0 {
+                [0.0; 3]
+            } else {
+                [0.4 * (0.5 * t).sin(), 0.3 * (0.3 * t).cos(), 0.2]
+            };
+            let w = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+            truth = truth * Quaternion::from_axis_angle(omega, w * DT);
+            let gyro = add(add(omega, bias), rng.gauss3(1.7e-3));
+            let accel = add(accel_at_rest(&truth), rng.gauss3(0.05));
+            let noise = rng.gauss3(0.5);
+            let mag = match mag_mode {
+                0 => None,
+                _ => Some(add([60.0 * (0.1 * t).sin(), 10.0, -30.0], noise)),
+            };
+            f.update(gyro, accel, mag, DT);
+            let e = f.estimate().unwrap();
+            out.push((
+                e.roll().to_bits(),
+                e.pitch().to_bits(),
+                f.bias().map(f64::to_bits),
+            ));
+        }
+        out
+    };
+    assert_eq!(run(0), run(1));
+}
+
+#[test]
+fn a_turned_field_is_rejected_by_the_heading_gate_then_accepted_after_the_timeout() {
+    let q = Quaternion::identity();
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(5);
+    feed_rest(&mut f, &q, [0.0; 3], 1000, &mut rng);
+    // the field turns by 60° about the vertical, keeping norm and dip
+    let turn = Quaternion::from_axis_angle([0.0, 0.0, 1.0], 60f64.to_radians());
+    let mut first_reject = None;
+    let mut accepted_again = None;
+    for k in 0..3000 {
+        let m = add(turn.rotate(mag_reading(&q)), rng.gauss3(0.5));
+        let r = f.update([0.0; 3], accel_at_rest(&q), Some(m), DT);
+        match r.mag.unwrap().outcome {
+            Outcome::Rejected(Rejection::HeadingInnovation) if first_reject.is_none() => {
+                first_reject = Some(k)
+            }
+            Outcome::Accepted if first_reject.is_some() && accepted_again.is_none() => {
+                accepted_again = Some(k)
+            }
+            _ => {}
+        }
+    }
+    let first = first_reject.expect("the turned field is caught by the heading gate");
+    assert!(
+        first < 50,
+        "caught within 0.5 s (the 0.3 s field low-pass), at sample {first}"
+    );
+    let again = accepted_again.expect("accepted again after max_gyro_only_time");
+    let waited = (again - first) as f64 * DT;
+    assert!(
+        (waited - 20.0).abs() < 0.5,
+        "heading ran on the gyro alone for {waited} s (setting: 20 s)"
+    );
+}
+
+#[test]
+fn a_new_steady_field_is_accepted_after_the_documented_time() {
+    // the user walks into another room: the field magnitude drops by 30 % and stays there
+    let q = q_deg(0.0, 0.0, 40.0);
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(6);
+    feed_rest(&mut f, &q, [0.0; 3], 1000, &mut rng);
+    let (mut rejected_at, mut accepted_at) = (None, None);
+    for k in 0..6000 {
+        let m = add(mag_reading(&q).map(|v| 0.7 * v), rng.gauss3(0.5));
+        let r = f.update([0.0; 3], accel_at_rest(&q), Some(m), DT);
+        let t = k as f64 * DT;
+        match (r.mag.unwrap().outcome, rejected_at) {
+            (Outcome::Rejected(Rejection::MagneticNorm), None) => rejected_at = Some(t),
+            (Outcome::Accepted, Some(_)) if accepted_at.is_none() => accepted_at = Some(t),
+            _ => {}
+        }
+    }
+    let r = rejected_at.expect("the weaker field is first rejected by the norm gate");
+    assert!(r < 1.0, "rejected once the 0.3 s low-pass has moved: {r} s");
+    let t = accepted_at.expect("new field accepted");
+    assert!(
+        (30.0..40.0).contains(&t),
+        "accepted after {t} s (new_field_time 30 s)"
+    );
+    let h = f.estimate().unwrap().heading().unwrap().to_degrees();
+    assert!((h - 40.0).abs() < 1.0, "heading in the new room: {h}°");
+}
+
+#[test]
+fn repeated_magnetometer_samples_are_skipped() {
+    let q = Quaternion::identity();
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    f.update([0.0; 3], accel_at_rest(&q), Some(mag_reading(&q)), DT);
+    f.update([0.0; 3], accel_at_rest(&q), Some([20.0, 1.0, 40.0]), DT);
+    let r = f.update([0.0; 3], accel_at_rest(&q), Some([20.0, 1.0, 40.0]), DT);
+    assert_eq!(
+        r.mag.unwrap().outcome,
+        Outcome::Rejected(Rejection::RepeatedSample)
+    );
+}
+
+#[test]
+fn start_up_converges_fast_and_says_so() {
+    // start 1 s into a steady rotation: the first sample initialises; within the 5 s start-up
+    // the heading converges from the first field sample's error, the flag is set, then cleared
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(7);
+    let mut truth = q_deg(20.0, -10.0, 100.0);
+    let omega = [0.0, 0.0, 0.3];
+    let mut flags = Vec::new();
+    for _ in 0..800 {
+        truth = truth * Quaternion::from_axis_angle(omega, 0.3 * DT);
+        let accel = add(accel_at_rest(&truth), rng.gauss3(0.05));
+        let mag = add(mag_reading(&truth), rng.gauss3(0.5));
+        f.update(add(omega, rng.gauss3(1.7e-3)), accel, Some(mag), DT);
+        flags.push(f.in_startup());
+    }
+    assert!(flags[10] && flags[450] && !flags[550] && !flags[799]);
+    let err = f
+        .estimate()
+        .unwrap()
+        .quaternion()
+        .unwrap()
+        .angle_to(&truth)
+        .to_degrees();
+    assert!(err < 1.0, "error after 8 s: {err}°");
+}
+
+#[test]
+fn the_innovation_gate_skips_accelerations_for_a_bounded_time() {
+    let gate = AccelInnovationGate {
+        max_angle: 10f64.to_radians(),
+        max_gyro_only_time: 2.0,
+    };
+    let mut f = Dlkf::new(Settings {
+        accel_innovation_gate: Some(gate),
+        startup: None,
+        ..Settings::paper()
+    })
+    .unwrap();
+    let q = Quaternion::identity();
+    for _ in 0..100 {
+        f.update([0.0; 3], accel_at_rest(&q), None, DT);
+    }
+    // a sustained horizontal acceleration of 0.4 g (22° off the vertical, |a| far from g): with
+    // the paper's norm rule off, only the innovation gate catches it, for at most 2 s
+    let mut f = Dlkf::new(Settings {
+        accel_adaptation: None,
+        ..*f.settings()
+    })
+    .unwrap();
+    f.update([0.0; 3], accel_at_rest(&q), None, DT);
+    let mut skipped = 0;
+    for _ in 0..400 {
+        let r = f.update([0.0; 3], [4.0, 0.0, -9.80665], None, DT);
+        if r.accel.outcome == Outcome::Rejected(Rejection::AccelerationInnovation) {
+            skipped += 1;
+        }
+    }
+    assert!(
+        (199..=202).contains(&skipped),
+        "skipped {skipped} samples (2 s at 100 Hz), then recovered"
+    );
+}
