@@ -27,10 +27,11 @@ pub(crate) fn transition<T: Real>(omega: &Vector3<T>, dt: T) -> Matrix3<T> {
         let wdt = w * dt;
         return Matrix3::identity() - wdt + wdt * wdt * T::lit(0.5);
     }
-    // sin a = 2 sin(a/2) cos(a/2): one sin_cos call for both coefficients.
+    // sin a = 2 sin(a/2) cos(a/2): one sin_cos call for both coefficients; [ω×]² = ωωᵀ − ‖ω‖²I
     let (s, c) = (a * T::lit(0.5)).sin_cos();
     let two_s = T::lit(2.0) * s;
-    Matrix3::identity() - w * (two_s * c / rate) + w * w * (two_s * s / (rate * rate))
+    let w2 = omega * omega.transpose() - Matrix3::identity() * (rate * rate);
+    Matrix3::identity() - w * (two_s * c / rate) + w2 * (two_s * s / (rate * rate))
 }
 
 /// `Q = scale · L S Lᵀ` with `L = −[x×]` (Eq 17–18) and `S = diag(psd)`, written out
