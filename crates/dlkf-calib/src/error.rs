@@ -1,0 +1,154 @@
+//! The typed errors of every fit. Each one that a better recording would cure says what to record.
+
+/// Which sensor a fit or an error refers to (used to word the advice in error messages).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sensor {
+    /// Gyroscope.
+    Gyro,
+    /// Accelerometer.
+    Accel,
+    /// Magnetometer.
+    Mag,
+    /// The alignment of the magnetometer axes to the accelerometer axes (static poses).
+    MagAlignment,
+}
+
+impl Sensor {
+    /// What motion to record so that this sensor's fit is well determined.
+    pub fn advice(self) -> &'static str {
+        match self {
+            Self::Gyro => "keep the sensor completely still for at least a few seconds",
+            Self::Accel => {
+                "hold the sensor still in at least six poses, each axis pointing up and then down \
+                 (nine or more poses, including tilted ones, also give the cross-axis terms)"
+            }
+            Self::Mag => {
+                "rotate the sensor slowly through all orientations, about at least two axes \
+                 (e.g. a figure-eight, every face pointing up and down in turn), away from iron"
+            }
+            Self::MagAlignment => {
+                "hold the sensor still for a few seconds in each of at least ten orientations with \
+                 different tilts and headings, away from iron"
+            }
+        }
+    }
+}
+
+impl core::fmt::Display for Sensor {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::Gyro => "gyroscope",
+            Self::Accel => "accelerometer",
+            Self::Mag => "magnetometer",
+            Self::MagAlignment => "magnetometer-to-accelerometer alignment",
+        })
+    }
+}
+
+/// Why a calibration could not be estimated. No variant is ever replaced by a silently bad fit.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CalibError {
+    /// Fewer samples (or static poses) than the fit needs.
+    #[error("{sensor}: {got} {what}, at least {needed} needed; {}", sensor.advice())]
+    TooFew {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// What was counted ("samples", "static poses", ...).
+        what: &'static str,
+        /// How many there were.
+        got: usize,
+        /// The minimum.
+        needed: usize,
+    },
+    /// A sample has a NaN or infinite component.
+    #[error("{sensor}: sample {index} (0-based) has a NaN or infinite component")]
+    NonFinite {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// 0-based index of the first offending sample.
+        index: usize,
+    },
+    /// All samples are (numerically) identical: there is nothing to fit.
+    #[error("{sensor}: all samples are identical (spread {spread:.3e}); {}", sensor.advice())]
+    Identical {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// RMS distance of the samples from their mean, raw units.
+        spread: f64,
+    },
+    /// The samples cover too small a part of the sphere of directions.
+    #[error(
+        "{sensor}: the samples cover {:.0}% of {of}, {:.0}% needed; {}",
+        100.0 * coverage, 100.0 * required, sensor.advice()
+    )]
+    InsufficientCoverage {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// What is covered, in words (the partition of the sphere of directions).
+        of: &'static str,
+        /// Fraction of occupied equal-area cells (0–1).
+        coverage: f64,
+        /// The required fraction.
+        required: f64,
+    },
+    /// The data do not determine the parameters (e.g. rotation about one axis only).
+    #[error(
+        "{sensor}: the fit is ill-conditioned (condition number {condition:.3e}, at most {max:.1e} \
+         accepted): the motion does not determine the parameters (e.g. rotation about one axis only); {}",
+        sensor.advice()
+    )]
+    IllConditioned {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// Condition number of the column-scaled Jacobian at the solution.
+        condition: f64,
+        /// The accepted maximum.
+        max: f64,
+    },
+    /// The quadric fitted to the data is not an ellipsoid (or the iteration diverged).
+    #[error("{sensor}: the fitted surface is not an ellipsoid ({reason}); {}", sensor.advice())]
+    NotAnEllipsoid {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// What failed.
+        reason: &'static str,
+    },
+    /// No static segment was found by the detector.
+    #[error(
+        "{sensor}: no static segment of at least {min_duration_s} s found (detector: {detector}); {}",
+        sensor.advice()
+    )]
+    NoStaticSegment {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// The minimum segment duration, s.
+        min_duration_s: f64,
+        /// The detector's statistic and thresholds, in words.
+        detector: String,
+    },
+    /// A setting is out of range.
+    #[error("invalid setting: {0}")]
+    InvalidSettings(&'static str),
+    /// The timestamps are not strictly increasing and finite.
+    #[error("sample {index} (0-based): timestamps must be finite and strictly increasing")]
+    BadTimestamps {
+        /// 0-based index of the first offending sample.
+        index: usize,
+    },
+}
+
+impl CalibError {
+    /// `true` when the error means "record more or different motion" (coverage, conditioning,
+    /// too few poses, no static segment, not an ellipsoid), as opposed to malformed input.
+    pub fn is_insufficient_motion(&self) -> bool {
+        matches!(
+            self,
+            Self::InsufficientCoverage { .. }
+                | Self::IllConditioned { .. }
+                | Self::NotAnEllipsoid { .. }
+                | Self::NoStaticSegment { .. }
+                | Self::TooFew { .. }
+                | Self::Identical { .. }
+        )
+    }
+}

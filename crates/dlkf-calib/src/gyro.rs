@@ -1,0 +1,81 @@
+//! Gyroscope bias (and its uncertainty) from automatically detected static segments.
+
+use crate::quality::{check_finite, mean};
+use crate::static_detect::{Segment, StaticDetector};
+use crate::{CalibError, ImuSample, Sensor};
+use dlkf::{Calibration, Vec3};
+
+/// Settings of the gyroscope bias fit.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct GyroSettings {
+    /// The static-segment detector. Default: [`StaticDetector::default`].
+    pub detector: StaticDetector,
+}
+
+impl GyroSettings {
+    /// Checks the settings (the detector's).
+    pub fn validate(&self) -> Result<(), CalibError> {
+        self.detector.validate()
+    }
+}
+
+/// The result of a gyroscope bias fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GyroFit {
+    /// The correction to store: offset = bias, identity matrix.
+    pub calibration: Calibration<f64>,
+    /// Estimated bias per axis, rad/s (mean of all static samples).
+    pub bias: Vec3<f64>,
+    /// One-sigma uncertainty of the bias per axis, rad/s: the standard error from batch means
+    /// (batches of one detector window inside the static segments), which accounts for noise
+    /// correlated up to the window length; the white-noise value `noise_std/√N` when fewer than
+    /// two batches exist.
+    pub bias_std_error: Vec3<f64>,
+    /// Sample standard deviation per axis of the static samples, rad/s.
+    pub noise_std: Vec3<f64>,
+    /// The static segments used.
+    pub segments: Vec<Segment>,
+    /// Total number of static samples used.
+    pub static_samples: usize,
+}
+
+/// Estimates the gyro bias from the static segments of `samples`.
+pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFit, CalibError> {
+    settings.validate()?;
+    let gyro: Vec<Vec3<f64>> = samples.iter().map(|s| s.gyro).collect();
+    check_finite(Sensor::Gyro, &gyro)?;
+    let segments = settings.detector.segments(samples, Sensor::Gyro)?;
+    let values: Vec<Vec3<f64>> = segments
+        .iter()
+        .flat_map(|s| gyro[s.start..s.end].iter().copied())
+        .collect();
+    let n = values.len();
+    let bias = mean(&values);
+    let noise_std: Vec3<f64> = core::array::from_fn(|k| {
+        let ss: f64 = values.iter().map(|v| (v[k] - bias[k]).powi(2)).sum();
+        (ss / (n.max(2) - 1) as f64).sqrt()
+    });
+    let batch_len = settings.detector.window_len(samples);
+    let batches: Vec<Vec3<f64>> = segments
+        .iter()
+        .flat_map(|s| gyro[s.start..s.end].chunks_exact(batch_len).map(mean))
+        .collect();
+    let bias_std_error = if batches.len() >= 2 {
+        let nb = batches.len() as f64;
+        let bm = mean(&batches);
+        core::array::from_fn(|k| {
+            let ss: f64 = batches.iter().map(|v| (v[k] - bm[k]).powi(2)).sum();
+            (ss / (nb - 1.0) / nb).sqrt()
+        })
+    } else {
+        noise_std.map(|s| s / (n as f64).sqrt())
+    };
+    Ok(GyroFit {
+        calibration: Calibration::offset_only(bias),
+        bias,
+        bias_std_error,
+        noise_std,
+        segments,
+        static_samples: n,
+    })
+}

@@ -1,0 +1,422 @@
+//! Magnetometer calibration: ellipsoid (or sphere) fit, then the alignment of the magnetometer
+//! axes to the accelerometer axes from the constant dip angle over static poses
+//! (method-notes §4.2 and §4.3 step 3).
+
+use crate::accel::to_rows;
+use crate::fit::{self, Refined, Shape};
+use crate::quality::{check_samples, coverage, FitQuality, NormSpread};
+use crate::static_detect::StaticDetector;
+use crate::{CalibError, ImuSample, Sensor};
+use dlkf::{Calibration, Mat3, Vec3};
+use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
+
+/// Which magnetometer model is fitted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MagModel {
+    /// The ellipsoid; when its fit fails for lack of motion, the sphere, with the ellipsoid's
+    /// error kept in [`MagFit::fallback`]. The default.
+    Auto,
+    /// Hard-iron offset and soft-iron matrix (9 parameters).
+    Ellipsoid,
+    /// Hard-iron offset only (4 parameters: offset and radius).
+    Sphere,
+}
+
+/// Settings of the magnetometer fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MagSettings {
+    /// The model. Default [`MagModel::Auto`].
+    pub model: MagModel,
+    /// Fewest magnetometer samples accepted. Default 100.
+    pub min_samples: usize,
+    /// Smallest coverage (fraction of the 72 equal-area cells, see [`crate::coverage`]) of the
+    /// corrected directions for the ellipsoid. Default 0.5.
+    pub ellipsoid_min_coverage: f64,
+    /// Smallest coverage for the sphere. Default 0.2.
+    pub sphere_min_coverage: f64,
+    /// Largest accepted condition number of the ellipsoid or sphere fit. Default 100.
+    pub max_condition: f64,
+    /// The static-pose detector for the alignment. Default: [`StaticDetector::default`].
+    pub detector: StaticDetector,
+    /// Fewest static poses for the alignment (the linear system has 10 unknowns). Default 10.
+    pub alignment_min_poses: usize,
+    /// Largest accepted condition number of the alignment system (dimensionless). Default 1000.
+    pub alignment_max_condition: f64,
+}
+
+impl Default for MagSettings {
+    fn default() -> Self {
+        Self {
+            model: MagModel::Auto,
+            min_samples: 100,
+            ellipsoid_min_coverage: 0.5,
+            sphere_min_coverage: 0.2,
+            max_condition: 100.0,
+            detector: StaticDetector::default(),
+            alignment_min_poses: 10,
+            alignment_max_condition: 1000.0,
+        }
+    }
+}
+
+impl MagSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), CalibError> {
+        self.detector.validate()?;
+        let frac = |x: f64| (0.0..=1.0).contains(&x);
+        if !(frac(self.ellipsoid_min_coverage) && frac(self.sphere_min_coverage)) {
+            return Err(CalibError::InvalidSettings("coverages must lie in [0, 1]"));
+        }
+        if !(self.max_condition >= 1.0 && self.alignment_max_condition >= 1.0) {
+            return Err(CalibError::InvalidSettings(
+                "condition limits must be at least 1",
+            ));
+        }
+        if self.min_samples < 10 || self.alignment_min_poses < 10 {
+            return Err(CalibError::InvalidSettings(
+                "min_samples and alignment_min_poses must be at least 10",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The magnetometer-to-accelerometer alignment.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Alignment {
+    /// The alignment was estimated and is included in the calibration matrix.
+    Aligned {
+        /// Rotation `R` (row-major) from the sphere-fit axes to the accelerometer axes.
+        rotation: Mat3<f64>,
+        /// Dip (inclination) angle, rad, positive down.
+        dip: f64,
+        /// Standard deviation of the per-pose dip angles about `dip`, rad.
+        dip_residual_std: f64,
+        /// Number of static poses used.
+        poses: usize,
+        /// Condition number of the linear system (ratio of its largest singular value to its
+        /// second smallest, dimensionless).
+        condition: f64,
+    },
+    /// The alignment could not be estimated; the calibration is not aligned and no dip is given.
+    Skipped(CalibError),
+}
+
+/// The result of a magnetometer fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MagFit {
+    /// The correction to store: `offset` = hard-iron offset (raw units), `matrix` = alignment ·
+    /// soft-iron correction, with `det = 1` so corrected values stay in the raw unit.
+    pub calibration: Calibration<f64>,
+    /// The model actually fitted (`Ellipsoid` or `Sphere`).
+    pub model: MagModel,
+    /// Why `Auto` fell back to the sphere, if it did.
+    pub fallback: Option<CalibError>,
+    /// Fitted local field magnitude, raw units: the radius of the corrected sphere (for the
+    /// ellipsoid, the geometric mean of the fitted semi-axes).
+    pub field_norm: f64,
+    /// The alignment and dip.
+    pub alignment: Alignment,
+    /// Quality: norms before and after, coverage of the 72-cell partition, condition number.
+    pub quality: FitQuality,
+}
+
+impl MagFit {
+    /// The dip angle, rad, when the alignment was estimated.
+    pub fn dip(&self) -> Option<f64> {
+        match self.alignment {
+            Alignment::Aligned { dip, .. } => Some(dip),
+            Alignment::Skipped(_) => None,
+        }
+    }
+}
+
+/// Fits the magnetometer calibration to every sample with a magnetometer reading. The static
+/// poses for the alignment use the accelerometer corrected by `accel` (`None`: raw).
+pub fn fit_mag(
+    samples: &[ImuSample],
+    accel: Option<&Calibration<f64>>,
+    settings: &MagSettings,
+) -> Result<MagFit, CalibError> {
+    settings.validate()?;
+    let raw: Vec<Vec3<f64>> = samples.iter().filter_map(|s| s.mag).collect();
+    check_samples(
+        Sensor::Mag,
+        "magnetometer samples",
+        &raw,
+        settings.min_samples,
+    )?;
+    let pts: Vec<Vector3<f64>> = raw.iter().map(|p| Vector3::from(*p)).collect();
+    let (model, fallback, refined) = match settings.model {
+        MagModel::Ellipsoid => (
+            MagModel::Ellipsoid,
+            None,
+            fit_shape(&pts, Shape::Symmetric, settings)?,
+        ),
+        MagModel::Sphere => (
+            MagModel::Sphere,
+            None,
+            fit_shape(&pts, Shape::Sphere, settings)?,
+        ),
+        MagModel::Auto => match fit_shape(&pts, Shape::Symmetric, settings) {
+            Ok(r) => (MagModel::Ellipsoid, None, r),
+            Err(e) if e.is_insufficient_motion() => {
+                match fit_shape(&pts, Shape::Sphere, settings) {
+                    Ok(r) => (MagModel::Sphere, Some(e), r),
+                    Err(_) => return Err(e),
+                }
+            }
+            Err(e) => return Err(e),
+        },
+    };
+    let field_norm = 1.0 / refined.map.matrix.determinant().cbrt();
+    let unaligned = Calibration {
+        matrix: to_rows(&(refined.map.matrix * field_norm)),
+        offset: refined.map.offset.into(),
+    };
+    let alignment = align_static(samples, accel, &unaligned, settings);
+    let calibration = match &alignment {
+        Alignment::Aligned { rotation, .. } => Calibration {
+            matrix: to_rows(&(na(rotation) * na(&unaligned.matrix))),
+            ..unaligned
+        },
+        Alignment::Skipped(_) => unaligned,
+    };
+    let corrected: Vec<Vec3<f64>> = raw.iter().map(|m| calibration.apply(*m)).collect();
+    Ok(MagFit {
+        calibration,
+        model,
+        fallback,
+        field_norm,
+        alignment,
+        quality: FitQuality {
+            before: NormSpread::of(&raw),
+            after: NormSpread::of(&corrected),
+            coverage: coverage(&corrected),
+            condition: refined.condition,
+        },
+    })
+}
+
+fn na(m: &Mat3<f64>) -> Matrix3<f64> {
+    Matrix3::from_fn(|r, c| m[r][c])
+}
+
+/// Fits one shape and checks its condition number and the coverage of the corrected directions.
+fn fit_shape(
+    pts: &[Vector3<f64>],
+    shape: Shape,
+    settings: &MagSettings,
+) -> Result<Refined, CalibError> {
+    let sensor = Sensor::Mag;
+    let refined = fit::fit(pts, shape, None)
+        .map_err(|reason| CalibError::NotAnEllipsoid { sensor, reason })?;
+    if !(refined.condition <= settings.max_condition) {
+        return Err(CalibError::IllConditioned {
+            sensor,
+            condition: refined.condition,
+            max: settings.max_condition,
+        });
+    }
+    let dirs: Vec<Vec3<f64>> = pts
+        .iter()
+        .map(|p| (refined.map.matrix * (p - refined.map.offset)).into())
+        .collect();
+    let (cov, required) = match shape {
+        Shape::Sphere => (coverage(&dirs), settings.sphere_min_coverage),
+        _ => (coverage(&dirs), settings.ellipsoid_min_coverage),
+    };
+    if cov < required {
+        return Err(CalibError::InsufficientCoverage {
+            sensor,
+            of: "the 72 equal-area cells of the sphere of directions",
+            coverage: cov,
+            required,
+        });
+    }
+    Ok(refined)
+}
+
+/// Detects the static poses and estimates the alignment; any failure becomes `Skipped`.
+fn align_static(
+    samples: &[ImuSample],
+    accel: Option<&Calibration<f64>>,
+    mag: &Calibration<f64>,
+    settings: &MagSettings,
+) -> Alignment {
+    let poses = settings
+        .detector
+        .segments(samples, Sensor::MagAlignment)
+        .map(|segs| {
+            segs.iter()
+                .filter_map(|s| {
+                    let with_mag: Vec<&ImuSample> = samples[s.start..s.end]
+                        .iter()
+                        .filter(|x| x.mag.is_some())
+                        .collect();
+                    let n = with_mag.len();
+                    (n > 0).then(|| {
+                        let sum = |f: &dyn Fn(&ImuSample) -> Vec3<f64>| {
+                            with_mag
+                                .iter()
+                                .fold(Vector3::zeros(), |acc, x| acc + Vector3::from(f(x)))
+                                / n as f64
+                        };
+                        let f = sum(&|x| accel.map_or(x.accel, |c| c.apply(x.accel)));
+                        let m = sum(&|x| mag.apply(x.mag.unwrap_or([0.0; 3])));
+                        (f, m)
+                    })
+                })
+                .collect::<Vec<_>>()
+        });
+    match poses.and_then(|p| align(&p, settings)) {
+        Ok(a) => a,
+        Err(e) => Alignment::Skipped(e),
+    }
+}
+
+/// §4.3 step 3: `ĝᵢᵀ R m̂ᵢ = sin I` for every pose, solved as the null vector of the rows
+/// `[vec(ĝᵢ m̂ᵢᵀ)ᵀ, −1]`, scaled to `det R = 1` and projected onto SO(3).
+/// `poses` holds (specific force, corrected field); gravity is `ĝ = −f/‖f‖`.
+pub(crate) fn align(
+    poses: &[(Vector3<f64>, Vector3<f64>)],
+    settings: &MagSettings,
+) -> Result<Alignment, CalibError> {
+    let sensor = Sensor::MagAlignment;
+    if poses.len() < settings.alignment_min_poses {
+        return Err(CalibError::TooFew {
+            sensor,
+            what: "static poses",
+            got: poses.len(),
+            needed: settings.alignment_min_poses,
+        });
+    }
+    let unit: Vec<(Vector3<f64>, Vector3<f64>)> = poses
+        .iter()
+        .map(|(f, m)| (-f.normalize(), m.normalize()))
+        .collect();
+    let mut a = DMatrix::zeros(unit.len(), 10);
+    for (i, (g, m)) in unit.iter().enumerate() {
+        for j in 0..3 {
+            for k in 0..3 {
+                a[(i, 3 * j + k)] = g[j] * m[k];
+            }
+        }
+        a[(i, 9)] = -1.0;
+    }
+    let eig = SymmetricEigen::new(a.transpose() * &a);
+    let mut order: Vec<usize> = (0..10).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let ev = |i: usize| eig.eigenvalues[order[i]].max(0.0);
+    let condition = (ev(9) / ev(1)).sqrt();
+    if !(condition <= settings.alignment_max_condition) {
+        return Err(CalibError::IllConditioned {
+            sensor,
+            condition,
+            max: settings.alignment_max_condition,
+        });
+    }
+    let x = eig.eigenvectors.column(order[0]);
+    let r = Matrix3::from_fn(|j, k| x[3 * j + k]);
+    let det = r.determinant();
+    if !(det.abs() > 1e-12) {
+        return Err(CalibError::IllConditioned {
+            sensor,
+            condition: f64::INFINITY,
+            max: settings.alignment_max_condition,
+        });
+    }
+    let rotation = nearest_rotation(&(r / det.cbrt()));
+    let sines: Vec<f64> = unit
+        .iter()
+        .map(|(g, m)| g.dot(&(rotation * m)).clamp(-1.0, 1.0))
+        .collect();
+    let dips: Vec<f64> = sines.iter().map(|s| s.asin()).collect();
+    let dip = (sines.iter().sum::<f64>() / sines.len() as f64).asin();
+    let var = dips.iter().map(|d| (d - dip).powi(2)).sum::<f64>() / (dips.len() - 1) as f64;
+    Ok(Alignment::Aligned {
+        rotation: to_rows(&rotation),
+        dip,
+        dip_residual_std: var.sqrt(),
+        poses: unit.len(),
+        condition,
+    })
+}
+
+/// The rotation matrix closest (Frobenius) to `m`: `U D Vᵀ`, `D` the identity with
+/// `det(UVᵀ)` in place of the entry of the smallest singular value.
+fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let svd = m.svd(true, true);
+    let (u, v_t) = (svd.u.unwrap_or_default(), svd.v_t.unwrap_or_default());
+    let mut d = Vector3::repeat(1.0);
+    d[svd.singular_values.imin()] = (u * v_t).determinant().signum();
+    u * Matrix3::from_diagonal(&d) * v_t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Unit};
+
+    /// Static poses `(specific force, field)` in body axes for orientations `rots` (body → NED),
+    /// field 50 µT at 60° dip, the field seen through the misalignment `mis` (mag → accel).
+    fn poses(rots: &[Rotation3<f64>], mis: &Rotation3<f64>) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let dip = 60f64.to_radians();
+        let h = Vector3::new(dip.cos(), 0.0, dip.sin()) * 50.0;
+        let g = Vector3::new(0.0, 0.0, 9.8);
+        rots.iter()
+            .map(|r| (-(r.inverse() * g), mis.inverse() * (r.inverse() * h)))
+            .collect()
+    }
+
+    fn rotations(n: usize, tilt: bool) -> Vec<Rotation3<f64>> {
+        (0..n)
+            .map(|i| {
+                let a = i as f64;
+                let (roll, pitch) = if tilt {
+                    (1.3 * (a * 0.9).sin(), 0.8 * (a * 1.7).cos())
+                } else {
+                    (0.0, 0.0)
+                };
+                Rotation3::from_euler_angles(roll, pitch, 0.61 * a)
+            })
+            .collect()
+    }
+
+    /// Noise-free poses: the misalignment is recovered to 1e-9 rad and the dip to 1e-9 rad.
+    #[test]
+    fn alignment_recovers_a_known_rotation() {
+        let axis = Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8));
+        let mis = Rotation3::from_axis_angle(&axis, 0.05);
+        let Alignment::Aligned { rotation, dip, .. } =
+            align(&poses(&rotations(12, true), &mis), &MagSettings::default()).unwrap()
+        else {
+            panic!("not aligned");
+        };
+        let r = Rotation3::from_matrix_unchecked(na(&rotation));
+        assert!(r.angle_to(&mis) < 1e-9, "{}", r.angle_to(&mis));
+        assert!((dip - 60f64.to_radians()).abs() < 1e-9);
+    }
+
+    /// Heading changes only (gravity fixed in the body): the alignment is undetermined.
+    #[test]
+    fn heading_only_poses_are_ill_conditioned() {
+        let p = poses(&rotations(12, false), &Rotation3::identity());
+        let err = align(&p, &MagSettings::default()).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                CalibError::IllConditioned {
+                    sensor: Sensor::MagAlignment,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        let few = align(&p[..9], &MagSettings::default()).unwrap_err();
+        assert!(
+            matches!(few, CalibError::TooFew { needed: 10, .. }),
+            "{few}"
+        );
+    }
+}

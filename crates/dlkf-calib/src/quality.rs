@@ -1,0 +1,146 @@
+//! Quality figures shared by every fit: spread of the norm, coverage of the sphere of directions.
+
+use crate::{CalibError, Sensor};
+use dlkf::Vec3;
+
+/// Number of latitude bands of the equal-area partition used by [`coverage`].
+pub const COVERAGE_BANDS: usize = 6;
+/// Number of longitude sectors of the equal-area partition used by [`coverage`].
+pub const COVERAGE_SECTORS: usize = 12;
+
+/// Statistics of the vector norm over a set of samples, in the samples' unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormSpread {
+    /// Mean norm.
+    pub mean: f64,
+    /// Standard deviation of the norm (population, divisor N).
+    pub std: f64,
+    /// Largest absolute deviation of a norm from the mean.
+    pub max_abs_dev: f64,
+}
+
+impl NormSpread {
+    /// The statistics of `‖v‖` over `samples` (all zero for an empty slice).
+    pub fn of(samples: &[Vec3<f64>]) -> Self {
+        let norms: Vec<f64> = samples.iter().map(norm).collect();
+        let n = norms.len().max(1) as f64;
+        let mean = norms.iter().sum::<f64>() / n;
+        let var = norms.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+        let max_abs_dev = norms.iter().fold(0.0_f64, |m, x| m.max((x - mean).abs()));
+        Self {
+            mean,
+            std: var.sqrt(),
+            max_abs_dev,
+        }
+    }
+
+    /// `std / mean`, dimensionless (0 when the mean is 0).
+    pub fn relative_std(&self) -> f64 {
+        if self.mean > 0.0 {
+            self.std / self.mean
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The quality of one fit, as printed by `dlkf calib`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitQuality {
+    /// Norm statistics of the raw samples (raw units).
+    pub before: NormSpread,
+    /// Norm statistics of the corrected samples (corrected units).
+    pub after: NormSpread,
+    /// Fraction (0–1) of occupied cells of the equal-area partition of the sphere of directions
+    /// (see [`coverage`]; for the accelerometer, of the six cube faces, see [`face_coverage`]).
+    pub coverage: f64,
+    /// Condition number of the column-scaled Jacobian of the norm residuals at the solution
+    /// (dimensionless; 1 is ideal, large means the data do not determine the parameters).
+    pub condition: f64,
+}
+
+/// Fraction of the [`COVERAGE_BANDS`] × [`COVERAGE_SECTORS`] cells of an equal-area partition of
+/// the unit sphere that hold at least one of the directions `dirs` (zero vectors are ignored).
+///
+/// The bands are equal steps of the z component (equal area by Archimedes' theorem), the sectors
+/// equal steps of the azimuth, so every cell has the area 4π/72 sr.
+pub fn coverage(dirs: &[Vec3<f64>]) -> f64 {
+    let mut occupied = [false; COVERAGE_BANDS * COVERAGE_SECTORS];
+    for d in dirs {
+        let n = norm(d);
+        if n.is_finite() && n > 0.0 {
+            let z = (d[2] / n).clamp(-1.0, 1.0);
+            let band = (((z + 1.0) / 2.0 * COVERAGE_BANDS as f64) as usize).min(COVERAGE_BANDS - 1);
+            let az = d[1].atan2(d[0]) + core::f64::consts::PI;
+            let sector = ((az / core::f64::consts::TAU * COVERAGE_SECTORS as f64) as usize)
+                .min(COVERAGE_SECTORS - 1);
+            occupied[band * COVERAGE_SECTORS + sector] = true;
+        }
+    }
+    occupied.iter().filter(|&&o| o).count() as f64 / occupied.len() as f64
+}
+
+/// Fraction (0–1) of the six faces of the cube (±x, ±y, ±z: the axis with the largest absolute
+/// component and its sign) that hold at least one of the directions; six-position coverage.
+pub fn face_coverage(dirs: &[Vec3<f64>]) -> f64 {
+    let mut occupied = [false; 6];
+    for d in dirs {
+        let axis = (0..3)
+            .max_by(|&i, &j| d[i].abs().total_cmp(&d[j].abs()))
+            .unwrap_or(0);
+        occupied[2 * axis + usize::from(d[axis] < 0.0)] = true;
+    }
+    occupied.iter().filter(|&&o| o).count() as f64 / 6.0
+}
+
+/// Euclidean norm of a 3-vector.
+pub(crate) fn norm(v: &Vec3<f64>) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// Checks a set of samples before a fit: at least `needed`, all finite, not all identical.
+pub(crate) fn check_samples(
+    sensor: Sensor,
+    what: &'static str,
+    samples: &[Vec3<f64>],
+    needed: usize,
+) -> Result<(), CalibError> {
+    check_finite(sensor, samples)?;
+    if samples.len() < needed {
+        return Err(CalibError::TooFew {
+            sensor,
+            what,
+            got: samples.len(),
+            needed,
+        });
+    }
+    let m = mean(samples);
+    let spread = (samples
+        .iter()
+        .map(|v| (0..3).map(|i| (v[i] - m[i]).powi(2)).sum::<f64>())
+        .sum::<f64>()
+        / samples.len() as f64)
+        .sqrt();
+    let scale = norm(&m).max(spread);
+    if !(spread > 1e-9 * scale) {
+        return Err(CalibError::Identical { sensor, spread });
+    }
+    Ok(())
+}
+
+/// Error for the first sample with a NaN or infinite component.
+pub(crate) fn check_finite(sensor: Sensor, samples: &[Vec3<f64>]) -> Result<(), CalibError> {
+    match samples
+        .iter()
+        .position(|v| !v.iter().all(|x| x.is_finite()))
+    {
+        Some(index) => Err(CalibError::NonFinite { sensor, index }),
+        None => Ok(()),
+    }
+}
+
+/// Component-wise mean (zero for an empty slice).
+pub(crate) fn mean(v: &[Vec3<f64>]) -> Vec3<f64> {
+    let n = v.len().max(1) as f64;
+    core::array::from_fn(|k| v.iter().map(|x| x[k]).sum::<f64>() / n)
+}

@@ -1,0 +1,295 @@
+//! Automatic detection of static segments (the sensor held still).
+//!
+//! Statistic: the per-axis sample standard deviation of the gyroscope, of the accelerometer and
+//! (optionally) of the magnetometer over a sliding window of [`StaticDetector::window_s`]
+//! seconds. A window is static when every axis of every sensor is at or below its threshold;
+//! a sample is static when a static window covers it. Each maximal run of static samples loses
+//! half a window at both ends (a window may straddle the slow start of a motion), and what is
+//! left is a segment if it lasts at least [`StaticDetector::min_duration_s`]; so a pose must be
+//! held for about `window_s + min_duration_s` (1.5 s with the defaults).
+//!
+//! A constant rotation about the vertical axis is invisible to the gyro and accelerometer
+//! statistics; enable the magnetometer threshold to reject it.
+
+use crate::{CalibError, ImuSample, Sensor};
+use dlkf::Vec3;
+
+/// Settings of the static-segment detector (all thresholds in physical units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StaticDetector {
+    /// Length of the sliding window, s. Default 0.5.
+    pub window_s: f64,
+    /// Largest per-axis gyro standard deviation over a window, rad/s. Default 0.02 (≈ 1.15 °/s).
+    pub gyro_std_max: f64,
+    /// Largest per-axis accelerometer standard deviation over a window, m/s². Default 0.1.
+    pub accel_std_max: f64,
+    /// Largest per-axis magnetometer standard deviation over a window, field units;
+    /// `None` (default): the magnetometer is not used by the detector.
+    pub mag_std_max: Option<f64>,
+    /// Shortest segment kept (after the half-window trimming at both ends), s. Default 1.0.
+    pub min_duration_s: f64,
+}
+
+impl Default for StaticDetector {
+    fn default() -> Self {
+        Self {
+            window_s: 0.5,
+            gyro_std_max: 0.02,
+            accel_std_max: 0.1,
+            mag_std_max: None,
+            min_duration_s: 1.0,
+        }
+    }
+}
+
+/// A static segment: samples `start..end` (0-based, end exclusive).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Segment {
+    /// First sample of the segment.
+    pub start: usize,
+    /// One past the last sample.
+    pub end: usize,
+}
+
+impl Segment {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.end - self.start
+    }
+
+    /// `true` when the segment holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.end <= self.start
+    }
+
+    /// Mean of `f(sample)` over the segment.
+    pub fn mean(&self, samples: &[ImuSample], f: impl Fn(&ImuSample) -> Vec3<f64>) -> Vec3<f64> {
+        let v: Vec<Vec3<f64>> = samples[self.start..self.end].iter().map(f).collect();
+        crate::quality::mean(&v)
+    }
+}
+
+impl StaticDetector {
+    /// Checks that every setting is finite and positive.
+    pub fn validate(&self) -> Result<(), CalibError> {
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        if !(pos(self.window_s) && pos(self.min_duration_s)) {
+            return Err(CalibError::InvalidSettings(
+                "detector durations must be positive",
+            ));
+        }
+        if !(pos(self.gyro_std_max) && pos(self.accel_std_max) && self.mag_std_max.is_none_or(pos))
+        {
+            return Err(CalibError::InvalidSettings(
+                "detector thresholds must be positive",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The statistic and thresholds in words, for messages.
+    pub fn describe(&self) -> String {
+        let mag = self
+            .mag_std_max
+            .map_or(String::new(), |m| format!(", magnetometer ≤ {m}"));
+        format!(
+            "per-axis standard deviation over {} s windows: gyro ≤ {} rad/s, accelerometer ≤ {} m/s²{mag}",
+            self.window_s, self.gyro_std_max, self.accel_std_max
+        )
+    }
+
+    /// The window length in samples (at least 3) at the recording's median sampling interval.
+    pub(crate) fn window_len(&self, samples: &[ImuSample]) -> usize {
+        ((self.window_s / median_dt(samples)).round() as usize).max(3)
+    }
+
+    /// Finds the static segments of a recording. `sensor` words the error when there is none.
+    pub fn segments(
+        &self,
+        samples: &[ImuSample],
+        sensor: Sensor,
+    ) -> Result<Vec<Segment>, CalibError> {
+        self.validate()?;
+        check_timestamps(samples)?;
+        let w = self.window_len(samples);
+        let min_len = ((self.min_duration_s / median_dt(samples)).round() as usize).max(1);
+        let mut still = vec![false; samples.len()];
+        if samples.len() >= w {
+            let g = MovingStd::new(samples.iter().map(|s| s.gyro));
+            let a = MovingStd::new(samples.iter().map(|s| s.accel));
+            let m = self
+                .mag_std_max
+                .map(|lim| (lim, MovingStd::new(forward_filled_mag(samples))));
+            for i in 0..=samples.len() - w {
+                let ok = g.max_std(i, w) <= self.gyro_std_max
+                    && a.max_std(i, w) <= self.accel_std_max
+                    && m.as_ref().is_none_or(|(lim, ms)| ms.max_std(i, w) <= *lim);
+                if ok {
+                    still[i..i + w].iter_mut().for_each(|s| *s = true);
+                }
+            }
+        }
+        let guard = w / 2;
+        let segs: Vec<Segment> = runs(&still)
+            .into_iter()
+            .map(|s| Segment {
+                start: s.start + guard,
+                end: s.end.saturating_sub(guard),
+            })
+            .filter(|s| !s.is_empty() && s.len() >= min_len)
+            .collect();
+        if segs.is_empty() {
+            return Err(CalibError::NoStaticSegment {
+                sensor,
+                min_duration_s: self.min_duration_s,
+                detector: self.describe(),
+            });
+        }
+        Ok(segs)
+    }
+}
+
+/// Maximal runs of `true`.
+fn runs(flags: &[bool]) -> Vec<Segment> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, &f) in flags.iter().chain([false].iter()).enumerate() {
+        match (f, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                out.push(Segment { start: s, end: i });
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+fn check_timestamps(samples: &[ImuSample]) -> Result<(), CalibError> {
+    for (i, s) in samples.iter().enumerate() {
+        let bad = !s.t.is_finite() || (i > 0 && !(s.t > samples[i - 1].t));
+        if bad {
+            return Err(CalibError::BadTimestamps { index: i });
+        }
+    }
+    Ok(())
+}
+
+/// Median sampling interval, s (1 s for fewer than two samples).
+fn median_dt(samples: &[ImuSample]) -> f64 {
+    let mut d: Vec<f64> = samples.windows(2).map(|w| w[1].t - w[0].t).collect();
+    if d.is_empty() {
+        return 1.0;
+    }
+    d.sort_by(f64::total_cmp);
+    d[d.len() / 2]
+}
+
+/// The magnetometer value of every row, rows without a reading repeating the last reading
+/// (leading rows take the first reading), so a slower magnetometer adds no false variation.
+fn forward_filled_mag(samples: &[ImuSample]) -> impl Iterator<Item = Vec3<f64>> + '_ {
+    let first = samples.iter().find_map(|s| s.mag).unwrap_or([0.0; 3]);
+    samples.iter().scan(first, |last, s| {
+        *last = s.mag.unwrap_or(*last);
+        Some(*last)
+    })
+}
+
+/// Prefix sums for O(1) window standard deviations (values shifted by the first sample to
+/// limit cancellation).
+struct MovingStd {
+    sum: Vec<[f64; 3]>,
+    sum_sq: Vec<[f64; 3]>,
+}
+
+impl MovingStd {
+    fn new(values: impl Iterator<Item = Vec3<f64>>) -> Self {
+        let mut values = values.peekable();
+        let origin = values.peek().copied().unwrap_or([0.0; 3]);
+        let (mut sum, mut sum_sq) = (vec![[0.0; 3]], vec![[0.0; 3]]);
+        for v in values {
+            let (p, q) = (sum[sum.len() - 1], sum_sq[sum_sq.len() - 1]);
+            let d: [f64; 3] = core::array::from_fn(|i| v[i] - origin[i]);
+            sum.push(core::array::from_fn(|i| p[i] + d[i]));
+            sum_sq.push(core::array::from_fn(|i| q[i] + d[i] * d[i]));
+        }
+        Self { sum, sum_sq }
+    }
+
+    /// Largest per-axis sample standard deviation of samples `i..i + w`.
+    fn max_std(&self, i: usize, w: usize) -> f64 {
+        let n = w as f64;
+        (0..3)
+            .map(|k| {
+                let s = self.sum[i + w][k] - self.sum[i][k];
+                let q = self.sum_sq[i + w][k] - self.sum_sq[i][k];
+                ((q - s * s / n) / (n - 1.0)).max(0.0).sqrt()
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 3 s still, 2 s at a constant 0.5 rad/s about the vertical (invisible to the gyro and
+    /// accelerometer statistics), 3 s still; magnetometer on even rows only, noise-free.
+    fn record() -> Vec<ImuSample> {
+        (0..800)
+            .map(|k| {
+                let t = k as f64 / 100.0;
+                let turning = (300..500).contains(&k);
+                let angle = 0.5 * (t - 3.0).clamp(0.0, 2.0);
+                ImuSample {
+                    t,
+                    gyro: [0.0, 0.0, if turning { 0.5 } else { 0.0 }],
+                    accel: [0.0, 0.0, -9.8],
+                    mag: (k % 2 == 0).then(|| [30.0 * angle.cos(), 30.0 * angle.sin(), 40.0]),
+                }
+            })
+            .collect()
+    }
+
+    /// Without the magnetometer statistic the constant turn is taken as static (documented);
+    /// with it, two segments inside the still parts remain, trimmed by half a window (25 rows)
+    /// and never reaching into the turn.
+    #[test]
+    fn magnetometer_statistic_rejects_a_constant_turn() {
+        let samples = record();
+        let plain = StaticDetector::default()
+            .segments(&samples, Sensor::Gyro)
+            .unwrap();
+        assert_eq!(
+            plain,
+            vec![Segment {
+                start: 25,
+                end: 775
+            }]
+        );
+        let with_mag = StaticDetector {
+            mag_std_max: Some(0.5),
+            ..StaticDetector::default()
+        };
+        let segs = with_mag.segments(&samples, Sensor::Gyro).unwrap();
+        assert_eq!(segs.len(), 2, "{segs:?}");
+        assert!(
+            segs[0].start == 25 && segs[0].end <= 300 && segs[0].end > 250,
+            "{segs:?}"
+        );
+        assert!(
+            segs[1].start >= 500 && segs[1].start < 550 && segs[1].end == 775,
+            "{segs:?}"
+        );
+    }
+
+    /// Timestamps that do not increase are a typed error naming the row.
+    #[test]
+    fn bad_timestamps_are_reported() {
+        let mut samples = record();
+        samples[10].t = samples[9].t;
+        let err = StaticDetector::default().segments(&samples, Sensor::Gyro);
+        assert_eq!(err, Err(CalibError::BadTimestamps { index: 10 }));
+    }
+}

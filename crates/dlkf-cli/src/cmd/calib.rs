@@ -1,0 +1,576 @@
+//! `dlkf calib mag|accel|gyro`: estimate a sensor calibration from a recording, print the fit
+//! and its quality, merge it into a calibration file (`ImuCalibration<f64>` as TOML) and
+//! optionally plot the raw and corrected samples. See docs/calibration.md.
+
+use crate::figure::{Axis, Colour, Figure, Panel, Series};
+use anyhow::Context;
+use dlkf::{Calibration, ImuCalibration, Vec3};
+use dlkf_calib::file::{self, Section};
+use dlkf_calib::{
+    AccelFit, AccelModel, AccelSettings, Alignment, FitQuality, GyroFit, GyroSettings, ImuSample,
+    MagFit, MagModel, MagSettings, StaticDetector,
+};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Prints one line of the report on standard output. A closed output (e.g. piped into `head`)
+/// does not stop the command: the calibration file is still written.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// Which sensor to calibrate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Target {
+    /// Magnetometer: hard/soft iron, alignment to the accelerometer, field magnitude and dip.
+    Mag,
+    /// Accelerometer: offsets, scale factors, cross-axis terms from static poses.
+    Accel,
+    /// Gyroscope: bias from static segments.
+    Gyro,
+}
+
+/// The fitted model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelArg {
+    /// mag: ellipsoid, falling back to the sphere on poor coverage (with a warning); accel:
+    /// full with ≥ 9 poses, else diagonal.
+    Auto,
+    /// mag only: hard-iron offset and soft-iron matrix.
+    Ellipsoid,
+    /// mag only: hard-iron offset only.
+    Sphere,
+    /// accel only: offsets, scale factors and cross-axis terms.
+    Full,
+    /// accel only: offsets and scale factors.
+    Diagonal,
+}
+
+/// Arguments of `dlkf calib`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The sensor to calibrate.
+    #[arg(value_enum)]
+    pub target: Target,
+    /// CSV recording with header t,gx,gy,gz,ax,ay,az,mx,my,mz (s, rad/s, m/s², µT).
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Calibration file to write; an existing file is merged (its other sections are kept) and,
+    /// for `mag`, its accelerometer section corrects the static poses of the alignment.
+    #[arg(long)]
+    pub output: Option<PathBuf>,
+    /// Figure of the raw and corrected samples (PNG or SVG by extension).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Model to fit.
+    #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
+    pub model: ModelArg,
+    /// Local gravity magnitude, m/s² (accel).
+    #[arg(long, default_value_t = 9.80665)]
+    pub gravity: f64,
+    /// Static detector: sliding window length, s.
+    #[arg(long, default_value_t = StaticDetector::default().window_s)]
+    pub static_window: f64,
+    /// Static detector: largest per-axis gyro standard deviation in a window, rad/s.
+    #[arg(long, default_value_t = StaticDetector::default().gyro_std_max)]
+    pub static_gyro_std: f64,
+    /// Static detector: largest per-axis accelerometer standard deviation in a window, m/s².
+    #[arg(long, default_value_t = StaticDetector::default().accel_std_max)]
+    pub static_accel_std: f64,
+    /// Static detector: largest per-axis magnetometer standard deviation in a window, µT
+    /// (default: magnetometer not used by the detector).
+    #[arg(long)]
+    pub static_mag_std: Option<f64>,
+    /// Static detector: shortest static segment kept, s.
+    #[arg(long, default_value_t = StaticDetector::default().min_duration_s)]
+    pub static_min_duration: f64,
+}
+
+/// Runs `dlkf calib`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let choice = choose(args.target, args.model)?;
+    let samples = read_samples(&args.input)?;
+    let existing = match &args.output {
+        Some(p) if p.exists() => read_calibration(p)?,
+        _ => ImuCalibration::default(),
+    };
+    let detector = StaticDetector {
+        window_s: args.static_window,
+        gyro_std_max: args.static_gyro_std,
+        accel_std_max: args.static_accel_std,
+        mag_std_max: args.static_mag_std,
+        min_duration_s: args.static_min_duration,
+    };
+    say!("static detector: {}", detector.describe());
+    let (section, figure) = match choice {
+        Choice::Mag(model) => calibrate_mag(&samples, existing.accel.as_ref(), model, detector),
+        Choice::Accel(model) => calibrate_accel(&samples, model, args.gravity, detector),
+        Choice::Gyro => calibrate_gyro(&samples, detector),
+    }
+    .with_context(|| {
+        format!(
+            "{}: {} calibration",
+            args.input.display(),
+            sensor(args.target)
+        )
+    })?;
+    if let Some(path) = &args.plot {
+        figure.save(path)?;
+        say!("plot written to {}", path.display());
+    }
+    if let Some(path) = &args.output {
+        write_calibration(path, &file::merge(existing, section))?;
+        say!("calibration written to {}", path.display());
+    }
+    Ok(())
+}
+
+fn sensor(t: Target) -> dlkf_calib::Sensor {
+    match t {
+        Target::Mag => dlkf_calib::Sensor::Mag,
+        Target::Accel => dlkf_calib::Sensor::Accel,
+        Target::Gyro => dlkf_calib::Sensor::Gyro,
+    }
+}
+
+/// The fit to run: the sensor with its model.
+enum Choice {
+    Mag(MagModel),
+    Accel(AccelModel),
+    Gyro,
+}
+
+/// Checks that the model belongs to the sensor.
+fn choose(target: Target, model: ModelArg) -> anyhow::Result<Choice> {
+    Ok(match target {
+        Target::Mag => Choice::Mag(mag_model(model)?),
+        Target::Accel => Choice::Accel(accel_model(model)?),
+        Target::Gyro if model == ModelArg::Auto => Choice::Gyro,
+        Target::Gyro => anyhow::bail!("--model does not apply to the gyroscope (bias only)"),
+    })
+}
+
+fn calibrate_mag(
+    samples: &[ImuSample],
+    accel: Option<&Calibration<f64>>,
+    model: MagModel,
+    detector: StaticDetector,
+) -> Result<(Section, Figure), dlkf_calib::CalibError> {
+    let settings = MagSettings {
+        model,
+        detector,
+        ..MagSettings::default()
+    };
+    if accel.is_some() {
+        say!("using the accelerometer calibration of the output file for the alignment");
+    }
+    let fit = dlkf_calib::fit_mag(samples, accel, &settings)?;
+    print_mag(&fit);
+    let raw: Vec<Vec3<f64>> = samples.iter().filter_map(|s| s.mag).collect();
+    let fig = sphere_figure("Magnetometer", "µT", &raw, &fit.calibration, fit.field_norm);
+    let section = Section::Mag {
+        calibration: fit.calibration,
+        field_norm: fit.field_norm,
+        dip: fit.dip(),
+    };
+    Ok((section, fig))
+}
+
+fn calibrate_accel(
+    samples: &[ImuSample],
+    model: AccelModel,
+    gravity: f64,
+    detector: StaticDetector,
+) -> Result<(Section, Figure), dlkf_calib::CalibError> {
+    let settings = AccelSettings {
+        gravity,
+        model,
+        detector,
+        ..AccelSettings::default()
+    };
+    let fit = dlkf_calib::fit_accel(samples, &settings)?;
+    print_accel(&fit);
+    let title = "Accelerometer (static poses)";
+    let fig = sphere_figure(title, "m/s²", &fit.poses, &fit.calibration, gravity);
+    Ok((Section::Accel(fit.calibration), fig))
+}
+
+fn calibrate_gyro(
+    samples: &[ImuSample],
+    detector: StaticDetector,
+) -> Result<(Section, Figure), dlkf_calib::CalibError> {
+    let fit = dlkf_calib::fit_gyro(samples, &GyroSettings { detector })?;
+    print_gyro(&fit);
+    Ok((Section::Gyro(fit.calibration), gyro_figure(samples, &fit)))
+}
+
+fn mag_model(m: ModelArg) -> anyhow::Result<MagModel> {
+    Ok(match m {
+        ModelArg::Auto => MagModel::Auto,
+        ModelArg::Ellipsoid => MagModel::Ellipsoid,
+        ModelArg::Sphere => MagModel::Sphere,
+        other => anyhow::bail!(
+            "--model {} is for the accelerometer; mag takes auto, ellipsoid or sphere",
+            model_name(other)
+        ),
+    })
+}
+
+fn accel_model(m: ModelArg) -> anyhow::Result<AccelModel> {
+    Ok(match m {
+        ModelArg::Auto => AccelModel::Auto,
+        ModelArg::Full => AccelModel::Full,
+        ModelArg::Diagonal => AccelModel::Diagonal,
+        other => anyhow::bail!(
+            "--model {} is for the magnetometer; accel takes auto, full or diagonal",
+            model_name(other)
+        ),
+    })
+}
+
+/// The name of a model as typed on the command line.
+fn model_name(m: ModelArg) -> String {
+    format!("{m:?}").to_lowercase()
+}
+
+/// Reads the whole recording (strict: a NaN is an error with its line and column).
+fn read_samples(path: &Path) -> anyhow::Result<Vec<ImuSample>> {
+    let options = dlkf_io::ImuReaderOptions {
+        strict: true,
+        ..Default::default()
+    };
+    let mut reader = dlkf_io::ImuReader::open(path, &options)?;
+    let mut out = Vec::new();
+    while let Some(s) = reader.next_sample()? {
+        out.push(ImuSample {
+            t: s.t,
+            gyro: s.gyro,
+            accel: s.accel,
+            mag: s.mag,
+        });
+    }
+    Ok(out)
+}
+
+fn read_calibration(path: &Path) -> anyhow::Result<ImuCalibration<f64>> {
+    Ok(dlkf_io::load_calibration(path)?)
+}
+
+fn write_calibration(path: &Path, cal: &ImuCalibration<f64>) -> anyhow::Result<()> {
+    let mut out = dlkf_io::AtomicFile::create(path)?;
+    let text = file::to_toml(cal).context("cannot serialise the calibration")?;
+    out.write_all(text.as_bytes())
+        .with_context(|| format!("{}: write failed", path.display()))?;
+    out.commit()?;
+    Ok(())
+}
+
+fn print_calibration(c: &Calibration<f64>, unit: &str) {
+    let o = c.offset;
+    say!("offset b = [{:.6}, {:.6}, {:.6}] {unit}", o[0], o[1], o[2]);
+    say!("matrix M (u_c = M·(u − b)):");
+    for r in &c.matrix {
+        say!("  [{:>12.8}, {:>12.8}, {:>12.8}]", r[0], r[1], r[2]);
+    }
+}
+
+fn print_quality(q: &FitQuality, unit: &str, coverage_of: &str) {
+    let spread = |s: &dlkf_calib::NormSpread| {
+        format!(
+            "mean {:.4} {unit}, std {:.4} {unit} ({:.3} %), max dev {:.4} {unit}",
+            s.mean,
+            s.std,
+            100.0 * s.relative_std(),
+            s.max_abs_dev
+        )
+    };
+    say!("norm before: {}", spread(&q.before));
+    say!("norm after:  {}", spread(&q.after));
+    say!("coverage: {:.0} % of {coverage_of}", 100.0 * q.coverage);
+    say!("condition number: {:.2}", q.condition);
+}
+
+fn print_mag(fit: &MagFit) {
+    if let Some(why) = &fit.fallback {
+        eprintln!(
+            "warning: ellipsoid fit refused, fell back to the sphere (hard iron only): {why}"
+        );
+    }
+    say!("magnetometer model: {:?}", fit.model);
+    print_calibration(&fit.calibration, "µT");
+    say!("field magnitude ‖h‖ = {:.4} µT", fit.field_norm);
+    match &fit.alignment {
+        Alignment::Aligned { dip, dip_residual_std, poses, condition, .. } => say!(
+            "aligned to the accelerometer from {poses} static poses: dip {:.3}° (scatter {:.3}°), condition {:.1}",
+            dip.to_degrees(), dip_residual_std.to_degrees(), condition
+        ),
+        Alignment::Skipped(why) => {
+            eprintln!("warning: magnetometer not aligned to the accelerometer, no dip: {why}")
+        }
+    }
+    print_quality(&fit.quality, "µT", "72 equal-area cells");
+}
+
+fn print_accel(fit: &AccelFit) {
+    if let Some(why) = &fit.fallback {
+        eprintln!("warning: cross-axis terms not estimated (diagonal model): {why}");
+    }
+    say!(
+        "accelerometer model: {:?}, {} static poses",
+        fit.model,
+        fit.poses.len()
+    );
+    print_calibration(&fit.calibration, "m/s²");
+    print_quality(&fit.quality, "m/s²", "the six axis directions (±x, ±y, ±z)");
+}
+
+fn print_gyro(fit: &GyroFit) {
+    let dur: usize = fit.segments.iter().map(|s| s.len()).sum();
+    say!(
+        "gyroscope bias from {} static segments ({dur} samples)",
+        fit.segments.len()
+    );
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        say!(
+            "  {axis}: bias {:+.6} rad/s ± {:.6} (1σ), noise std {:.6} rad/s",
+            fit.bias[k],
+            fit.bias_std_error[k],
+            fit.noise_std[k]
+        );
+    }
+}
+
+/// At most this many points per series in a figure.
+const MAX_POINTS: usize = 3000;
+
+fn thin(v: &[Vec3<f64>]) -> Vec<Vec3<f64>> {
+    let step = v.len().div_ceil(MAX_POINTS).max(1);
+    v.iter().step_by(step).copied().collect()
+}
+
+/// Three 2-D projections (xy, xz, yz) of the raw and corrected samples with the fitted circle,
+/// on square panels with the same range on both axes so that circles look round.
+fn sphere_figure(
+    name: &str,
+    unit: &str,
+    raw: &[Vec3<f64>],
+    cal: &Calibration<f64>,
+    radius: f64,
+) -> Figure {
+    let raw = thin(raw);
+    let corrected: Vec<Vec3<f64>> = raw.iter().map(|u| cal.apply(*u)).collect();
+    let (cx, cy): (Vec<f64>, Vec<f64>) = (0..=360)
+        .map(|i| f64::from(i).to_radians())
+        .map(|a| (radius * a.cos(), radius * a.sin()))
+        .unzip();
+    let values = raw.iter().chain(&corrected).flatten().copied();
+    let (lo, hi) = values.fold((-radius, radius), |(l, h), v| (l.min(v), h.max(v)));
+    let pad = 0.05 * (hi - lo);
+    let axis =
+        |k: usize| Axis::new(&format!("{} ({unit})", ["x", "y", "z"][k])).range(lo - pad, hi + pad);
+    let col = |v: &[Vec3<f64>], k: usize| v.iter().map(|u| u[k]).collect::<Vec<f64>>();
+    let mut fig = Figure::new(&format!("{name}: raw and corrected samples")).size(640, 600);
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        let panel = Panel::new(axis(i), axis(j))
+            .series(
+                Series::points("raw", &col(&raw, i), &col(&raw, j))
+                    .colour(Colour::GREY)
+                    .width(1),
+            )
+            .series(Series::points("corrected", &col(&corrected, i), &col(&corrected, j)).width(1))
+            .series(
+                Series::dashed(&format!("fitted circle r = {radius:.3} {unit}"), &cx, &cy)
+                    .colour(Colour::BLACK),
+            );
+        fig = fig.panel(panel);
+    }
+    fig
+}
+
+/// The three gyro axes over time with the estimated bias.
+fn gyro_figure(samples: &[ImuSample], fit: &GyroFit) -> Figure {
+    let step = samples.len().div_ceil(4 * MAX_POINTS).max(1);
+    let s: Vec<&ImuSample> = samples.iter().step_by(step).collect();
+    let t: Vec<f64> = s.iter().map(|x| x.t).collect();
+    let mut fig = Figure::new("Gyroscope: raw rate and estimated bias");
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let y: Vec<f64> = s.iter().map(|x| x.gyro[k]).collect();
+        let b = vec![fit.bias[k]; t.len()];
+        fig = fig.panel(
+            Panel::new(
+                Axis::new("time (s)"),
+                Axis::new(&format!("g{axis} (rad/s)")),
+            )
+            .series(Series::line("raw", &t, &y).width(1))
+            .series(Series::dashed("bias", &t, &b).colour(Colour::BLACK)),
+        );
+    }
+    fig
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dlkf-sim scenario holding each pose (roll, pitch, yaw in degrees) 2 s with 1.5 s moves,
+    /// with hard/soft iron, accelerometer scale/offset and gyro bias.
+    fn scenario(poses: &[[f64; 3]]) -> String {
+        let mut segs = String::from("  { duration_s = 2.0 },\n");
+        for p in &poses[1..] {
+            segs += &format!(
+                "  {{ to = [{}, {}, {}], duration_s = 1.5 }},\n  {{ duration_s = 2.0 }},\n",
+                p[0], p[1], p[2]
+            );
+        }
+        let noise = |s: f64, b: [f64; 3]| {
+            let axis = |x: f64| {
+                format!(
+                    "[{{ type = \"white\", sigma = {s} }}, {{ type = \"constant\", bias = {x} }}]"
+                )
+            };
+            format!(
+                "axis_noise = [{}, {}, {}]",
+                axis(b[0]),
+                axis(b[1]),
+                axis(b[2])
+            )
+        };
+        format!(
+            "name = \"calib\"\nsample_rate_hz = 100.0\n[motion]\ntype = \"tracks\"\n\
+             [motion.attitude_deg]\ntype = \"segments\"\nstart = [{}, {}, {}]\nsegments = [\n{segs}]\n\
+             [magnetic]\nfield_ut = 50.0\ninclination_deg = 60.0\n\
+             [gyro.errors]\n{}\n[accel.errors]\nscale_factor = [0.02, -0.015, 0.01]\n{}\n\
+             [mag]\nhard_iron_ut = [25.0, -18.0, 40.0]\n\
+             soft_iron = [[1.1, 0.05, 0.0], [0.0, 0.9, 0.04], [0.05, 0.0, 1.0]]\n[mag.errors]\n{}\n",
+            poses[0][0],
+            poses[0][1],
+            poses[0][2],
+            noise(0.003, [0.01, -0.02, 0.005]),
+            noise(0.02, [0.15, -0.25, 0.3]),
+            noise(0.25, [0.0; 3]),
+        )
+    }
+
+    fn write_record(dir: &Path, poses: &[[f64; 3]]) -> PathBuf {
+        let sc = dlkf_sim::Scenario::from_toml_str(&scenario(poses)).unwrap();
+        let path = dir.join("rec.csv");
+        let mut f = std::fs::File::create(&path).unwrap();
+        dlkf_sim::write_csv(&mut f, sc.simulate(1).unwrap()).unwrap();
+        path
+    }
+
+    fn args(target: Target, input: &Path, output: Option<PathBuf>, plot: Option<PathBuf>) -> Args {
+        let d = StaticDetector::default();
+        Args {
+            target,
+            input: input.to_path_buf(),
+            output,
+            plot,
+            model: ModelArg::Auto,
+            gravity: 9.80665,
+            static_window: d.window_s,
+            static_gyro_std: d.gyro_std_max,
+            static_accel_std: d.accel_std_max,
+            static_mag_std: d.mag_std_max,
+            static_min_duration: d.min_duration_s,
+        }
+    }
+
+    /// Sixteen poses: the six faces, then tilted poses at various headings.
+    fn poses() -> Vec<[f64; 3]> {
+        let mut p = vec![
+            [0.0, 0.0, 0.0],
+            [180.0, 0.0, 40.0],
+            [90.0, 0.0, 80.0],
+            [-90.0, 0.0, 120.0],
+            [0.0, 85.0, 160.0],
+            [0.0, -85.0, -160.0],
+        ];
+        for i in 0..10 {
+            let a = f64::from(i);
+            p.push([
+                170.0 * (a * 2.1).sin(),
+                70.0 * (a * 1.3).cos(),
+                36.0 * a - 170.0,
+            ]);
+        }
+        p
+    }
+
+    /// gyro, accel then mag into one file: every section is kept, the magnetometer is aligned
+    /// (the dip of 60° is recovered within 0.2°) and the plots are written.
+    #[test]
+    fn three_calibrations_merge_into_one_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = write_record(dir.path(), &poses());
+        let out = dir.path().join("calib.toml");
+        for (t, plot) in [
+            (Target::Gyro, "g.svg"),
+            (Target::Accel, "a.svg"),
+            (Target::Mag, "m.svg"),
+        ] {
+            let plot = dir.path().join(plot);
+            run(args(t, &input, Some(out.clone()), Some(plot.clone()))).unwrap();
+            assert!(plot.exists());
+        }
+        let cal = read_calibration(&out).unwrap();
+        let gyro = cal.gyro.expect("gyro section");
+        assert!((gyro.offset[1] + 0.02).abs() < 1e-3, "{gyro:?}");
+        assert!((cal.accel.expect("accel section").offset[2] - 0.3).abs() < 0.02);
+        assert!((cal.mag.expect("mag section").offset[0] - 25.0).abs() < 0.2);
+        let dip = cal.dip.expect("dip").to_degrees();
+        assert!((dip - 60.0).abs() < 0.2, "dip {dip}");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 5, "no temporary file left: {names:?}");
+    }
+
+    /// Heading changes only: a one-line error saying what to record, and no output file.
+    #[test]
+    fn one_axis_rotation_is_an_error_and_writes_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let poses: Vec<[f64; 3]> = (0..20).map(|i| [10.0, 5.0, 35.0 * f64::from(i)]).collect();
+        let input = write_record(dir.path(), &poses);
+        let out = dir.path().join("calib.toml");
+        let err = run(args(Target::Mag, &input, Some(out.clone()), None)).unwrap_err();
+        let msg = format!("{err:#}");
+        assert!(msg.contains("rec.csv") && msg.contains("two axes"), "{msg}");
+        assert!(!out.exists());
+    }
+
+    /// A NaN in the recording is an error naming the file, the line and the column.
+    #[test]
+    fn nan_is_an_error_with_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("nan.csv");
+        std::fs::write(
+            &input,
+            "t,gx,gy,gz,ax,ay,az,mx,my,mz\n0,0,0,0,0,0,-9.8,20,0,40\n0.01,0,NaN,0,0,0,-9.8,20,0,40\n",
+        )
+        .unwrap();
+        let msg = format!(
+            "{:#}",
+            run(args(Target::Gyro, &input, None, None)).unwrap_err()
+        );
+        assert!(
+            msg.contains("nan.csv") && msg.contains("line 3") && msg.contains("gy"),
+            "{msg}"
+        );
+    }
+
+    /// A model that does not belong to the sensor is refused.
+    #[test]
+    fn wrong_model_is_refused() {
+        assert!(choose(Target::Mag, ModelArg::Full).is_err());
+        assert!(choose(Target::Accel, ModelArg::Sphere).is_err());
+        assert!(choose(Target::Gyro, ModelArg::Diagonal).is_err());
+        assert!(matches!(
+            choose(Target::Mag, ModelArg::Sphere),
+            Ok(Choice::Mag(MagModel::Sphere))
+        ));
+    }
+}

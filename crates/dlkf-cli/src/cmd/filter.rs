@@ -1,0 +1,342 @@
+//! `dlkf filter`: orientation estimates from a CSV log, streamed in constant memory.
+//!
+//! Every input row gives one output row; the first row only initialises the filter (there is no
+//! time step before it), later rows run one full update with `dt` from the timestamps.
+
+use anyhow::Context;
+use dlkf::{Dlkf, Estimate, ImuCalibration, NavigationFrame, OrientationFilter, Zhu};
+use dlkf_io::{
+    load_calibration, AccelUnit, ColumnMap, CsvReader, FilterSettings, GyroUnit, ImuReader,
+    ImuReaderOptions, ImuSample, LineOutput,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// The output header.
+pub const OUTPUT_HEADER: &str =
+    "t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,accel_used,mag_used,tilt_std_deg,heading_std_deg\n";
+
+/// Which filter to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// Method A: the dual-linear Kalman filter (the paper's method).
+    Dual,
+    /// Method B: the 6-state linear Kalman filter of Zhu et al. 2007 (the paper's comparison).
+    Zhu,
+}
+
+/// Navigation frame of the outputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Frame {
+    /// North-east-down (the default).
+    Ned,
+    /// East-north-up (ROS, the BROAD benchmark).
+    Enu,
+}
+
+/// Arguments of `dlkf filter`.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Input: CSV (or .csv.gz) with header t,gx,gy,gz,ax,ay,az[,mx,my,mz]; other columns are \
+ignored; empty mx,my,mz = no magnetometer sample on that row. Output columns:\n  \
+t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,accel_used,mag_used,tilt_std_deg,heading_std_deg\n\
+With --input - and --output - every line is written and flushed as soon as its input line is read."
+)]
+pub struct Args {
+    /// Input CSV log (`.csv` or `.csv.gz`; `-` for standard input).
+    #[arg(long, short)]
+    pub input: PathBuf,
+    /// Output CSV (`-` for standard output); written to a temporary file and renamed at the end.
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// Settings file (TOML; see `dlkf settings --print-default`). Default: built-in defaults.
+    #[arg(long)]
+    pub settings: Option<PathBuf>,
+    /// Filter method.
+    #[arg(long, value_enum, default_value_t = Method::Dual)]
+    pub method: Method,
+    /// Navigation frame of the outputs (overrides the settings file; default ned).
+    #[arg(long, value_enum)]
+    pub frame: Option<Frame>,
+    /// Ignore the magnetometer: roll and pitch only, no heading.
+    #[arg(long)]
+    pub no_mag: bool,
+    /// Unit of the gyro columns: rad/s or deg/s.
+    #[arg(long, default_value = "rad/s")]
+    pub gyro_unit: GyroUnit,
+    /// Unit of the accelerometer columns: m/s2 or g.
+    #[arg(long, default_value = "m/s2")]
+    pub accel_unit: AccelUnit,
+    /// Magnetic declination, degrees, positive east (overrides the settings file): gives true
+    /// instead of magnetic heading.
+    #[arg(long, allow_hyphen_values = true)]
+    pub declination: Option<f64>,
+    /// Column names when they differ from t,gx,...,mz: e.g. `gx=gyro_x,gy=gyro_y,gz=gyro_z`.
+    #[arg(long)]
+    pub columns: Option<ColumnMap>,
+    /// Sensor calibration (TOML, as written by `dlkf calib`), applied before filtering; its field
+    /// norm and dip become the magnetometer gate's reference.
+    #[arg(long)]
+    pub calib: Option<PathBuf>,
+    /// Reject rows with NaN or infinite values instead of skipping them.
+    #[arg(long)]
+    pub strict: bool,
+}
+
+/// Runs `dlkf filter`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let calibration = args.calib.as_deref().map(load_calibration).transpose()?;
+    let settings = settings(&args, calibration.as_ref())?;
+    let mut filter = new_filter(args.method, &settings)?;
+    let options = ImuReaderOptions {
+        columns: args.columns.clone().unwrap_or_default(),
+        gyro_unit: args.gyro_unit,
+        accel_unit: args.accel_unit,
+        ignore_magnetometer: args.no_mag,
+        strict: args.strict,
+    };
+    let (csv, progress) = open_input(&args.input)?;
+    let mut reader = ImuReader::new(csv, &options)?;
+    let mut output = LineOutput::open(&args.output)?;
+    output.write_line(OUTPUT_HEADER.as_bytes())?;
+    let mut line = String::with_capacity(256);
+    let mut previous_t = None;
+    while let Some(raw) = reader.next_sample()? {
+        let sample = calibrate(raw, calibration.as_ref());
+        let used = step(filter.as_mut(), &sample, previous_t);
+        previous_t = Some(sample.t);
+        format_row(&mut line, sample.t, filter.estimate().as_ref(), used);
+        output.write_line(line.as_bytes())?;
+    }
+    output.finish()?;
+    if let Some(p) = progress {
+        p.finish_and_clear();
+    }
+    if reader.skipped() > 0 {
+        eprintln!(
+            "dlkf: warning: {}: skipped {} rows with NaN or infinite values (use --strict to reject them)",
+            reader.file(),
+            reader.skipped()
+        );
+    }
+    Ok(())
+}
+
+/// The filter settings: defaults or the file, then the command-line overrides and calibration.
+fn settings(
+    args: &Args,
+    calibration: Option<&ImuCalibration<f64>>,
+) -> anyhow::Result<FilterSettings> {
+    let mut s = match &args.settings {
+        Some(p) => FilterSettings::load(p)?,
+        None => FilterSettings::default(),
+    };
+    let base = &mut s.settings;
+    if let Some(f) = args.frame {
+        base.frame = match f {
+            Frame::Ned => NavigationFrame::Ned,
+            Frame::Enu => NavigationFrame::Enu,
+        };
+    }
+    if let Some(d) = args.declination {
+        anyhow::ensure!(
+            d.is_finite(),
+            "--declination: expected a finite angle in degrees, found {d}"
+        );
+        base.declination = d.to_radians();
+    }
+    if args.no_mag {
+        base.magnetic_stage = false;
+    }
+    if let Some(c) = calibration {
+        dlkf_io::apply_field_reference(base, c);
+    }
+    s.validate()
+        .map_err(|e| anyhow::anyhow!("settings after command-line options: {e}"))?;
+    Ok(s)
+}
+
+fn new_filter(
+    method: Method,
+    s: &FilterSettings,
+) -> anyhow::Result<Box<dyn OrientationFilter<f64>>> {
+    let filter: Box<dyn OrientationFilter<f64>> = match method {
+        Method::Dual => Box::new(Dlkf::new(s.settings).map_err(|e| anyhow::anyhow!("{e}"))?),
+        Method::Zhu => Box::new(Zhu::new(s.zhu_settings()).map_err(|e| anyhow::anyhow!("{e}"))?),
+    };
+    Ok(filter)
+}
+
+/// Opens the input, with a progress bar (by bytes read) when stderr is a terminal and the input
+/// is a file.
+fn open_input(path: &Path) -> anyhow::Result<(CsvReader, Option<ProgressBar>)> {
+    let is_file = path.as_os_str() != "-";
+    if !(is_file && std::io::stderr().is_terminal()) {
+        return Ok((CsvReader::open(path)?, None));
+    }
+    let name = path.display().to_string();
+    let file = std::fs::File::open(path).with_context(|| format!("{name}: cannot open"))?;
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let bar = ProgressBar::new(size).with_style(
+        ProgressStyle::with_template("{bar:40} {percent:>3}% {bytes}/{total_bytes} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let csv = CsvReader::from_reader(&name, bar.wrap_read(file))?;
+    Ok((csv, Some(bar)))
+}
+
+fn calibrate(s: ImuSample, c: Option<&ImuCalibration<f64>>) -> ImuSample {
+    let Some(c) = c else { return s };
+    let apply =
+        |cal: &Option<dlkf::Calibration<f64>>, v: [f64; 3]| cal.as_ref().map_or(v, |k| k.apply(v));
+    ImuSample {
+        gyro: apply(&c.gyro, s.gyro),
+        accel: apply(&c.accel, s.accel),
+        mag: s.mag.map(|m| apply(&c.mag, m)),
+        ..s
+    }
+}
+
+/// Which measurements were used in one step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Used {
+    accel: bool,
+    mag: bool,
+}
+
+/// One filter step; the first sample (no previous timestamp) only initialises.
+fn step(filter: &mut dyn OrientationFilter<f64>, s: &ImuSample, previous_t: Option<f64>) -> Used {
+    match previous_t {
+        Some(p) => {
+            let r = filter.update(s.gyro, s.accel, s.mag, s.t - p);
+            Used {
+                accel: r.accel.used(),
+                mag: r.mag.is_some_and(|m| m.used()),
+            }
+        }
+        None => {
+            let accel = filter.update_accel(s.accel).used();
+            let mag = s.mag.is_some_and(|m| filter.update_mag(m).used());
+            Used { accel, mag }
+        }
+    }
+}
+
+/// Formats one output line (with its newline) into `line`. Before initialisation every estimate
+/// field is empty; without heading, yaw and its uncertainty are empty and the quaternion is the
+/// tilt-only one. The time is written exactly (shortest round-trip form), the quaternion with 9
+/// decimals, angles and uncertainties in degrees with 4.
+fn format_row(line: &mut String, t: f64, estimate: Option<&Estimate<f64>>, used: Used) {
+    line.clear();
+    let _ = write!(line, "{t}");
+    match estimate {
+        Some(e) => {
+            let q = e.best_quaternion().canonical();
+            for v in [q.w, q.x, q.y, q.z] {
+                line.push(',');
+                push_fixed(line, v, 9);
+            }
+            for v in [Some(e.roll()), Some(e.pitch()), e.heading()] {
+                line.push(',');
+                if let Some(v) = v {
+                    push_fixed(line, v.to_degrees(), 4);
+                }
+            }
+        }
+        None => line.push_str(",,,,,,,"),
+    }
+    let _ = write!(line, ",{},{}", u8::from(used.accel), u8::from(used.mag));
+    let stds = estimate.map_or([None, None], |e| [Some(e.tilt_std()), e.heading_std()]);
+    for v in stds {
+        line.push(',');
+        if let Some(v) = v {
+            push_fixed(line, v.to_degrees(), 4);
+        }
+    }
+    line.push('\n');
+}
+
+/// Appends `v` with exactly `decimals` decimals (at most 9), through integer formatting (much
+/// faster than `{:.N}`); values too large for that are written in full.
+fn push_fixed(out: &mut String, v: f64, decimals: u32) {
+    let unit = 10u64.pow(decimals);
+    let scaled = (v * unit as f64).round();
+    if scaled.is_nan() || scaled.abs() >= 9.0e15 {
+        let _ = write!(out, "{v}");
+        return;
+    }
+    let n = scaled as i64;
+    if n < 0 {
+        out.push('-');
+    }
+    let a = n.unsigned_abs();
+    let _ = write!(out, "{}.{:0w$}", a / unit, a % unit, w = decimals as usize);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn row_before_initialisation_has_empty_estimate_fields() {
+        let mut line = String::new();
+        format_row(
+            &mut line,
+            0.5,
+            None,
+            Used {
+                accel: false,
+                mag: false,
+            },
+        );
+        assert_eq!(line, "0.5,,,,,,,,0,0,,\n");
+        assert_eq!(
+            line.matches(',').count(),
+            OUTPUT_HEADER.matches(',').count()
+        );
+    }
+
+    #[test]
+    fn fixed_decimals_match_std_formatting() {
+        for (v, d) in [
+            (0.5, 9),
+            (-0.123456789012, 9),
+            (179.99996, 4),
+            (-0.00001, 4),
+            (1e20, 4),
+            (f64::NAN, 4),
+        ] {
+            let mut s = String::new();
+            push_fixed(&mut s, v, d);
+            let expected = if v.abs() < 1e15 {
+                format!("{v:.*}", d as usize).replace("-0.0000", "0.0000")
+            } else {
+                format!("{v}")
+            };
+            assert_eq!(s, expected, "{v}");
+        }
+    }
+
+    #[test]
+    fn first_sample_initialises_without_gyro() {
+        let mut f = Dlkf::new(dlkf::Settings::default()).unwrap();
+        let s = ImuSample {
+            t: 1.0,
+            gyro: [5.0, 0.0, 0.0],
+            accel: [0.0, 0.0, 9.80665],
+            mag: Some([20.0, 0.0, 40.0]),
+        };
+        let used = step(&mut f, &s, None);
+        assert!(used.accel);
+        let e = f.estimate().unwrap();
+        let mut line = String::new();
+        format_row(&mut line, s.t, Some(&e), used);
+        assert_eq!(
+            line.matches(',').count(),
+            OUTPUT_HEADER.matches(',').count()
+        );
+        assert!(line.starts_with("1,"), "{line}");
+    }
+}

@@ -1,0 +1,717 @@
+//! `dlkf noise`: noise characterisation of a static record (issue 5).
+//!
+//! Per analysed column: removes the mean, computes the Haar wavelet variance and the overlapping
+//! Allan deviation, reads the IEEE Std 952 coefficients off the Allan curve, fits each GMWM model
+//! and prints a Table-1-like table (estimate and two-sided 95% interval). Optionally plots the
+//! empirical and fitted wavelet variance and the Allan deviation (log–log, with interval bands),
+//! writes JSON, and writes filter settings (TOML) for `dlkf filter --settings`.
+//!
+//! Units are those of the CSV columns; the degree conversions assume gyro columns in rad/s.
+
+use anyhow::{bail, Context, Result};
+use dlkf_io::table::CsvReader;
+use dlkf_io::{InputError, InputErrorKind};
+use dlkf_noise::gmwm::{self, GmwmFit, GmwmSettings};
+use dlkf_noise::units::{self, PhysicalTerm};
+use dlkf_noise::{
+    allan_deviation, allan_readout, wavelet_variance, AllanDeviation, AllanReadout, AllanSettings,
+    ModelSpec, ReadoutSettings, Term, WaveletSettings, WaveletVariance,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{json, Value};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::figure::{Axis, Figure, Panel, Series};
+
+/// Columns analysed by default (those present in the file).
+const DEFAULT_COLUMNS: [&str; 9] = ["gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz"];
+/// Default models: the paper's Models 1–3 (white noise, one GM, three GMs).
+const DEFAULT_MODELS: [&str; 3] = ["wn", "gm", "gm+gm+gm"];
+
+/// Arguments of `dlkf noise`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Static record: CSV with a header line (gzip accepted; `-` reads standard input).
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Columns to analyse, comma separated [default: those of gx,gy,gz,ax,ay,az,mx,my,mz present].
+    #[arg(long, value_delimiter = ',')]
+    pub columns: Option<Vec<String>>,
+    /// Sample rate, Hz [default: 1/median(Δt) of the `t` column].
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// GMWM model, terms wn, qn, rw, dr, gm/ar1 joined by `+`, e.g. "wn+gm+gm+gm"; repeat the
+    /// option to compare models [default: the paper's "wn", "gm", "gm+gm+gm"].
+    #[arg(long)]
+    pub model: Vec<String>,
+    /// Write a log–log plot of the wavelet variance and Allan deviation (PNG or SVG by extension).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Write filter settings (TOML, the format `dlkf filter --settings` reads): gyro noise
+    /// density, accelerometer and magnetometer noise std from the white-noise part.
+    #[arg(long)]
+    pub settings_out: Option<PathBuf>,
+    /// Print the results as JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Seed of the GMWM multi-start (results are deterministic given the seed).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// The columns read from the input.
+struct Record {
+    /// Column names, in the order analysed.
+    names: Vec<String>,
+    /// One vector of samples per column.
+    data: Vec<Vec<f64>>,
+    /// The `t` column [s], if present.
+    times: Option<Vec<f64>>,
+}
+
+/// Everything computed for one column.
+struct ColumnResult {
+    name: String,
+    mean: f64,
+    wv: WaveletVariance,
+    adev: AllanDeviation,
+    readout: AllanReadout,
+    fits: Vec<(ModelSpec, GmwmFit)>,
+}
+
+/// Runs `dlkf noise`.
+pub fn run(args: Args) -> Result<()> {
+    let models = parse_models(&args.model)?;
+    let Record {
+        names,
+        mut data,
+        times,
+    } = read_with_spinner(&args.input, args.columns.as_deref(), args.json)?;
+    let rate = sample_rate(args.rate, times.as_deref(), &args.input)?;
+    let smallest = 1_usize
+        << models
+            .iter()
+            .map(ModelSpec::parameter_count)
+            .max()
+            .unwrap_or(1)
+            .max(2);
+    if data[0].len() < smallest {
+        bail!(
+            "{}: {} samples, expected at least {smallest} for the requested models (and far more for a useful analysis)",
+            args.input.display(),
+            data[0].len()
+        );
+    }
+    let bar = progress_bar(args.json, names.len());
+    let mut results = Vec::new();
+    for (i, (name, x)) in names.iter().zip(data.iter_mut()).enumerate() {
+        let mut report = |f: f64| bar.set_position(((i as f64 + f) * 1000.0) as u64);
+        results.push(analyse(name, x, rate, &models, args.seed, &mut report)?);
+    }
+    bar.finish_and_clear();
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&to_json(&results, rate))?
+        );
+    } else {
+        print_tables(&results, rate);
+    }
+    if let Some(path) = &args.plot {
+        plot(&results, rate, path)?;
+    }
+    if let Some(path) = &args.settings_out {
+        write_settings(&results, rate, path)?;
+    }
+    Ok(())
+}
+
+fn parse_models(given: &[String]) -> Result<Vec<ModelSpec>> {
+    let list: Vec<&str> = if given.is_empty() {
+        DEFAULT_MODELS.to_vec()
+    } else {
+        given.iter().map(String::as_str).collect()
+    };
+    list.iter()
+        .map(|m| ModelSpec::parse(m).with_context(|| "--model".to_string()))
+        .collect()
+}
+
+fn progress_bar(hidden: bool, columns: usize) -> ProgressBar {
+    if hidden {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(columns as u64 * 1000);
+    if let Ok(style) =
+        ProgressStyle::with_template("noise analysis {bar:40} {percent:>3}% {elapsed}")
+    {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// [`read_columns`] with a row-count spinner on standard error (hidden for `--json` or when
+/// standard error is not a terminal).
+fn read_with_spinner(path: &Path, wanted: Option<&[String]>, hidden: bool) -> Result<Record> {
+    let spinner = if hidden {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new_spinner()
+    };
+    if let Ok(style) = ProgressStyle::with_template("reading {pos} rows {spinner} {elapsed}") {
+        spinner.set_style(style);
+    }
+    let record = read_columns(path, wanted, &mut |rows| spinner.set_position(rows));
+    spinner.finish_and_clear();
+    record
+}
+
+/// Reads the requested columns (and `t`, if present) as numbers; NaN, infinity, empty or
+/// non-numeric fields are errors naming the file, line and column.
+/// `rows_read` is called every 65536 rows.
+fn read_columns(
+    path: &Path,
+    wanted: Option<&[String]>,
+    rows_read: &mut dyn FnMut(u64),
+) -> Result<Record> {
+    let mut csv = CsvReader::open(path)?;
+    let names: Vec<String> = match wanted {
+        Some(w) => w.iter().map(|s| s.trim().to_string()).collect(),
+        None => DEFAULT_COLUMNS
+            .iter()
+            .filter(|c| csv.column(c).is_some())
+            .map(|c| c.to_string())
+            .collect(),
+    };
+    if names.is_empty() {
+        bail!(
+            "{}: none of the columns {} found, expected --columns or a header with them",
+            path.display(),
+            DEFAULT_COLUMNS.join(",")
+        );
+    }
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| csv.require(n, None))
+        .collect::<Result<_, _>>()?;
+    let t_idx = csv.column("t");
+    let mut data = vec![Vec::new(); names.len()];
+    let mut times = t_idx.map(|_| Vec::new());
+    while let Some(row) = csv.next_row()? {
+        for (col, &i) in data.iter_mut().zip(&idx) {
+            col.push(finite(&row, i)?);
+        }
+        if let (Some(t), Some(i)) = (times.as_mut(), t_idx) {
+            t.push(finite(&row, i)?);
+        }
+        if data[0].len() % 65536 == 0 {
+            rows_read(data[0].len() as u64);
+        }
+    }
+    Ok(Record { names, data, times })
+}
+
+fn finite(row: &dlkf_io::table::Row<'_>, i: usize) -> Result<f64, InputError> {
+    let v = row.required(i)?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(row.error(
+            i,
+            InputErrorKind::NonFinite {
+                found: String::from_utf8_lossy(row.text(i)).into_owned(),
+            },
+        ))
+    }
+}
+
+/// The sample rate: `--rate`, else 1/median(Δt) of the `t` column.
+fn sample_rate(given: Option<f64>, times: Option<&[f64]>, path: &Path) -> Result<f64> {
+    if let Some(r) = given {
+        if !(r > 0.0 && r.is_finite()) {
+            bail!("--rate: {r} Hz, expected a positive finite sample rate");
+        }
+        return Ok(r);
+    }
+    let Some(t) = times else {
+        bail!(
+            "{}: no `t` column, expected one or --rate HZ",
+            path.display()
+        );
+    };
+    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt.is_empty() {
+        bail!(
+            "{}: fewer than two samples, expected a long static record",
+            path.display()
+        );
+    }
+    dt.sort_by(f64::total_cmp);
+    let median = dt[dt.len() / 2];
+    if median <= 0.0 {
+        bail!(
+            "{}: column `t`: median time step {median} s, expected increasing timestamps in seconds",
+            path.display()
+        );
+    }
+    Ok(1.0 / median)
+}
+
+/// Mean removal, WV, ADEV, read-out and GMWM fits of one column.
+fn analyse(
+    name: &str,
+    x: &mut [f64],
+    rate: f64,
+    models: &[ModelSpec],
+    seed: u64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ColumnResult> {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    x.iter_mut().for_each(|v| *v -= mean);
+    let steps = (models.len() + 2) as f64;
+    let ctx = || format!("column `{name}`");
+    let wv = wavelet_variance(x, &WaveletSettings::default(), &mut |f| progress(f / steps))
+        .with_context(ctx)?;
+    let adev = allan_deviation(x, 1.0 / rate, &AllanSettings::default(), &mut |f| {
+        progress((1.0 + f) / steps)
+    })
+    .with_context(ctx)?;
+    let readout = allan_readout(&adev, &ReadoutSettings::default()).with_context(ctx)?;
+    let settings = GmwmSettings {
+        seed,
+        ..Default::default()
+    };
+    let mut fits = Vec::new();
+    for (k, spec) in models.iter().enumerate() {
+        let fit = gmwm::fit(&wv, spec, &settings, &mut |f| {
+            progress((2.0 + k as f64 + f) / steps)
+        })
+        .with_context(|| format!("column `{name}`, model {}", spec.to_model_string()))?;
+        fits.push((spec.clone(), fit));
+    }
+    Ok(ColumnResult {
+        name: name.to_string(),
+        mean,
+        wv,
+        adev,
+        readout,
+        fits,
+    })
+}
+
+fn fmt_ci(lo: Option<f64>, hi: Option<f64>) -> String {
+    match (lo, hi) {
+        (Some(l), Some(h)) => format!("({l:.6e}; {h:.6e})"),
+        _ => "(not identifiable)".to_string(),
+    }
+}
+
+fn is_gyro(name: &str) -> bool {
+    name.starts_with('g')
+}
+
+/// Text form of the physical equivalent of a term.
+fn physical_text(term: &Term, rate: f64, gyro: bool) -> String {
+    let deg = |s: String| if gyro { s } else { String::new() };
+    match units::physical(term, rate) {
+        Some(PhysicalTerm::White { density }) => format!(
+            "density {density:.4e} u/√Hz{}",
+            deg(format!(
+                " = {:.4} °/√h",
+                units::rad_per_sqrt_s_to_deg_per_sqrt_h(density)
+            ))
+        ),
+        Some(PhysicalTerm::GaussMarkov {
+            correlation_time_s,
+            std,
+        }) => format!(
+            "GM: correlation time {correlation_time_s:.4e} s, σ_GM {std:.4e} u{}",
+            deg(format!(" = {:.4} °/h", units::rad_per_s_to_deg_per_h(std)))
+        ),
+        Some(PhysicalTerm::RandomWalk { k }) => format!(
+            "K {k:.4e} u/√s{}",
+            deg(format!(
+                " = {:.4} °/h/√h",
+                units::rad_per_s_sqrt_s_to_deg_per_h_sqrt_h(k)
+            ))
+        ),
+        Some(PhysicalTerm::Quantization { q }) => format!("Q {q:.4e} u·s"),
+        Some(PhysicalTerm::Drift { r }) => format!("R {r:.4e} u/s"),
+        None => String::new(),
+    }
+}
+
+fn print_readout(r: &AllanReadout, gyro: bool) {
+    let line = |label: &str,
+                c: &Option<dlkf_noise::Coefficient>,
+                unit: &str,
+                deg: Option<(f64, &str)>| match c {
+        Some(c) => {
+            let extra = deg
+                .filter(|_| gyro)
+                .map(|(f, u)| format!(" = {:.4} {u}", c.value * f))
+                .unwrap_or_default();
+            println!(
+                "  {label:<22} {:.4e} {unit}{extra}   (T {:.3}..{:.3} s, {} points)",
+                c.value, c.tau_from_s, c.tau_to_s, c.points
+            );
+        }
+        None => println!("  {label:<22} not visible on the curve"),
+    };
+    let d = units::DEG_PER_RAD;
+    line("quantisation Q", &r.quantization, "u·s", Some((d, "°")));
+    line(
+        "angle random walk N",
+        &r.angle_random_walk,
+        "u/√Hz",
+        Some((d * 60.0, "°/√h")),
+    );
+    line(
+        "bias instability B",
+        &r.bias_instability,
+        "u",
+        Some((d * 3600.0, "°/h")),
+    );
+    line(
+        "rate random walk K",
+        &r.rate_random_walk,
+        "u/√s",
+        Some((d * 3600.0 * 60.0, "°/h/√h")),
+    );
+    line(
+        "rate ramp R",
+        &r.rate_ramp,
+        "u/s",
+        Some((d * 3600.0 * 3600.0, "°/h²")),
+    );
+}
+
+fn print_tables(results: &[ColumnResult], rate: f64) {
+    for c in results {
+        let gyro = is_gyro(&c.name);
+        println!(
+            "== {} ({} samples at {rate:.6} Hz, mean {:.6e} removed; u = unit of the column{})",
+            c.name,
+            c.wv.samples,
+            c.mean,
+            if gyro {
+                ", ° conversions assume rad/s"
+            } else {
+                ""
+            }
+        );
+        println!("Allan read-out (IEEE Std 952):");
+        print_readout(&c.readout, gyro);
+        for (spec, fit) in &c.fits {
+            println!(
+                "Model {}: objective {:.4e}, χ² {:.2} on {} dof{}",
+                spec.to_model_string(),
+                fit.objective,
+                fit.chi_square,
+                fit.dof,
+                fit.p_value
+                    .map(|p| format!(" (p = {p:.3})"))
+                    .unwrap_or_default()
+            );
+            println!(
+                "  {:<6} {:<8} {:>14}  {:<32}",
+                "term", "param", "estimate", "95% interval (±1.96 SE)"
+            );
+            for p in &fit.parameters {
+                println!(
+                    "  {:<6} {:<8} {:>14.6e}  {}",
+                    format!("{}{}", p.kind.name(), p.term + 1),
+                    p.name,
+                    p.estimate,
+                    fmt_ci(p.ci_low, p.ci_high)
+                );
+            }
+            for (i, t) in fit.model.terms.iter().enumerate() {
+                println!(
+                    "  {:<6} {}",
+                    format!("{}{}", t.kind().name(), i + 1),
+                    physical_text(t, rate, gyro)
+                );
+            }
+        }
+        println!();
+    }
+}
+
+fn fit_json(spec: &ModelSpec, fit: &GmwmFit, rate: f64) -> Value {
+    let params: Vec<Value> = fit
+        .parameters
+        .iter()
+        .map(|p| {
+            json!({"term": p.term, "kind": p.kind.name(), "name": p.name, "estimate": p.estimate,
+                   "std_error": p.std_error, "ci95": [p.ci_low, p.ci_high]})
+        })
+        .collect();
+    let physical: Vec<Value> = fit
+        .model
+        .terms
+        .iter()
+        .map(|t| match units::physical(t, rate) {
+            Some(PhysicalTerm::White { density }) => json!({"density_per_sqrt_hz": density}),
+            Some(PhysicalTerm::GaussMarkov {
+                correlation_time_s,
+                std,
+            }) => {
+                json!({"correlation_time_s": correlation_time_s, "std": std})
+            }
+            Some(PhysicalTerm::RandomWalk { k }) => json!({"k_per_sqrt_s": k}),
+            Some(PhysicalTerm::Quantization { q }) => json!({"q_times_s": q}),
+            Some(PhysicalTerm::Drift { r }) => json!({"r_per_s": r}),
+            None => Value::Null,
+        })
+        .collect();
+    json!({"model": spec.to_model_string(), "objective": fit.objective, "chi_square": fit.chi_square,
+           "dof": fit.dof, "p_value": fit.p_value, "parameters": params, "physical": physical,
+           "fitted_wavelet_variance": fit.fitted})
+}
+
+fn to_json(results: &[ColumnResult], rate: f64) -> Value {
+    let coef = |c: &Option<dlkf_noise::Coefficient>| {
+        c.as_ref().map(|c| json!({"value": c.value, "tau_from_s": c.tau_from_s, "tau_to_s": c.tau_to_s, "points": c.points}))
+    };
+    let cols: Vec<Value> = results
+        .iter()
+        .map(|c| {
+            let r = &c.readout;
+            json!({
+                "column": c.name, "samples": c.wv.samples, "mean_removed": c.mean,
+                "wavelet_variance": {"tau_samples": c.wv.tau, "variance": c.wv.variance,
+                                     "ci95_low": c.wv.ci_low, "ci95_high": c.wv.ci_high},
+                "allan": {"tau_s": c.adev.tau_s, "adev": c.adev.adev, "ci95_low": c.adev.ci_low,
+                          "ci95_high": c.adev.ci_high},
+                "readout": {"quantization": coef(&r.quantization), "angle_random_walk": coef(&r.angle_random_walk),
+                            "bias_instability": coef(&r.bias_instability), "rate_random_walk": coef(&r.rate_random_walk),
+                            "rate_ramp": coef(&r.rate_ramp)},
+                "models": c.fits.iter().map(|(s, f)| fit_json(s, f, rate)).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    json!({"sample_rate_hz": rate, "columns": cols})
+}
+
+/// Two panels per column: wavelet variance (empirical, band, fitted models) and Allan deviation.
+fn plot(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()> {
+    let mut fig =
+        Figure::new("Haar wavelet variance with GMWM fits, and Allan deviation (95% intervals)");
+    for c in results {
+        let tau_s: Vec<f64> = c.wv.tau.iter().map(|&t| t as f64 / rate).collect();
+        let mut wv_panel = Panel::new(
+            Axis::new("scale τ = 2^j samples, as time (s)").log10(),
+            Axis::new(&format!("{}: wavelet variance (u²)", c.name)).log10(),
+        )
+        .series(Series::band(
+            "95% interval",
+            &tau_s,
+            &c.wv.ci_low,
+            &c.wv.ci_high,
+        ))
+        .series(Series::points("empirical", &tau_s, &c.wv.variance));
+        for (spec, fit) in &c.fits {
+            wv_panel = wv_panel.series(Series::line(
+                &format!("GMWM {}", spec.to_model_string()),
+                &tau_s,
+                &fit.fitted,
+            ));
+        }
+        let adev_panel = Panel::new(
+            Axis::new("averaging time T (s)").log10(),
+            Axis::new(&format!("{}: Allan deviation (u)", c.name)).log10(),
+        )
+        .series(Series::band(
+            "95% interval",
+            &c.adev.tau_s,
+            &c.adev.ci_low,
+            &c.adev.ci_high,
+        ))
+        .series(Series::line(
+            "overlapping ADEV",
+            &c.adev.tau_s,
+            &c.adev.adev,
+        ));
+        fig = fig.panel(wv_panel).panel(adev_panel);
+    }
+    fig.save(path)
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+/// Per-sample white-noise variance of a column: from the first model with a `wn` term, else
+/// from the Allan angle random walk (`σ² = N² fs`).
+fn white_variance(c: &ColumnResult, rate: f64) -> Result<f64> {
+    let from_fit = c.fits.iter().find_map(|(_, f)| {
+        f.model.terms.iter().find_map(|t| match t {
+            Term::White { sigma2 } => Some(*sigma2),
+            _ => None,
+        })
+    });
+    let from_allan = || {
+        c.readout
+            .angle_random_walk
+            .as_ref()
+            .map(|n| n.value * n.value * rate)
+    };
+    from_fit.or_else(from_allan).with_context(|| {
+        format!(
+            "column `{}`: no white-noise estimate, expected a model with a wn term (e.g. --model wn) or a -½ slope on the Allan curve",
+            c.name
+        )
+    })
+}
+
+/// Mean per-sample white-noise std over the columns of `names` that were analysed.
+fn mean_std(results: &[ColumnResult], names: &[&str], rate: f64) -> Result<Option<f64>> {
+    let stds: Vec<f64> = results
+        .iter()
+        .filter(|c| names.contains(&c.name.as_str()))
+        .map(|c| white_variance(c, rate).map(f64::sqrt))
+        .collect::<Result<_>>()?;
+    Ok((!stds.is_empty()).then(|| stds.iter().sum::<f64>() / stds.len() as f64))
+}
+
+fn write_settings(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()> {
+    let mut s = dlkf::Settings::<f64>::default();
+    for (axis, name) in ["gx", "gy", "gz"].iter().enumerate() {
+        if let Some(c) = results.iter().find(|c| c.name == *name) {
+            s.gyro_noise_density[axis] = units::white_density(white_variance(c, rate)?, rate);
+        }
+    }
+    if let Some(v) = mean_std(results, &["ax", "ay", "az"], rate)? {
+        s.accel_noise_std = v;
+    }
+    if let Some(v) = mean_std(results, &["mx", "my", "mz"], rate)? {
+        s.mag_noise_std = v;
+    }
+    s.validate()
+        .map_err(|e| anyhow::anyhow!("derived filter settings are invalid: {e}"))?;
+    let text = format!(
+        "# Filter settings from `dlkf noise` (white-noise part of the static record at {rate} Hz).\n{}",
+        toml::to_string(&s)?
+    );
+    write_atomically(path, text.as_bytes())
+}
+
+/// Writes to a temporary file in the destination directory, then renames it into place.
+fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .with_context(|| format!("{}: expected a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
+        .and_then(|_| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("writing {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn rate_defaults_to_the_median_time_step() {
+        let t = [0.0, 0.01, 0.02, 0.05, 0.06];
+        let r = sample_rate(None, Some(&t), Path::new("x.csv")).unwrap();
+        assert!((r - 100.0).abs() < 1e-9);
+        assert!(sample_rate(None, None, Path::new("x.csv")).is_err());
+        assert!(sample_rate(Some(0.0), None, Path::new("x.csv")).is_err());
+        assert!(sample_rate(None, Some(&[1.0, 1.0, 1.0]), Path::new("x.csv")).is_err());
+    }
+
+    #[test]
+    fn reads_default_columns_and_rejects_nan_with_its_location() {
+        let dir = tempfile::tempdir().unwrap();
+        let ok = write(&dir, "ok.csv", "t,gx,ax,other\n0,1,2,3\n0.01,4,5,6\n");
+        let r = read_columns(&ok, None, &mut |_| {}).unwrap();
+        assert_eq!(r.names, vec!["gx", "ax"]);
+        assert_eq!(r.data[1], vec![2.0, 5.0]);
+        assert_eq!(r.times.unwrap(), vec![0.0, 0.01]);
+        let bad = write(&dir, "bad.csv", "t,gx\n0,1\n0.01,inf\n");
+        let msg = read_columns(&bad, None, &mut |_| {})
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(msg.contains("line 3") && msg.contains("`gx`"), "{msg}");
+    }
+
+    #[test]
+    fn default_models_are_the_papers_three() {
+        let m = parse_models(&[]).unwrap();
+        let names: Vec<String> = m.iter().map(ModelSpec::to_model_string).collect();
+        assert_eq!(names, vec!["wn", "ar1", "ar1+ar1+ar1"]);
+        assert!(parse_models(&["wn+flicker".to_string()]).is_err());
+    }
+
+    #[test]
+    fn settings_out_round_trips_through_the_filter_settings() {
+        // White noise of known variance on gx and ax; the written TOML must parse back as
+        // dlkf::Settings with the white-noise density / std of the record.
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = String::from("t,gx,ax\n");
+        let mut state = 1_u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / 9007199254740992.0 - 0.5) * 12f64.sqrt()
+        };
+        for k in 0..20_000 {
+            text.push_str(&format!(
+                "{},{},{}\n",
+                k as f64 * 0.01,
+                2e-3 * uniform(),
+                0.02 * uniform()
+            ));
+        }
+        let input = write(&dir, "static.csv", &text);
+        let out = dir.path().join("settings.toml");
+        run(Args {
+            input,
+            columns: None,
+            rate: None,
+            model: vec!["wn".into()],
+            plot: None,
+            settings_out: Some(out.clone()),
+            json: true,
+            seed: 0,
+        })
+        .unwrap();
+        let s: dlkf::Settings<f64> =
+            toml::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        let density = 2e-3 / 10.0; // σ √ts
+        assert!(
+            (s.gyro_noise_density[0] / density - 1.0).abs() < 0.03,
+            "{:?}",
+            s.gyro_noise_density
+        );
+        assert_eq!(
+            s.gyro_noise_density[1],
+            dlkf::Settings::<f64>::default().gyro_noise_density[1]
+        );
+        assert!(
+            (s.accel_noise_std / 0.02 - 1.0).abs() < 0.03,
+            "{}",
+            s.accel_noise_std
+        );
+    }
+}

@@ -1,0 +1,176 @@
+//! `dlkf plot`: roll, pitch and yaw of an estimate over time against its reference, and the
+//! errors over time (as in the paper's Figures 9, 10, 12 and 15), as PNG or SVG.
+
+use crate::figure::{Axis, Colour, Figure, Legend, Panel, Series};
+use dlkf_io::{pair_rows, sample_errors, Orientations};
+use std::path::PathBuf;
+
+/// At most this many points per drawn series (min/max per bucket keeps spikes visible).
+const MAX_POINTS: usize = 4000;
+
+/// Arguments of `dlkf plot`.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "The estimate needs qw,qx,qy,qz (e.g. `dlkf filter` output) and, for a time \
+axis, t; the truth file needs qw,qx,qy,qz in the same navigation frame. Angles are the ZYX Euler \
+angles of the quaternions; errors are the BROAD total/heading/inclination errors."
+)]
+pub struct Args {
+    /// Estimate CSV.
+    #[arg(long)]
+    pub estimate: PathBuf,
+    /// Reference (ground-truth) CSV; without it only the estimate is drawn.
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+    /// Output figure: `.png` or `.svg`.
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// Draw the errors only where this column of the truth file is 1 (e.g. `movement`).
+    #[arg(long, value_name = "COLUMN")]
+    pub mask: Option<String>,
+    /// Figure title (default: the estimate's file name).
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+/// Runs `dlkf plot`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let est = Orientations::read(&args.estimate, None)?;
+    let truth = args
+        .truth
+        .as_deref()
+        .map(|p| Orientations::read(p, args.mask.as_deref()))
+        .transpose()?;
+    let (time, time_label) = match &est.t {
+        Some(t) => (t.clone(), "time (s)"),
+        None => ((0..est.q.len()).map(|i| i as f64).collect(), "sample"),
+    };
+    let title = args
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{} — orientation", args.estimate.display()));
+    let est_angles = euler_deg(&est, (0..est.q.len()).collect());
+    let mut figure = Figure::new(&title);
+    let (truth_angles, errors) = match &truth {
+        Some(g) => {
+            let (pairs, _) = pair_rows(&est, g)?;
+            let ti: Vec<usize> = pairs.iter().map(|p| p.1).collect();
+            let ei: Vec<usize> = pairs.iter().map(|p| p.0).collect();
+            let t_pairs: Vec<f64> = ei.iter().map(|&i| time[i]).collect();
+            (
+                Some((t_pairs.clone(), euler_deg(g, ti))),
+                Some((t_pairs, errors_deg(&est, g, &pairs))),
+            )
+        }
+        None => (None, None),
+    };
+    for (k, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
+        let mut panel = Panel::new(Axis::new(time_label), Axis::new(&format!("{name} (°)")));
+        if let Some((t, a)) = &truth_angles {
+            panel =
+                panel.series(decimated(Series::line, "reference", t, &a[k]).colour(Colour::BLACK));
+        }
+        panel = panel.series(
+            decimated(Series::line, "estimate", &time, &est_angles[k]).colour(Colour::palette(0)),
+        );
+        figure = figure.panel(panel);
+    }
+    if let Some((t, e)) = &errors {
+        let mut panel =
+            Panel::new(Axis::new(time_label), Axis::new("error (°)")).legend(Legend::UpperLeft);
+        for (k, name) in ["total", "heading", "inclination"].iter().enumerate() {
+            panel = panel
+                .series(decimated(Series::line, name, t, &e[k]).colour(Colour::palette(k + 1)));
+        }
+        figure = figure.panel(panel);
+    }
+    figure.size(1400, 300).save(&args.output)
+}
+
+/// Roll, pitch, yaw in degrees of the given rows, with NaN inserted at ±180° wraps so that no
+/// line is drawn across the plot.
+fn euler_deg(o: &Orientations, rows: Vec<usize>) -> [Vec<f64>; 3] {
+    let mut out: [Vec<f64>; 3] = Default::default();
+    for i in rows {
+        let q = o.q[i];
+        let e = q.normalized().to_euler();
+        for (v, a) in out.iter_mut().zip([e.roll, e.pitch, e.yaw]) {
+            v.push(a.to_degrees());
+        }
+    }
+    for v in &mut out {
+        break_wraps(v);
+    }
+    out
+}
+
+/// Replaces by NaN the sample after a jump of more than 180° (an angle wrapping around).
+fn break_wraps(v: &mut [f64]) {
+    for i in 1..v.len() {
+        if (v[i] - v[i - 1]).abs() > 180.0 {
+            v[i] = f64::NAN;
+        }
+    }
+}
+
+/// Total, heading and inclination errors in degrees for each pair (NaN where masked out).
+fn errors_deg(est: &Orientations, truth: &Orientations, pairs: &[(usize, usize)]) -> [Vec<f64>; 3] {
+    let mut out: [Vec<f64>; 3] = Default::default();
+    for &(i, j) in pairs {
+        let masked_in = truth.mask.as_ref().is_none_or(|m| m[j] == 1.0);
+        let e = sample_errors(&est.q[i], &truth.q[j]);
+        for (v, a) in out.iter_mut().zip([e.total, e.heading, e.inclination]) {
+            v.push(if masked_in { a.to_degrees() } else { f64::NAN });
+        }
+    }
+    out
+}
+
+/// A series built from at most [`MAX_POINTS`] points: for each bucket of consecutive samples, its
+/// minimum and maximum in time order (NaN buckets stay NaN, so gaps are kept).
+fn decimated(make: fn(&str, &[f64], &[f64]) -> Series, name: &str, x: &[f64], y: &[f64]) -> Series {
+    let n = x.len().min(y.len());
+    if n <= MAX_POINTS {
+        return make(name, &x[..n], &y[..n]);
+    }
+    let bucket = n.div_ceil(MAX_POINTS / 2);
+    let (mut xs, mut ys) = (
+        Vec::with_capacity(MAX_POINTS),
+        Vec::with_capacity(MAX_POINTS),
+    );
+    for start in (0..n).step_by(bucket) {
+        let end = (start + bucket).min(n);
+        let finite: Vec<usize> = (start..end).filter(|&i| y[i].is_finite()).collect();
+        if finite.len() < end - start {
+            xs.push(x[start]);
+            ys.push(f64::NAN);
+        }
+        let lo = finite
+            .iter()
+            .copied()
+            .min_by(|&a, &b| y[a].total_cmp(&y[b]));
+        let hi = finite
+            .iter()
+            .copied()
+            .max_by(|&a, &b| y[a].total_cmp(&y[b]));
+        if let (Some(a), Some(b)) = (lo, hi) {
+            for i in if a <= b { [a, b] } else { [b, a] } {
+                xs.push(x[i]);
+                ys.push(y[i]);
+            }
+        }
+    }
+    make(name, &xs, &ys)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wraps_are_broken() {
+        let mut v = vec![170.0, 179.0, -179.0, -170.0];
+        break_wraps(&mut v);
+        assert!(v[2].is_nan() && v[3] == -170.0);
+    }
+}

@@ -1,0 +1,457 @@
+//! What every experiment shares: an in-memory record with ground truth, running a filter over it
+//! exactly as `dlkf filter` does, scoring it exactly as `dlkf eval` does, the two settings
+//! presets, and the settings and scenario files written next to the report so that any line of a
+//! table can be rerun with `dlkf sim`, `dlkf filter` and `dlkf eval`.
+
+use anyhow::{ensure, Context, Result};
+use dlkf::{
+    Dlkf, NavigationFrame, OrientationFilter, Quaternion, Settings, Vec3, Zhu, ZhuSettings,
+};
+use dlkf_io::{
+    evaluate, sample_errors, AtomicFile, FilterSettings, Orientations, Rmse, SampleErrors,
+    ZhuOptions,
+};
+use dlkf_sim::Scenario;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A record in memory: sensor samples, ground truth and an optional evaluation mask.
+pub struct Record {
+    /// Timestamps, s.
+    pub t: Vec<f64>,
+    /// Gyro, rad/s, body axes.
+    pub gyro: Vec<Vec3<f64>>,
+    /// Accelerometer (specific force as reported), m/s², body axes.
+    pub accel: Vec<Vec3<f64>>,
+    /// Magnetometer, µT, body axes; `None` on rows without a reading.
+    pub mag: Vec<Option<Vec3<f64>>>,
+    /// Ground truth body → navigation; NaN where unknown.
+    pub truth: Vec<Quaternion<f64>>,
+    /// Evaluation mask (1 = evaluated), as `dlkf eval --mask` reads it.
+    pub mask: Option<Vec<f64>>,
+}
+
+impl Record {
+    /// Simulates a scenario with `seed`, the same rows `dlkf sim --scenario … --seed …` writes.
+    pub fn simulate(scenario: &Scenario, seed: u64) -> Result<Self> {
+        let sim = scenario
+            .simulate(seed)
+            .with_context(|| format!("scenario `{}`", scenario.name))?;
+        let mut r = Self::with_capacity(sim.total_rows());
+        for s in sim {
+            r.t.push(s.t);
+            r.gyro.push(s.gyro);
+            r.accel.push(s.accel);
+            r.mag.push(s.mag);
+            r.truth.push(s.truth);
+        }
+        Ok(r)
+    }
+
+    /// An empty record with room for `n` rows.
+    pub fn with_capacity(n: usize) -> Self {
+        Self {
+            t: Vec::with_capacity(n),
+            gyro: Vec::with_capacity(n),
+            accel: Vec::with_capacity(n),
+            mag: Vec::with_capacity(n),
+            truth: Vec::with_capacity(n),
+            mask: None,
+        }
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// The truth as `dlkf eval` reads it from the truth file.
+    fn truth_orientations(&self) -> Orientations {
+        Orientations {
+            file: "truth".into(),
+            t: Some(self.t.clone()),
+            q: self.truth.clone(),
+            mask: self.mask.clone(),
+        }
+    }
+}
+
+/// The outputs of one filter run, one entry per row (NaN before initialisation).
+pub struct Run {
+    /// `Estimate::best_quaternion()` (canonical), as `dlkf filter` writes it.
+    pub q: Vec<Quaternion<f64>>,
+    /// Roll, rad.
+    pub roll: Vec<f64>,
+    /// Pitch, rad.
+    pub pitch: Vec<f64>,
+}
+
+/// Runs `filter` over `record` the way `dlkf filter` does: the first row only initialises
+/// (accelerometer, then magnetometer), every later row is one full update with `dt` from the
+/// timestamps. `switch(k)` may switch the magnetic stage before row `k`.
+pub fn run_with(
+    filter: &mut dyn OrientationFilter<f64>,
+    record: &Record,
+    switch: &dyn Fn(usize) -> Option<bool>,
+) -> Run {
+    let n = record.len();
+    let mut run = Run {
+        q: Vec::with_capacity(n),
+        roll: Vec::with_capacity(n),
+        pitch: Vec::with_capacity(n),
+    };
+    let nan = Quaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+    for k in 0..n {
+        if let Some(on) = switch(k) {
+            filter.set_magnetic_stage(on);
+        }
+        let (accel, mag) = (record.accel[k], record.mag[k]);
+        if k == 0 {
+            filter.update_accel(accel);
+            if let Some(m) = mag {
+                filter.update_mag(m);
+            }
+        } else {
+            filter.update(record.gyro[k], accel, mag, record.t[k] - record.t[k - 1]);
+        }
+        match filter.estimate() {
+            Some(e) => {
+                run.q.push(e.best_quaternion().canonical());
+                run.roll.push(e.roll());
+                run.pitch.push(e.pitch());
+            }
+            None => {
+                run.q.push(nan);
+                run.roll.push(f64::NAN);
+                run.pitch.push(f64::NAN);
+            }
+        }
+    }
+    run
+}
+
+/// Runs `filter` over `record` without switching the magnetic stage.
+pub fn run(filter: &mut dyn OrientationFilter<f64>, record: &Record) -> Run {
+    run_with(filter, record, &|_| None)
+}
+
+/// A new Method A filter.
+pub fn dual(settings: Settings<f64>) -> Result<Dlkf<f64>> {
+    Dlkf::new(settings).map_err(|e| anyhow::anyhow!("Method A settings: {e}"))
+}
+
+/// A new Method B filter.
+pub fn zhu(settings: ZhuSettings<f64>) -> Result<Zhu<f64>> {
+    Zhu::new(settings).map_err(|e| anyhow::anyhow!("Method B settings: {e}"))
+}
+
+/// Runs Method A with `settings` over `record`.
+pub fn run_dual(settings: Settings<f64>, record: &Record) -> Result<Run> {
+    Ok(run(&mut dual(settings)?, record))
+}
+
+/// The RMSEs of `run` against the record's truth, computed by `dlkf eval`'s code.
+pub fn rmse(run: &Run, record: &Record) -> Result<Rmse> {
+    let est = Orientations {
+        file: "estimate".into(),
+        t: Some(record.t.clone()),
+        q: run.q.clone(),
+        mask: None,
+    };
+    Ok(evaluate(&est, &record.truth_orientations())?.0)
+}
+
+/// Per-row errors (rad) of `run` against the truth (NaN before initialisation or without truth).
+pub fn errors(run: &Run, record: &Record) -> Vec<SampleErrors> {
+    run.q
+        .iter()
+        .zip(&record.truth)
+        .map(|(e, t)| sample_errors(e, t))
+        .collect()
+}
+
+/// The two settings presets of the core crate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preset {
+    /// `Settings::paper()`: the paper's filter.
+    Paper,
+    /// `Settings::default()`: the paper plus the extensions.
+    Default,
+}
+
+impl Preset {
+    /// Both presets, paper first.
+    pub const BOTH: [Preset; 2] = [Preset::Paper, Preset::Default];
+
+    /// The preset's settings in NED.
+    pub fn settings(self) -> Settings<f64> {
+        match self {
+            Self::Paper => Settings::paper(),
+            Self::Default => Settings::default(),
+        }
+    }
+
+    /// Short key for file names and JSON.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Default => "default",
+        }
+    }
+
+    /// The Rust expression, for the report.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Paper => "`Settings::paper()`",
+            Self::Default => "`Settings::default()`",
+        }
+    }
+}
+
+/// The settings in `frame`.
+pub fn in_frame(mut s: Settings<f64>, frame: NavigationFrame) -> Settings<f64> {
+    s.frame = frame;
+    s
+}
+
+/// Where the rerun files go and how they are named in the report.
+pub struct Files {
+    out: PathBuf,
+}
+
+impl Files {
+    /// Creates `out/settings` and `out/scenarios`.
+    pub fn new(out: &Path) -> Result<Self> {
+        for sub in ["settings", "scenarios"] {
+            let d = out.join(sub);
+            std::fs::create_dir_all(&d)
+                .with_context(|| format!("{}: cannot create directory", d.display()))?;
+        }
+        Ok(Self {
+            out: out.to_path_buf(),
+        })
+    }
+
+    /// Writes `text` to `out/rel` atomically.
+    pub fn write(&self, rel: &str, text: &str) -> Result<()> {
+        let mut f = AtomicFile::create(&self.out.join(rel))?;
+        f.write_all(text.as_bytes())
+            .with_context(|| format!("{}: cannot write", self.out.join(rel).display()))?;
+        f.commit()?;
+        Ok(())
+    }
+
+    /// Writes a settings file (Method A settings, and the Method B options) that
+    /// `dlkf filter --settings` reads back into exactly these values; returns its path relative
+    /// to the report.
+    pub fn settings(&self, name: &str, settings: Settings<f64>, zhu: ZhuOptions) -> Result<String> {
+        let rel = format!("settings/{name}.toml");
+        let fs = FilterSettings { settings, zhu };
+        let text = settings_toml(&fs)?;
+        let back = FilterSettings::parse(&text, &rel)?;
+        ensure!(
+            back == fs,
+            "{rel}: the written settings file does not read back into the same settings"
+        );
+        self.write(&rel, &text)?;
+        Ok(rel)
+    }
+
+    /// Writes a scenario file that `dlkf sim --scenario` reads back into exactly this scenario;
+    /// returns its path relative to the report.
+    pub fn scenario(&self, scenario: &Scenario) -> Result<String> {
+        let rel = format!("scenarios/{}.toml", scenario.name);
+        let text = toml::to_string(scenario)
+            .with_context(|| format!("{rel}: cannot serialise the scenario"))?;
+        let back = Scenario::from_toml_str(&text).map_err(|e| anyhow::anyhow!("{rel}: {e}"))?;
+        ensure!(
+            back == *scenario,
+            "{rel}: the written scenario does not read back into the same scenario"
+        );
+        self.write(&rel, &text)?;
+        Ok(rel)
+    }
+}
+
+/// The settings file text: the values as TOML, with `false` for every optional setting that is
+/// switched off (the settings file's convention), and the `[zhu]` table.
+fn settings_toml(fs: &FilterSettings) -> Result<String> {
+    let mut table = toml::Table::try_from(fs.settings).context("serialising settings")?;
+    let defaults =
+        toml::Table::try_from(Settings::<f64>::default()).context("serialising settings")?;
+    mark_switched_off(&mut table, &defaults);
+    let zhu = toml::Table::try_from(fs.zhu).context("serialising Method B options")?;
+    table.insert("zhu".into(), toml::Value::Table(zhu));
+    let body = toml::to_string(&table).context("serialising settings")?;
+    Ok(format!(
+        "# Written by `dlkf reproduce`; read with `dlkf filter --settings THIS_FILE`.\n{body}"
+    ))
+}
+
+/// Inserts `false` for every key of `defaults` that `table` lacks (a setting that is `None`),
+/// recursing into tables present in both.
+fn mark_switched_off(table: &mut toml::Table, defaults: &toml::Table) {
+    for (k, d) in defaults {
+        match (table.get_mut(k), d) {
+            (None, d) if !d.is_bool() => {
+                table.insert(k.clone(), toml::Value::Boolean(false));
+            }
+            (Some(toml::Value::Table(t)), toml::Value::Table(dt)) => mark_switched_off(t, dt),
+            _ => {}
+        }
+    }
+}
+
+/// Degrees with a fixed number of decimals, or "–" for NaN.
+pub fn deg(v: f64, decimals: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.decimals$}")
+    } else {
+        "–".into()
+    }
+}
+
+/// A Markdown table from a header and rows.
+pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = format!(
+        "| {} |\n|{}\n",
+        header.join(" | "),
+        "---|".repeat(header.len())
+    );
+    for r in rows {
+        s.push_str(&format!("| {} |\n", r.join(" | ")));
+    }
+    s
+}
+
+/// The RMSEs in degrees as JSON.
+pub fn rmse_json(r: &Rmse) -> serde_json::Value {
+    serde_json::json!({
+        "samples": r.samples,
+        "roll_deg": r.roll, "pitch_deg": r.pitch, "yaw_deg": r.yaw,
+        "total_deg": r.total, "heading_deg": r.heading, "inclination_deg": r.inclination,
+    })
+}
+
+/// Every `step`-th element, for plotting long records.
+pub fn thin<T: Copy>(v: &[T], max_points: usize) -> Vec<T> {
+    let step = v.len().div_ceil(max_points.max(1)).max(1);
+    v.iter().step_by(step).copied().collect()
+}
+
+/// One filter configuration of an experiment: its label, settings and settings file.
+pub struct Variant {
+    /// Label for tables and legends.
+    pub label: String,
+    /// The settings.
+    pub settings: Settings<f64>,
+    /// The settings file, relative to the report.
+    pub file: String,
+}
+
+impl Variant {
+    /// A preset, with the settings file written by [`super::run`].
+    pub fn preset(p: Preset) -> Self {
+        Self {
+            label: p.label().to_string(),
+            settings: p.settings(),
+            file: format!("settings/{}.toml", p.key()),
+        }
+    }
+}
+
+/// The run and its RMSEs for each variant.
+pub fn run_variants(variants: &[Variant], record: &Record) -> Result<Vec<(Run, Rmse)>> {
+    variants
+        .iter()
+        .map(|v| {
+            let r = run_dual(v.settings, record)?;
+            let e = rmse(&r, record)?;
+            Ok((r, e))
+        })
+        .collect()
+}
+
+/// Picks one angle (rad) out of a set of Euler angles.
+type AngleOf = fn(&dlkf::EulerAngles<f64>) -> f64;
+
+/// A figure with one panel per angle (`names`: roll, pitch, yaw), the truth in black and each
+/// run in a palette colour.
+pub fn angle_figure(
+    title: &str,
+    record: &Record,
+    runs: &[(&str, &Run)],
+    with_yaw: bool,
+) -> crate::figure::Figure {
+    use crate::figure::{Axis, Colour, Figure, Legend, Panel, Series};
+    let truth: Vec<dlkf::EulerAngles<f64>> = record.truth.iter().map(|q| q.to_euler()).collect();
+    let mut fig = Figure::new(title);
+    let angles: [(&str, AngleOf); 3] = [
+        ("pitch (°)", |e| e.pitch),
+        ("roll (°)", |e| e.roll),
+        ("yaw (°)", |e| e.yaw),
+    ];
+    for (axis, get) in angles.iter().take(if with_yaw { 3 } else { 2 }) {
+        let t: Vec<f64> = truth.iter().map(|e| get(e).to_degrees()).collect();
+        let mut panel = Panel::new(Axis::new("time (s)"), Axis::new(axis))
+            .legend(Legend::UpperLeft)
+            .series(
+                Series::line("reference", &record.t, &t)
+                    .colour(Colour::BLACK)
+                    .width(3),
+            );
+        for (i, (name, r)) in runs.iter().enumerate() {
+            let y: Vec<f64> =
+                r.q.iter()
+                    .map(|q| get(&q.to_euler()).to_degrees())
+                    .collect();
+            panel = panel.series(
+                Series::line(&name.replace('`', ""), &record.t, &y)
+                    .colour(Colour::palette(i))
+                    .width(1),
+            );
+        }
+        fig = fig.panel(panel);
+    }
+    fig
+}
+
+/// Why the default preset can be worse than the paper preset on the simulated paper scenarios
+/// (checked with `dlkf filter` on the seed-0 records).
+pub const DEFAULT_VS_PAPER: &str = "### Default and paper preset on the simulations\n\n\
+`Settings::default()` is chosen once for real recordings (section 7), not for these simulations, \
+whose sensors have exactly the noise the paper preset assumes. Where it is worse than \
+`Settings::paper()` on a simulated paper scenario, the sections say so. The main cause is its 2 s \
+accelerometer low-pass: it carries the gyro's slow Model-3 errors through its time constant, and in \
+the foot-mounted walk it averages the swing-phase accelerations that the paper preset's adaptive \
+covariance rejects. Its gyro noise density of 1e-4 rad/√s (the simulated gyro has the paper's \
+2.157e-4) adds the rest. Checked with `dlkf filter` on the seed-0 records: with \
+`accel_lowpass_time = false` the default's roll/pitch RMSE falls from 0.066°/0.063° to \
+0.04°/0.03° on `turntable-static` (0.02°/0.02° with the paper's gyro density as well) and to \
+0.02°/0.02° on `magnetic-disturbance`; on `pedestrian-walk` the default with the low-pass off and \
+the adaptive covariance on has a pitch RMSE of 0.12° (paper preset 0.20°).\n\n";
+
+/// A note listing where `Settings::default()` is worse than `Settings::paper()` on a simulated
+/// paper scenario, with the reason; `items` are (what, paper value, default value). Empty when
+/// the default is nowhere worse.
+pub fn default_worse(items: &[(String, f64, f64)]) -> String {
+    let worse: Vec<String> = items
+        .iter()
+        .filter(|(_, p, d)| d > p)
+        .map(|(what, p, d)| {
+            format!(
+                "{what}: {} with the default against {} with the paper preset",
+                deg(*d, 3),
+                deg(*p, 3)
+            )
+        })
+        .collect();
+    if worse.is_empty() {
+        return "\n`Settings::default()` is nowhere worse than `Settings::paper()` in this table.\n".into();
+    }
+    format!(
+        "\n**`Settings::default()` is worse than `Settings::paper()` here**: {}. Why: see \
+         \"Default and paper preset on the simulations\" at the top of the report.\n",
+        worse.join("; ")
+    )
+}

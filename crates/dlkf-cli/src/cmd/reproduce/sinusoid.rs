@@ -1,0 +1,223 @@
+//! §4, Figures 3–5: the sinusoidal pitch trajectory with the gyro corrupted by Table 1 Models
+//! 1, 2 and 3, filtered with both presets.
+
+use super::common::{default_worse, deg, errors, rmse, run_dual, table, Preset, Record};
+use super::{Ctx, Report};
+use crate::figure::{Axis, Colour, Figure, Panel, Series};
+use anyhow::Result;
+use dlkf_sim::error_models::Table1Model;
+use dlkf_sim::sensors::TermSpec;
+use dlkf_sim::Scenario;
+use serde_json::json;
+
+const MODELS: [(Table1Model, &str, &str); 3] = [
+    (Table1Model::Model1, "model1", "Model 1 (white noise)"),
+    (Table1Model::Model2, "model2", "Model 2 (one GM)"),
+    (Table1Model::Model3, "model3", "Model 3 (three GM)"),
+];
+
+/// One model × preset result: mean absolute and RMS pitch error, degrees.
+struct Outcome {
+    mae: f64,
+    rmse: f64,
+    /// Pitch error over time, degrees.
+    error: Vec<f64>,
+}
+
+fn outcome(preset: Preset, record: &Record) -> Result<(Outcome, Vec<f64>)> {
+    let run = run_dual(preset.settings(), record)?;
+    let error: Vec<f64> = errors(&run, record)
+        .iter()
+        .map(|e| e.pitch.to_degrees())
+        .collect();
+    let finite: Vec<f64> = error.iter().copied().filter(|e| e.is_finite()).collect();
+    let mae = finite.iter().map(|e| e.abs()).sum::<f64>() / finite.len().max(1) as f64;
+    let pitch = run.pitch.iter().map(|p| p.to_degrees()).collect();
+    Ok((
+        Outcome {
+            mae,
+            rmse: rmse(&run, record)?.pitch,
+            error,
+        },
+        pitch,
+    ))
+}
+
+/// Runs the experiment and writes its section.
+pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
+    let base = Scenario::builtin("paper-sinusoidal-pitch")?;
+    let mut rows = Vec::new();
+    let mut json = serde_json::Map::new();
+    let mut results = Vec::new();
+    let mut commands = String::new();
+    let mut time = Vec::new();
+    let mut truth_pitch = Vec::new();
+    let mut estimated = Vec::new();
+    for (model, key, label) in MODELS {
+        let mut scenario = base.clone();
+        scenario.name = format!("paper-sinusoidal-pitch-{key}");
+        scenario.gyro.errors.noise = vec![TermSpec::Table1 { model }];
+        let file = ctx.files.scenario(&scenario)?;
+        let record = Record::simulate(&scenario, ctx.seed)?;
+        if time.is_empty() {
+            time = record.t.clone();
+            truth_pitch = record
+                .truth
+                .iter()
+                .map(|q| q.to_euler().pitch.to_degrees())
+                .collect();
+        }
+        let mut per_preset = serde_json::Map::new();
+        for preset in Preset::BOTH {
+            let (o, pitch) = outcome(preset, &record)?;
+            if model == Table1Model::Model1 && preset == Preset::Paper {
+                estimated = pitch;
+            }
+            rows.push(vec![
+                label.to_string(),
+                preset.label().to_string(),
+                deg(o.mae, 4),
+                deg(o.rmse, 4),
+            ]);
+            per_preset.insert(
+                preset.key().into(),
+                json!({"pitch_mae_deg": o.mae, "pitch_rmse_deg": o.rmse}),
+            );
+            results.push((key, preset, o));
+        }
+        json.insert(key.into(), per_preset.into());
+        commands.push_str(&format!(
+            "dlkf sim --scenario {file} --seed {seed} -o {key}.csv\n\
+             dlkf filter -i {key}.csv -o {key}-paper.csv --settings settings/paper.toml\n\
+             dlkf eval --estimate {key}-paper.csv --truth {key}.csv   # pitch column\n",
+            seed = ctx.seed
+        ));
+    }
+    let worse: Vec<(String, f64, f64)> = MODELS
+        .iter()
+        .map(|(_, key, label)| {
+            let get = |p: Preset| {
+                results
+                    .iter()
+                    .find(|r| r.0 == *key && r.1 == p)
+                    .map_or(f64::NAN, |r| r.2.rmse)
+            };
+            (
+                format!("{label}, pitch RMSE"),
+                get(Preset::Paper),
+                get(Preset::Default),
+            )
+        })
+        .collect();
+    let verdict = verdict(&results) + &default_worse(&worse);
+    report
+        .summary
+        .insert("sinusoidal_pitch".into(), json.into());
+    report.push(&format!(
+        "## 1. §4, Figures 3–5: sinusoidal pitch with the gyro noise of Table 1 Models 1–3\n\n\
+         Scenario `paper-sinusoidal-pitch` (pitch = 90°·sin(0.2 t), roll = yaw = 0, 100 Hz, \
+         157.08 s = 5 periods, {n} samples; accelerometer 200 µg/√Hz, magnetometer 0.5 µT) with \
+         the gyro noise replaced by Table 1 Model 1, 2 or 3 (`scenarios/paper-sinusoidal-pitch-model*.toml`), \
+         seed {seed}. Each record is filtered with both presets; the pitch error is the ZYX pitch \
+         of the estimate minus the true one over all samples (roll and yaw are undefined at ±90°).\n\n{table}\n\
+         {verdict}\n\nRerun (paper preset; use `settings/default.toml` for the other preset):\n\n```sh\n{commands}```\n",
+        n = time.len(),
+        seed = ctx.seed,
+        table = table(&["gyro noise", "settings", "mean abs. pitch error", "pitch RMSE"], &rows),
+    ));
+    figures(ctx, report, &time, &truth_pitch, &estimated, &results)
+}
+
+/// The paper's claim, checked: white noise best, Gauss–Markov close to it.
+fn verdict(results: &[(&str, Preset, Outcome)]) -> String {
+    let mut out = String::new();
+    for preset in Preset::BOTH {
+        let mae = |k: &str| {
+            results
+                .iter()
+                .find(|(m, p, _)| *m == k && *p == preset)
+                .map_or(f64::NAN, |r| r.2.mae)
+        };
+        let (m1, m2, m3) = (mae("model1"), mae("model2"), mae("model3"));
+        let best = m1 <= m2 && m1 <= m3;
+        out.push_str(&format!(
+            "- {}: Model 1 (white noise) {} the smallest mean absolute error ({} vs {} and {}); \
+             Model 2 differs from it by {:+.1} %, Model 3 by {:+.1} %.\n",
+            preset.label(),
+            if best { "gives" } else { "does **not** give" },
+            deg(m1, 4),
+            deg(m2, 4),
+            deg(m3, 4),
+            100.0 * (m2 / m1 - 1.0),
+            100.0 * (m3 / m1 - 1.0),
+        ));
+    }
+    format!(
+        "The paper's claim is that white noise gives the best estimate and the Gauss–Markov model \
+         is close to it:\n\n{out}\nThe three records share the seed but not the noise samples, so \
+         differences of a few per cent are within the run-to-run scatter (rerun with another \
+         `--seed` to see it); Model 3's slow bias-like components are the only systematic \
+         difference between the models.\n"
+    )
+}
+
+fn figures(
+    ctx: &Ctx,
+    report: &mut Report,
+    t: &[f64],
+    truth: &[f64],
+    estimate: &[f64],
+    results: &[(&str, Preset, Outcome)],
+) -> Result<()> {
+    let fig3 = Figure::new("§4 Figure 3: assumed trajectory, pitch = 90°·sin(0.2 t)").panel(
+        Panel::new(Axis::new("time (s)"), Axis::new("pitch (°)"))
+            .series(Series::line("true pitch", t, truth).colour(Colour::BLACK))
+            .series(Series::dashed(
+                "estimate (Model 1, paper preset)",
+                t,
+                estimate,
+            )),
+    );
+    report.figure(
+        ctx,
+        fig3,
+        "fig3-trajectory.png",
+        "Figure 3: the simulated sinusoidal pitch trajectory and the estimate",
+    )?;
+    let mut fig4 = Figure::new("§4 Figure 4: pitch error over time, Table 1 Models 1–3");
+    let mut fig5 = Figure::new("§4 Figure 5: absolute pitch error, Table 1 Models 1–3");
+    for preset in Preset::BOTH {
+        let mut p4 =
+            Panel::new(Axis::new("time (s)"), Axis::new("pitch error (°)")).title(preset.label());
+        let mut p5 =
+            Panel::new(Axis::new("time (s)"), Axis::new("|pitch error| (°)")).title(preset.label());
+        for (i, (model, _, o)) in results.iter().filter(|r| r.1 == preset).enumerate() {
+            let label = MODELS.iter().find(|m| m.1 == *model).map_or("", |m| m.2);
+            let abs: Vec<f64> = o.error.iter().map(|e| e.abs()).collect();
+            p4 = p4.series(
+                Series::line(label, t, &o.error)
+                    .colour(Colour::palette(i))
+                    .width(1),
+            );
+            p5 = p5.series(
+                Series::line(label, t, &abs)
+                    .colour(Colour::palette(i))
+                    .width(1),
+            );
+        }
+        fig4 = fig4.panel(p4);
+        fig5 = fig5.panel(p5);
+    }
+    report.figure(
+        ctx,
+        fig4,
+        "fig4-pitch-error.png",
+        "Figure 4: pitch error over time for the three gyro noise models",
+    )?;
+    report.figure(
+        ctx,
+        fig5,
+        "fig5-abs-pitch-error.png",
+        "Figure 5: absolute pitch error for the three gyro noise models",
+    )
+}

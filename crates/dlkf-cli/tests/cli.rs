@@ -1,0 +1,667 @@
+//! End-to-end tests of the `dlkf` binary: happy paths, --help, live piping, and every kind of
+//! malformed input (one clear stderr line, non-zero exit, no panic, no output file left behind).
+
+use assert_cmd::Command;
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::sync::mpsc;
+use std::time::Duration;
+
+const HEADER9: &str = "t,gx,gy,gz,ax,ay,az,mx,my,mz,qw,qx,qy,qz,movement";
+
+/// A level sensor at rest facing north in NED (FRD body): truth is the identity.
+fn rest_rows(n: usize) -> String {
+    let mut s = format!("{HEADER9}\n");
+    for k in 0..n {
+        let movement = u8::from(k >= n / 2);
+        s.push_str(&format!(
+            "{},0.001,-0.002,0.0005,0.01,-0.02,-9.80665,20.0,0.1,45.0,1,0,0,0,{movement}\n",
+            k as f64 * 0.01
+        ));
+    }
+    s
+}
+
+/// A gzip file with one stored (uncompressed) deflate block, so no compression crate is needed.
+fn gzip_stored(data: &[u8]) -> Vec<u8> {
+    assert!(data.len() < 65_535);
+    let crc = data.iter().fold(!0u32, |mut c, &b| {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 == 1 {
+                (c >> 1) ^ 0xEDB8_8320
+            } else {
+                c >> 1
+            };
+        }
+        c
+    }) ^ !0u32;
+    let len = data.len() as u16;
+    let mut out = vec![0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 255, 0x01];
+    out.extend_from_slice(&len.to_le_bytes());
+    out.extend_from_slice(&(!len).to_le_bytes());
+    out.extend_from_slice(data);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    out
+}
+
+fn dlkf() -> Command {
+    Command::cargo_bin("dlkf").expect("binary built")
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Runs `dlkf filter` on `input_text` and checks the failure contract; returns the stderr line.
+fn filter_fails(name: &str, input: &[u8], extra: &[&str]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let input_path = dir.path().join(name);
+    std::fs::write(&input_path, input).unwrap();
+    let out = dir.path().join("out.csv");
+    let a = dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input_path)
+        .arg("-o")
+        .arg(&out)
+        .args(extra)
+        .assert()
+        .failure();
+    let stderr = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(
+        lines.len(),
+        1,
+        "exactly one stderr line expected, got: {stderr}"
+    );
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("backtrace"),
+        "{stderr}"
+    );
+    assert!(lines[0].starts_with("dlkf: error: "), "{stderr}");
+    assert!(
+        lines[0].contains(name),
+        "message must name the file: {stderr}"
+    );
+    assert_eq!(
+        entries(dir.path()),
+        vec![name.to_string()],
+        "no output or temp file may remain"
+    );
+    lines[0].to_string()
+}
+
+#[test]
+fn help_lists_subcommands_and_options() {
+    let out = dlkf()
+        .arg("--help")
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8(out).unwrap();
+    for sub in ["filter", "eval", "plot", "settings", "bench"] {
+        assert!(text.contains(sub), "{text}");
+    }
+    let out = dlkf()
+        .args(["filter", "--help"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8(out).unwrap();
+    for opt in [
+        "--input",
+        "--output",
+        "--settings",
+        "--method",
+        "--frame",
+        "--no-mag",
+        "--gyro-unit",
+        "--accel-unit",
+        "--declination",
+        "--columns",
+        "--calib",
+        "--strict",
+    ] {
+        assert!(text.contains(opt), "missing {opt}: {text}");
+    }
+}
+
+#[test]
+fn filter_then_eval_recovers_a_level_sensor_at_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(400));
+    let est = dir.path().join("est.csv");
+    dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&est)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&est).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,accel_used,mag_used,tilt_std_deg,heading_std_deg"
+    );
+    assert_eq!(lines.count(), 400, "one output row per input row");
+    let out = dlkf()
+        .arg("eval")
+        .arg("--estimate")
+        .arg(&est)
+        .arg("--truth")
+        .arg(&input)
+        .args(["--mask", "movement", "--json"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    assert_eq!(v["files"], 1);
+    assert_eq!(v["samples"], 200, "mask keeps the second half");
+    let keys: Vec<&str> = v["rmse_deg"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    assert_eq!(keys.len(), 6);
+    for k in ["roll", "pitch", "yaw", "total", "heading", "inclination"] {
+        // accel (0.01, -0.02) m/s² → tilt 0.13°; mag east 0.1 µT of 20 → heading 0.29°
+        let e = v["rmse_deg"][k].as_f64().unwrap();
+        assert!(e < 0.5, "{k}: {e}");
+    }
+    assert_eq!(v["per_file"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn eval_table_and_mean_over_two_pairs() {
+    let dir = tempfile::tempdir().unwrap();
+    let truth = write(dir.path(), "truth.csv", "qw,qx,qy,qz\n1,0,0,0\n1,0,0,0\n");
+    let c = (1f64.to_radians() / 2.0).cos();
+    let s = (1f64.to_radians() / 2.0).sin();
+    let a = write(
+        dir.path(),
+        "a.csv",
+        &format!("qw,qx,qy,qz\n{c},0,0,{s}\n{c},0,0,{s}\n"),
+    );
+    let b = write(
+        dir.path(),
+        "b.csv",
+        &format!("qw,qx,qy,qz\n{c},0,0,{s}\n{c},0,0,-{s}\n"),
+    );
+    let json = dlkf()
+        .arg("eval")
+        .arg("--estimate")
+        .arg(&a)
+        .arg("--truth")
+        .arg(&truth)
+        .arg("--estimate")
+        .arg(&b)
+        .arg("--truth")
+        .arg(&truth)
+        .arg("--json")
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let v: serde_json::Value = serde_json::from_slice(&json).unwrap();
+    assert_eq!(v["files"], 2);
+    assert_eq!(v["samples"], 4);
+    assert!((v["rmse_deg"]["heading"].as_f64().unwrap() - 1.0).abs() < 1e-6);
+    assert!((v["rmse_deg"]["yaw"].as_f64().unwrap() - 1.0).abs() < 1e-6);
+    assert!(v["rmse_deg"]["inclination"].as_f64().unwrap() < 1e-6);
+    let table = dlkf()
+        .arg("eval")
+        .arg("--estimate")
+        .arg(&a)
+        .arg("--truth")
+        .arg(&truth)
+        .arg("--estimate")
+        .arg(&b)
+        .arg("--truth")
+        .arg(&truth)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let table = String::from_utf8(table).unwrap();
+    assert!(
+        table.contains("a.csv") && table.contains("b.csv") && table.contains("mean of 2"),
+        "{table}"
+    );
+    dlkf()
+        .arg("eval")
+        .arg("--estimate")
+        .arg(&a)
+        .arg("--estimate")
+        .arg(&b)
+        .arg("--truth")
+        .arg(&truth)
+        .assert()
+        .failure();
+}
+
+#[test]
+fn six_axis_input_column_map_units_and_gzip() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("time,wx,wy,wz,ax,ay,az,other\n");
+    for k in 0..50 {
+        text.push_str(&format!("{},0.1,0,0,0,0,-1,x\n", k as f64 * 0.01));
+    }
+    let input = dir.path().join("six.csv.gz");
+    std::fs::write(&input, gzip_stored(text.as_bytes())).unwrap();
+    let out = dir.path().join("out.csv");
+    dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .args([
+            "--columns",
+            "t=time,gx=wx,gy=wy,gz=wz",
+            "--gyro-unit",
+            "deg/s",
+            "--accel-unit",
+            "g",
+        ])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&out).unwrap();
+    let last: Vec<&str> = text.lines().last().unwrap().split(',').collect();
+    assert_eq!(last.len(), 12);
+    assert_eq!(last[7], "", "no heading without magnetometer");
+    assert_eq!(last[11], "", "no heading uncertainty without magnetometer");
+    assert_eq!(last[9], "0", "mag_used");
+    // 0.1 °/s about x for 0.49 s: roll ≈ 0.049°, far below the 1° a rad/s reading would give.
+    let roll: f64 = last[5].parse().unwrap();
+    assert!(roll.abs() < 0.1, "{roll}");
+}
+
+#[test]
+fn settings_print_default_is_accepted_by_check_and_filter() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dlkf()
+        .args(["settings", "--print-default"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, &out).unwrap();
+    dlkf()
+        .args(["settings", "--check"])
+        .arg(&path)
+        .assert()
+        .success();
+    let input = write(dir.path(), "rest.csv", &rest_rows(20));
+    dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(dir.path().join("o.csv"))
+        .arg("--settings")
+        .arg(&path)
+        .args(["--method", "zhu", "--frame", "enu"])
+        .assert()
+        .success();
+    let paper = dlkf()
+        .args(["settings", "--print-paper"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let paper_path = dir.path().join("paper.toml");
+    std::fs::write(&paper_path, &paper).unwrap();
+    let text = String::from_utf8(paper).unwrap();
+    assert!(
+        text.contains("rest_bias = false") && text.contains("magnetic_model = \"vector\""),
+        "{text}"
+    );
+    dlkf()
+        .args(["settings", "--check"])
+        .arg(&paper_path)
+        .assert()
+        .success();
+    let bad = write(dir.path(), "bad.toml", "gravty = 9.8\n");
+    let a = dlkf()
+        .args(["settings", "--check"])
+        .arg(&bad)
+        .assert()
+        .failure();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("bad.toml") && err.contains("gravty"), "{err}");
+}
+
+#[test]
+fn plot_writes_png_and_svg() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(100));
+    let est = dir.path().join("est.csv");
+    dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&est)
+        .assert()
+        .success();
+    for name in ["f.png", "f.svg"] {
+        let fig = dir.path().join(name);
+        dlkf()
+            .arg("plot")
+            .arg("--estimate")
+            .arg(&est)
+            .arg("--truth")
+            .arg(&input)
+            .args(["--mask", "movement", "-o"])
+            .arg(&fig)
+            .assert()
+            .success();
+        let bytes = std::fs::read(&fig).unwrap();
+        assert!(bytes.len() > 1000, "{name}");
+    }
+    dlkf()
+        .arg("plot")
+        .arg("--estimate")
+        .arg(&est)
+        .arg("-o")
+        .arg(dir.path().join("f.gif"))
+        .assert()
+        .failure();
+}
+
+#[test]
+fn bench_json_has_every_configuration() {
+    let out = dlkf()
+        .args(["bench", "--samples", "2000", "--repeats", "1", "--json"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    for k in [
+        "dual9d_f64",
+        "dual6d_f64",
+        "zhu_f64",
+        "dual9d_f32",
+        "dual6d_f32",
+        "zhu_f32",
+    ] {
+        let ns = v["ns_per_update"][k].as_f64().unwrap();
+        assert!(ns > 0.0 && ns < 1e6, "{k}: {ns}");
+    }
+}
+
+#[test]
+fn live_pipe_answers_each_line_before_the_next_is_sent() {
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+        .args(["filter", "--input", "-", "--output", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines() {
+            if tx.send(line.unwrap()).is_err() {
+                break;
+            }
+        }
+    });
+    writeln!(stdin, "{HEADER9}").unwrap();
+    stdin.flush().unwrap();
+    let wait = Duration::from_secs(10);
+    let first = rest_rows(5);
+    for (k, line) in first.lines().skip(1).enumerate() {
+        writeln!(stdin, "{line}").unwrap();
+        stdin.flush().unwrap();
+        if k == 0 {
+            let header = rx
+                .recv_timeout(wait)
+                .expect("header before the first estimate");
+            assert!(header.starts_with("t,qw"), "{header}");
+        }
+        let out = rx
+            .recv_timeout(wait)
+            .expect("estimate arrives while input is still open");
+        let t_out: f64 = out.split(',').next().unwrap().parse().unwrap();
+        assert_eq!(t_out, k as f64 * 0.01);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    drop(stdin);
+    assert!(child.wait().unwrap().success());
+    reader.join().unwrap();
+}
+
+#[test]
+fn non_finite_rows_are_skipped_with_a_warning_or_rejected_with_strict() {
+    let mut text = rest_rows(10);
+    text = text.replacen("0.03,0.001", "0.03,nan", 1);
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "nan.csv", &text);
+    let out = dir.path().join("o.csv");
+    let a = dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("skipped 1 rows with NaN"), "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 10);
+    let msg = filter_fails("nan.csv", text.as_bytes(), &["--strict"]);
+    assert!(
+        msg.contains("line 5: column `gx`: expected a finite number, found `nan`"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_column() {
+    let msg = filter_fails("m.csv", b"t,gx,gy,ax,ay,az\n0,0,0,0,0,-9.8\n", &[]);
+    assert!(msg.contains("m.csv: line 1: column `gz`: missing"), "{msg}");
+}
+
+#[test]
+fn non_numeric_field() {
+    let text = rest_rows(3).replacen("0.01,0.001", "0.01,abc", 1);
+    let msg = filter_fails("n.csv", text.as_bytes(), &[]);
+    assert!(
+        msg.contains("n.csv: line 3: column `gx`: expected a number, found `abc`"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn non_monotonic_and_duplicate_timestamps() {
+    let text = rest_rows(4).replacen("\n0.02,", "\n0.005,", 1);
+    let msg = filter_fails("back.csv", text.as_bytes(), &[]);
+    assert!(
+        msg.contains("back.csv: line 4: column `t`: timestamp 0.005 s goes backwards"),
+        "{msg}"
+    );
+    let text = rest_rows(4).replacen("\n0.02,", "\n0.01,", 1);
+    let msg = filter_fails("dup.csv", text.as_bytes(), &[]);
+    assert!(
+        msg.contains("dup.csv: line 4: column `t`: duplicate timestamp 0.01 s"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn empty_and_header_only_files() {
+    let msg = filter_fails("empty.csv", b"", &[]);
+    assert!(
+        msg.contains("empty.csv: empty file, expected a header line"),
+        "{msg}"
+    );
+    let msg = filter_fails("header.csv", format!("{HEADER9}\n").as_bytes(), &[]);
+    assert!(
+        msg.contains("header.csv: line 1: no data lines, expected at least one line"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn file_that_stops_mid_line() {
+    let mut text = rest_rows(3);
+    text.push_str("0.03,0.001,-0.002");
+    let msg = filter_fails("cut.csv", text.as_bytes(), &[]);
+    assert!(
+        msg.contains("cut.csv: line 5: column `gy`: file ends in the middle of a line, expected 15 fields, found 3"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn partially_empty_magnetometer() {
+    let text = rest_rows(3).replacen("20.0,0.1,45.0", "20.0,,45.0", 1);
+    let msg = filter_fails("pm.csv", text.as_bytes(), &[]);
+    assert!(
+        msg.contains("pm.csv: line 2: column `my`: empty, expected all three magnetometer fields"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn corrupt_gzip() {
+    let good = gzip_stored(rest_rows(200).as_bytes());
+    let mut bad_crc = good.clone();
+    let n = bad_crc.len();
+    bad_crc[n - 6] ^= 0x55;
+    for data in [good[..n / 2].to_vec(), bad_crc] {
+        let msg = filter_fails("bad.csv.gz", &data, &[]);
+        assert!(
+            msg.contains("bad.csv.gz: line ") && msg.contains("corrupt or truncated gzip data"),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn unwritable_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(3));
+    let out = dir.path().join("no-such-dir").join("out.csv");
+    let a = dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .failure();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("no-such-dir/out.csv: cannot write output"),
+        "{err}"
+    );
+}
+
+#[test]
+fn failure_midway_keeps_the_previous_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = rest_rows(50).replacen("\n0.3,", "\n0.3x,", 1);
+    let input = write(dir.path(), "mid.csv", &text);
+    let out = write(dir.path(), "out.csv", "previous contents\n");
+    dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .failure();
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        "previous contents\n"
+    );
+    assert_eq!(
+        entries(dir.path()),
+        vec!["mid.csv".to_string(), "out.csv".to_string()]
+    );
+}
+
+#[test]
+fn calibration_file_is_applied_and_a_singular_one_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(200));
+    let cal = write(
+        dir.path(),
+        "cal.toml",
+        "field_norm = 49.25\ndip = 1.15\n[accel]\nmatrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\noffset = [0.01, -0.02, 0.0]\n[gyro]\nmatrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\noffset = [0.001, -0.002, 0.0005]\n",
+    );
+    let out = dir.path().join("o.csv");
+    dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--calib")
+        .arg(&cal)
+        .assert()
+        .success();
+    // With the accelerometer and gyro offsets removed the sensor is exactly level and still:
+    // roll and pitch ≈ 0 (uncalibrated: about 0.06° and −0.11°).
+    let text = std::fs::read_to_string(&out).unwrap();
+    let last: Vec<&str> = text.lines().last().unwrap().split(',').collect();
+    let (roll, pitch): (f64, f64) = (last[5].parse().unwrap(), last[6].parse().unwrap());
+    assert!(roll.abs() < 0.01 && pitch.abs() < 0.01, "{roll} {pitch}");
+    let bad = write(
+        dir.path(),
+        "bad.toml",
+        "[mag]\nmatrix = [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\noffset = [0.0, 0.0, 0.0]\n",
+    );
+    let a = dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(dir.path().join("o2.csv"))
+        .arg("--calib")
+        .arg(&bad)
+        .assert()
+        .failure();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("singular"),
+        "{err}"
+    );
+    assert!(!dir.path().join("o2.csv").exists());
+}

@@ -1,0 +1,220 @@
+//! Input errors: every one names the file, and where it applies the line, the column and what
+//! was expected, so the command line can print it as a single clear line.
+
+use std::fmt;
+use std::io;
+
+/// An input file could not be read or does not have the expected content.
+///
+/// Displayed as `FILE: line N: column `NAME`: message`, omitting the parts that do not apply.
+#[derive(Debug)]
+pub struct InputError {
+    /// The file name as given by the user (`<stdin>` for standard input).
+    pub file: String,
+    /// The 1-based line number, when the problem is on a line.
+    pub line: Option<u64>,
+    /// The column (its name in the file's header), when the problem is in a column.
+    pub column: Option<String>,
+    /// What went wrong.
+    pub kind: InputErrorKind,
+}
+
+/// What went wrong while reading an input file.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum InputErrorKind {
+    /// The file could not be opened.
+    Open(io::Error),
+    /// Reading failed (including corrupt or truncated gzip data).
+    Read(io::Error),
+    /// The file has no header line.
+    Empty,
+    /// The file has a header but no data line.
+    NoRows,
+    /// The header lacks a required column; carries the logical column name (e.g. `gx`) when the
+    /// header name was mapped from it.
+    MissingColumn {
+        /// The logical name, when it differs from the header name searched for.
+        logical: Option<String>,
+    },
+    /// The header names the same column twice.
+    DuplicateColumn,
+    /// A line has a different number of fields from the header.
+    FieldCount {
+        /// Fields in the header.
+        expected: usize,
+        /// Fields on this line.
+        found: usize,
+    },
+    /// The last line has no line end and too few fields: the file was cut off.
+    Truncated {
+        /// Fields in the header.
+        expected: usize,
+        /// Fields on this line.
+        found: usize,
+    },
+    /// A field is not a number.
+    NotNumeric {
+        /// The field's text (shortened).
+        found: String,
+    },
+    /// A required field is empty.
+    EmptyField,
+    /// A field is NaN or infinite (an error only in strict mode; otherwise the row is skipped).
+    NonFinite {
+        /// The field's text (shortened).
+        found: String,
+    },
+    /// The timestamp equals the previous one.
+    DuplicateTimestamp {
+        /// The timestamp, s.
+        t: f64,
+    },
+    /// The timestamp is smaller than the previous one.
+    NonMonotonicTimestamp {
+        /// The previous row's timestamp, s.
+        previous: f64,
+        /// This row's timestamp, s.
+        t: f64,
+    },
+    /// Some but not all of the three magnetometer fields are empty.
+    PartialMagnetometer,
+    /// The text is not valid UTF-8 (in the header).
+    NotText,
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(l) = self.line {
+            write!(f, ": line {l}")?;
+        }
+        if let Some(c) = &self.column {
+            write!(f, ": column `{c}`")?;
+        }
+        write!(f, ": {}", self.kind)
+    }
+}
+
+impl fmt::Display for InputErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use InputErrorKind::*;
+        match self {
+            Open(e) => write!(f, "cannot open: {e}"),
+            Read(e) if is_gzip_error(e) => {
+                write!(
+                    f,
+                    "corrupt or truncated gzip data, expected a valid .gz stream ({e})"
+                )
+            }
+            Read(e) => write!(f, "cannot read: {e}"),
+            Empty => write!(f, "empty file, expected a header line of column names"),
+            NoRows => write!(
+                f,
+                "no data lines, expected at least one line after the header"
+            ),
+            MissingColumn { logical: None } => write!(f, "missing, expected it in the header"),
+            MissingColumn { logical: Some(l) } => {
+                write!(f, "missing, expected it in the header (mapped from `{l}`)")
+            }
+            DuplicateColumn => write!(f, "appears twice in the header, expected unique names"),
+            FieldCount { expected, found } => {
+                write!(
+                    f,
+                    "expected {expected} fields as in the header, found {found}"
+                )
+            }
+            Truncated { expected, found } => write!(
+                f,
+                "file ends in the middle of a line, expected {expected} fields, found {found}"
+            ),
+            NotNumeric { found } => write!(f, "expected a number, found `{found}`"),
+            EmptyField => write!(f, "expected a number, found an empty field"),
+            NonFinite { found } => write!(f, "expected a finite number, found `{found}`"),
+            DuplicateTimestamp { t } => write!(
+                f,
+                "duplicate timestamp {t} s, expected a value greater than the previous line's"
+            ),
+            NonMonotonicTimestamp { previous, t } => write!(
+                f,
+                "timestamp {t} s goes backwards, expected a value greater than {previous} s"
+            ),
+            PartialMagnetometer => write!(
+                f,
+                "empty, expected all three magnetometer fields or none (no sample) to be empty"
+            ),
+            NotText => write!(f, "expected UTF-8 text"),
+        }
+    }
+}
+
+/// The I/O cause, if any, is part of the message rather than a `source()`, so that printing the
+/// error chain gives one line without repetition.
+impl std::error::Error for InputError {}
+
+/// Whether an I/O error came from the gzip decoder (flate2 reports corrupt data as
+/// `InvalidInput`/`InvalidData`, truncated streams as `UnexpectedEof`).
+fn is_gzip_error(e: &io::Error) -> bool {
+    e.get_ref().is_some_and(|inner| inner.is::<GzipMarker>())
+}
+
+/// Wraps a decoder error so that it is reported as gzip corruption.
+#[derive(Debug)]
+pub(crate) struct GzipMarker(pub(crate) io::Error);
+
+impl fmt::Display for GzipMarker {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for GzipMarker {}
+
+/// Shortens a field for an error message (at most 40 characters).
+pub(crate) fn shorten(field: &[u8]) -> String {
+    let s = String::from_utf8_lossy(field);
+    if s.chars().count() > 40 {
+        let cut: String = s.chars().take(37).collect();
+        format!("{cut}...")
+    } else {
+        s.into_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn display_names_file_line_column_and_expectation() {
+        let e = InputError {
+            file: "a.csv".into(),
+            line: Some(7),
+            column: Some("gx".into()),
+            kind: InputErrorKind::NotNumeric {
+                found: "abc".into(),
+            },
+        };
+        assert_eq!(
+            e.to_string(),
+            "a.csv: line 7: column `gx`: expected a number, found `abc`"
+        );
+        let e = InputError {
+            file: "b.csv".into(),
+            line: None,
+            column: None,
+            kind: InputErrorKind::Empty,
+        };
+        assert_eq!(
+            e.to_string(),
+            "b.csv: empty file, expected a header line of column names"
+        );
+    }
+
+    #[test]
+    fn long_fields_are_shortened() {
+        let s = shorten(&[b'x'; 100]);
+        assert_eq!(s.chars().count(), 40);
+        assert!(s.ends_with("..."));
+    }
+}

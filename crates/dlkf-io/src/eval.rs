@@ -1,0 +1,484 @@
+//! Accuracy of orientation estimates against ground truth: roll/pitch/yaw RMSE and the BROAD
+//! benchmark's total, heading and inclination errors (Laidig et al., *Data* 6(7):72, 2021).
+//!
+//! For every sample the error quaternion is `q_err = q_est ⊗ q_gt⁻¹` (the error expressed in the
+//! navigation frame; normalised, so files with rounded quaternions are handled), and
+//! - total error `e = 2·acos(|w|)`,
+//! - heading error `e_h = 2·atan(|z / w|)` (rotation about the vertical axis),
+//! - inclination error `e_i = 2·acos(√(w² + z²))`,
+//! - roll/pitch/yaw error: differences of the ZYX Euler angles of estimate and truth, each wrapped
+//!   to (−180°, 180°].
+//!
+//! Per file, `RMSE = √(nanmean(e²))` over the evaluated samples (finite truth and estimate, and
+//! mask = 1 when a mask is given); over several files, the plain mean of the per-file RMSEs.
+//! Estimate and truth must be expressed in the same navigation frame.
+
+use crate::error::InputError;
+use crate::table::CsvReader;
+use dlkf::Quaternion;
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// Orientation errors of one sample, rad (NaN where undefined, e.g. a heading error for a
+/// 180° rotation about a horizontal axis).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleErrors {
+    /// Roll error, rad, in (−π, π].
+    pub roll: f64,
+    /// Pitch error, rad.
+    pub pitch: f64,
+    /// Yaw error, rad, in (−π, π].
+    pub yaw: f64,
+    /// Total error angle, rad, in [0, π].
+    pub total: f64,
+    /// Heading error, rad, in [0, π].
+    pub heading: f64,
+    /// Inclination error, rad, in [0, π].
+    pub inclination: f64,
+}
+
+impl SampleErrors {
+    fn as_array(&self) -> [f64; 6] {
+        [
+            self.roll,
+            self.pitch,
+            self.yaw,
+            self.total,
+            self.heading,
+            self.inclination,
+        ]
+    }
+}
+
+/// Wraps an angle (rad) to (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let w = a - 2.0 * PI * (a / (2.0 * PI)).round();
+    if w <= -PI {
+        w + 2.0 * PI
+    } else {
+        w
+    }
+}
+
+/// The errors of `estimate` against `truth` (both rotating body into the same navigation frame).
+pub fn sample_errors(estimate: &Quaternion<f64>, truth: &Quaternion<f64>) -> SampleErrors {
+    let e = *estimate * truth.conjugate();
+    let e = e.normalized();
+    let (w, z) = (e.w.abs(), e.z.abs());
+    let est = estimate.normalized().to_euler();
+    let gt = truth.normalized().to_euler();
+    SampleErrors {
+        roll: wrap_angle(est.roll - gt.roll),
+        pitch: wrap_angle(est.pitch - gt.pitch),
+        yaw: wrap_angle(est.yaw - gt.yaw),
+        total: 2.0 * w.min(1.0).acos(),
+        heading: 2.0 * (z / w).atan(),
+        inclination: 2.0 * (w * w + z * z).sqrt().min(1.0).acos(),
+    }
+}
+
+/// Root-mean-square errors, degrees, and the number of samples they were computed from.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Rmse {
+    /// Evaluated samples (for a mean over files: their sum).
+    pub samples: u64,
+    /// Roll RMSE, degrees.
+    pub roll: f64,
+    /// Pitch RMSE, degrees.
+    pub pitch: f64,
+    /// Yaw RMSE, degrees.
+    pub yaw: f64,
+    /// BROAD total error RMSE, degrees.
+    pub total: f64,
+    /// BROAD heading error RMSE, degrees.
+    pub heading: f64,
+    /// BROAD inclination error RMSE, degrees.
+    pub inclination: f64,
+}
+
+impl Rmse {
+    fn from_array(samples: u64, v: [f64; 6]) -> Self {
+        Self {
+            samples,
+            roll: v[0],
+            pitch: v[1],
+            yaw: v[2],
+            total: v[3],
+            heading: v[4],
+            inclination: v[5],
+        }
+    }
+
+    fn as_array(&self) -> [f64; 6] {
+        [
+            self.roll,
+            self.pitch,
+            self.yaw,
+            self.total,
+            self.heading,
+            self.inclination,
+        ]
+    }
+
+    /// The plain mean of per-file RMSEs (`samples` is the total). `None` for no files.
+    pub fn mean(per_file: &[Rmse]) -> Option<Rmse> {
+        if per_file.is_empty() {
+            return None;
+        }
+        let n = per_file.len() as f64;
+        let mut sum = [0.0; 6];
+        for r in per_file {
+            for (s, v) in sum.iter_mut().zip(r.as_array()) {
+                *s += v;
+            }
+        }
+        let samples = per_file.iter().map(|r| r.samples).sum();
+        Some(Rmse::from_array(samples, sum.map(|s| s / n)))
+    }
+}
+
+/// Accumulates squared errors for `√(nanmean(e²))`, each metric ignoring its own NaNs.
+#[derive(Clone, Debug, Default)]
+pub struct RmseAccumulator {
+    sum_sq: [f64; 6],
+    count: [u64; 6],
+    samples: u64,
+}
+
+impl RmseAccumulator {
+    /// Adds one sample's errors.
+    pub fn add(&mut self, e: &SampleErrors) {
+        self.samples += 1;
+        for ((s, c), v) in self
+            .sum_sq
+            .iter_mut()
+            .zip(&mut self.count)
+            .zip(e.as_array())
+        {
+            if !v.is_nan() {
+                *s += v * v;
+                *c += 1;
+            }
+        }
+    }
+
+    /// The RMSEs in degrees (NaN for a metric without any sample).
+    pub fn finish(&self) -> Rmse {
+        let mut v = [f64::NAN; 6];
+        for ((r, s), c) in v.iter_mut().zip(self.sum_sq).zip(self.count) {
+            if c > 0 {
+                *r = (s / c as f64).sqrt().to_degrees();
+            }
+        }
+        Rmse::from_array(self.samples, v)
+    }
+}
+
+/// An orientation time series read from a CSV file with columns `qw,qx,qy,qz` and optionally
+/// `t` and a mask column. Empty quaternion fields are read as NaN (no estimate at that row).
+#[derive(Clone, Debug, Default)]
+pub struct Orientations {
+    /// The file name, for messages.
+    pub file: String,
+    /// Timestamps, s, when the file has a `t` column.
+    pub t: Option<Vec<f64>>,
+    /// Quaternions (w, x, y, z), possibly NaN.
+    pub q: Vec<Quaternion<f64>>,
+    /// Mask values, when a mask column was requested.
+    pub mask: Option<Vec<f64>>,
+}
+
+impl Orientations {
+    /// Reads `qw,qx,qy,qz` (and `t` if present, and `mask_column` if given, which must exist).
+    pub fn read(path: &Path, mask_column: Option<&str>) -> Result<Self, InputError> {
+        let mut csv = CsvReader::open(path)?;
+        let qi = [
+            csv.require("qw", None)?,
+            csv.require("qx", None)?,
+            csv.require("qy", None)?,
+            csv.require("qz", None)?,
+        ];
+        let ti = csv.column("t");
+        let mi = mask_column.map(|m| csv.require(m, None)).transpose()?;
+        let mut out = Orientations {
+            file: csv.file().to_string(),
+            t: ti.map(|_| Vec::new()),
+            mask: mi.map(|_| Vec::new()),
+            ..Default::default()
+        };
+        while let Some(row) = csv.next_row()? {
+            let f = |i: usize| row.number(i).map(|v| v.unwrap_or(f64::NAN));
+            out.q
+                .push(Quaternion::new(f(qi[0])?, f(qi[1])?, f(qi[2])?, f(qi[3])?));
+            if let (Some(i), Some(t)) = (ti, out.t.as_mut()) {
+                t.push(row.required(i)?);
+            }
+            if let (Some(i), Some(m)) = (mi, out.mask.as_mut()) {
+                m.push(f(i)?);
+            }
+        }
+        Ok(out)
+    }
+
+    fn finite(&self, i: usize) -> bool {
+        let q = &self.q[i];
+        [q.w, q.x, q.y, q.z].iter().all(|v| v.is_finite()) && q.norm() > 0.0
+    }
+}
+
+/// Why two files could not be evaluated together.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// A file could not be read.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The row counts differ and the rows cannot be matched by time.
+    #[error("{estimate} has {estimate_rows} rows but {truth} has {truth_rows}: expected equal row counts, or a `t` column in both files to join on time")]
+    Length {
+        /// Estimate file name.
+        estimate: String,
+        /// Estimate row count.
+        estimate_rows: usize,
+        /// Truth file name.
+        truth: String,
+        /// Truth row count.
+        truth_rows: usize,
+    },
+    /// No row pair survived the filtering (mask, NaN truth, time matching).
+    #[error("{estimate} against {truth}: no samples to evaluate (expected rows with finite truth{mask})")]
+    NoSamples {
+        /// Estimate file name.
+        estimate: String,
+        /// Truth file name.
+        truth: String,
+        /// Description of the mask condition, if any.
+        mask: String,
+    },
+}
+
+/// How estimate and truth rows were matched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Join {
+    /// Row `i` with row `i` (equal row counts).
+    RowOrder,
+    /// Rows with the same timestamp (within [`TIME_TOLERANCE`]).
+    Time,
+}
+
+/// Two timestamps closer than this are the same sample when joining on time, s.
+pub const TIME_TOLERANCE: f64 = 1e-6;
+
+/// Pairs of (estimate row, truth row): by row order for equal lengths, else by time.
+pub fn pair_rows(
+    est: &Orientations,
+    truth: &Orientations,
+) -> Result<(Vec<(usize, usize)>, Join), EvalError> {
+    if est.q.len() == truth.q.len() {
+        return Ok(((0..est.q.len()).map(|i| (i, i)).collect(), Join::RowOrder));
+    }
+    let (Some(te), Some(tg)) = (&est.t, &truth.t) else {
+        return Err(EvalError::Length {
+            estimate: est.file.clone(),
+            estimate_rows: est.q.len(),
+            truth: truth.file.clone(),
+            truth_rows: truth.q.len(),
+        });
+    };
+    let mut pairs = Vec::with_capacity(te.len().min(tg.len()));
+    let (mut i, mut j) = (0, 0);
+    while i < te.len() && j < tg.len() {
+        let d = te[i] - tg[j];
+        if d.abs() <= TIME_TOLERANCE {
+            pairs.push((i, j));
+            i += 1;
+            j += 1;
+        } else if d < 0.0 {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+    Ok((pairs, Join::Time))
+}
+
+/// The RMSEs of one estimate against its truth: rows with finite truth and estimate and, when
+/// the truth was read with a mask, mask exactly 1.
+pub fn evaluate(est: &Orientations, truth: &Orientations) -> Result<(Rmse, Join), EvalError> {
+    let (pairs, join) = pair_rows(est, truth)?;
+    let mut acc = RmseAccumulator::default();
+    for (i, j) in pairs {
+        let masked_in = truth.mask.as_ref().is_none_or(|m| m[j] == 1.0);
+        if masked_in && truth.finite(j) && est.finite(i) {
+            acc.add(&sample_errors(&est.q[i], &truth.q[j]));
+        }
+    }
+    if acc.samples == 0 {
+        return Err(EvalError::NoSamples {
+            estimate: est.file.clone(),
+            truth: truth.file.clone(),
+            mask: if truth.mask.is_some() {
+                " and mask = 1".into()
+            } else {
+                String::new()
+            },
+        });
+    }
+    Ok((acc.finish(), join))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dlkf::EulerAngles;
+
+    const DEG: f64 = PI / 180.0;
+
+    fn about(axis: [f64; 3], deg: f64) -> Quaternion<f64> {
+        Quaternion::from_axis_angle(axis, deg * DEG)
+    }
+
+    #[test]
+    fn pure_heading_error() {
+        // 10° about the vertical: total = heading = 10°, inclination 0, yaw 10°.
+        let gt = Quaternion::from_euler(EulerAngles::from_degrees(20.0, -30.0, 40.0));
+        let est = about([0.0, 0.0, 1.0], 10.0) * gt;
+        let e = sample_errors(&est, &gt);
+        assert!((e.total / DEG - 10.0).abs() < 1e-9);
+        assert!((e.heading / DEG - 10.0).abs() < 1e-9);
+        assert!(e.inclination.abs() < 1e-6);
+        assert!((e.yaw / DEG - 10.0).abs() < 1e-9);
+        assert!(e.roll.abs() < 1e-9 && e.pitch.abs() < 1e-9);
+    }
+
+    #[test]
+    fn pure_inclination_error() {
+        // 5° about the navigation x axis at zero truth: inclination 5°, heading 0.
+        let gt = Quaternion::identity();
+        let est = about([1.0, 0.0, 0.0], 5.0);
+        let e = sample_errors(&est, &gt);
+        assert!((e.total / DEG - 5.0).abs() < 1e-9);
+        assert!((e.inclination / DEG - 5.0).abs() < 1e-9);
+        assert!(e.heading.abs() < 1e-12);
+        assert!((e.roll / DEG - 5.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn hand_computed_mixed_error() {
+        // q_err = (cos 15°, 0, sin 15°·0.6, sin 15°·0.8) is a 30° rotation about (0, .6, .8):
+        // heading 2·atan(0.8·sin15/cos15), inclination 2·acos(√(cos²15 + 0.64 sin²15)).
+        let (s, c) = (15.0 * DEG).sin_cos();
+        let qe = Quaternion::new(c, 0.0, 0.6 * s, 0.8 * s);
+        let e = sample_errors(&qe, &Quaternion::identity());
+        assert!((e.total / DEG - 30.0).abs() < 1e-9);
+        let h = 2.0 * (0.8 * s / c).atan();
+        let i = 2.0 * (c * c + 0.64 * s * s).sqrt().acos();
+        assert!((e.heading - h).abs() < 1e-12);
+        assert!((e.inclination - i).abs() < 1e-12);
+        // numbers written out (computed independently): 24.1976°, 17.8674°
+        assert!((h / DEG - 24.1976).abs() < 1e-3, "{}", h / DEG);
+        assert!((i / DEG - 17.8674).abs() < 1e-3, "{}", i / DEG);
+    }
+
+    #[test]
+    fn sign_and_norm_of_quaternions_do_not_matter() {
+        let gt = about([0.3, -0.2, 0.9], 70.0);
+        let est = about([1.0, 1.0, 0.0], 3.0) * gt;
+        let a = sample_errors(&est, &gt);
+        let neg = Quaternion::new(-2.0 * est.w, -2.0 * est.x, -2.0 * est.y, -2.0 * est.z);
+        let b = sample_errors(&neg, &gt);
+        for (x, y) in a.as_array().iter().zip(b.as_array()) {
+            assert!((x - y).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn yaw_error_wraps_across_180() {
+        let gt = Quaternion::from_euler(EulerAngles::from_degrees(0.0, 0.0, 179.0));
+        let est = Quaternion::from_euler(EulerAngles::from_degrees(0.0, 0.0, -179.0));
+        let e = sample_errors(&est, &gt);
+        assert!((e.yaw / DEG - 2.0).abs() < 1e-9, "{}", e.yaw / DEG);
+        assert!((wrap_angle(PI) - PI).abs() < 1e-15);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-15);
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rmse_is_root_nanmean_of_squares_and_mean_is_plain() {
+        let mut acc = RmseAccumulator::default();
+        let mk = |v: f64, h: f64| SampleErrors {
+            roll: v,
+            pitch: v,
+            yaw: v,
+            total: v,
+            heading: h,
+            inclination: v,
+        };
+        acc.add(&mk(3.0 * DEG, f64::NAN));
+        acc.add(&mk(4.0 * DEG, 2.0 * DEG));
+        let r = acc.finish();
+        assert_eq!(r.samples, 2);
+        assert!((r.total - (12.5f64).sqrt()).abs() < 1e-9);
+        assert!((r.heading - 2.0).abs() < 1e-9, "NaN sample ignored");
+        let m = Rmse::mean(&[r, Rmse { total: 1.0, ..r }]).unwrap();
+        assert!((m.total - ((12.5f64).sqrt() + 1.0) / 2.0).abs() < 1e-9);
+        assert_eq!(m.samples, 4);
+        assert!(Rmse::mean(&[]).is_none());
+    }
+
+    fn series(
+        t: Option<Vec<f64>>,
+        q: Vec<Quaternion<f64>>,
+        mask: Option<Vec<f64>>,
+    ) -> Orientations {
+        Orientations {
+            file: "f".into(),
+            t,
+            q,
+            mask,
+        }
+    }
+
+    #[test]
+    fn evaluate_skips_nan_truth_and_masked_rows() {
+        let id = Quaternion::identity();
+        let nan = Quaternion::new(f64::NAN, 0.0, 0.0, 0.0);
+        let est = series(
+            None,
+            vec![
+                about([1.0, 0.0, 0.0], 2.0),
+                about([1.0, 0.0, 0.0], 50.0),
+                about([1.0, 0.0, 0.0], 4.0),
+                id,
+            ],
+            None,
+        );
+        let truth = series(None, vec![id, id, id, nan], Some(vec![1.0, 0.0, 1.0, 1.0]));
+        let (r, join) = evaluate(&est, &truth).unwrap();
+        assert_eq!(join, Join::RowOrder);
+        assert_eq!(r.samples, 2);
+        assert!((r.total - 10f64.sqrt()).abs() < 1e-9, "{}", r.total);
+        assert!((r.roll - 10f64.sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn evaluate_joins_on_time_when_lengths_differ() {
+        let id = Quaternion::identity();
+        let x3 = about([0.0, 0.0, 1.0], 3.0);
+        let est = series(Some(vec![0.1, 0.3]), vec![x3, x3], None);
+        let truth = series(Some(vec![0.0, 0.1, 0.2, 0.3 + 1e-9]), vec![id; 4], None);
+        let (r, join) = evaluate(&est, &truth).unwrap();
+        assert_eq!(join, Join::Time);
+        assert_eq!(r.samples, 2);
+        assert!((r.heading - 3.0).abs() < 1e-9);
+        let no_t = series(None, vec![x3, x3], None);
+        assert!(matches!(
+            evaluate(&no_t, &truth),
+            Err(EvalError::Length { .. })
+        ));
+        let all_masked = series(None, vec![id, id], Some(vec![0.0, 0.0]));
+        assert!(matches!(
+            evaluate(&no_t, &all_masked),
+            Err(EvalError::NoSamples { .. })
+        ));
+    }
+}

@@ -1,0 +1,502 @@
+//! IMU logs: CSV files with columns `t,gx,gy,gz,ax,ay,az[,mx,my,mz]` (any order, any further
+//! columns ignored), read one sample at a time with unit conversion and validation.
+
+use crate::error::{shorten, InputError, InputErrorKind};
+use crate::table::{CsvReader, Row};
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+
+/// Standard gravity, m/s² (the conversion factor of `--accel-unit g`).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// The unit of the gyroscope columns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum GyroUnit {
+    /// Radians per second (`rad/s`, the default).
+    #[default]
+    RadPerSecond,
+    /// Degrees per second (`deg/s`).
+    DegPerSecond,
+}
+
+impl GyroUnit {
+    /// The factor converting this unit into rad/s.
+    pub fn to_rad_per_second(self) -> f64 {
+        match self {
+            Self::RadPerSecond => 1.0,
+            Self::DegPerSecond => std::f64::consts::PI / 180.0,
+        }
+    }
+}
+
+impl FromStr for GyroUnit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "rad/s" => Ok(Self::RadPerSecond),
+            "deg/s" => Ok(Self::DegPerSecond),
+            _ => Err(format!("unknown gyro unit `{s}`, expected rad/s or deg/s")),
+        }
+    }
+}
+
+/// The unit of the accelerometer columns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AccelUnit {
+    /// Metres per second squared (`m/s2`, the default).
+    #[default]
+    MetrePerSecondSquared,
+    /// Multiples of standard gravity (`g`, 9.80665 m/s²).
+    StandardGravity,
+}
+
+impl AccelUnit {
+    /// The factor converting this unit into m/s².
+    pub fn to_metre_per_second_squared(self) -> f64 {
+        match self {
+            Self::MetrePerSecondSquared => 1.0,
+            Self::StandardGravity => STANDARD_GRAVITY,
+        }
+    }
+}
+
+impl FromStr for AccelUnit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "m/s2" | "m/s^2" | "m/s²" => Ok(Self::MetrePerSecondSquared),
+            "g" => Ok(Self::StandardGravity),
+            _ => Err(format!(
+                "unknown accelerometer unit `{s}`, expected m/s2 or g"
+            )),
+        }
+    }
+}
+
+/// The logical columns of an IMU log, in order.
+pub const IMU_COLUMNS: [&str; 10] = ["t", "gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz"];
+
+/// Which header name holds each logical column (default: the logical name itself).
+///
+/// Parsed from `logical=header` pairs separated by commas, e.g. `gx=gyro_x,gy=gyro_y`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ColumnMap {
+    names: [String; 10],
+}
+
+impl Default for ColumnMap {
+    fn default() -> Self {
+        Self {
+            names: IMU_COLUMNS.map(str::to_string),
+        }
+    }
+}
+
+impl ColumnMap {
+    /// The header name of a logical column (one of [`IMU_COLUMNS`]).
+    ///
+    /// # Panics
+    /// If `logical` is not one of [`IMU_COLUMNS`] (a programming error).
+    pub fn header_name(&self, logical: &str) -> &str {
+        let i = IMU_COLUMNS
+            .iter()
+            .position(|c| *c == logical)
+            .expect("logical column name");
+        &self.names[i]
+    }
+}
+
+impl FromStr for ColumnMap {
+    type Err = String;
+    fn from_str(spec: &str) -> Result<Self, String> {
+        let mut map = Self::default();
+        for pair in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let (logical, header) = pair
+                .split_once('=')
+                .ok_or_else(|| format!("`{pair}`: expected logical=header, e.g. gx=gyro_x"))?;
+            let (logical, header) = (logical.trim(), header.trim());
+            let i = IMU_COLUMNS
+                .iter()
+                .position(|c| *c == logical)
+                .ok_or_else(|| {
+                    format!(
+                        "`{logical}`: unknown column, expected one of {}",
+                        IMU_COLUMNS.join(",")
+                    )
+                })?;
+            if header.is_empty() {
+                return Err(format!("`{pair}`: expected a header name after `=`"));
+            }
+            map.names[i] = header.to_string();
+        }
+        Ok(map)
+    }
+}
+
+impl fmt::Display for ColumnMap {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let pairs: Vec<String> = IMU_COLUMNS
+            .iter()
+            .zip(&self.names)
+            .map(|(l, h)| format!("{l}={h}"))
+            .collect();
+        f.write_str(&pairs.join(","))
+    }
+}
+
+/// How to read an IMU log.
+#[derive(Clone, Debug, Default)]
+pub struct ImuReaderOptions {
+    /// Header names of the logical columns. Default: `t,gx,…,mz` as is.
+    pub columns: ColumnMap,
+    /// Unit of the gyroscope columns. Default rad/s.
+    pub gyro_unit: GyroUnit,
+    /// Unit of the accelerometer columns. Default m/s².
+    pub accel_unit: AccelUnit,
+    /// Ignore magnetometer columns even when present. Default false.
+    pub ignore_magnetometer: bool,
+    /// Reject rows with NaN or infinite values instead of skipping (and counting) them.
+    /// Default false.
+    pub strict: bool,
+}
+
+/// One IMU sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuSample {
+    /// Timestamp, s.
+    pub t: f64,
+    /// Angular rate, rad/s.
+    pub gyro: [f64; 3],
+    /// Specific force as the accelerometer reports it, m/s².
+    pub accel: [f64; 3],
+    /// Magnetic field in the file's unit (µT by convention); `None` when this row has no
+    /// magnetometer sample (all three fields empty) or the file has no magnetometer columns.
+    pub mag: Option<[f64; 3]>,
+}
+
+/// Streams [`ImuSample`]s from a CSV log in constant memory.
+///
+/// Timestamps must increase strictly. Rows with a NaN or infinite value are skipped and counted
+/// ([`ImuReader::skipped`]), or rejected in strict mode.
+pub struct ImuReader {
+    csv: CsvReader,
+    /// Indices of t, gx, gy, gz, ax, ay, az.
+    idx: [usize; 7],
+    mag_idx: Option<[usize; 3]>,
+    gyro_scale: f64,
+    accel_scale: f64,
+    strict: bool,
+    last_t: Option<f64>,
+    skipped: u64,
+}
+
+impl ImuReader {
+    /// Opens a log (plain or gzip CSV; `-` for standard input).
+    pub fn open(path: &Path, options: &ImuReaderOptions) -> Result<Self, InputError> {
+        Self::new(CsvReader::open(path)?, options)
+    }
+
+    /// Reads a log from an open table, checking that its header has the needed columns.
+    ///
+    /// The magnetometer is used when the header has any of the mapped `mx,my,mz` names (then
+    /// all three are required) and `ignore_magnetometer` is false.
+    pub fn new(csv: CsvReader, options: &ImuReaderOptions) -> Result<Self, InputError> {
+        let cols = &options.columns;
+        let require = |logical: &str| csv.require(cols.header_name(logical), Some(logical));
+        let mut idx = [0; 7];
+        for (slot, logical) in idx.iter_mut().zip(&IMU_COLUMNS[..7]) {
+            *slot = require(logical)?;
+        }
+        let mag_names = &IMU_COLUMNS[7..];
+        let any_mag = mag_names
+            .iter()
+            .any(|l| csv.column(cols.header_name(l)).is_some());
+        let mag_idx = if any_mag && !options.ignore_magnetometer {
+            Some([require("mx")?, require("my")?, require("mz")?])
+        } else {
+            None
+        };
+        Ok(Self {
+            csv,
+            idx,
+            mag_idx,
+            gyro_scale: options.gyro_unit.to_rad_per_second(),
+            accel_scale: options.accel_unit.to_metre_per_second_squared(),
+            strict: options.strict,
+            last_t: None,
+            skipped: 0,
+        })
+    }
+
+    /// The file name used in messages.
+    pub fn file(&self) -> &str {
+        self.csv.file()
+    }
+
+    /// Whether magnetometer columns are read.
+    pub fn has_magnetometer(&self) -> bool {
+        self.mag_idx.is_some()
+    }
+
+    /// The number of rows skipped so far because a value was NaN or infinite.
+    pub fn skipped(&self) -> u64 {
+        self.skipped
+    }
+
+    /// The next valid sample, or `None` at the end of the file.
+    pub fn next_sample(&mut self) -> Result<Option<ImuSample>, InputError> {
+        loop {
+            let Some(row) = self.csv.next_row()? else {
+                return Ok(None);
+            };
+            let parsed = parse_sample(&row, &self.idx, self.mag_idx.as_ref())?;
+            let sample = match parsed {
+                Parsed::Sample(s) => s,
+                Parsed::NonFinite(col) if self.strict => {
+                    let found = shorten(row.text(col));
+                    return Err(row.error(col, InputErrorKind::NonFinite { found }));
+                }
+                Parsed::NonFinite(_) => {
+                    self.skipped += 1;
+                    continue;
+                }
+            };
+            let sample = ImuSample {
+                gyro: sample.gyro.map(|g| g * self.gyro_scale),
+                accel: sample.accel.map(|a| a * self.accel_scale),
+                ..sample
+            };
+            if let Some(prev) = self.last_t {
+                check_time(&row, self.idx[0], prev, sample.t)?;
+            }
+            self.last_t = Some(sample.t);
+            return Ok(Some(sample));
+        }
+    }
+}
+
+impl Iterator for ImuReader {
+    type Item = Result<ImuSample, InputError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        self.next_sample().transpose()
+    }
+}
+
+/// A parsed row: a sample with finite values, or the first column holding NaN/infinity.
+enum Parsed {
+    Sample(ImuSample),
+    NonFinite(usize),
+}
+
+fn parse_sample(
+    row: &Row<'_>,
+    idx: &[usize; 7],
+    mag_idx: Option<&[usize; 3]>,
+) -> Result<Parsed, InputError> {
+    let mut v = [0.0; 7];
+    for (slot, &i) in v.iter_mut().zip(idx) {
+        *slot = row.required(i)?;
+    }
+    let mag = match mag_idx {
+        Some(m) => parse_mag(row, m)?,
+        None => None,
+    };
+    let non_finite = idx
+        .iter()
+        .zip(&v)
+        .chain(mag_idx.into_iter().flatten().zip(mag.iter().flatten()))
+        .find(|(_, x)| !x.is_finite());
+    if let Some((&col, _)) = non_finite {
+        return Ok(Parsed::NonFinite(col));
+    }
+    Ok(Parsed::Sample(ImuSample {
+        t: v[0],
+        gyro: [v[1], v[2], v[3]],
+        accel: [v[4], v[5], v[6]],
+        mag,
+    }))
+}
+
+/// All three fields empty: no sample; all three present: a sample; otherwise an error.
+fn parse_mag(row: &Row<'_>, idx: &[usize; 3]) -> Result<Option<[f64; 3]>, InputError> {
+    let values = [
+        row.number(idx[0])?,
+        row.number(idx[1])?,
+        row.number(idx[2])?,
+    ];
+    match values {
+        [Some(x), Some(y), Some(z)] => Ok(Some([x, y, z])),
+        [None, None, None] => Ok(None),
+        _ => {
+            let k = values.iter().position(Option::is_none).unwrap_or(0);
+            Err(row.error(idx[k], InputErrorKind::PartialMagnetometer))
+        }
+    }
+}
+
+fn check_time(row: &Row<'_>, col: usize, previous: f64, t: f64) -> Result<(), InputError> {
+    if t > previous {
+        Ok(())
+    } else if t == previous {
+        Err(row.error(col, InputErrorKind::DuplicateTimestamp { t }))
+    } else {
+        Err(row.error(col, InputErrorKind::NonMonotonicTimestamp { previous, t }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &'static str, opts: &ImuReaderOptions) -> Result<Vec<ImuSample>, InputError> {
+        let csv = CsvReader::from_reader("imu.csv", text.as_bytes())?;
+        ImuReader::new(csv, opts)?.collect()
+    }
+
+    const HEADER: &str = "t,gx,gy,gz,ax,ay,az,mx,my,mz,extra\n";
+
+    #[test]
+    fn reads_samples_with_and_without_magnetometer() {
+        let text = "t,gx,gy,gz,ax,ay,az,mx,my,mz,extra\n\
+                    0,1,2,3,4,5,6,7,8,9,x\n\
+                    0.01,1,2,3,4,5,6,,,,y\n";
+        let s = read(text, &ImuReaderOptions::default()).unwrap();
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[0].t, 0.0);
+        assert_eq!(s[0].gyro, [1.0, 2.0, 3.0]);
+        assert_eq!(s[0].accel, [4.0, 5.0, 6.0]);
+        assert_eq!(s[0].mag, Some([7.0, 8.0, 9.0]));
+        assert_eq!(s[1].mag, None);
+        let opts = ImuReaderOptions {
+            ignore_magnetometer: true,
+            ..Default::default()
+        };
+        assert_eq!(read(text, &opts).unwrap()[0].mag, None);
+    }
+
+    #[test]
+    fn six_column_file_has_no_magnetometer() {
+        let csv =
+            CsvReader::from_reader("imu.csv", "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,1\n".as_bytes())
+                .unwrap();
+        let r = ImuReader::new(csv, &ImuReaderOptions::default()).unwrap();
+        assert!(!r.has_magnetometer());
+    }
+
+    #[test]
+    fn units_are_converted() {
+        let opts = ImuReaderOptions {
+            gyro_unit: GyroUnit::DegPerSecond,
+            accel_unit: AccelUnit::StandardGravity,
+            ..Default::default()
+        };
+        let s = read("t,gx,gy,gz,ax,ay,az\n0,180,0,-90,0,0,1\n", &opts).unwrap();
+        assert!((s[0].gyro[0] - std::f64::consts::PI).abs() < 1e-15);
+        assert!((s[0].gyro[2] + std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert_eq!(s[0].accel[2], 9.80665);
+    }
+
+    #[test]
+    fn column_map_renames_and_reports_mapped_names() {
+        let map: ColumnMap = "gx=gyro_x, gy=gyro_y,gz=gyro_z".parse().unwrap();
+        assert_eq!(map.header_name("gx"), "gyro_x");
+        assert_eq!(map.header_name("ax"), "ax");
+        let opts = ImuReaderOptions {
+            columns: map,
+            ..Default::default()
+        };
+        let s = read("t,gyro_x,gyro_y,gyro_z,ax,ay,az\n0,1,2,3,4,5,6\n", &opts).unwrap();
+        assert_eq!(s[0].gyro, [1.0, 2.0, 3.0]);
+        let e = read("t,gx,gyro_y,gyro_z,ax,ay,az\n0,1,2,3,4,5,6\n", &opts).unwrap_err();
+        assert!(e.to_string().contains("column `gyro_x`: missing"), "{e}");
+        assert!("gq=x".parse::<ColumnMap>().is_err());
+        assert!("gx".parse::<ColumnMap>().is_err());
+        assert!("gx=".parse::<ColumnMap>().is_err());
+    }
+
+    #[test]
+    fn missing_one_magnetometer_column_is_an_error() {
+        let e = read(
+            "t,gx,gy,gz,ax,ay,az,mx,my\n0,1,2,3,4,5,6,7,8\n",
+            &Default::default(),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "imu.csv: line 1: column `mz`: missing, expected it in the header"
+        );
+    }
+
+    #[test]
+    fn partially_empty_magnetometer_is_an_error() {
+        let text = "t,gx,gy,gz,ax,ay,az,mx,my,mz\n0,1,2,3,4,5,6,7,,9\n";
+        let e = read(text, &Default::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "imu.csv: line 2: column `my`: empty, expected all three magnetometer fields or none (no sample) to be empty"
+        );
+    }
+
+    #[test]
+    fn non_finite_rows_are_skipped_and_counted_or_rejected_in_strict_mode() {
+        let text = "t,gx,gy,gz,ax,ay,az,mx,my,mz,extra\n\
+                    0,1,2,3,4,5,6,7,8,9,nan\n\
+                    1,nan,2,3,4,5,6,7,8,9,0\n\
+                    2,1,2,3,4,5,6,7,8,inf,0\n\
+                    3,1,2,3,4,5,6,7,8,9,0\n";
+        let csv = CsvReader::from_reader("imu.csv", text.as_bytes()).unwrap();
+        let mut r = ImuReader::new(csv, &Default::default()).unwrap();
+        let ts: Vec<f64> = r.by_ref().map(|s| s.unwrap().t).collect();
+        assert_eq!(
+            ts,
+            vec![0.0, 3.0],
+            "NaN in an ignored column does not matter"
+        );
+        assert_eq!(r.skipped(), 2);
+        let strict = ImuReaderOptions {
+            strict: true,
+            ..Default::default()
+        };
+        let e = read(text, &strict).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "imu.csv: line 3: column `gx`: expected a finite number, found `nan`"
+        );
+    }
+
+    #[test]
+    fn timestamps_must_increase() {
+        let dup = format!("{HEADER}0,1,2,3,4,5,6,7,8,9,0\n0,1,2,3,4,5,6,7,8,9,0\n");
+        let e = read(Box::leak(dup.into_boxed_str()), &Default::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "imu.csv: line 3: column `t`: duplicate timestamp 0 s, expected a value greater than the previous line's"
+        );
+        let back = format!("{HEADER}1,1,2,3,4,5,6,7,8,9,0\n0.5,1,2,3,4,5,6,7,8,9,0\n");
+        let e = read(Box::leak(back.into_boxed_str()), &Default::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "imu.csv: line 3: column `t`: timestamp 0.5 s goes backwards, expected a value greater than 1 s"
+        );
+    }
+
+    #[test]
+    fn non_numeric_field_names_column() {
+        let e = read("t,gx,gy,gz,ax,ay,az\n0,1,2,x3,4,5,6\n", &Default::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "imu.csv: line 2: column `gz`: expected a number, found `x3`"
+        );
+    }
+
+    #[test]
+    fn unit_names_parse() {
+        assert_eq!("deg/s".parse::<GyroUnit>().unwrap(), GyroUnit::DegPerSecond);
+        assert_eq!(
+            "g".parse::<AccelUnit>().unwrap(),
+            AccelUnit::StandardGravity
+        );
+        assert!("rpm".parse::<GyroUnit>().is_err());
+    }
+}

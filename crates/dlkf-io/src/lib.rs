@@ -1,0 +1,26 @@
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+//! Input and output for dlkf: a streaming CSV reader for IMU logs, atomic output files, and the
+//! accuracy metrics used to evaluate orientation estimates against ground truth.
+
+pub mod error;
+pub mod eval;
+pub mod imu;
+pub mod output;
+pub mod settings_file;
+pub mod table;
+
+pub use error::{InputError, InputErrorKind};
+pub use eval::{
+    evaluate, pair_rows, sample_errors, EvalError, Join, Orientations, Rmse, RmseAccumulator,
+    SampleErrors,
+};
+pub use imu::{
+    AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample, STANDARD_GRAVITY,
+};
+pub use output::{AtomicFile, LineOutput, OutputError, TempPath};
+pub use settings_file::{
+    apply_field_reference, default_settings_toml, load_calibration, settings_toml, FilterSettings,
+    SettingsFileError, ZhuOptions,
+};
+pub use table::{CsvReader, Row};

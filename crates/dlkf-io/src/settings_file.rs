@@ -1,0 +1,691 @@
+//! TOML files: filter settings (`dlkf::Settings<f64>` plus an optional `[zhu]` table of Method B
+//! options) and IMU calibrations (`dlkf::ImuCalibration<f64>`).
+//!
+//! Settings files may omit any field (the default is used) but may not contain unknown keys, so a
+//! misspelt setting is an error rather than silently ignored. An optional setting that is on by
+//! default (e.g. `rest_bias`, `mag_gate`, `accel_lowpass_time`) is switched off with
+//! `name = false`; inside a table, an omitted optional field is off.
+
+use dlkf::{FieldReference, ImuCalibration, Settings, SettingsError, ZhuSettings, ZhuTransition};
+use std::fmt::Write as _;
+use std::path::Path;
+use toml::{Table, Value};
+
+/// A settings or calibration file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum SettingsFileError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {error}")]
+    Read {
+        /// The file name.
+        file: String,
+        /// The operating-system error (part of the message, not a `source()`).
+        error: std::io::Error,
+    },
+    /// Not valid TOML, or a value of the wrong type.
+    #[error("{file}: {location}{message}")]
+    Syntax {
+        /// The file name.
+        file: String,
+        /// `line N: column M: ` when known.
+        location: String,
+        /// The parser's message (one line).
+        message: String,
+    },
+    /// A key that is not a setting.
+    #[error("{file}: unknown setting `{key}`, expected a field of dlkf::Settings (see `dlkf settings --print-default`) or [zhu]")]
+    Unknown {
+        /// The file name.
+        file: String,
+        /// The dotted key path.
+        key: String,
+    },
+    /// `name = false` for a setting that cannot be switched off.
+    #[error("{file}: setting `{key}` cannot be switched off with `false`, expected a value")]
+    NotOptional {
+        /// The file name.
+        file: String,
+        /// The dotted key path.
+        key: String,
+    },
+    /// A setting outside its valid range.
+    #[error("{file}: {error}")]
+    Invalid {
+        /// The file name.
+        file: String,
+        /// Which field and what it must satisfy.
+        error: SettingsError,
+    },
+    /// A calibration that is not usable (non-finite or singular).
+    #[error("{file}: {error}")]
+    Calibration {
+        /// The file name.
+        file: String,
+        /// What is wrong.
+        error: dlkf::CalibrationError,
+    },
+}
+
+/// Method B options: the `[zhu]` table of a settings file (the rest is shared with Method A).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ZhuOptions {
+    /// Forgetting factor λ ∈ (0, 1], dimensionless. Default 0.999.
+    pub forgetting_factor: f64,
+    /// Transition matrix form. Default `exact`.
+    pub transition: ZhuTransition,
+}
+
+impl Default for ZhuOptions {
+    fn default() -> Self {
+        let z = ZhuSettings::<f64>::default();
+        Self {
+            forgetting_factor: z.forgetting_factor,
+            transition: z.transition,
+        }
+    }
+}
+
+/// The contents of a settings file.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct FilterSettings {
+    /// Method A settings (also the shared part of Method B).
+    pub settings: Settings<f64>,
+    /// Method B options.
+    pub zhu: ZhuOptions,
+}
+
+impl FilterSettings {
+    /// The Method B settings: the shared settings plus the `[zhu]` options.
+    pub fn zhu_settings(&self) -> ZhuSettings<f64> {
+        ZhuSettings {
+            base: self.settings,
+            forgetting_factor: self.zhu.forgetting_factor,
+            transition: self.zhu.transition,
+        }
+    }
+
+    /// Checks both the shared settings and the Method B options.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        self.zhu_settings().validate()
+    }
+
+    /// Parses a settings file's text; `file` names it in messages.
+    pub fn parse(text: &str, file: &str) -> Result<Self, SettingsFileError> {
+        let mut table = parse_toml(text, file)?;
+        let zhu = match table.remove("zhu") {
+            Some(v) => v
+                .try_into()
+                .map_err(|e| setting_error(file, text, "zhu", &e))?,
+            None => ZhuOptions::default(),
+        };
+        let defaults = Table::try_from(Settings::<f64>::default()).expect("settings serialise");
+        let mut switched_off = Vec::new();
+        let typed = without_switches(&table, &defaults, "", &mut switched_off);
+        check_types(&typed, file, text)?;
+        // Deserialised through JSON, where a switched-off setting is `null` (= `None`).
+        let json = to_json_with_nulls(&table, &defaults);
+        let settings: Settings<f64> =
+            serde_json::from_value(json).map_err(|_| SettingsFileError::NotOptional {
+                file: file.to_string(),
+                key: switched_off.join(", "),
+            })?;
+        check_round_trip(&table, &settings, file)?;
+        let out = Self { settings, zhu };
+        out.validate().map_err(|error| SettingsFileError::Invalid {
+            file: file.to_string(),
+            error,
+        })?;
+        Ok(out)
+    }
+
+    /// Reads and parses a settings file.
+    pub fn load(path: &Path) -> Result<Self, SettingsFileError> {
+        let (text, file) = read(path)?;
+        Self::parse(&text, &file)
+    }
+}
+
+/// Deserialises each top-level setting on its own, so a type error names its setting and line.
+fn check_types(table: &Table, file: &str, text: &str) -> Result<(), SettingsFileError> {
+    for (k, v) in table {
+        let mut one = Table::new();
+        one.insert(k.clone(), v.clone());
+        let r: Result<Settings<f64>, _> = Value::Table(one).try_into();
+        r.map_err(|e| setting_error(file, text, k, &e))?;
+    }
+    Ok(())
+}
+
+/// A type error in setting `key`, located at the line that sets it (`key = …` or `[key…]`).
+fn setting_error(file: &str, text: &str, key: &str, e: &toml::de::Error) -> SettingsFileError {
+    let line = text.lines().position(|l| {
+        let l = l.trim_start();
+        l.strip_prefix(key)
+            .is_some_and(|r| r.trim_start().starts_with('='))
+            || l.strip_prefix('[')
+                .and_then(|r| r.strip_prefix(key))
+                .is_some_and(|r| r.starts_with(']') || r.starts_with('.'))
+    });
+    SettingsFileError::Syntax {
+        file: file.to_string(),
+        location: line.map_or(String::new(), |l| format!("line {}: ", l + 1)),
+        message: format!("setting `{key}`: {}", e.message().replace('\n', " ").trim()),
+    }
+}
+
+/// Whether `v` is a `false` that switches off a non-boolean setting with default `default`.
+fn is_switch(v: &Value, default: Option<&Value>) -> bool {
+    *v == Value::Boolean(false) && !matches!(default, Some(Value::Boolean(_)))
+}
+
+/// `user` without the switched-off settings (their dotted paths are collected).
+fn without_switches(user: &Table, defaults: &Table, prefix: &str, off: &mut Vec<String>) -> Table {
+    let mut out = Table::new();
+    for (k, v) in user {
+        let d = defaults.get(k);
+        if is_switch(v, d) {
+            off.push(format!("{prefix}{k}"));
+            continue;
+        }
+        let v = match (v, d) {
+            (Value::Table(u), Some(Value::Table(dt))) => {
+                Value::Table(without_switches(u, dt, &format!("{prefix}{k}."), off))
+            }
+            (Value::Table(u), _) => Value::Table(without_switches(
+                u,
+                &Table::new(),
+                &format!("{prefix}{k}."),
+                off,
+            )),
+            _ => v.clone(),
+        };
+        out.insert(k.clone(), v);
+    }
+    out
+}
+
+/// `user` as JSON with every switched-off setting as `null`.
+fn to_json_with_nulls(user: &Table, defaults: &Table) -> serde_json::Value {
+    let mut map = serde_json::Map::new();
+    for (k, v) in user {
+        let d = defaults.get(k);
+        let j = if is_switch(v, d) {
+            serde_json::Value::Null
+        } else if let Value::Table(t) = v {
+            let empty = Table::new();
+            let dt = match d {
+                Some(Value::Table(dt)) => dt,
+                _ => &empty,
+            };
+            to_json_with_nulls(t, dt)
+        } else {
+            serde_json::to_value(v).expect("TOML values convert to JSON")
+        };
+        map.insert(k.clone(), j);
+    }
+    serde_json::Value::Object(map)
+}
+
+/// Rejects any key of `user` that did not survive deserialisation (an unknown, ignored field).
+fn check_round_trip(
+    user: &Table,
+    settings: &Settings<f64>,
+    file: &str,
+) -> Result<(), SettingsFileError> {
+    let back = Table::try_from(*settings).expect("settings serialise");
+    first_missing(user, &back, "").map_or(Ok(()), |key| {
+        Err(SettingsFileError::Unknown {
+            file: file.to_string(),
+            key,
+        })
+    })
+}
+
+fn first_missing(user: &Table, back: &Table, prefix: &str) -> Option<String> {
+    for (k, v) in user {
+        let path = format!("{prefix}{k}");
+        match (v, back.get(k)) {
+            (v, None) if *v == Value::Boolean(false) => {}
+            (_, None) => return Some(path),
+            (Value::Table(u), Some(Value::Table(b))) => {
+                if let Some(p) = first_missing(u, b, &format!("{path}.")) {
+                    return Some(p);
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// Makes the calibration's field magnitude (and dip) the magnetometer gate's reference. Without a
+/// gate, or without a field magnitude in the calibration, the settings are unchanged.
+pub fn apply_field_reference(settings: &mut Settings<f64>, calibration: &ImuCalibration<f64>) {
+    if let (Some(gate), Some(norm)) = (settings.mag_gate.as_mut(), calibration.field_norm) {
+        gate.reference = FieldReference::Known {
+            norm,
+            dip: calibration.dip,
+        };
+    }
+}
+
+/// `settings` as a plain (uncommented) settings file that parses back into exactly `settings`:
+/// optional settings that are on by default but off here are written as `name = false`.
+pub fn settings_toml(settings: &FilterSettings) -> String {
+    let defaults = Table::try_from(Settings::<f64>::default()).expect("settings serialise");
+    let mut table = Table::try_from(settings.settings).expect("settings serialise");
+    let off: Vec<String> = defaults
+        .keys()
+        .filter(|k| !table.contains_key(*k))
+        .cloned()
+        .collect();
+    table.insert(
+        "zhu".into(),
+        Value::try_from(settings.zhu).expect("options serialise"),
+    );
+    let mut out: String = off.iter().map(|k| format!("{k} = false\n")).collect();
+    out.push_str(&toml::to_string(&table).expect("settings serialise"));
+    out
+}
+
+/// Reads, parses and validates an IMU calibration file (`dlkf::ImuCalibration<f64>` as TOML).
+pub fn load_calibration(path: &Path) -> Result<ImuCalibration<f64>, SettingsFileError> {
+    let (text, file) = read(path)?;
+    let table = parse_toml(&text, &file)?;
+    let cal: ImuCalibration<f64> = Value::Table(table)
+        .try_into()
+        .map_err(|e| syntax(&file, &text, &e))?;
+    cal.validate()
+        .map_err(|error| SettingsFileError::Calibration {
+            file: file.clone(),
+            error,
+        })?;
+    Ok(cal)
+}
+
+fn read(path: &Path) -> Result<(String, String), SettingsFileError> {
+    let file = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(t) => Ok((t, file)),
+        Err(error) => Err(SettingsFileError::Read { file, error }),
+    }
+}
+
+fn parse_toml(text: &str, file: &str) -> Result<Table, SettingsFileError> {
+    text.parse::<Table>().map_err(|e| syntax(file, text, &e))
+}
+
+/// A one-line syntax error with the line and column of the error's span when known.
+fn syntax(file: &str, text: &str, e: &toml::de::Error) -> SettingsFileError {
+    let location = e
+        .span()
+        .map(|s| {
+            let before = &text[..s.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("line {line}: column {col}: ")
+        })
+        .unwrap_or_default();
+    SettingsFileError::Syntax {
+        file: file.to_string(),
+        location,
+        message: e.message().replace('\n', " ").trim().to_string(),
+    }
+}
+
+/// What the default settings hold for a documented key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Example {
+    /// The key is in the defaults; its default value is printed.
+    Present,
+    /// Off by default; printed commented out with this example value.
+    Off(&'static str),
+    /// A table that is off by default; printed commented out with its fields' examples.
+    OffTable,
+}
+
+use Example::{Off, OffTable, Present};
+
+/// Every setting: dotted path, meaning and unit, and what the defaults hold. The printed default
+/// comes from the code (`Settings::default()`), so only the explanations live here.
+const DOCS: &[(&str, &str, Example)] = &[
+    ("frame", "Navigation frame of the outputs: \"ned\" (north-east-down, gravity [0, 0, +g]) or \"enu\" (east-north-up). dlkf filter --frame overrides it.", Present),
+    ("gravity", "Local gravity magnitude g, m/s².", Present),
+    ("gyro_noise_density", "Gyro white-noise density (angle random walk) per body axis [x, y, z], rad/s/√Hz; the per-sample variance is density²/dt. The paper's gyro: 2.157e-4.", Present),
+    ("process_noise", "How the process noise Q is discretised: \"discretised\" (Q = dt·L S Lᵀ) or \"paper_literal\" (as printed in the paper, about 1/dt² too large).", Present),
+    ("gyro_sample", "Gyro sample driving the propagation: \"current\" (the mean rate over the interval ending at the sample) or \"mean_of_last_two\" (trapezoidal, for instantaneous rates).", Present),
+    ("accel_noise_std", "Accelerometer noise, one sigma per axis per sample, m/s² (with accel_lowpass_time: the error of the low-passed vector).", Present),
+    ("accel_lowpass_time", "Time constant of the accelerometer low-pass in the gyro-propagated frame, s: averages out linear accelerations without smearing rotation. `accel_lowpass_time = false`: raw samples (the paper).", Present),
+    ("skip_repeated_mag", "Skip a magnetometer sample bit-identical to the previous one (a sensor repeating its last reading), true/false.", Present),
+    ("mag_noise_std", "Magnetometer noise, one sigma per axis per sample, magnetometer units (µT).", Present),
+    ("declination", "Magnetic declination added to the magnetic heading, rad, positive east; 0 = magnetic heading. dlkf filter --declination (degrees) overrides it.", Present),
+    ("initial_gravity_std", "Initial one-sigma uncertainty of each gravity-state component, m/s² (unless [startup] sets its own).", Present),
+    ("initial_mag_std", "Initial one-sigma uncertainty of each magnetic-state component for magnetic_model = \"vector\", magnetometer units (µT).", Present),
+    ("magnetic_stage", "Whether the magnetic (heading) stage runs, true/false. dlkf filter --no-mag switches it off.", Present),
+    ("accel_adaptation", "Adaptive accelerometer covariance on e = | ‖a‖ − g | (the paper's): R_a = σ_a² while e ≤ inflate_above, σ_a² + inflation_gain·e² up to reject_above, skipped beyond. Off by default; uncomment to switch on.", OffTable),
+    ("accel_adaptation.inflate_above", "Norm deviation below which the accelerometer gets its nominal covariance, m/s².", Off("0.1")),
+    ("accel_adaptation.reject_above", "Norm deviation at or beyond which the accelerometer sample is skipped, m/s².", Off("1.5")),
+    ("accel_adaptation.inflation_gain", "Factor c of the variance inflation c·e², dimensionless.", Off("1.0")),
+    ("accel_adaptation.max_rate", "Angular rate above which the accelerometer sample is skipped, rad/s; omit for no rate test.", Off("10.0")),
+    ("accel_innovation_gate", "Accelerometer innovation gate with bounded gyro-only time. Off by default; uncomment to switch on.", OffTable),
+    ("accel_innovation_gate.max_angle", "Skip the update when measured and predicted gravity differ by more than this angle, rad (0.1745 = 10°).", Off("0.1745")),
+    ("accel_innovation_gate.max_gyro_only_time", "After this long of consecutive skips, samples are used again, s.", Off("2.0")),
+    ("rest_bias", "Gyro bias estimation from rest phases (gyro and accelerometer only). `rest_bias = false` (above the first table) switches it off.", Present),
+    ("rest_bias.filter_time", "Time constant of the gyro and accelerometer low-passes the rest detector compares against, s.", Present),
+    ("rest_bias.max_gyro_deviation", "Largest deviation of a gyro sample from its low-pass at rest, rad/s.", Present),
+    ("rest_bias.max_accel_deviation", "Largest deviation of an accelerometer sample from its low-pass at rest, m/s².", Present),
+    ("rest_bias.max_rate", "Largest low-passed angular rate at rest (bias included), rad/s.", Present),
+    ("rest_bias.min_duration", "How long the sensor must be steady before it counts as at rest, s.", Present),
+    ("rest_bias.measurement_std", "One-sigma noise of a gyro sample as a bias measurement at rest, rad/s.", Present),
+    ("rest_bias.random_walk", "Bias random walk, rad/s/√s.", Present),
+    ("rest_bias.initial_std", "Initial one-sigma bias uncertainty, rad/s.", Present),
+    ("rest_bias.clip", "Largest plausible bias magnitude per axis, rad/s; estimates are clipped to it.", Present),
+    ("magnetic_model", "The magnetic stage's model: the [magnetic_model.heading] table (heading-only stage: the magnetometer never changes tilt) or `magnetic_model = \"vector\"` above the first table (the paper's 3-state filter on the field vector).", Present),
+    ("magnetic_model.heading", "Parameters of the heading-only model.", Present),
+    ("magnetic_model.heading.process_noise", "Extra heading process noise, rad²/s (absorbs gyro scale and vertical-bias errors).", Present),
+    ("magnetic_model.heading.timing_uncertainty", "Magnetometer timing uncertainty in gyro sample periods (inflates the heading variance during fast rotation); omit for none.", Present),
+    ("magnetic_model.heading.innovation_gate", "Skip samples whose heading disagrees with the gyro-propagated one by more than this, rad; omit for no gate.", Present),
+    ("magnetic_model.heading.max_gyro_only_time", "Longest time heading may run on the gyro alone because of the innovation gate, s.", Present),
+    ("mag_gate", "Magnetometer gate (paper Eq 14 and more): a sample outside it is skipped. `mag_gate = false` (above the first table) uses every sample.", Present),
+    ("mag_gate.norm_threshold", "Norm gate width as a fraction of the reference magnitude ‖h‖, dimensionless.", Present),
+    ("mag_gate.dip_threshold", "Dip gate width, rad; omit for no dip gate.", Present),
+    ("mag_gate.reference", "Reference field: \"first_sample\" (the sample that initialised the heading) or { known = { norm = 48.5, dip = 1.1 } } (norm in magnetometer units, dip in rad, dip optional). dlkf filter --calib sets it from the calibration.", Present),
+    ("mag_gate.learning_time", "Time constant with which the reference follows accepted samples, s; omit for a fixed reference.", Present),
+    ("mag_gate.filter_time", "Time constant of the low-passed field that the gate tests, s; omit to test raw samples.", Present),
+    ("mag_gate.new_field_time", "Accept a new steady field (e.g. another room) after this long, s; omit for never.", Present),
+    ("startup", "Fast convergence after initialisation. `startup = false` (above the first table) switches it off.", Present),
+    ("startup.duration", "Length of the start-up phase after the first accelerometer sample, s (magnetometer gates bypassed, heading gain floor).", Present),
+    ("startup.gravity_std", "Initial one-sigma of each gravity-state component, m/s².", Present),
+    ("startup.heading_std", "Initial one-sigma heading uncertainty (heading model), rad.", Present),
+    ("startup.fast_time", "Fastest time constant used during start-up, s.", Present),
+    ("zhu", "Options of Method B (dlkf filter --method zhu); the settings above are shared with it.", Present),
+    ("zhu.forgetting_factor", "Forgetting factor λ in (0, 1]: P⁻ = ΦPΦᵀ/λ + Q; 1 is the ordinary Kalman filter.", Present),
+    ("zhu.transition", "Transition matrix: \"exact\" (exp(−[ω×]dt)) or \"first_order\" (I − [ω×]dt).", Present),
+];
+
+/// The defaults as a TOML table, with the `[zhu]` options.
+fn default_table() -> Table {
+    let mut t = Table::try_from(Settings::<f64>::default()).expect("settings serialise");
+    t.insert(
+        "zhu".into(),
+        Value::try_from(ZhuOptions::default()).expect("options serialise"),
+    );
+    t
+}
+
+fn doc(path: &str) -> Option<&'static (&'static str, &'static str, Example)> {
+    DOCS.iter().find(|(p, _, _)| *p == path)
+}
+
+/// The documented keys directly under `prefix` (e.g. `"mag_gate."`, `""` for the top level).
+fn children(
+    prefix: &str,
+) -> impl Iterator<Item = &'static (&'static str, &'static str, Example)> + '_ {
+    DOCS.iter().filter(move |(p, _, _)| {
+        p.strip_prefix(prefix)
+            .is_some_and(|rest| !rest.contains('.'))
+    })
+}
+
+/// Writes `text` as `# ` comment lines wrapped at 100 columns, after a blank line.
+fn comment(out: &mut String, text: &str) {
+    out.push('\n');
+    let mut line = String::from("#");
+    for word in text.split_whitespace() {
+        if line.len() > 1 && line.chars().count() + 1 + word.chars().count() > 100 {
+            let _ = writeln!(out, "{line}");
+            line = String::from("#");
+        }
+        line.push(' ');
+        line.push_str(word);
+    }
+    let _ = writeln!(out, "{line}");
+}
+
+/// The commented settings file of `dlkf settings --print-default`: every field with its meaning,
+/// unit and default; optional parts that are off by default appear commented out.
+pub fn default_settings_toml() -> String {
+    let mut out = String::from(
+        "# dlkf filter settings (TOML), read by `dlkf filter --settings FILE`.\n\
+         # Every setting is listed with its meaning and unit; the values shown are the defaults.\n\
+         # Delete a line to use the default. SI units and radians; magnetometer quantities in the\n\
+         # magnetometer's unit (µT by convention). Command-line options (--frame, --declination,\n\
+         # --no-mag, --calib) override the file. Lines starting with `# [` or `# name =` are\n\
+         # settings that are off by default: uncomment them to switch them on.\n",
+    );
+    print_table(&mut out, &default_table(), "");
+    out
+}
+
+fn print_table(out: &mut String, table: &Table, prefix: &str) {
+    let text = |k: &str| doc(&format!("{prefix}{k}")).map_or("", |d| d.1);
+    for (k, v) in table.iter().filter(|(_, v)| !v.is_table()) {
+        comment(out, text(k));
+        let _ = writeln!(out, "{k} = {v}");
+    }
+    for (path, t, ex) in children(prefix) {
+        if let Off(e) = ex {
+            comment(out, t);
+            let _ = writeln!(out, "# {} = {e}", &path[prefix.len()..]);
+        }
+    }
+    for (k, v) in table.iter() {
+        if let Value::Table(sub) = v {
+            let path = format!("{prefix}{k}");
+            comment(out, text(k));
+            let _ = writeln!(out, "[{path}]");
+            print_table(out, sub, &format!("{path}."));
+        }
+    }
+    for (path, t, _) in children(prefix).filter(|d| d.2 == OffTable) {
+        comment(out, t);
+        let _ = writeln!(out, "# [{path}]");
+        for (child, ct, ex) in children(&format!("{path}.")) {
+            if let Off(e) = ex {
+                comment(out, ct);
+                let _ = writeln!(out, "# {} = {e}", &child[path.len() + 1..]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dlkf::NavigationFrame;
+
+    fn keys(t: &Table, prefix: &str, out: &mut Vec<String>) {
+        for (k, v) in t {
+            out.push(format!("{prefix}{k}"));
+            if let Value::Table(sub) = v {
+                if k != "reference" {
+                    keys(sub, &format!("{prefix}{k}."), out);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn printed_default_parses_back_into_the_defaults() {
+        let text = default_settings_toml();
+        let parsed = FilterSettings::parse(&text, "default.toml").unwrap();
+        assert_eq!(parsed, FilterSettings::default());
+    }
+
+    #[test]
+    fn every_setting_of_the_default_and_paper_settings_is_documented() {
+        let mut all = Vec::new();
+        keys(&default_table(), "", &mut all);
+        let paper = Table::try_from(Settings::<f64>::paper()).unwrap();
+        keys(&paper, "", &mut all);
+        for k in &all {
+            assert!(doc(k).is_some(), "setting `{k}` has no entry in DOCS");
+        }
+        let mut present = Vec::new();
+        keys(&default_table(), "", &mut present);
+        for (p, _, ex) in DOCS {
+            assert_eq!(
+                *ex == Present,
+                present.contains(&p.to_string()),
+                "DOCS entry `{p}`: Present must match the defaults"
+            );
+        }
+    }
+
+    #[test]
+    fn uncommented_optional_settings_parse() {
+        let text: String = default_settings_toml()
+            .lines()
+            .map(|l| {
+                let is_setting = l.starts_with("# [")
+                    || l.strip_prefix("# ").is_some_and(|r| {
+                        r.split_once(" = ").is_some_and(|(k, _)| {
+                            k.chars().all(|c| c.is_ascii_lowercase() || c == '_')
+                        })
+                    });
+                if is_setting {
+                    &l[2..]
+                } else {
+                    l
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        let s = FilterSettings::parse(&text, "all.toml").unwrap();
+        assert!(s
+            .settings
+            .accel_adaptation
+            .is_some_and(|a| a.max_rate == Some(10.0)));
+        assert!(s.settings.accel_innovation_gate.is_some());
+    }
+
+    #[test]
+    fn partial_file_overrides_only_what_it_names() {
+        let text = "frame = \"enu\"\nmag_gate = false\nrest_bias = false\naccel_lowpass_time = false\n[zhu]\nforgetting_factor = 0.99\n";
+        let s = FilterSettings::parse(text, "s.toml").unwrap();
+        assert_eq!(s.settings.frame, NavigationFrame::Enu);
+        assert!(s.settings.mag_gate.is_none());
+        assert!(s.settings.rest_bias.is_none());
+        assert!(s.settings.accel_lowpass_time.is_none());
+        assert_eq!(s.zhu.forgetting_factor, 0.99);
+        assert_eq!(s.settings.gravity, 9.80665);
+        assert!(s.settings.startup.is_some());
+        let t = "[mag_gate]\nnorm_threshold = 0.1\nreference = { known = { norm = 48.5 } }\n";
+        let s = FilterSettings::parse(t, "s.toml").unwrap();
+        let g = s.settings.mag_gate.unwrap();
+        assert_eq!(
+            g.reference,
+            FieldReference::Known {
+                norm: 48.5,
+                dip: None
+            }
+        );
+        assert_eq!(
+            g.learning_time, None,
+            "omitted optional field inside a table is off"
+        );
+    }
+
+    #[test]
+    fn unknown_keys_bad_values_and_syntax_errors_are_one_line_messages() {
+        let e = FilterSettings::parse("gravty = 9.8\n", "s.toml").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("s.toml: unknown setting `gravty`"),
+            "{e}"
+        );
+        let e = FilterSettings::parse(
+            "[mag_gate]\nnorm_threshold = 0.1\nreference = \"first_sample\"\nlearnig_time = 3.0\n",
+            "s.toml",
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("s.toml: unknown setting `mag_gate.learnig_time`"),
+            "{e}"
+        );
+        let e = FilterSettings::parse("[zhu]\nlambda = 1\n", "s.toml").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("s.toml: line 1: setting `zhu`: unknown field `lambda`"),
+            "{e}"
+        );
+        let e = FilterSettings::parse("gravity = -1.0\n", "s.toml").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.toml: setting `gravity` must be finite and > 0 (m/s²)"
+        );
+        let e = FilterSettings::parse("gravity = false\n", "s.toml").unwrap_err();
+        assert!(
+            e.to_string().contains("`gravity` cannot be switched off"),
+            "{e}"
+        );
+        let e = FilterSettings::parse("\ngravity = \"x\"\n", "s.toml").unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("s.toml: line 2: setting `gravity`: "),
+            "{msg}"
+        );
+        assert!(!msg.contains('\n'), "{msg}");
+        let e = FilterSettings::parse("a = = 1\n", "s.toml").unwrap_err();
+        assert!(e.to_string().starts_with("s.toml: line 1: column "), "{e}");
+    }
+
+    #[test]
+    fn plain_settings_files_round_trip_including_switched_off_parts() {
+        for settings in [Settings::<f64>::default(), Settings::<f64>::paper()] {
+            let s = FilterSettings {
+                settings,
+                zhu: ZhuOptions {
+                    forgetting_factor: 0.98,
+                    ..Default::default()
+                },
+            };
+            let text = settings_toml(&s);
+            assert_eq!(FilterSettings::parse(&text, "p.toml").unwrap(), s, "{text}");
+        }
+    }
+
+    #[test]
+    fn calibration_sets_the_gate_reference() {
+        let mut s = Settings::<f64>::default();
+        let cal = ImuCalibration::<f64> {
+            field_norm: Some(48.0),
+            dip: Some(1.1),
+            ..Default::default()
+        };
+        apply_field_reference(&mut s, &cal);
+        assert_eq!(
+            s.mag_gate.unwrap().reference,
+            FieldReference::Known {
+                norm: 48.0,
+                dip: Some(1.1)
+            }
+        );
+    }
+
+    #[test]
+    fn calibration_file_round_trips() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.toml");
+        let cal = ImuCalibration::<f64> {
+            gyro: Some(dlkf::Calibration::offset_only([0.01, -0.02, 0.0])),
+            field_norm: Some(48.0),
+            dip: Some(1.1),
+            ..Default::default()
+        };
+        std::fs::write(&p, toml::to_string(&cal).unwrap()).unwrap();
+        assert_eq!(load_calibration(&p).unwrap(), cal);
+        std::fs::write(
+            &p,
+            "[mag]\nmatrix = [[0.0,0,0],[0,1,0],[0,0,1]]\noffset = [0.0,0,0]\n",
+        )
+        .unwrap();
+        let e = load_calibration(&p).unwrap_err();
+        assert!(
+            e.to_string().ends_with("calibration matrix is singular"),
+            "{e}"
+        );
+    }
+}

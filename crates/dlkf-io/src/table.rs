@@ -1,0 +1,413 @@
+//! A streaming reader for numeric CSV tables: one header line of column names, then one record
+//! per line, fields separated by commas.
+//!
+//! The reader keeps one reusable line buffer, so memory does not grow with the file. Gzip input
+//! (recognised by its magic bytes, whatever the file name) is decompressed on the fly; the path
+//! `-` reads standard input, line by line as it arrives. Fields are trimmed of surrounding spaces;
+//! quoted fields are not supported in data lines (header names may be quoted). Empty lines are
+//! skipped; `\r\n` line ends are accepted.
+
+use crate::error::{shorten, GzipMarker, InputError, InputErrorKind};
+use flate2::bufread::MultiGzDecoder;
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, Read};
+use std::path::Path;
+
+/// The name used in messages for standard input.
+pub const STDIN_NAME: &str = "<stdin>";
+
+/// Buffer size of the underlying reader, bytes.
+const BUFFER_BYTES: usize = 1 << 16;
+
+/// A streaming CSV table reader (see the module documentation for the accepted format).
+pub struct CsvReader {
+    file: String,
+    input: Box<dyn BufRead + Send>,
+    buf: Vec<u8>,
+    fields: Vec<(usize, usize)>,
+    header: Vec<String>,
+    line: u64,
+    rows: u64,
+}
+
+impl CsvReader {
+    /// Opens a file (gzip or plain), or standard input for `-`, and reads the header.
+    pub fn open(path: &Path) -> Result<Self, InputError> {
+        if path.as_os_str() == "-" {
+            return Self::from_reader(STDIN_NAME, io::stdin());
+        }
+        let name = path.display().to_string();
+        let file = File::open(path).map_err(|e| InputError {
+            file: name.clone(),
+            line: None,
+            column: None,
+            kind: InputErrorKind::Open(e),
+        })?;
+        Self::from_reader(&name, file)
+    }
+
+    /// Reads from any byte source (gzip recognised by its magic bytes); `name` is used in messages.
+    pub fn from_reader(name: &str, input: impl Read + Send + 'static) -> Result<Self, InputError> {
+        let mut raw = BufReader::with_capacity(BUFFER_BYTES, input);
+        let gzip = match raw.fill_buf() {
+            Ok(b) => b.starts_with(&[0x1f, 0x8b]),
+            Err(e) => return Err(read_error(name, 1, e)),
+        };
+        let input: Box<dyn BufRead + Send> = if gzip {
+            Box::new(BufReader::with_capacity(
+                BUFFER_BYTES,
+                GzipReader(MultiGzDecoder::new(raw)),
+            ))
+        } else {
+            Box::new(raw)
+        };
+        let mut r = Self {
+            file: name.to_string(),
+            input,
+            buf: Vec::with_capacity(256),
+            fields: Vec::with_capacity(32),
+            header: Vec::new(),
+            line: 0,
+            rows: 0,
+        };
+        r.read_header()?;
+        Ok(r)
+    }
+
+    /// The file name used in messages.
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// The column names of the header, trimmed and unquoted.
+    pub fn header(&self) -> &[String] {
+        &self.header
+    }
+
+    /// The index of column `name`, if the header has it.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// The index of column `name`, or an error naming the file and column. `logical` is the
+    /// name the caller knows the column by, when a mapping renamed it.
+    pub fn require(&self, name: &str, logical: Option<&str>) -> Result<usize, InputError> {
+        let logical = logical.filter(|l| *l != name).map(str::to_string);
+        let err = |kind| InputError {
+            file: self.file.clone(),
+            line: Some(1),
+            column: Some(name.to_string()),
+            kind,
+        };
+        let mut found = self.header.iter().enumerate().filter(|(_, h)| *h == name);
+        match (found.next(), found.next()) {
+            (Some((i, _)), None) => Ok(i),
+            (Some(_), Some(_)) => Err(err(InputErrorKind::DuplicateColumn)),
+            (None, _) => Err(err(InputErrorKind::MissingColumn { logical })),
+        }
+    }
+
+    /// The next data line, or `None` at the end of the input. A file without any data line is
+    /// an error ([`InputErrorKind::NoRows`]).
+    pub fn next_row(&mut self) -> Result<Option<Row<'_>>, InputError> {
+        let terminated = loop {
+            match self.read_line()? {
+                None if self.rows == 0 => return Err(self.error(None, InputErrorKind::NoRows)),
+                None => return Ok(None),
+                Some(_) if self.buf.is_empty() => continue,
+                Some(t) => break t,
+            }
+        };
+        self.rows += 1;
+        split_fields(&self.buf, &mut self.fields);
+        let (expected, found) = (self.header.len(), self.fields.len());
+        if found != expected {
+            let kind = if !terminated && found < expected {
+                InputErrorKind::Truncated { expected, found }
+            } else {
+                InputErrorKind::FieldCount { expected, found }
+            };
+            let col = if terminated { found } else { found - 1 };
+            return Err(self.error(Some(col.min(expected - 1)), kind));
+        }
+        Ok(Some(Row {
+            file: &self.file,
+            line: self.line,
+            buf: &self.buf,
+            fields: &self.fields,
+            header: &self.header,
+        }))
+    }
+
+    /// An error at the current line, in column `col` if given.
+    fn error(&self, col: Option<usize>, kind: InputErrorKind) -> InputError {
+        InputError {
+            file: self.file.clone(),
+            line: (self.line > 0).then_some(self.line),
+            column: col.map(|c| self.header[c].clone()),
+            kind,
+        }
+    }
+
+    /// Reads one line into the buffer without its line end. Returns `None` at the end of the
+    /// input, otherwise whether the line was terminated by `\n`.
+    fn read_line(&mut self) -> Result<Option<bool>, InputError> {
+        self.buf.clear();
+        let n = self
+            .input
+            .read_until(b'\n', &mut self.buf)
+            .map_err(|e| read_error(&self.file, self.line + 1, e))?;
+        if n == 0 {
+            return Ok(None);
+        }
+        self.line += 1;
+        let terminated = self.buf.last() == Some(&b'\n');
+        if terminated {
+            self.buf.pop();
+        }
+        if self.buf.last() == Some(&b'\r') {
+            self.buf.pop();
+        }
+        Ok(Some(terminated))
+    }
+
+    fn read_header(&mut self) -> Result<(), InputError> {
+        if self.read_line()?.is_none() {
+            return Err(self.error(None, InputErrorKind::Empty));
+        }
+        let text = std::str::from_utf8(&self.buf)
+            .map_err(|_| self.error(None, InputErrorKind::NotText))?;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if text.trim().is_empty() {
+            return Err(self.error(None, InputErrorKind::Empty));
+        }
+        self.header = text
+            .split(',')
+            .map(|h| h.trim().trim_matches('"').trim().to_string())
+            .collect();
+        Ok(())
+    }
+}
+
+fn read_error(file: &str, line: u64, e: io::Error) -> InputError {
+    InputError {
+        file: file.to_string(),
+        line: Some(line),
+        column: None,
+        kind: InputErrorKind::Read(e),
+    }
+}
+
+/// Records the `(start, end)` byte range of every comma-separated field of `line`.
+fn split_fields(line: &[u8], fields: &mut Vec<(usize, usize)>) {
+    fields.clear();
+    let mut start = 0;
+    for i in memchr::memchr_iter(b',', line) {
+        fields.push((start, i));
+        start = i + 1;
+    }
+    fields.push((start, line.len()));
+}
+
+/// Marks every decoder error as gzip corruption (see [`InputErrorKind::Read`]).
+struct GzipReader<R>(MultiGzDecoder<R>);
+
+impl<R: BufRead> Read for GzipReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        self.0
+            .read(buf)
+            .map_err(|e| io::Error::new(e.kind(), GzipMarker(e)))
+    }
+}
+
+/// One data line of a [`CsvReader`], borrowed until the next call to
+/// [`CsvReader::next_row`].
+pub struct Row<'a> {
+    file: &'a str,
+    line: u64,
+    buf: &'a [u8],
+    fields: &'a [(usize, usize)],
+    header: &'a [String],
+}
+
+impl Row<'_> {
+    /// The 1-based line number in the file.
+    pub fn line(&self) -> u64 {
+        self.line
+    }
+
+    /// The text of field `i`, trimmed of spaces.
+    pub fn text(&self, i: usize) -> &[u8] {
+        let (a, b) = self.fields[i];
+        self.buf[a..b].trim_ascii()
+    }
+
+    /// Whether field `i` is empty.
+    pub fn is_empty(&self, i: usize) -> bool {
+        self.text(i).is_empty()
+    }
+
+    /// Field `i` as a number: `None` if empty, NaN or ±infinity as written (`nan`, `inf`).
+    pub fn number(&self, i: usize) -> Result<Option<f64>, InputError> {
+        let s = self.text(i);
+        if s.is_empty() {
+            return Ok(None);
+        }
+        fast_float2::parse::<f64, _>(s)
+            .map(Some)
+            .map_err(|_| self.error(i, InputErrorKind::NotNumeric { found: shorten(s) }))
+    }
+
+    /// Field `i` as a number; empty is an error.
+    pub fn required(&self, i: usize) -> Result<f64, InputError> {
+        self.number(i)?
+            .ok_or_else(|| self.error(i, InputErrorKind::EmptyField))
+    }
+
+    /// An error at this line in column `i`.
+    pub fn error(&self, i: usize, kind: InputErrorKind) -> InputError {
+        InputError {
+            file: self.file.to_string(),
+            line: Some(self.line),
+            column: Some(self.header[i].clone()),
+            kind,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn reader(text: &'static [u8]) -> Result<CsvReader, InputError> {
+        CsvReader::from_reader("x.csv", text)
+    }
+
+    fn gzip(text: &[u8]) -> Vec<u8> {
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        e.write_all(text).unwrap();
+        e.finish().unwrap()
+    }
+
+    fn all_rows(r: &mut CsvReader, col: usize) -> Result<Vec<Option<f64>>, InputError> {
+        let mut out = Vec::new();
+        while let Some(row) = r.next_row()? {
+            out.push(row.number(col)?);
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn reads_header_fields_and_numbers() {
+        let mut r = reader(b"\xef\xbb\xbf\"t\", a ,b\r\n0, 1.5 ,\n\n1,-2e3,nan\n2,inf,3").unwrap();
+        assert_eq!(r.header(), ["t", "a", "b"]);
+        assert_eq!(r.column("a"), Some(1));
+        let row = r.next_row().unwrap().unwrap();
+        assert_eq!(row.line(), 2);
+        assert_eq!(row.number(1).unwrap(), Some(1.5));
+        assert_eq!(row.number(2).unwrap(), None);
+        let row = r.next_row().unwrap().unwrap();
+        assert_eq!(row.line(), 4, "blank line 3 is skipped but counted");
+        assert_eq!(row.number(1).unwrap(), Some(-2000.0));
+        assert!(row.number(2).unwrap().unwrap().is_nan());
+        let row = r.next_row().unwrap().unwrap();
+        assert_eq!(row.number(1).unwrap(), Some(f64::INFINITY));
+        assert_eq!(
+            row.number(2).unwrap(),
+            Some(3.0),
+            "last line without newline is fine"
+        );
+        assert!(r.next_row().unwrap().is_none());
+    }
+
+    #[test]
+    fn gzip_is_detected_by_content() {
+        let data = gzip(b"t,a\n0,1\n1,2\n");
+        let mut r = CsvReader::from_reader("x.csv.gz", std::io::Cursor::new(data)).unwrap();
+        assert_eq!(all_rows(&mut r, 1).unwrap(), vec![Some(1.0), Some(2.0)]);
+    }
+
+    fn gzip_error(data: Vec<u8>) -> String {
+        CsvReader::from_reader("x.csv.gz", std::io::Cursor::new(data))
+            .and_then(|mut r| all_rows(&mut r, 1).map(|_| ()))
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn corrupt_gzip_is_reported_as_such() {
+        let good = gzip(b"t,a\n0,1\n1,2\n3,4\n");
+        let n = good.len();
+        let mut bad_crc = good.clone();
+        bad_crc[n - 6] ^= 0xff;
+        let cases = [
+            ("truncated", good[..n / 2].to_vec()),
+            ("bad header", vec![0x1f, 0x8b, 0x00, 0x42, 0x42, 0x42]),
+            ("bad checksum", bad_crc),
+        ];
+        for (what, data) in cases {
+            let e = gzip_error(data);
+            assert!(e.contains("corrupt or truncated gzip"), "{what}: {e}");
+            assert!(e.starts_with("x.csv.gz: line "), "{what}: {e}");
+        }
+    }
+
+    #[test]
+    fn empty_and_header_only_files_are_errors() {
+        let e = reader(b"").err().unwrap();
+        assert!(matches!(e.kind, InputErrorKind::Empty));
+        let mut r = reader(b"t,a\n").unwrap();
+        let e = r.next_row().err().unwrap();
+        assert!(matches!(e.kind, InputErrorKind::NoRows), "{e}");
+    }
+
+    #[test]
+    fn field_count_and_truncation_name_line_and_column() {
+        let mut r = reader(b"t,a,b\n0,1,2\n1,2\n").unwrap();
+        r.next_row().unwrap();
+        let e = r.next_row().err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "x.csv: line 3: column `b`: expected 3 fields as in the header, found 2"
+        );
+        let mut r = reader(b"t,a,b\n0,1,2\n1,2").unwrap();
+        r.next_row().unwrap();
+        let e = r.next_row().err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "x.csv: line 3: column `a`: file ends in the middle of a line, expected 3 fields, found 2"
+        );
+    }
+
+    #[test]
+    fn non_numeric_and_empty_required_fields() {
+        let mut r = reader(b"t,a\n0,abc\n").unwrap();
+        let row = r.next_row().unwrap().unwrap();
+        assert_eq!(
+            row.number(1).unwrap_err().to_string(),
+            "x.csv: line 2: column `a`: expected a number, found `abc`"
+        );
+        let mut r = reader(b"t,a\n0,\n").unwrap();
+        let row = r.next_row().unwrap().unwrap();
+        assert!(matches!(
+            row.required(1).unwrap_err().kind,
+            InputErrorKind::EmptyField
+        ));
+    }
+
+    #[test]
+    fn require_reports_missing_and_duplicate_columns() {
+        let r = reader(b"t,a,a\n").unwrap();
+        assert_eq!(r.require("t", None).unwrap(), 0);
+        assert!(matches!(
+            r.require("a", None).unwrap_err().kind,
+            InputErrorKind::DuplicateColumn
+        ));
+        let e = r.require("gyro_x", Some("gx")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "x.csv: line 1: column `gyro_x`: missing, expected it in the header (mapped from `gx`)"
+        );
+    }
+}

@@ -1,0 +1,272 @@
+//! Generalized method of wavelet moments (Guerrier et al. 2013; method-notes §5.3).
+//!
+//! `θ̂ = argmin (ν̂ − ν(θ))ᵀ Ω (ν̂ − ν(θ))` over composite models of [`crate::Term`]s, with
+//! `Ω = diag(1/(CI_hi − CI_lo)²)` from the per-scale intervals. The optimiser works on
+//! transformed parameters (logistic for φ, exp for variances and the drift magnitude):
+//!
+//! 1. a heuristic start and `draws` seeded random starts are ranked by the scale-free cost
+//!    `Σ_j (1 − ν_j(θ)/ν̂_j)²`;
+//! 2. the best `refine` of them are minimised with Nelder–Mead (argmin) on the scale-free cost,
+//!    then on the weighted cost (each with restarts);
+//! 3. the lowest weighted cost wins; AR1 terms are then sorted by increasing φ.
+//!
+//! # Intervals and goodness of fit
+//! `Ψ = B V Bᵀ`, `B = (AᵀΩA)⁻¹ AᵀΩ`, `A = ∂ν/∂θ` (numerical), `θ̂ ± 1.96 √diag Ψ` (two-sided
+//! 95%, z = 1.96 rather than gmwm's 1.645). `V = cov(ν̂)` is computed exactly for a Gaussian
+//! record from the fitted model (full matrix, including the correlation between scales; see
+//! the `covariance` module). The goodness-of-fit statistic `(ν̂ − ν(θ̂))ᵀ V⁻¹ (ν̂ − ν(θ̂))` is
+//! compared with χ²(J − p); it is meaningful for comparing models (Table 1's Models 1–3) and as
+//! an approximate test, since V is evaluated at the estimate.
+
+mod covariance;
+mod inference;
+mod optimise;
+mod start;
+mod transform;
+
+pub use inference::Z_95;
+
+use crate::error::{NoiseError, Result};
+use crate::interval::chi_square_sf;
+use crate::model::{Model, ModelSpec};
+use crate::process::TermKind;
+use crate::wavelet::WaveletVariance;
+use transform::{in_bounds, natural, phi_mask};
+
+/// Settings of [`fit`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GmwmSettings {
+    /// Random starts drawn in addition to the heuristic one (default 200).
+    pub draws: usize,
+    /// Number of best starts that are optimised (default 6).
+    pub refine: usize,
+    /// Seed of the start generator (default 0); fits are deterministic given the seed.
+    pub seed: u64,
+    /// Nelder–Mead iteration cap per run (default 4000).
+    pub max_iters: u64,
+}
+
+impl Default for GmwmSettings {
+    fn default() -> Self {
+        Self {
+            draws: 200,
+            refine: 6,
+            seed: 0,
+            max_iters: 4000,
+        }
+    }
+}
+
+impl GmwmSettings {
+    /// Checks `refine >= 1` and `max_iters >= 10`.
+    pub fn validate(&self) -> Result<()> {
+        if self.refine == 0 || self.max_iters < 10 {
+            return Err(NoiseError::InvalidSetting {
+                name: "gmwm",
+                reason: "refine must be >= 1 and max_iters >= 10".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One fitted parameter with its interval.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterEstimate {
+    /// Index of the term in the model.
+    pub term: usize,
+    /// Kind of the term.
+    pub kind: TermKind,
+    /// Parameter name: `sigma2`, `phi`, `q2`, `gamma2` or `omega` (units: see [`crate::Term`]).
+    pub name: &'static str,
+    /// Estimate (per-sample units).
+    pub estimate: f64,
+    /// Asymptotic standard error. `None` when the parameter is not identifiable from the scales
+    /// used (e.g. an AR1 φ at its upper bound, where the term is indistinguishable from a random
+    /// walk over the record) or the information matrix is singular.
+    pub std_error: Option<f64>,
+    /// Lower end of the two-sided 95% interval `estimate − 1.96 SE`.
+    pub ci_low: Option<f64>,
+    /// Upper end of the two-sided 95% interval `estimate + 1.96 SE`.
+    pub ci_high: Option<f64>,
+}
+
+/// Result of a GMWM fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GmwmFit {
+    /// The fitted model (per-sample parameters).
+    pub model: Model,
+    /// Estimates with intervals, in the order of [`Model::parameters`].
+    pub parameters: Vec<ParameterEstimate>,
+    /// Minimised weighted objective `(ν̂ − ν)ᵀ Ω (ν̂ − ν)`.
+    pub objective: f64,
+    /// Goodness-of-fit statistic `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)`.
+    pub chi_square: f64,
+    /// Its degrees of freedom, scales − parameters (may be ≤ 0: then no p-value).
+    pub dof: i64,
+    /// `P(χ²_dof > chi_square)`, `None` when `dof <= 0`.
+    pub p_value: Option<f64>,
+    /// Fitted wavelet variance `ν_j(θ̂)` at the scales of the input.
+    pub fitted: Vec<f64>,
+}
+
+/// Theoretical WV of `spec` at the scales of `wv` for transformed parameters `u`.
+fn model_wv(spec: &ModelSpec, mask: &[bool], taus: &[u64], u: &[f64]) -> Vec<f64> {
+    let model = spec.model(&natural(u, mask));
+    taus.iter()
+        .map(|&t| model.wavelet_variance(t as f64))
+        .collect()
+}
+
+/// Fits `spec` to the empirical wavelet variance `wv`. `progress` receives the completed
+/// fraction. Errors: no scales, more parameters than scales, or no converged start.
+pub fn fit(
+    wv: &WaveletVariance,
+    spec: &ModelSpec,
+    settings: &GmwmSettings,
+    progress: &mut dyn FnMut(f64),
+) -> Result<GmwmFit> {
+    settings.validate()?;
+    let p = spec.parameter_count();
+    if wv.len() < p {
+        return Err(NoiseError::TooFewSamples {
+            needed: 1 << p,
+            got: wv.samples,
+        });
+    }
+    if wv.variance.iter().any(|&v| v <= 0.0) {
+        return Err(NoiseError::InvalidSetting {
+            name: "wavelet variance",
+            reason: "every scale must have a positive variance (constant record?)".into(),
+        });
+    }
+    let mask = phi_mask(spec);
+    let omega: Vec<f64> = wv
+        .ci_high
+        .iter()
+        .zip(&wv.ci_low)
+        .map(|(h, l)| 1.0 / (h - l).powi(2))
+        .collect();
+    let nu = |u: &[f64]| model_wv(spec, &mask, &wv.tau, u);
+    let scale_free = |u: &[f64]| -> f64 {
+        if !in_bounds(u, &mask) {
+            return f64::INFINITY;
+        }
+        nu(u)
+            .iter()
+            .zip(&wv.variance)
+            .map(|(m, e)| (1.0 - m / e).powi(2))
+            .sum()
+    };
+    let weighted = |u: &[f64]| -> f64 {
+        if !in_bounds(u, &mask) {
+            return f64::INFINITY;
+        }
+        nu(u)
+            .iter()
+            .zip(&wv.variance)
+            .zip(&omega)
+            .map(|((m, e), w)| w * (e - m).powi(2))
+            .sum()
+    };
+    let mut candidates: Vec<(f64, Vec<f64>)> =
+        start::starts(spec, wv, &mask, settings.draws, settings.seed)
+            .into_iter()
+            .map(|u| (scale_free(&u), u))
+            .collect();
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    candidates.truncate(settings.refine);
+    let mut best: Option<(Vec<f64>, f64)> = None;
+    let mut last_error = String::from("no start");
+    let total = candidates.len();
+    for (i, (_, u0)) in candidates.into_iter().enumerate() {
+        let run = optimise::minimise(&scale_free, u0, 1.0, settings.max_iters, 1)
+            .and_then(|(u1, _)| optimise::minimise(&weighted, u1, 0.5, settings.max_iters, 2));
+        match run {
+            Ok((u, c)) if best.as_ref().is_none_or(|b| c < b.1) => best = Some((u, c)),
+            Ok(_) => {}
+            Err(e) => last_error = e,
+        }
+        progress((i + 1) as f64 / total as f64);
+    }
+    let (u, objective) = best.ok_or(NoiseError::Optimisation(last_error))?;
+    let u = sort_ar1(spec, u);
+    Ok(summarise(spec, wv, &mask, &omega, u, objective))
+}
+
+/// Reorders the (φ, σ²) pairs of the AR1 terms by increasing φ.
+fn sort_ar1(spec: &ModelSpec, mut u: Vec<f64>) -> Vec<f64> {
+    let mut offsets = Vec::new();
+    let mut offset = 0;
+    for &k in &spec.kinds {
+        if k == TermKind::Ar1 {
+            offsets.push(offset);
+        }
+        offset += k.parameter_count();
+    }
+    let mut pairs: Vec<(f64, f64)> = offsets.iter().map(|&o| (u[o], u[o + 1])).collect();
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (&o, (a, b)) in offsets.iter().zip(pairs) {
+        u[o] = a;
+        u[o + 1] = b;
+    }
+    u
+}
+
+/// Builds the fit report: estimates, intervals and goodness of fit.
+fn summarise(
+    spec: &ModelSpec,
+    wv: &WaveletVariance,
+    mask: &[bool],
+    omega: &[f64],
+    u: Vec<f64>,
+    objective: f64,
+) -> GmwmFit {
+    let nu = |u: &[f64]| model_wv(spec, mask, &wv.tau, u);
+    let fitted = nu(&u);
+    let model = spec.model(&natural(&u, mask));
+    let v = covariance::gaussian_covariance(&model, &wv.tau, wv.samples);
+    let psi = inference::parameter_covariance(&nu, &u, mask, omega, &v);
+    let theta = natural(&u, mask);
+    let chi_square = inference::chi_square_statistic(&wv.variance, &fitted, &v).unwrap_or(f64::NAN);
+    let dof = wv.len() as i64 - theta.len() as i64;
+    let mut parameters = Vec::with_capacity(theta.len());
+    let mut k = 0;
+    for (term, &kind) in spec.kinds.iter().enumerate() {
+        for name in parameter_names(kind) {
+            let se = psi
+                .as_ref()
+                .and_then(|p| p[(k, k)].is_finite().then(|| p[(k, k)].max(0.0).sqrt()));
+            parameters.push(ParameterEstimate {
+                term,
+                kind,
+                name,
+                estimate: theta[k],
+                std_error: se,
+                ci_low: se.map(|s| theta[k] - Z_95 * s),
+                ci_high: se.map(|s| theta[k] + Z_95 * s),
+            });
+            k += 1;
+        }
+    }
+    GmwmFit {
+        model,
+        parameters,
+        objective,
+        chi_square,
+        dof,
+        p_value: chi_square_sf(chi_square, dof as f64),
+        fitted,
+    }
+}
+
+/// Names of a term's parameters, in [`crate::Term::parameters`] order.
+fn parameter_names(kind: TermKind) -> &'static [&'static str] {
+    match kind {
+        TermKind::White => &["sigma2"],
+        TermKind::Quantization => &["q2"],
+        TermKind::RandomWalk => &["gamma2"],
+        TermKind::Drift => &["omega"],
+        TermKind::Ar1 => &["phi", "sigma2"],
+    }
+}

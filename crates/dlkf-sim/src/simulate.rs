@@ -1,0 +1,196 @@
+//! Inverse strapdown: exact sensor readings from the motion, then the sensor errors; the CSV
+//! writer.
+
+use crate::error_models::ErrorGenerator;
+use crate::magnetic::MagneticSpec;
+use crate::motion::CompiledMotion;
+use crate::scenario::{Scenario, ScenarioError};
+use crate::sensors::SensorModel;
+use dlkf::Quaternion;
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use std::io::{self, Write};
+
+/// The CSV header written by [`write_csv`].
+pub const CSV_HEADER: &str = "t,gx,gy,gz,ax,ay,az,mx,my,mz,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg";
+
+/// ChaCha8 streams: gyro axes 0–2, accelerometer 3–5, magnetometer 6–8, timestamp jitter 9.
+const GYRO_STREAM: u64 = 0;
+const ACCEL_STREAM: u64 = 3;
+const MAG_STREAM: u64 = 6;
+const JITTER_STREAM: u64 = 9;
+
+/// One row of simulated data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Timestamp, s (k/fs plus any timestamp jitter).
+    pub t: f64,
+    /// Gyro reading, rad/s, body axes: the mean rate over the interval since the previous row,
+    /// `vee(log(C_{k−1}ᵀ C_k))/ts` (plus errors).
+    pub gyro: [f64; 3],
+    /// Accelerometer reading (specific force `C_nᵇ(a − g)`), m/s², body axes (+g on the up axis at rest).
+    pub accel: [f64; 3],
+    /// Magnetometer reading, µT, body axes; `None` on rows without a reading.
+    pub mag: Option<[f64; 3]>,
+    /// True orientation body → NED at the nominal instant k/fs (Hamilton, w first, w ≥ 0).
+    pub truth: Quaternion<f64>,
+}
+
+impl Sample {
+    /// The true ZYX Euler angles `[roll, pitch, yaw]`, degrees.
+    pub fn truth_euler_deg(&self) -> [f64; 3] {
+        self.truth.to_euler().to_degrees()
+    }
+}
+
+/// A running simulation: an iterator over the rows of a scenario.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    motion: CompiledMotion,
+    magnetic: MagneticSpec,
+    gravity: Vector3<f64>,
+    ts: f64,
+    rows: usize,
+    index: usize,
+    previous: UnitQuaternion<f64>,
+    gyro: (SensorModel, [ErrorGenerator; 3]),
+    accel: (SensorModel, [ErrorGenerator; 3]),
+    mag: Option<(SensorModel, [ErrorGenerator; 3], usize)>,
+    jitter: Option<(f64, ChaCha8Rng)>,
+}
+
+impl Scenario {
+    /// Starts simulating this scenario with random seed `seed` (same seed ⇒ same numbers).
+    pub fn simulate(&self, seed: u64) -> Result<Simulation, ScenarioError> {
+        self.validate()?;
+        let fs = self.sample_rate_hz;
+        let motion = self.motion.compile()?;
+        let model = |m: SensorModel, stream| {
+            let g = m.generators(seed, stream);
+            (m, g)
+        };
+        let mag = if self.mag.enabled {
+            let d = self.mag_decimation()?;
+            let (m, g) = model(self.mag.model(fs / d as f64)?, MAG_STREAM);
+            Some((m, g, d))
+        } else {
+            None
+        };
+        let jitter = self.timestamp_jitter_s.filter(|j| *j > 0.0).map(|j| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(JITTER_STREAM);
+            (j, rng)
+        });
+        Ok(Simulation {
+            previous: motion.attitude(-1.0 / fs),
+            motion,
+            magnetic: self.magnetic.clone(),
+            gravity: Vector3::new(0.0, 0.0, self.gravity_m_s2),
+            ts: 1.0 / fs,
+            rows: self.rows()?,
+            index: 0,
+            gyro: model(self.gyro.model(fs)?, GYRO_STREAM),
+            accel: model(self.accel.model(fs)?, ACCEL_STREAM),
+            mag,
+            jitter,
+        })
+    }
+}
+
+impl Simulation {
+    /// The number of rows in the whole record.
+    pub fn total_rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The sample interval ts = 1/fs, s.
+    pub fn sample_interval(&self) -> f64 {
+        self.ts
+    }
+
+    fn row(&mut self, k: usize) -> Sample {
+        let t = k as f64 * self.ts;
+        let kin = self.motion.kinematics(t);
+        let q = kin.attitude;
+        // Interval rate: the rotation from the previous row's attitude to this one, over ts.
+        let rate = (self.previous.inverse() * q).scaled_axis() / self.ts;
+        self.previous = q;
+        let specific_force = q.inverse() * (kin.acceleration - self.gravity);
+        let gyro = self.gyro.0.measure(&rate, &mut self.gyro.1);
+        let accel = self.accel.0.measure(&specific_force, &mut self.accel.1);
+        let magnetic = &self.magnetic;
+        let mag = self
+            .mag
+            .as_mut()
+            .and_then(|(m, g, d)| (k % *d == 0).then(|| m.measure(&magnetic.body_field(t, &q), g)));
+        let jitter = self.jitter.as_mut().map_or(0.0, |(sigma, rng)| {
+            let e: f64 = rng.sample(StandardNormal);
+            (*sigma * e).clamp(-0.45 * self.ts, 0.45 * self.ts)
+        });
+        let truth = Quaternion::new(q.w, q.i, q.j, q.k).canonical();
+        Sample {
+            t: t + jitter,
+            gyro,
+            accel,
+            mag,
+            truth,
+        }
+    }
+}
+
+impl Iterator for Simulation {
+    type Item = Sample;
+
+    fn next(&mut self) -> Option<Sample> {
+        (self.index < self.rows).then(|| {
+            let s = self.row(self.index);
+            self.index += 1;
+            s
+        })
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = self.rows - self.index;
+        (left, Some(left))
+    }
+}
+
+impl ExactSizeIterator for Simulation {}
+
+/// Writes the CSV header line ([`CSV_HEADER`]).
+pub fn write_csv_header<W: Write + ?Sized>(out: &mut W) -> io::Result<()> {
+    writeln!(out, "{CSV_HEADER}")
+}
+
+/// Writes one CSV row: numbers in Rust's shortest round-trip form, empty magnetometer fields on
+/// rows without a reading.
+pub fn write_csv_row<W: Write + ?Sized>(out: &mut W, s: &Sample) -> io::Result<()> {
+    let mut line = String::with_capacity(320);
+    let mut push = |v: Option<f64>| {
+        if let Some(v) = v {
+            line.push_str(&v.to_string());
+        }
+        line.push(',');
+    };
+    push(Some(s.t));
+    s.gyro.iter().chain(&s.accel).for_each(|v| push(Some(*v)));
+    (0..3).for_each(|i| push(s.mag.map(|m| m[i])));
+    let q = s.truth;
+    [q.w, q.x, q.y, q.z]
+        .iter()
+        .chain(&s.truth_euler_deg())
+        .for_each(|v| push(Some(*v)));
+    line.pop();
+    writeln!(out, "{line}")
+}
+
+/// Writes a header and every sample as CSV.
+pub fn write_csv<W: Write + ?Sized, I: IntoIterator<Item = Sample>>(
+    out: &mut W,
+    samples: I,
+) -> io::Result<()> {
+    write_csv_header(out)?;
+    samples.into_iter().try_for_each(|s| write_csv_row(out, &s))
+}
