@@ -7,6 +7,7 @@ pub mod error;
 pub mod eval;
 pub mod imu;
 pub mod output;
+pub mod run;
 pub mod settings_file;
 pub mod table;
 
@@ -19,6 +20,7 @@ pub use imu::{
     AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample, STANDARD_GRAVITY,
 };
 pub use output::{AtomicFile, LineOutput, OutputError, TempPath};
+pub use run::{step, Used};
 pub use settings_file::{
     apply_field_reference, default_settings_toml, load_calibration, settings_toml, FilterSettings,
     SettingsFileError, ZhuOptions,

@@ -6,8 +6,8 @@
 use anyhow::Context;
 use dlkf::{Dlkf, Estimate, ImuCalibration, NavigationFrame, OrientationFilter, Zhu};
 use dlkf_io::{
-    load_calibration, AccelUnit, ColumnMap, CsvReader, FilterSettings, GyroUnit, ImuReader,
-    ImuReaderOptions, ImuSample, LineOutput,
+    load_calibration, step, AccelUnit, ColumnMap, CsvReader, FilterSettings, GyroUnit, ImuReader,
+    ImuReaderOptions, ImuSample, LineOutput, Used,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
@@ -23,7 +23,8 @@ pub const OUTPUT_HEADER: &str =
 pub enum Method {
     /// Method A: the dual-linear Kalman filter (the paper's method).
     Dual,
-    /// Method B: the 6-state linear Kalman filter of Zhu et al. 2007 (the paper's comparison).
+    /// Method B: the 6-state linear Kalman filter of Zhu et al. 2007 (the paper's comparison);
+    /// without --settings it uses the paper's settings.
     Zhu,
 }
 
@@ -131,7 +132,15 @@ fn settings(
 ) -> anyhow::Result<FilterSettings> {
     let mut s = match &args.settings {
         Some(p) => FilterSettings::load(p)?,
-        None => FilterSettings::default(),
+        // Method B is the paper's comparison filter: without a file it runs on the paper's
+        // settings (`dlkf::ZhuSettings::default()`), Method A on the recommended defaults.
+        None => FilterSettings {
+            settings: match args.method {
+                Method::Dual => dlkf::Settings::default(),
+                Method::Zhu => dlkf::Settings::paper(),
+            },
+            ..FilterSettings::default()
+        },
     };
     let base = &mut s.settings;
     if let Some(f) = args.frame {
@@ -196,31 +205,6 @@ fn calibrate(s: ImuSample, c: Option<&ImuCalibration<f64>>) -> ImuSample {
         accel: apply(&c.accel, s.accel),
         mag: s.mag.map(|m| apply(&c.mag, m)),
         ..s
-    }
-}
-
-/// Which measurements were used in one step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Used {
-    accel: bool,
-    mag: bool,
-}
-
-/// One filter step; the first sample (no previous timestamp) only initialises.
-fn step(filter: &mut dyn OrientationFilter<f64>, s: &ImuSample, previous_t: Option<f64>) -> Used {
-    match previous_t {
-        Some(p) => {
-            let r = filter.update(s.gyro, s.accel, s.mag, s.t - p);
-            Used {
-                accel: r.accel.used(),
-                mag: r.mag.is_some_and(|m| m.used()),
-            }
-        }
-        None => {
-            let accel = filter.update_accel(s.accel).used();
-            let mag = s.mag.is_some_and(|m| filter.update_mag(m).used());
-            Used { accel, mag }
-        }
     }
 }
 

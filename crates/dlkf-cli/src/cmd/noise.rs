@@ -66,7 +66,7 @@ struct Record {
     names: Vec<String>,
     /// One vector of samples per column.
     data: Vec<Vec<f64>>,
-    /// The `t` column [s], if present.
+    /// The `t` column (s), if present.
     times: Option<Vec<f64>>,
 }
 

@@ -8,8 +8,8 @@ use dlkf::{
     Dlkf, NavigationFrame, OrientationFilter, Quaternion, Settings, Vec3, Zhu, ZhuSettings,
 };
 use dlkf_io::{
-    evaluate, sample_errors, AtomicFile, FilterSettings, Orientations, Rmse, SampleErrors,
-    ZhuOptions,
+    evaluate, sample_errors, AtomicFile, FilterSettings, ImuSample, Orientations, Rmse,
+    SampleErrors, ZhuOptions,
 };
 use dlkf_sim::Scenario;
 use std::io::Write;
@@ -105,15 +105,13 @@ pub fn run_with(
         if let Some(on) = switch(k) {
             filter.set_magnetic_stage(on);
         }
-        let (accel, mag) = (record.accel[k], record.mag[k]);
-        if k == 0 {
-            filter.update_accel(accel);
-            if let Some(m) = mag {
-                filter.update_mag(m);
-            }
-        } else {
-            filter.update(record.gyro[k], accel, mag, record.t[k] - record.t[k - 1]);
-        }
+        let sample = ImuSample {
+            t: record.t[k],
+            gyro: record.gyro[k],
+            accel: record.accel[k],
+            mag: record.mag[k],
+        };
+        dlkf_io::step(filter, &sample, k.checked_sub(1).map(|p| record.t[p]));
         match filter.estimate() {
             Some(e) => {
                 run.q.push(e.best_quaternion().canonical());

@@ -1,0 +1,142 @@
+//! Issue 8's acceptance test: `Settings::default()` on the BROAD recordings, scored exactly as
+//! `dlkf filter --frame enu` + `dlkf eval --mask movement` score it.
+//!
+//! Data: D. Laidig, M. Caruso, A. Cereatti, T. Seel, "BROAD — A Benchmark for Robust Inertial
+//! Orientation Estimation", Data 6(7):72, 2021, doi:10.3390/data6070072, CC BY 4.0. Three trials are
+//! shipped in crates/dlkf-cli/data/broad; the 11-trial subset is read from ../shared/data/broad when
+//! present (skipped, saying so, when absent).
+
+use dlkf::{Dlkf, NavigationFrame, Settings};
+use dlkf_io::{evaluate, step, ImuReader, ImuReaderOptions, Orientations, Rmse};
+use std::path::{Path, PathBuf};
+
+/// VQF 2.1 with its default parameters, per trial (total RMSE, degrees), from
+/// `python3 scripts/vqf-broad.py` (the `vqf` package from PyPI); its mean, 2.38 / 2.20 / 0.72,
+/// is the README figure of the BROAD subset.
+const VQF_TOTAL: [(&str, f64); 11] = [
+    ("01_undisturbed_slow_rotation_A", 1.99),
+    ("04_undisturbed_slow_rotation_with_breaks_A", 1.07),
+    ("07_undisturbed_fast_rotation_B", 1.75),
+    ("12_undisturbed_slow_translation_C", 1.36),
+    ("14_undisturbed_slow_translation_with_breaks_B", 0.73),
+    ("16_undisturbed_fast_translation_B", 0.74),
+    ("21_undisturbed_fast_combined", 4.08),
+    ("24_disturbed_tapping_A", 1.55),
+    ("27_disturbed_phone_vibration_B", 6.73),
+    ("29_disturbed_stationary_magnet_B", 2.38),
+    ("33_disturbed_attached_magnet_2cm", 3.75),
+];
+
+fn vqf_total(trial: &str) -> f64 {
+    VQF_TOTAL
+        .iter()
+        .find(|(n, _)| *n == trial)
+        .map(|(_, v)| *v)
+        .expect("a BROAD subset trial")
+}
+
+/// Filters one trial with the default settings in ENU and scores it with the movement mask.
+fn score(path: &Path) -> Rmse {
+    let settings = Settings {
+        frame: NavigationFrame::Enu,
+        ..Settings::default()
+    };
+    let mut filter = Dlkf::new(settings).expect("default settings are valid");
+    let mut reader = ImuReader::open(path, &ImuReaderOptions::default()).expect("readable trial");
+    let mut q = Vec::new();
+    let mut previous_t = None;
+    while let Some(s) = reader.next_sample().expect("well-formed trial") {
+        step(&mut filter, &s, previous_t);
+        previous_t = Some(s.t);
+        let e = dlkf::OrientationFilter::estimate(&filter).expect("initialised by the first row");
+        q.push(e.best_quaternion());
+    }
+    let estimate = Orientations {
+        file: "estimate".into(),
+        t: None,
+        q,
+        mask: None,
+    };
+    let truth = Orientations::read(path, Some("movement")).expect("truth columns");
+    evaluate(&estimate, &truth).expect("rows pair up").0
+}
+
+fn trials(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    files.retain(|p| p.to_string_lossy().ends_with(".csv.gz"));
+    files.sort();
+    files
+}
+
+fn trial_name(p: &Path) -> String {
+    p.file_name()
+        .unwrap()
+        .to_string_lossy()
+        .trim_end_matches(".csv.gz")
+        .to_string()
+}
+
+#[test]
+fn shipped_trials_score_within_a_quarter_degree_of_vqf_or_better() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../dlkf-cli/data/broad");
+    let files = trials(&dir);
+    assert_eq!(
+        files.len(),
+        3,
+        "the three shipped trials in {}",
+        dir.display()
+    );
+    for f in files {
+        let (name, r) = (trial_name(&f), score(&f));
+        let vqf = vqf_total(&name);
+        eprintln!(
+            "{name}: total {:.2} heading {:.2} inclination {:.2} (VQF total {vqf:.2})",
+            r.total, r.heading, r.inclination
+        );
+        assert!(
+            r.total <= vqf + 0.25,
+            "{name}: total {:.2}° vs VQF {vqf:.2}°",
+            r.total
+        );
+    }
+}
+
+#[test]
+fn the_broad_subset_meets_issue_8() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad");
+    let files = trials(&dir);
+    if files.is_empty() {
+        eprintln!(
+            "skipping: the BROAD subset ({}) is not present",
+            dir.display()
+        );
+        return;
+    }
+    assert_eq!(files.len(), 11, "the 11-trial subset");
+    let per_trial: Vec<(String, Rmse)> = files.iter().map(|f| (trial_name(f), score(f))).collect();
+    for (name, r) in &per_trial {
+        let vqf = vqf_total(name);
+        eprintln!(
+            "{name}: {:.2} / {:.2} / {:.2} (VQF total {vqf:.2})",
+            r.total, r.heading, r.inclination
+        );
+        assert!(
+            r.total <= vqf + 2.0,
+            "{name}: {:.2}° is more than 2° worse than VQF's {vqf:.2}°",
+            r.total
+        );
+    }
+    let rmse: Vec<Rmse> = per_trial.into_iter().map(|(_, r)| r).collect();
+    let mean = Rmse::mean(&rmse).expect("11 trials");
+    eprintln!(
+        "mean: {:.2} / {:.2} / {:.2}",
+        mean.total, mean.heading, mean.inclination
+    );
+    // issue 8: ≤ 2.5 / 2.3 / 0.80; and better than VQF's 2.38 total and 2.20 heading
+    assert!(
+        mean.total <= 2.38 && mean.heading <= 2.20 && mean.inclination <= 0.80,
+        "{mean:?}"
+    );
+}
