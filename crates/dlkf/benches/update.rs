@@ -1,5 +1,6 @@
-//! ns per update of Method A (6D and 9D) and Method B, in f32 and f64, on a simulated record held
-//! in memory. Run: `cargo bench -p dlkf --bench update`.
+//! ns per update (with the quaternion output) of Method A (6D and 9D, default and paper
+//! settings) and Method B, in f32 and f64, on a simulated record of 10,000 samples held in
+//! memory. Run: `cargo bench -p dlkf --bench update`; divide the times by 10,000.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dlkf::{Dlkf, OrientationFilter, Quaternion, Real, Settings, Zhu, ZhuSettings};
@@ -55,12 +56,18 @@ fn bench_type<T: Real>(c: &mut Criterion, name: &str) {
     let data = record::<T>();
     let mut group = c.benchmark_group(format!("update_{name}"));
     group.throughput(Throughput::Elements(N as u64));
-    for (label, mag) in [("dual6d", false), ("dual9d", true)] {
+    let presets = [
+        ("dual6d", false, Settings::default()),
+        ("dual9d", true, Settings::default()),
+        ("dual6d_paper", false, Settings::paper()),
+        ("dual9d_paper", true, Settings::paper()),
+    ];
+    for (label, mag, preset) in presets {
         group.bench_function(BenchmarkId::from_parameter(label), |b| {
             b.iter(|| {
                 let s = Settings {
                     magnetic_stage: mag,
-                    ..Settings::default()
+                    ..preset
                 };
                 let mut f = Dlkf::<T>::new(s).expect("valid");
                 black_box(run(&mut f, black_box(&data), mag))
