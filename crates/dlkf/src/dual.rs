@@ -3,7 +3,7 @@
 //! docs/extensions.md, each a setting.
 
 use crate::magnetic::Context;
-use crate::real::{all_finite, checked_vector};
+use crate::real::{all_finite, checked_gyro, checked_vector};
 use crate::rest::lowpass_gain;
 use crate::stage::{transition, StageState, VectorKf};
 use crate::state::{BiasState, GravityState, MagneticState, RestState, State};
@@ -257,13 +257,10 @@ fn accepted<T: Real>(z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
 
 impl<T: Real> OrientationFilter<T> for Dlkf<T> {
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
-        if !all_finite(&gyro) {
-            return Report::rejected(Rejection::NonFinite);
-        }
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Report::rejected(Rejection::InvalidDt);
-        }
-        let raw = to_na(gyro);
+        let raw = match checked_gyro(&gyro, dt) {
+            Ok(w) => w,
+            Err(r) => return Report::rejected(r),
+        };
         let measured = match (self.settings.gyro_sample, self.state.last_gyro) {
             (GyroSample::MeanOfLastTwo, Some(prev)) => (to_na(prev) + raw) * T::lit(0.5),
             _ => raw,

@@ -41,6 +41,20 @@ pub(crate) fn all_finite<T: Real>(v: &[T]) -> bool {
     v.iter().fold(T::zero(), |acc, x| acc + *x * T::zero()) == T::zero()
 }
 
+/// A gyro sample and time step checked to be finite (and `dt > 0`), as an nalgebra vector.
+pub(crate) fn checked_gyro<T: Real>(
+    gyro: &[T; 3],
+    dt: T,
+) -> Result<nalgebra::Vector3<T>, crate::Rejection> {
+    if !all_finite(gyro) {
+        return Err(crate::Rejection::NonFinite);
+    }
+    if !(dt.is_finite() && dt > T::zero()) {
+        return Err(crate::Rejection::InvalidDt);
+    }
+    Ok(nalgebra::Vector3::new(gyro[0], gyro[1], gyro[2]))
+}
+
 /// A measurement vector checked to be finite and non-zero, as an nalgebra vector.
 pub(crate) fn checked_vector<T: Real>(
     v: &[T; 3],

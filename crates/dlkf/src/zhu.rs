@@ -8,9 +8,9 @@
 //! gate; the accelerometer uses the same adaptive covariance as Method A.
 
 use crate::magnetic::heading_variance;
-use crate::real::{all_finite, checked_vector};
+use crate::real::{checked_gyro, checked_vector};
 use crate::stage::transition;
-use crate::vector::{from_na, skew, to_na};
+use crate::vector::{from_na, skew};
 use crate::{
     Estimate, OrientationFilter, Outcome, Real, Rejection, Report, Settings, SettingsError,
     UpdateReport, Vec3,
@@ -185,13 +185,10 @@ impl<T: Real> Zhu<T> {
 
 impl<T: Real> OrientationFilter<T> for Zhu<T> {
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
-        if !all_finite(&gyro) {
-            return Report::rejected(Rejection::NonFinite);
-        }
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Report::rejected(Rejection::InvalidDt);
-        }
-        let omega = to_na(gyro);
+        let omega = match checked_gyro(&gyro, dt) {
+            Ok(w) => w,
+            Err(r) => return Report::rejected(r),
+        };
         if !self.gravity_ready {
             self.last_rate = omega.norm();
             return Report::rejected(Rejection::NotInitialised);
