@@ -430,9 +430,11 @@ fn draw_panel<DB: DrawingBackend>(
 }
 
 /// A compact tick label: up to four significant digits, scientific for very small/large values.
+/// Magnitudes below 1e-15 are rounding residue of a linear axis' zero tick (e.g. −6e-17) and are
+/// shown as 0; log axes in dlkf never go that low.
 fn tick(v: f64) -> String {
     let a = v.abs();
-    if a == 0.0 {
+    if a < 1e-15 {
         "0".into()
     } else if !(1e-3..1e5).contains(&a) {
         format!("{v:.0e}")
@@ -680,6 +682,7 @@ mod tests {
         let (a, b) = pad_log(1e-3, 1e1);
         assert!(a < 1e-3 && a > 5e-4 && b > 10.0 && b < 20.0);
         assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(-6e-17), "0");
         assert_eq!(tick(2.5), "2.5");
         assert_eq!(tick(1e-4), "1e-4");
     }

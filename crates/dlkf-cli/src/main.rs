@@ -1,5 +1,13 @@
 //! `dlkf`: orientation from low-cost MEMS sensors with the dual-linear Kalman filter.
 
+/// `println!` that ignores a closed standard output (`dlkf eval … | head` must not panic).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 mod cmd;
 mod figure;
 

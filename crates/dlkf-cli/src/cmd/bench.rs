@@ -72,7 +72,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         zhu_f32: time_zhu(&r32, reps)?,
     };
     if args.json {
-        println!(
+        out!(
             "{}",
             serde_json::to_string(&Output {
                 ns_per_update: result
@@ -85,14 +85,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn print_table(r: &NsPerUpdate, n: usize, reps: usize) {
-    println!("time per update, median of {reps} runs over {n} simulated samples at {RATE_HZ} Hz:");
-    println!("{:<22} {:>10} {:>10}", "method", "f64 (ns)", "f32 (ns)");
+    out!("time per update, median of {reps} runs over {n} simulated samples at {RATE_HZ} Hz:");
+    out!("{:<22} {:>10} {:>10}", "method", "f64 (ns)", "f32 (ns)");
     for (name, a, b) in [
         ("dual-linear 9D", r.dual9d_f64, r.dual9d_f32),
         ("dual-linear 6D", r.dual6d_f64, r.dual6d_f32),
         ("Zhu (Method B) 9D", r.zhu_f64, r.zhu_f32),
     ] {
-        println!("{name:<22} {a:>10.1} {b:>10.1}");
+        out!("{name:<22} {a:>10.1} {b:>10.1}");
     }
 }
 

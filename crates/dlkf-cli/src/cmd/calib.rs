@@ -13,14 +13,6 @@ use dlkf_calib::{
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Prints one line of the report on standard output. A closed output (e.g. piped into `head`)
-/// does not stop the command: the calibration file is still written.
-macro_rules! say {
-    ($($arg:tt)*) => {{
-        let _ = writeln!(std::io::stdout(), $($arg)*);
-    }};
-}
-
 /// Which sensor to calibrate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Target {
@@ -103,7 +95,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         mag_std_max: args.static_mag_std,
         min_duration_s: args.static_min_duration,
     };
-    say!("static detector: {}", detector.describe());
+    out!("static detector: {}", detector.describe());
     let (section, figure) = match choice {
         Choice::Mag(model) => calibrate_mag(&samples, existing.accel.as_ref(), model, detector),
         Choice::Accel(model) => calibrate_accel(&samples, model, args.gravity, detector),
@@ -118,11 +110,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })?;
     if let Some(path) = &args.plot {
         figure.save(path)?;
-        say!("plot written to {}", path.display());
+        out!("plot written to {}", path.display());
     }
     if let Some(path) = &args.output {
         write_calibration(path, &file::merge(existing, section))?;
-        say!("calibration written to {}", path.display());
+        out!("calibration written to {}", path.display());
     }
     Ok(())
 }
@@ -164,7 +156,7 @@ fn calibrate_mag(
         ..MagSettings::default()
     };
     if accel.is_some() {
-        say!("using the accelerometer calibration of the output file for the alignment");
+        out!("using the accelerometer calibration of the output file for the alignment");
     }
     let fit = dlkf_calib::fit_mag(samples, accel, &settings)?;
     print_mag(&fit);
@@ -269,10 +261,10 @@ fn write_calibration(path: &Path, cal: &ImuCalibration<f64>) -> anyhow::Result<(
 
 fn print_calibration(c: &Calibration<f64>, unit: &str) {
     let o = c.offset;
-    say!("offset b = [{:.6}, {:.6}, {:.6}] {unit}", o[0], o[1], o[2]);
-    say!("matrix M (u_c = M·(u − b)):");
+    out!("offset b = [{:.6}, {:.6}, {:.6}] {unit}", o[0], o[1], o[2]);
+    out!("matrix M (u_c = M·(u − b)):");
     for r in &c.matrix {
-        say!("  [{:>12.8}, {:>12.8}, {:>12.8}]", r[0], r[1], r[2]);
+        out!("  [{:>12.8}, {:>12.8}, {:>12.8}]", r[0], r[1], r[2]);
     }
 }
 
@@ -286,10 +278,10 @@ fn print_quality(q: &FitQuality, unit: &str, coverage_of: &str) {
             s.max_abs_dev
         )
     };
-    say!("norm before: {}", spread(&q.before));
-    say!("norm after:  {}", spread(&q.after));
-    say!("coverage: {:.0} % of {coverage_of}", 100.0 * q.coverage);
-    say!("condition number: {:.2}", q.condition);
+    out!("norm before: {}", spread(&q.before));
+    out!("norm after:  {}", spread(&q.after));
+    out!("coverage: {:.0} % of {coverage_of}", 100.0 * q.coverage);
+    out!("condition number: {:.2}", q.condition);
 }
 
 fn print_mag(fit: &MagFit) {
@@ -298,11 +290,11 @@ fn print_mag(fit: &MagFit) {
             "warning: ellipsoid fit refused, fell back to the sphere (hard iron only): {why}"
         );
     }
-    say!("magnetometer model: {:?}", fit.model);
+    out!("magnetometer model: {:?}", fit.model);
     print_calibration(&fit.calibration, "µT");
-    say!("field magnitude ‖h‖ = {:.4} µT", fit.field_norm);
+    out!("field magnitude ‖h‖ = {:.4} µT", fit.field_norm);
     match &fit.alignment {
-        Alignment::Aligned { dip, dip_residual_std, poses, condition, .. } => say!(
+        Alignment::Aligned { dip, dip_residual_std, poses, condition, .. } => out!(
             "aligned to the accelerometer from {poses} static poses: dip {:.3}° (scatter {:.3}°), condition {:.1}",
             dip.to_degrees(), dip_residual_std.to_degrees(), condition
         ),
@@ -317,7 +309,7 @@ fn print_accel(fit: &AccelFit) {
     if let Some(why) = &fit.fallback {
         eprintln!("warning: cross-axis terms not estimated (diagonal model): {why}");
     }
-    say!(
+    out!(
         "accelerometer model: {:?}, {} static poses",
         fit.model,
         fit.poses.len()
@@ -328,12 +320,12 @@ fn print_accel(fit: &AccelFit) {
 
 fn print_gyro(fit: &GyroFit) {
     let dur: usize = fit.segments.iter().map(|s| s.len()).sum();
-    say!(
+    out!(
         "gyroscope bias from {} static segments ({dur} samples)",
         fit.segments.len()
     );
     for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-        say!(
+        out!(
             "  {axis}: bias {:+.6} rad/s ± {:.6} (1σ), noise std {:.6} rad/s",
             fit.bias[k],
             fit.bias_std_error[k],

@@ -106,9 +106,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         per_file,
     };
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        out!("{}", serde_json::to_string(&summary)?);
     } else {
-        print!("{}", table(&summary));
+        out!("{}", table(&summary).trim_end_matches('\n'));
     }
     Ok(())
 }

@@ -111,7 +111,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     bar.finish_and_clear();
     if args.json {
-        println!(
+        out!(
             "{}",
             serde_json::to_string_pretty(&to_json(&results, rate))?
         );
@@ -352,12 +352,15 @@ fn print_readout(r: &AllanReadout, gyro: bool) {
                 .filter(|_| gyro)
                 .map(|(f, u)| format!(" = {:.4} {u}", c.value * f))
                 .unwrap_or_default();
-            println!(
+            out!(
                 "  {label:<22} {:.4e} {unit}{extra}   (T {:.3}..{:.3} s, {} points)",
-                c.value, c.tau_from_s, c.tau_to_s, c.points
+                c.value,
+                c.tau_from_s,
+                c.tau_to_s,
+                c.points
             );
         }
-        None => println!("  {label:<22} not visible on the curve"),
+        None => out!("  {label:<22} not visible on the curve"),
     };
     let d = units::DEG_PER_RAD;
     line("quantisation Q", &r.quantization, "u·s", Some((d, "°")));
@@ -390,7 +393,7 @@ fn print_readout(r: &AllanReadout, gyro: bool) {
 fn print_tables(results: &[ColumnResult], rate: f64) {
     for c in results {
         let gyro = is_gyro(&c.name);
-        println!(
+        out!(
             "== {} ({} samples at {rate:.6} Hz, mean {:.6e} removed; u = unit of the column{})",
             c.name,
             c.wv.samples,
@@ -401,10 +404,10 @@ fn print_tables(results: &[ColumnResult], rate: f64) {
                 ""
             }
         );
-        println!("Allan read-out (IEEE Std 952):");
+        out!("Allan read-out (IEEE Std 952):");
         print_readout(&c.readout, gyro);
         for (spec, fit) in &c.fits {
-            println!(
+            out!(
                 "Model {}: objective {:.4e}, χ² {:.2} on {} dof{}",
                 spec.to_model_string(),
                 fit.objective,
@@ -414,12 +417,15 @@ fn print_tables(results: &[ColumnResult], rate: f64) {
                     .map(|p| format!(" (p = {p:.3})"))
                     .unwrap_or_default()
             );
-            println!(
+            out!(
                 "  {:<6} {:<8} {:>14}  {:<32}",
-                "term", "param", "estimate", "95% interval (±1.96 SE)"
+                "term",
+                "param",
+                "estimate",
+                "95% interval (±1.96 SE)"
             );
             for p in &fit.parameters {
-                println!(
+                out!(
                     "  {:<6} {:<8} {:>14.6e}  {}",
                     format!("{}{}", p.kind.name(), p.term + 1),
                     p.name,
@@ -428,14 +434,14 @@ fn print_tables(results: &[ColumnResult], rate: f64) {
                 );
             }
             for (i, t) in fit.model.terms.iter().enumerate() {
-                println!(
+                out!(
                     "  {:<6} {}",
                     format!("{}{}", t.kind().name(), i + 1),
                     physical_text(t, rate, gyro)
                 );
             }
         }
-        println!();
+        out!();
     }
 }
 

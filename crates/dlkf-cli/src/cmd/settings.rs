@@ -24,7 +24,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.check {
         FilterSettings::load(path)?;
-        println!("{}: valid settings", path.display());
+        out!("{}: valid settings", path.display());
         return Ok(());
     }
     let text = if args.print_paper {

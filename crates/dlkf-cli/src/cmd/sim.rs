@@ -42,7 +42,7 @@ pub fn run(args: Args) -> Result<()> {
     let name = args.scenario.as_deref().unwrap_or_default();
     let (text, origin) = scenario_text(name)?;
     if args.print {
-        print!("{text}");
+        out!("{}", text.trim_end_matches('\n'));
         return Ok(());
     }
     let scenario = Scenario::from_toml_str(&text).map_err(|e| describe(&origin, e))?;
@@ -82,7 +82,7 @@ fn list() -> Result<()> {
         let description = Scenario::builtin(name)
             .map(|s| s.description)
             .unwrap_or_default();
-        println!("{name:<24} {description}");
+        out!("{name:<24} {description}");
     }
     Ok(())
 }
