@@ -398,11 +398,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
     fn estimate(&self) -> Option<Estimate<T>> {
         let g = self.state.gravity.as_ref()?;
         let gv = to_na(g.kf.vector);
-        let down = gv.normalize();
-        let field = self
-            .state
-            .magnetic
-            .map(|m| (m.vector(), m.heading_variance(&down)));
+        let field = self.state.magnetic.map(|m| m.uncertainty());
         let s = &self.settings;
         Some(Estimate::new(
             s.frame,

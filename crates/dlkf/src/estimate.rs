@@ -14,8 +14,17 @@ pub struct Estimate<T: Real> {
     declination: T,
     gravity: Vector3<T>,
     gravity_covariance: Matrix3<T>,
-    /// The field vector and the variance of its heading, rad².
-    field: Option<(Vector3<T>, T)>,
+    /// The field vector and its uncertainty.
+    field: Option<(Vector3<T>, FieldUncertainty<T>)>,
+}
+
+/// How the uncertainty of a field estimate is known.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum FieldUncertainty<T: Real> {
+    /// The covariance of the field vector (vector model), units².
+    Covariance(Matrix3<T>),
+    /// The heading variance (heading model), rad².
+    HeadingVariance(T),
 }
 
 impl<T: Real> Estimate<T> {
@@ -23,7 +32,7 @@ impl<T: Real> Estimate<T> {
         frame: NavigationFrame,
         declination: T,
         gravity: (Vector3<T>, Matrix3<T>),
-        field: Option<(Vector3<T>, T)>,
+        field: Option<(Vector3<T>, FieldUncertainty<T>)>,
     ) -> Self {
         Self {
             frame,
@@ -119,6 +128,13 @@ impl<T: Real> Estimate<T> {
     /// heading model the heading filter's own sigma. `None` without heading.
     pub fn heading_std(&self) -> Option<T> {
         self.full_matrix()?;
-        self.field.map(|(_, var)| var.max(T::zero()).sqrt())
+        let (m, uncertainty) = self.field?;
+        let variance = match uncertainty {
+            FieldUncertainty::Covariance(p) => {
+                crate::magnetic::heading_variance(&self.down(), &m, &p)
+            }
+            FieldUncertainty::HeadingVariance(v) => v,
+        };
+        Some(variance.max(T::zero()).sqrt())
     }
 }

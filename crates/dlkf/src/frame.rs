@@ -54,6 +54,9 @@ pub(crate) fn horizontal_axes<T: Real>(
     }
     let east_m = east_m / n;
     let north_m = east_m.cross(down);
+    if declination == T::zero() {
+        return Some((north_m, east_m));
+    }
     let (s, c) = declination.sin_cos();
     Some((north_m * c - east_m * s, north_m * s + east_m * c))
 }

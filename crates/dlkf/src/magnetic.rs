@@ -1,6 +1,7 @@
 //! The magnetic (heading) stage: the paper's vector filter or the heading-only model, and the
 //! magnetometer gate with its online reference.
 
+use crate::estimate::FieldUncertainty;
 use crate::real::all_finite;
 use crate::rest::lowpass_gain;
 use crate::stage::VectorKf;
@@ -107,17 +108,20 @@ impl<T: Real> MagneticState<T> {
         }
     }
 
-    /// The heading variance, rad², given gravity's unit down vector.
-    pub(crate) fn heading_variance(&self, down: &Vector3<T>) -> T {
+    /// The field vector and its uncertainty, for an [`crate::Estimate`].
+    pub(crate) fn uncertainty(&self) -> (Vector3<T>, FieldUncertainty<T>) {
         match &self.field {
-            FieldState::Vector(s) => heading_variance(
-                down,
-                &to_na(s.vector),
-                &crate::vector::mat_to_na(&s.covariance),
+            FieldState::Vector(s) => (
+                to_na(s.vector),
+                FieldUncertainty::Covariance(crate::vector::mat_to_na(&s.covariance)),
             ),
             FieldState::Heading {
-                heading_variance, ..
-            } => *heading_variance,
+                vector,
+                heading_variance,
+            } => (
+                to_na(*vector),
+                FieldUncertainty::HeadingVariance(*heading_variance),
+            ),
         }
     }
 
@@ -197,7 +201,15 @@ impl<T: Real> MagneticState<T> {
             None => *m,
         };
         self.samples += T::one();
-        let (norm, dip) = (z.norm(), dip_angle(&z, &ctx.down));
+        let norm = z.norm();
+        // the dip (an asin) only when something uses it: the Eq 14 gate alone does not
+        let dip_used =
+            g.dip_threshold.is_some() || g.new_field_time.is_some() || g.learning_time.is_some();
+        let dip = if dip_used {
+            dip_angle(&z, &ctx.down)
+        } else {
+            self.reference_dip
+        };
         let norm_ok = (norm - self.reference_norm).abs() < g.norm_threshold * self.reference_norm;
         let dip_ok = g
             .dip_threshold

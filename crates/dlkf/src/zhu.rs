@@ -7,7 +7,7 @@
 //! A forgetting factor `λ` inflates the predicted covariance (fading memory). There is no Eq 14
 //! gate; the accelerometer uses the same adaptive covariance as Method A.
 
-use crate::magnetic::heading_variance;
+use crate::estimate::FieldUncertainty;
 use crate::real::{checked_gyro, checked_vector};
 use crate::stage::transition;
 use crate::vector::{from_na, skew};
@@ -307,7 +307,7 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
         let b = &self.settings.base;
         let field = self
             .field_ready
-            .then(|| (m, heading_variance(&g.normalize(), &m, &pm)));
+            .then_some((m, FieldUncertainty::Covariance(pm)));
         Some(Estimate::new(b.frame, b.declination, (g, pg), field))
     }
 
