@@ -25,7 +25,8 @@ const JITTER_STREAM: u64 = 9;
 /// One row of simulated data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
-    /// Timestamp, s (k/fs plus any timestamp jitter).
+    /// Timestamp, s: the instant at which every reading of the row and the truth were taken
+    /// (k/fs plus any timestamp jitter).
     pub t: f64,
     /// Gyro reading, rad/s, body axes: the mean rate over the interval since the previous row,
     /// `vee(log(C_{k−1}ᵀ C_k))/ts` (plus errors).
@@ -54,7 +55,8 @@ pub struct Simulation {
     ts: f64,
     rows: usize,
     index: usize,
-    previous: UnitQuaternion<f64>,
+    /// Attitude and time of the previous row's sampling instant.
+    previous: (UnitQuaternion<f64>, f64),
     gyro: (SensorModel, [ErrorGenerator; 3]),
     accel: (SensorModel, [ErrorGenerator; 3]),
     mag: Option<(SensorModel, [ErrorGenerator; 3], usize)>,
@@ -84,7 +86,7 @@ impl Scenario {
             (j, rng)
         });
         Ok(Simulation {
-            previous: motion.attitude(-1.0 / fs),
+            previous: (motion.attitude(-1.0 / fs), -1.0 / fs),
             motion,
             magnetic: self.magnetic.clone(),
             gravity: Vector3::new(0.0, 0.0, self.gravity_m_s2),
@@ -111,12 +113,20 @@ impl Simulation {
     }
 
     fn row(&mut self, k: usize) -> Sample {
-        let t = k as f64 * self.ts;
+        // With timestamp jitter every sensor samples at the jittered instant t_k = k·ts + e_k,
+        // and the truth is taken there too.
+        let jitter = self.jitter.as_mut().map_or(0.0, |(sigma, rng)| {
+            let e: f64 = rng.sample(StandardNormal);
+            (*sigma * e).clamp(-0.45 * self.ts, 0.45 * self.ts)
+        });
+        let t = k as f64 * self.ts + jitter;
         let kin = self.motion.kinematics(t);
         let q = kin.attitude;
-        // Interval rate: the rotation from the previous row's attitude to this one, over ts.
-        let rate = (self.previous.inverse() * q).scaled_axis() / self.ts;
-        self.previous = q;
+        // Interval rate: the rotation from the previous sampling instant's attitude to this one,
+        // over the actual interval.
+        let (q_prev, t_prev) = self.previous;
+        let rate = (q_prev.inverse() * q).scaled_axis() / (t - t_prev);
+        self.previous = (q, t);
         let specific_force = q.inverse() * (kin.acceleration - self.gravity);
         let gyro = self.gyro.0.measure(&rate, &mut self.gyro.1);
         let accel = self.accel.0.measure(&specific_force, &mut self.accel.1);
@@ -125,13 +135,9 @@ impl Simulation {
             .mag
             .as_mut()
             .and_then(|(m, g, d)| (k % *d == 0).then(|| m.measure(&magnetic.body_field(t, &q), g)));
-        let jitter = self.jitter.as_mut().map_or(0.0, |(sigma, rng)| {
-            let e: f64 = rng.sample(StandardNormal);
-            (*sigma * e).clamp(-0.45 * self.ts, 0.45 * self.ts)
-        });
         let truth = Quaternion::new(q.w, q.i, q.j, q.k).canonical();
         Sample {
-            t: t + jitter,
+            t,
             gyro,
             accel,
             mag,

@@ -363,6 +363,33 @@ fn timestamp_jitter_is_bounded_and_seeded() {
 }
 
 #[test]
+fn jittered_rows_are_sampled_at_their_own_timestamps() {
+    // noise-free motion with 2 ms jitter: the gyro of row k is the mean rate over the actual
+    // interval (t_{k-1}, t_k], so composing exp(ω_k·(t_k − t_{k−1})) reproduces the truth
+    let mut scenario = Scenario::builtin("turntable-dynamic")
+        .expect("builtin")
+        .noise_free();
+    scenario.timestamp_jitter_s = Some(0.002);
+    let samples: Vec<_> = scenario.simulate(3).expect("valid").take(3000).collect();
+    let mut q = samples[0].truth;
+    let mut worst: f64 = 0.0;
+    for w in samples.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let g = b.gyro;
+        let rate = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        q = (q * dlkf::Quaternion::from_axis_angle(g, rate * (b.t - a.t))).normalized();
+        worst = worst.max(q.angle_to(&b.truth));
+    }
+    assert!(worst < 1e-9, "integration error {worst} rad");
+    let off: f64 = samples
+        .iter()
+        .enumerate()
+        .map(|(k, s)| (s.t - k as f64 * 0.01).abs())
+        .fold(0.0, f64::max);
+    assert!(off > 1e-4, "the timestamps are jittered ({off} s)");
+}
+
+#[test]
 fn parse_errors_name_line_and_column() {
     let text = "name = \"x\"\nsample_rate_hz = 100.0\nduration_s = 1.0\n[motion]\ntype = \"tracks\"\n[motion.attitude_deg]\ntype = \"functions\"\n[gyro]\nrange_deg_s = \"fast\"\n";
     match Scenario::from_toml_str(text) {
