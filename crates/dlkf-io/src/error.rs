@@ -79,6 +79,8 @@ pub enum InputErrorKind {
     },
     /// Some but not all of the three magnetometer fields are empty.
     PartialMagnetometer,
+    /// Some but not all of the three accelerometer fields are empty.
+    PartialAccelerometer,
     /// The text is not valid UTF-8 (in the header).
     NotText,
 }
@@ -142,6 +144,10 @@ impl fmt::Display for InputErrorKind {
             PartialMagnetometer => write!(
                 f,
                 "empty, expected all three magnetometer fields or none (no sample) to be empty"
+            ),
+            PartialAccelerometer => write!(
+                f,
+                "empty, expected all three accelerometer fields or none (no sample) to be empty"
             ),
             NotText => write!(f, "expected UTF-8 text"),
         }

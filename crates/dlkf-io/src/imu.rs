@@ -168,8 +168,9 @@ pub struct ImuSample {
     pub t: f64,
     /// Angular rate, rad/s.
     pub gyro: [f64; 3],
-    /// Specific force as the accelerometer reports it, m/s².
-    pub accel: [f64; 3],
+    /// Specific force as the accelerometer reports it, m/s²; `None` when this row has no
+    /// accelerometer sample (all three fields empty: a slower accelerometer).
+    pub accel: Option<[f64; 3]>,
     /// Magnetic field in the file's unit (µT by convention); `None` when this row has no
     /// magnetometer sample (all three fields empty) or the file has no magnetometer columns.
     pub mag: Option<[f64; 3]>,
@@ -264,7 +265,7 @@ impl ImuReader {
             };
             let sample = ImuSample {
                 gyro: sample.gyro.map(|g| g * self.gyro_scale),
-                accel: sample.accel.map(|a| a * self.accel_scale),
+                accel: sample.accel.map(|a| a.map(|v| v * self.accel_scale)),
                 ..sample
             };
             if let Some(prev) = self.last_t {
@@ -294,17 +295,20 @@ fn parse_sample(
     idx: &[usize; 7],
     mag_idx: Option<&[usize; 3]>,
 ) -> Result<Parsed, InputError> {
-    let mut v = [0.0; 7];
-    for (slot, &i) in v.iter_mut().zip(idx) {
+    let mut v = [0.0; 4];
+    for (slot, &i) in v.iter_mut().zip(&idx[..4]) {
         *slot = row.required(i)?;
     }
+    let accel_idx = [idx[4], idx[5], idx[6]];
+    let accel = parse_triple(row, &accel_idx, InputErrorKind::PartialAccelerometer)?;
     let mag = match mag_idx {
-        Some(m) => parse_mag(row, m)?,
+        Some(m) => parse_triple(row, m, InputErrorKind::PartialMagnetometer)?,
         None => None,
     };
-    let non_finite = idx
+    let non_finite = idx[..4]
         .iter()
         .zip(&v)
+        .chain(accel_idx.iter().zip(accel.iter().flatten()))
         .chain(mag_idx.into_iter().flatten().zip(mag.iter().flatten()))
         .find(|(_, x)| !x.is_finite());
     if let Some((&col, _)) = non_finite {
@@ -313,13 +317,18 @@ fn parse_sample(
     Ok(Parsed::Sample(ImuSample {
         t: v[0],
         gyro: [v[1], v[2], v[3]],
-        accel: [v[4], v[5], v[6]],
+        accel,
         mag,
     }))
 }
 
-/// All three fields empty: no sample; all three present: a sample; otherwise an error.
-fn parse_mag(row: &Row<'_>, idx: &[usize; 3]) -> Result<Option<[f64; 3]>, InputError> {
+/// All three fields empty: no sample (a slower sensor); all three present: a sample; otherwise
+/// the error `partial`.
+fn parse_triple(
+    row: &Row<'_>,
+    idx: &[usize; 3],
+    partial: InputErrorKind,
+) -> Result<Option<[f64; 3]>, InputError> {
     let values = [
         row.number(idx[0])?,
         row.number(idx[1])?,
@@ -330,7 +339,7 @@ fn parse_mag(row: &Row<'_>, idx: &[usize; 3]) -> Result<Option<[f64; 3]>, InputE
         [None, None, None] => Ok(None),
         _ => {
             let k = values.iter().position(Option::is_none).unwrap_or(0);
-            Err(row.error(idx[k], InputErrorKind::PartialMagnetometer))
+            Err(row.error(idx[k], partial))
         }
     }
 }
@@ -365,7 +374,7 @@ mod tests {
         assert_eq!(s.len(), 2);
         assert_eq!(s[0].t, 0.0);
         assert_eq!(s[0].gyro, [1.0, 2.0, 3.0]);
-        assert_eq!(s[0].accel, [4.0, 5.0, 6.0]);
+        assert_eq!(s[0].accel, Some([4.0, 5.0, 6.0]));
         assert_eq!(s[0].mag, Some([7.0, 8.0, 9.0]));
         assert_eq!(s[1].mag, None);
         let opts = ImuReaderOptions {
@@ -394,7 +403,7 @@ mod tests {
         let s = read("t,gx,gy,gz,ax,ay,az\n0,180,0,-90,0,0,1\n", &opts).unwrap();
         assert!((s[0].gyro[0] - std::f64::consts::PI).abs() < 1e-15);
         assert!((s[0].gyro[2] + std::f64::consts::FRAC_PI_2).abs() < 1e-15);
-        assert_eq!(s[0].accel[2], 9.80665);
+        assert_eq!(s[0].accel.map(|a| a[2]), Some(9.80665));
     }
 
     #[test]
@@ -425,6 +434,19 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "imu.csv: line 1: column `mz`: missing, expected it in the header"
+        );
+    }
+
+    #[test]
+    fn empty_accelerometer_fields_mean_no_accelerometer_sample_and_partial_ones_are_errors() {
+        let text = "t,gx,gy,gz,ax,ay,az\n0,1,2,3,4,5,6\n0.01,1,2,3,,,\n";
+        let s = read(text, &Default::default()).unwrap();
+        assert_eq!((s[0].accel, s[1].accel), (Some([4.0, 5.0, 6.0]), None));
+        let text = "t,gx,gy,gz,ax,ay,az\n0,1,2,3,4,,6\n";
+        let e = read(text, &Default::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "imu.csv: line 2: column `ay`: empty, expected all three accelerometer fields or none (no sample) to be empty"
         );
     }
 

@@ -14,24 +14,80 @@ pub struct Used {
 
 /// One filter step for sample `s`. The first sample (no previous timestamp) only initialises the
 /// filter (accelerometer, then magnetometer), since there is no time step before it; every later
-/// sample is one full update with `dt = s.t − previous_t`.
+/// sample is one full update with `dt = s.t − previous_t` (gyro, then the accelerometer and the
+/// magnetometer when the row has them).
 pub fn step(
     filter: &mut dyn OrientationFilter<f64>,
     s: &ImuSample,
     previous_t: Option<f64>,
 ) -> Used {
-    match previous_t {
-        Some(p) => {
-            let r = filter.update(s.gyro, s.accel, s.mag, s.t - p);
+    let used_mag =
+        |f: &mut dyn OrientationFilter<f64>| s.mag.is_some_and(|m| f.update_mag(m).used());
+    match (previous_t, s.accel) {
+        (Some(p), Some(accel)) => {
+            let r = filter.update(s.gyro, accel, s.mag, s.t - p);
             Used {
                 accel: r.accel.used(),
                 mag: r.mag.is_some_and(|m| m.used()),
             }
         }
-        None => {
-            let accel = filter.update_accel(s.accel).used();
-            let mag = s.mag.is_some_and(|m| filter.update_mag(m).used());
-            Used { accel, mag }
+        (Some(p), None) => {
+            filter.update_gyro(s.gyro, s.t - p);
+            Used {
+                accel: false,
+                mag: used_mag(filter),
+            }
         }
+        (None, accel) => {
+            let accel = accel.is_some_and(|a| filter.update_accel(a).used());
+            Used {
+                accel,
+                mag: used_mag(filter),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dlkf::{Dlkf, Settings};
+
+    fn sample(t: f64, accel: Option<[f64; 3]>) -> ImuSample {
+        ImuSample {
+            t,
+            gyro: [0.0, 0.0, 0.1],
+            accel,
+            mag: Some([20.0, 0.0, 40.0]),
+        }
+    }
+
+    #[test]
+    fn rows_without_accelerometer_propagate_and_use_the_magnetometer() {
+        let mut f = Dlkf::new(Settings::paper()).unwrap();
+        assert_eq!(
+            step(&mut f, &sample(0.0, Some([0.0, 0.0, -9.81])), None),
+            Used {
+                accel: true,
+                mag: true
+            }
+        );
+        let u = step(&mut f, &sample(0.01, None), Some(0.0));
+        assert_eq!(
+            u,
+            Used {
+                accel: false,
+                mag: true
+            }
+        );
+        // the gyro still propagated: 0.1 rad/s about z for 10 ms turns the field estimate
+        let h = dlkf::OrientationFilter::estimate(&f)
+            .unwrap()
+            .heading()
+            .unwrap();
+        assert!(h.abs() > 1e-4 && h.abs() < 2e-3, "heading {h}");
+        // a first row without accelerometer initialises nothing
+        let mut g = Dlkf::new(Settings::paper()).unwrap();
+        assert_eq!(step(&mut g, &sample(0.0, None), None), Used::default());
     }
 }

@@ -10,7 +10,7 @@
 //! let scenario = Scenario::builtin("paper-sinusoidal-pitch").unwrap().noise_free();
 //! let first = scenario.simulate(7).unwrap().next().unwrap();
 //! // At rest-level attitude the accelerometer reads −g on the (down-pointing) z axis.
-//! assert!((first.accel[2] + 9.80665).abs() < 1e-3);
+//! assert!((first.accel.expect("every row")[2] + 9.80665).abs() < 1e-3);
 //! ```
 
 pub mod error_models;

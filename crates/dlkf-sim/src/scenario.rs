@@ -197,7 +197,7 @@ impl Scenario {
 
     /// The same scenario with perfect sensors: no noise, biases, scale factors, misalignment,
     /// hard/soft iron, quantisation, saturation or timestamp jitter. The motion, the field and its
-    /// disturbances and the magnetometer rate are kept.
+    /// disturbances and the sensor rates are kept.
     pub fn noise_free(&self) -> Self {
         let mag = MagSpec {
             enabled: self.mag.enabled,
@@ -207,7 +207,10 @@ impl Scenario {
         Self {
             timestamp_jitter_s: None,
             gyro: GyroSpec::default(),
-            accel: AccelSpec::default(),
+            accel: AccelSpec {
+                rate_hz: self.accel.rate_hz,
+                ..AccelSpec::default()
+            },
             mag,
             ..self.clone()
         }
@@ -238,7 +241,7 @@ impl Scenario {
         self.mag_decimation()?;
         self.magnetic.validate()?;
         self.gyro.model(fs)?;
-        self.accel.model(fs)?;
+        self.accel.model(fs / self.accel_decimation()? as f64)?;
         self.mag.model(self.mag.rate_hz.unwrap_or(fs))?;
         Ok(())
     }
@@ -279,7 +282,17 @@ impl Scenario {
 
     /// Rows per magnetometer reading (1 = every row).
     pub fn mag_decimation(&self) -> Result<usize, ScenarioError> {
-        let Some(rate) = self.mag.rate_hz else {
+        self.decimation("mag", self.mag.rate_hz)
+    }
+
+    /// Rows per accelerometer reading (1 when the accelerometer runs at the scenario rate).
+    pub fn accel_decimation(&self) -> Result<usize, ScenarioError> {
+        self.decimation("accel", self.accel.rate_hz)
+    }
+
+    /// Rows per reading of a sensor sampled at `rate` Hz (an integer divisor of the row rate).
+    fn decimation(&self, sensor: &str, rate: Option<f64>) -> Result<usize, ScenarioError> {
+        let Some(rate) = rate else {
             return Ok(1);
         };
         let ratio = self.sample_rate_hz / rate;
@@ -288,7 +301,7 @@ impl Scenario {
             Ok(d as usize)
         } else {
             Err(ScenarioError::Invalid(format!(
-                "mag `rate_hz` = {rate} must divide `sample_rate_hz` = {} (an integer ratio)",
+                "{sensor} `rate_hz` = {rate} must divide `sample_rate_hz` = {} (an integer ratio)",
                 self.sample_rate_hz
             )))
         }

@@ -236,6 +236,10 @@ pub struct GyroSpec {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AccelSpec {
+    /// Sample rate, Hz; must divide the scenario's sample rate, which is the gyro's (readings on
+    /// every (fs/rate)-th row, starting with row 0; other rows empty). Default: the scenario rate.
+    #[serde(default)]
+    pub rate_hz: Option<f64>,
     /// Full-scale range, g (×9.80665 m/s²). Default: none. Paper: 5.
     #[serde(default)]
     pub range_g: Option<f64>,

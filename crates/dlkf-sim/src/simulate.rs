@@ -31,8 +31,9 @@ pub struct Sample {
     /// Gyro reading, rad/s, body axes: the mean rate over the interval since the previous row,
     /// `vee(log(C_{k−1}ᵀ C_k))/ts` (plus errors).
     pub gyro: [f64; 3],
-    /// Accelerometer reading (specific force `C_nᵇ(a − g)`), m/s², body axes (+g on the up axis at rest).
-    pub accel: [f64; 3],
+    /// Accelerometer reading (specific force `C_nᵇ(a − g)`), m/s², body axes (+g on the up axis at
+    /// rest); `None` on rows between the readings of a slower accelerometer.
+    pub accel: Option<[f64; 3]>,
     /// Magnetometer reading, µT, body axes; `None` on rows without a reading.
     pub mag: Option<[f64; 3]>,
     /// True orientation body → NED at the nominal instant k/fs (Hamilton, w first, w ≥ 0).
@@ -58,7 +59,7 @@ pub struct Simulation {
     /// Attitude and time of the previous row's sampling instant.
     previous: (UnitQuaternion<f64>, f64),
     gyro: (SensorModel, [ErrorGenerator; 3]),
-    accel: (SensorModel, [ErrorGenerator; 3]),
+    accel: (SensorModel, [ErrorGenerator; 3], usize),
     mag: Option<(SensorModel, [ErrorGenerator; 3], usize)>,
     jitter: Option<(f64, ChaCha8Rng)>,
 }
@@ -94,7 +95,11 @@ impl Scenario {
             rows: self.rows()?,
             index: 0,
             gyro: model(self.gyro.model(fs)?, GYRO_STREAM),
-            accel: model(self.accel.model(fs)?, ACCEL_STREAM),
+            accel: {
+                let d = self.accel_decimation()?;
+                let (m, g) = model(self.accel.model(fs / d as f64)?, ACCEL_STREAM);
+                (m, g, d)
+            },
             mag,
             jitter,
         })
@@ -129,7 +134,8 @@ impl Simulation {
         self.previous = (q, t);
         let specific_force = q.inverse() * (kin.acceleration - self.gravity);
         let gyro = self.gyro.0.measure(&rate, &mut self.gyro.1);
-        let accel = self.accel.0.measure(&specific_force, &mut self.accel.1);
+        let (model, generators, d) = &mut self.accel;
+        let accel = (k % *d == 0).then(|| model.measure(&specific_force, generators));
         let magnetic = &self.magnetic;
         let mag = self
             .mag
@@ -170,8 +176,8 @@ pub fn write_csv_header<W: Write + ?Sized>(out: &mut W) -> io::Result<()> {
     writeln!(out, "{CSV_HEADER}")
 }
 
-/// Writes one CSV row: numbers in Rust's shortest round-trip form, empty magnetometer fields on
-/// rows without a reading.
+/// Writes one CSV row: numbers in Rust's shortest round-trip form, empty accelerometer or
+/// magnetometer fields on rows without a reading of that sensor.
 pub fn write_csv_row<W: Write + ?Sized>(out: &mut W, s: &Sample) -> io::Result<()> {
     let mut line = String::with_capacity(320);
     let mut push = |v: Option<f64>| {
@@ -181,7 +187,8 @@ pub fn write_csv_row<W: Write + ?Sized>(out: &mut W, s: &Sample) -> io::Result<(
         line.push(',');
     };
     push(Some(s.t));
-    s.gyro.iter().chain(&s.accel).for_each(|v| push(Some(*v)));
+    s.gyro.iter().for_each(|v| push(Some(*v)));
+    (0..3).for_each(|i| push(s.accel.map(|a| a[i])));
     (0..3).for_each(|i| push(s.mag.map(|m| m[i])));
     let q = s.truth;
     [q.w, q.x, q.y, q.z]

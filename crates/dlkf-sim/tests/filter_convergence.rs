@@ -22,11 +22,21 @@ fn worst_errors(
     let first = *samples.peek().expect("rows");
     if let Some(offset) = offset {
         let wrong = |v: [f64; 3]| offset.conjugate().rotate(v);
-        filter.update([0.0; 3], wrong(first.accel), first.mag.map(wrong), 0.01);
+        filter.update(
+            [0.0; 3],
+            wrong(first.accel.expect("accelerometer on every row")),
+            first.mag.map(wrong),
+            0.01,
+        );
     }
     let (mut worst, mut worst_pitch) = (0.0f64, 0.0f64);
     for s in samples {
-        filter.update(s.gyro, s.accel, s.mag, 0.01);
+        filter.update(
+            s.gyro,
+            s.accel.expect("accelerometer on every row"),
+            s.mag,
+            0.01,
+        );
         let e = filter.estimate().expect("initialised");
         if s.t < settle_s {
             continue;

@@ -76,7 +76,7 @@ fn accelerometer_at_rest_equals_rotated_gravity() {
     {
         let g_body = to_na(&s.truth).inverse() * Vector3::new(0.0, 0.0, -G);
         assert!(
-            (Vector3::from(s.accel) - g_body).norm() < 1e-9,
+            (Vector3::from(s.accel.expect("accelerometer on every row")) - g_body).norm() < 1e-9,
             "t = {}",
             s.t
         );
@@ -84,7 +84,10 @@ fn accelerometer_at_rest_equals_rotated_gravity() {
     }
     assert!(holds > 46 * 400, "only {holds} rest samples");
     // Level at the start: +g on the up axis, i.e. −g on the down-pointing z axis.
-    assert!((samples[0].accel[2] + G).abs() < 1e-12 && samples[0].accel[0].abs() < 1e-12);
+    assert!(
+        (samples[0].accel.expect("accelerometer on every row")[2] + G).abs() < 1e-12
+            && samples[0].accel.expect("accelerometer on every row")[0].abs() < 1e-12
+    );
 }
 
 #[test]
@@ -100,6 +103,7 @@ fn accelerometer_signs_at_known_tilts() {
             })
             .expect("hold present")
             .accel
+            .expect("accelerometer on every row")
     };
     let c30 = 30f64.to_radians().cos();
     let a = at(0.0, 30.0);
@@ -209,7 +213,10 @@ fn vehicle_rests_drives_and_stops_with_small_roll() {
         .fold(0.0, f64::max);
     assert!(max_roll < 1.0 && max_roll > 0.3, "roll peak {max_roll}°");
     // Driving: a = C_b^n f + g; 8 m in 12 s (cycloidal) peaks at 2π·8/12² = 0.349 m/s² forward.
-    let accel_n = |s: &Sample| to_na(&s.truth) * Vector3::from(s.accel) + Vector3::new(0.0, 0.0, G);
+    let accel_n = |s: &Sample| {
+        to_na(&s.truth) * Vector3::from(s.accel.expect("accelerometer on every row"))
+            + Vector3::new(0.0, 0.0, G)
+    };
     let peak_north = samples.iter().map(|s| accel_n(s).x).fold(0.0, f64::max);
     assert!(
         peak_north > 0.3,
@@ -227,7 +234,7 @@ fn pedestrian_reaches_high_rates_and_accelerations_with_stance_phases() {
             .fold(0.0, f64::max);
         let accel = samples
             .iter()
-            .map(|s| Vector3::from(s.accel).norm())
+            .map(|s| Vector3::from(s.accel.expect("accelerometer on every row")).norm())
             .fold(0.0, f64::max);
         assert!(
             rate.to_degrees() > 400.0,
@@ -244,7 +251,9 @@ fn pedestrian_reaches_high_rates_and_accelerations_with_stance_phases() {
             .iter()
             .filter(|s| {
                 s.gyro.iter().all(|w| w.abs() < 1e-12)
-                    && (Vector3::from(s.accel).norm() - G).abs() < 1e-9
+                    && (Vector3::from(s.accel.expect("accelerometer on every row")).norm() - G)
+                        .abs()
+                        < 1e-9
             })
             .count();
         assert!(still > samples.len() / 2, "{name}: {still} stance samples");
@@ -261,7 +270,7 @@ fn pedestrian_reaches_high_rates_and_accelerations_with_stance_phases() {
         .fold(0.0f64, |m, v| m.max(v.abs()));
     let max_accel = noisy
         .iter()
-        .flat_map(|s| s.accel)
+        .flat_map(|s| s.accel.into_iter().flatten())
         .fold(0.0f64, |m, v| m.max(v.abs()));
     assert_eq!(max_gyro, 450f64.to_radians());
     assert!(max_accel <= 5.0 * G && max_accel > 4.0 * G, "{max_accel}");
@@ -390,6 +399,31 @@ fn jittered_rows_are_sampled_at_their_own_timestamps() {
 }
 
 #[test]
+fn a_slower_accelerometer_leaves_empty_fields_between_its_readings() {
+    // 25 Hz accelerometer in a 100 Hz record: readings on rows 0, 4, 8, …; empty fields elsewhere
+    let text =
+        include_str!("../scenarios/static.toml").replace("samples = 448915", "samples = 400");
+    let mut scenario = Scenario::from_toml_str(&text).expect("parses");
+    scenario.accel.rate_hz = Some(25.0);
+    let samples: Vec<_> = scenario.simulate(1).expect("valid").collect();
+    assert!(samples
+        .iter()
+        .enumerate()
+        .all(|(k, s)| s.accel.is_some() == (k % 4 == 0)));
+    let mut csv = Vec::new();
+    dlkf_sim::write_csv(&mut csv, scenario.simulate(1).expect("valid")).expect("in memory");
+    let text = String::from_utf8(csv).expect("UTF-8");
+    let row1: Vec<&str> = text.lines().nth(2).expect("row 1").split(',').collect();
+    assert_eq!(
+        &row1[4..7],
+        &["", "", ""],
+        "accelerometer fields of row 1: {row1:?}"
+    );
+    scenario.accel.rate_hz = Some(30.0);
+    assert!(scenario.validate().is_err(), "30 Hz does not divide 100 Hz");
+}
+
+#[test]
 fn parse_errors_name_line_and_column() {
     let text = "name = \"x\"\nsample_rate_hz = 100.0\nduration_s = 1.0\n[motion]\ntype = \"tracks\"\n[motion.attitude_deg]\ntype = \"functions\"\n[gyro]\nrange_deg_s = \"fast\"\n";
     match Scenario::from_toml_str(text) {
@@ -425,7 +459,10 @@ fn sensor_noise_in_a_record_matches_its_datasheet_value_and_axes_are_independent
     let corr = x.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>() / n / (std * std);
     assert!(corr.abs() < 0.02, "x–y correlation {corr}");
     // The accelerometer keeps its own noise (200 µg/√Hz → 0.0196 m/s²) around −g on z.
-    let az: Vec<f64> = samples.iter().map(|s| s.accel[2] + G).collect();
+    let az: Vec<f64> = samples
+        .iter()
+        .map(|s| s.accel.expect("accelerometer on every row")[2] + G)
+        .collect();
     let astd = (az.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
     assert!(
         (astd / (200e-6 * G * 10.0) - 1.0).abs() < 0.02,

@@ -165,14 +165,14 @@ pub fn record(
     scenario
         .simulate(seed)
         .expect("simulate")
-        .map(|s| {
+        .filter_map(|s| {
             let sample = ImuSample {
                 t: s.t,
                 gyro: s.gyro,
-                accel: s.accel,
+                accel: s.accel?,
                 mag: s.mag,
             };
-            (sample, s.truth)
+            Some((sample, s.truth))
         })
         .unzip()
 }

@@ -235,13 +235,19 @@ fn read_samples(path: &Path) -> anyhow::Result<Vec<ImuSample>> {
     };
     let mut reader = dlkf_io::ImuReader::open(path, &options)?;
     let mut out = Vec::new();
+    // a slower accelerometer: rows between its readings hold the last one; rows before the first
+    // reading are skipped
+    let mut last_accel = None;
     while let Some(s) = reader.next_sample()? {
-        out.push(ImuSample {
-            t: s.t,
-            gyro: s.gyro,
-            accel: s.accel,
-            mag: s.mag,
-        });
+        last_accel = s.accel.or(last_accel);
+        if let Some(accel) = last_accel {
+            out.push(ImuSample {
+                t: s.t,
+                gyro: s.gyro,
+                accel,
+                mag: s.mag,
+            });
+        }
     }
     Ok(out)
 }

@@ -202,7 +202,7 @@ fn calibrate(s: ImuSample, c: Option<&ImuCalibration<f64>>) -> ImuSample {
         |cal: &Option<dlkf::Calibration<f64>>, v: [f64; 3]| cal.as_ref().map_or(v, |k| k.apply(v));
     ImuSample {
         gyro: apply(&c.gyro, s.gyro),
-        accel: apply(&c.accel, s.accel),
+        accel: s.accel.map(|a| apply(&c.accel, a)),
         mag: s.mag.map(|m| apply(&c.mag, m)),
         ..s
     }
@@ -309,7 +309,7 @@ mod tests {
         let s = ImuSample {
             t: 1.0,
             gyro: [5.0, 0.0, 0.0],
-            accel: [0.0, 0.0, 9.80665],
+            accel: Some([0.0, 0.0, 9.80665]),
             mag: Some([20.0, 0.0, 40.0]),
         };
         let used = step(&mut f, &s, None);

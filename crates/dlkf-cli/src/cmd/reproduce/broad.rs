@@ -142,7 +142,7 @@ fn read_trial(path: &Path) -> Result<Record> {
         }
         r.t.push(v[0]);
         r.gyro.push([v[1], v[2], v[3]]);
-        r.accel.push([v[4], v[5], v[6]]);
+        r.accel.push(Some([v[4], v[5], v[6]]));
         r.mag.push(Some([v[7], v[8], v[9]]));
         r.truth.push(Quaternion::new(v[10], v[11], v[12], v[13]));
         mask.push(v[14]);

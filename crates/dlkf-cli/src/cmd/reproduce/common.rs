@@ -21,8 +21,9 @@ pub struct Record {
     pub t: Vec<f64>,
     /// Gyro, rad/s, body axes.
     pub gyro: Vec<Vec3<f64>>,
-    /// Accelerometer (specific force as reported), m/s², body axes.
-    pub accel: Vec<Vec3<f64>>,
+    /// Accelerometer (specific force as reported), m/s², body axes; `None` on rows without a
+    /// reading.
+    pub accel: Vec<Option<Vec3<f64>>>,
     /// Magnetometer, µT, body axes; `None` on rows without a reading.
     pub mag: Vec<Option<Vec3<f64>>>,
     /// Ground truth body → navigation; NaN where unknown.
@@ -46,6 +47,21 @@ impl Record {
             r.truth.push(s.truth);
         }
         Ok(r)
+    }
+
+    /// Row `k` as the sample `dlkf filter` would read.
+    pub fn sample(&self, k: usize) -> ImuSample {
+        ImuSample {
+            t: self.t[k],
+            gyro: self.gyro[k],
+            accel: self.accel[k],
+            mag: self.mag[k],
+        }
+    }
+
+    /// Feeds row `k` to `filter` exactly as `dlkf filter` does ([`dlkf_io::step`]).
+    pub fn step(&self, filter: &mut dyn OrientationFilter<f64>, k: usize) -> dlkf_io::Used {
+        dlkf_io::step(filter, &self.sample(k), k.checked_sub(1).map(|p| self.t[p]))
     }
 
     /// An empty record with room for `n` rows.
@@ -105,13 +121,7 @@ pub fn run_with(
         if let Some(on) = switch(k) {
             filter.set_magnetic_stage(on);
         }
-        let sample = ImuSample {
-            t: record.t[k],
-            gyro: record.gyro[k],
-            accel: record.accel[k],
-            mag: record.mag[k],
-        };
-        dlkf_io::step(filter, &sample, k.checked_sub(1).map(|p| record.t[p]));
+        record.step(filter, k);
         match filter.estimate() {
             Some(e) => {
                 run.q.push(e.best_quaternion().canonical());

@@ -62,14 +62,8 @@ fn timing(
 ) -> Result<(f64, f64)> {
     let pass = |f: &mut dyn OrientationFilter<f64>| {
         let start = Instant::now();
-        f.update_accel(record.accel[0]);
-        for k in 1..record.len() {
-            black_box(f.update(
-                record.gyro[k],
-                record.accel[k],
-                record.mag[k],
-                record.t[k] - record.t[k - 1],
-            ));
+        for k in 0..record.len() {
+            black_box(record.step(f, k));
         }
         black_box(f.estimate());
         start.elapsed().as_secs_f64()
