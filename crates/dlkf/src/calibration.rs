@@ -31,6 +31,8 @@ pub enum CalibrationError {
     SingularMatrix,
 }
 
+impl core::error::Error for CalibrationError {}
+
 impl core::fmt::Display for CalibrationError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {

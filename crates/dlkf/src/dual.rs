@@ -31,6 +31,8 @@ pub struct Coefficients<T> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StateError;
 
+impl core::error::Error for StateError {}
+
 impl core::fmt::Display for StateError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(

@@ -39,6 +39,8 @@ pub enum Rejection {
     Numerical,
 }
 
+impl core::error::Error for Rejection {}
+
 impl core::fmt::Display for Rejection {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(match self {

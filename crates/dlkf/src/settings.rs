@@ -271,6 +271,8 @@ pub struct SettingsError {
     pub requirement: &'static str,
 }
 
+impl core::error::Error for SettingsError {}
+
 impl core::fmt::Display for SettingsError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(f, "setting `{}` must be {}", self.field, self.requirement)
