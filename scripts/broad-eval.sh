@@ -11,7 +11,7 @@ data="${2:-}"
 if [ -z "$data" ]; then
   if [ -d "$root/../shared/data/broad" ]; then data="$root/../shared/data/broad"; else data="$root/crates/dlkf-cli/data/broad"; fi
 fi
-dlkf="${DLKF:-$root/target/release/dlkf}"
+dlkf="${DLKF:-${CARGO_TARGET_DIR:-$root/target}/release/dlkf}"
 [ -x "$dlkf" ] || (cd "$root" && cargo build --release -q -p dlkf-cli)
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
