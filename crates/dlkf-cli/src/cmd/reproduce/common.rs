@@ -424,8 +424,7 @@ pub fn angle_figure(
     fig
 }
 
-/// Why the default preset can be worse than the paper preset on the simulated paper scenarios
-/// (checked with `dlkf filter` on the seed-0 records).
+/// Why the default preset can be worse than the paper preset on the simulated paper scenarios.
 pub const DEFAULT_VS_PAPER: &str = "### Default and paper preset on the simulations\n\n\
 `Settings::default()` is chosen once for real recordings (section 7), not for these simulations, \
 whose sensors have exactly the noise the paper preset assumes. Where it is worse than \
@@ -433,11 +432,9 @@ whose sensors have exactly the noise the paper preset assumes. Where it is worse
 accelerometer low-pass: it carries the gyro's slow Model-3 errors through its time constant, and in \
 the foot-mounted walk it averages the swing-phase accelerations that the paper preset's adaptive \
 covariance rejects. Its gyro noise density of 1e-4 rad/√s (the simulated gyro has the paper's \
-2.157e-4) adds the rest. Checked with `dlkf filter` on the seed-0 records: with \
-`accel_lowpass_time = false` the default's roll/pitch RMSE falls from 0.066°/0.063° to \
-0.04°/0.03° on `turntable-static` (0.02°/0.02° with the paper's gyro density as well) and to \
-0.02°/0.02° on `magnetic-disturbance`; on `pedestrian-walk` the default with the low-pass off and \
-the adaptive covariance on has a pitch RMSE of 0.12° (paper preset 0.20°).\n\n";
+2.157e-4) adds the rest. To see each effect, rerun a table line with `settings/default.toml` edited: \
+`accel_lowpass_time = false` (and `accel_adaptation` from `settings/paper.toml` for the walk), or the \
+paper's `gyro_noise_density`.\n\n";
 
 /// A note listing where `Settings::default()` is worse than `Settings::paper()` on a simulated
 /// paper scenario, with the reason; `items` are (what, paper value, default value). Empty when
