@@ -27,11 +27,8 @@ pub trait OrientationFilter<T: Real> {
         mag: Option<Vec3<T>>,
         dt: T,
     ) -> UpdateReport<T> {
-        UpdateReport {
-            gyro: self.update_gyro(gyro, dt),
-            accel: self.update_accel(accel),
-            mag: mag.map(|m| self.update_mag(m)),
-        }
+        let gyro = self.update_gyro(gyro, dt);
+        sequential_measurements(self, gyro, accel, mag)
     }
 
     /// The current outputs, or `None` before the first valid accelerometer sample.
@@ -41,4 +38,19 @@ pub trait OrientationFilter<T: Real> {
     /// discarded and heading is not reported; switched on again, the next magnetometer sample
     /// re-initialises it. Roll and pitch are not affected in Method A.
     fn set_magnetic_stage(&mut self, enabled: bool);
+}
+
+/// The accelerometer and then (when given) the magnetometer update after a gyro step whose report
+/// is `gyro`: the body of [`OrientationFilter::update`], shared with filters that override it.
+pub(crate) fn sequential_measurements<T: Real, F: OrientationFilter<T> + ?Sized>(
+    filter: &mut F,
+    gyro: Report<T>,
+    accel: Vec3<T>,
+    mag: Option<Vec3<T>>,
+) -> UpdateReport<T> {
+    UpdateReport {
+        gyro,
+        accel: filter.update_accel(accel),
+        mag: mag.map(|m| filter.update_mag(m)),
+    }
 }

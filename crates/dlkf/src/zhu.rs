@@ -8,6 +8,7 @@
 //! gate; the accelerometer uses the same adaptive covariance as Method A.
 
 use crate::estimate::FieldUncertainty;
+use crate::filter::sequential_measurements;
 use crate::real::{checked_gyro, checked_vector};
 use crate::stage::transition;
 use crate::vector::{from_na, skew};
@@ -267,11 +268,7 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
     ) -> UpdateReport<T> {
         let gyro_report = self.update_gyro(gyro, dt);
         let Some((z, r)) = mag.and_then(|m| self.joint_measurement(&accel, &m)) else {
-            return UpdateReport {
-                gyro: gyro_report,
-                accel: self.update_accel(accel),
-                mag: mag.map(|m| self.update_mag(m)),
-            };
+            return sequential_measurements(self, gyro_report, accel, mag);
         };
         let (accel_report, mag_report) = match self.correct(&Matrix6::identity(), &z, &r) {
             Some(nu) => (
