@@ -163,6 +163,7 @@ impl<T: Real> Dlkf<T> {
         (self.state.gravity.is_some() && self.state.time < s.duration).then_some(s.fast_time)
     }
 
+    #[inline(always)]
     fn magnetic_context(&self, down: Vector3<T>) -> Context<T> {
         Context {
             down,
@@ -174,6 +175,7 @@ impl<T: Real> Dlkf<T> {
     }
 
     /// The gravity measurement: the raw `z₁`, or the low-passed one (E1) after feeding `z`.
+    #[inline(always)]
     fn gravity_measurement(&self, g: &mut GravityState<T>, z: &Vector3<T>) -> Vector3<T> {
         let Some(tau) = self.settings.accel_lowpass_time else {
             return *z;
@@ -193,6 +195,7 @@ impl<T: Real> Dlkf<T> {
     /// gate, or why it is skipped: the §3 norm rule on the raw sample, then the innovation gate,
     /// which after `max_gyro_only_time` of skips lets samples through again (recovery) until one
     /// falls inside the gate.
+    #[inline(always)]
     fn accel_variance(&self, g: &GravityState<T>, z: &Vector3<T>) -> Result<(T, bool), Rejection> {
         if self.in_startup() {
             return Ok((self.coefficients.accel_variance, true));
@@ -230,6 +233,7 @@ impl<T: Real> Dlkf<T> {
 
     /// Rest detection and the bias update at rest (gyro and accelerometer only): the new rest
     /// detector and bias states.
+    #[inline(always)]
     fn rest_and_bias(&self, accel: &Vector3<T>) -> (RestState<T>, BiasState<T>) {
         let (mut rest, mut bias) = (self.state.rest, self.state.bias);
         if let (Some(s), Some(gyro)) = (self.settings.rest_bias, self.state.last_gyro) {
@@ -258,6 +262,7 @@ fn accepted<T: Real>(z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
 }
 
 impl<T: Real> OrientationFilter<T> for Dlkf<T> {
+    #[inline(always)]
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
         let raw = match checked_gyro(&gyro, dt) {
             Ok(w) => w,
@@ -281,14 +286,14 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             g => g.flatten(),
         };
         let down = gravity.map(|g| to_na(g.kf.vector).normalize());
-        let magnetic = match (self.state.magnetic, down) {
+        let magnetic = match (&self.state.magnetic, down) {
             (Some(m), Some(down)) => {
                 match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &down) {
                     None => return Report::rejected(Rejection::Numerical),
                     some => some,
                 }
             }
-            (m, _) => m,
+            _ => None,
         };
         let s = &mut self.state;
         s.last_gyro = Some(gyro);
@@ -303,11 +308,14 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         };
         gravity.gyro_only_time += dt;
         s.gravity = Some(gravity);
-        s.magnetic = magnetic;
+        if let (Some(m), Some(predicted)) = (&mut s.magnetic, magnetic) {
+            m.set_predicted(predicted);
+        }
         s.time += dt;
         Report::outcome(Outcome::Accepted)
     }
 
+    #[inline(always)]
     fn update_accel(&mut self, accel: Vec3<T>) -> Report<T> {
         let f = match checked_vector(&accel) {
             Ok(f) => f,
@@ -335,22 +343,28 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
                 }
             }
         };
-        let mut magnetic = self.state.magnetic;
-        if let Some(m) = &mut magnetic {
-            m.tilt_couple(&before, &to_na(g.kf.vector));
-        }
-        let finite = g.is_finite()
-            && rest.is_finite()
-            && all_finite(&bias.bias)
-            && magnetic.is_none_or(|m| m.is_finite());
+        let coupled = self
+            .state
+            .magnetic
+            .as_ref()
+            .and_then(|m| m.tilt_coupled(&before, &to_na(g.kf.vector)));
+        // the Kalman update checks its own result; the rest is checked here, before anything is
+        // stored (finite inputs can still overflow)
+        let finite = all_finite(&g.filtered)
+            && (self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias))
+            && coupled.is_none_or(|f| f.is_finite());
         if !finite {
             return gated(Rejection::Numerical, &measurement, &before);
         }
         let s = &mut self.state;
-        (s.gravity, s.magnetic, s.rest, s.bias) = (Some(g), magnetic, rest, bias);
+        (s.gravity, s.rest, s.bias) = (Some(g), rest, bias);
+        if let (Some(m), Some(field)) = (&mut s.magnetic, coupled) {
+            m.field = field;
+        }
         report
     }
 
+    #[inline(always)]
     fn update_mag(&mut self, mag: Vec3<T>) -> Report<T> {
         if !self.settings.magnetic_stage {
             return Report::rejected(Rejection::StageDisabled);
@@ -363,40 +377,35 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             return Report::rejected(Rejection::NotInitialised);
         };
         let down = to_na(gravity.kf.vector).normalize();
-        let Some(mut stage) = self.state.magnetic else {
-            self.state.magnetic = Some(MagneticState::new(&self.settings, &m, &down));
+        let ctx = self.magnetic_context(down);
+        let (settings, coefficients) = (&self.settings, &self.coefficients);
+        let Some(stage) = &mut self.state.magnetic else {
+            self.state.magnetic = Some(MagneticState::new(settings, &m, &down));
             return Report::outcome(Outcome::Initialised);
         };
         let repeated = stage.last_sample == mag;
         stage.last_sample = mag;
         let x = stage.vector();
-        if repeated && self.settings.skip_repeated_mag {
-            self.state.magnetic = Some(stage);
+        if repeated && settings.skip_repeated_mag {
             return gated(Rejection::RepeatedSample, &m, &x);
         }
-        let ctx = self.magnetic_context(down);
-        let mut verdict = match &self.settings.mag_gate {
+        // each step below checks what it computes before storing it, so the stage stays finite
+        let mut verdict = match &settings.mag_gate {
             Some(g) => stage.gate(g, &m, &ctx),
             None => Ok(()),
         };
-        if let (Ok(()), MagneticModel::Heading(h), Some(gate)) = (
-            verdict,
-            &self.settings.magnetic_model,
-            self.coefficients.heading_gate,
-        ) {
+        if let (Ok(()), MagneticModel::Heading(h), Some(gate)) =
+            (verdict, &settings.magnetic_model, coefficients.heading_gate)
+        {
             verdict = stage.heading_gate(gate, h.max_gyro_only_time, &ctx);
         }
-        let verdict = verdict.and_then(|()| stage.correct(&self.settings, &m, &ctx));
-        if !stage.is_finite() {
-            return gated(Rejection::Numerical, &m, &x);
-        }
-        self.state.magnetic = Some(stage);
-        match verdict {
+        match verdict.and_then(|()| stage.correct(settings, &m, &ctx)) {
             Ok(()) => accepted(&m, &x),
             Err(reason) => gated(reason, &m, &x),
         }
     }
 
+    #[inline(always)]
     fn estimate(&self) -> Option<Estimate<T>> {
         let g = self.state.gravity.as_ref()?;
         let gv = to_na(g.kf.vector);
@@ -420,6 +429,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
 
 /// The gravity stage's time update: the Kalman filter (Eq 10) and the rotation of the
 /// accelerometer low-pass into the new body frame. `None` when not finite.
+#[inline(always)]
 fn predict_gravity<T: Real>(
     g: &GravityState<T>,
     phi: &Matrix3<T>,

@@ -48,6 +48,7 @@ impl<T: Real> Estimate<T> {
     }
 
     /// `C_b^n` with heading, or `None` without a usable field estimate.
+    #[inline(always)]
     fn full_matrix(&self) -> Option<Mat3<T>> {
         let (m, _) = self.field.as_ref()?;
         let down = self.down();
@@ -88,6 +89,7 @@ impl<T: Real> Estimate<T> {
 
     /// The full orientation, body → navigation (Hamilton, w first), from both vectors (TRIAD).
     /// `None` without heading.
+    #[inline(always)]
     pub fn quaternion(&self) -> Option<Quaternion<T>> {
         self.full_matrix()
             .map(|c| Quaternion::from_rotation_matrix(&c))
@@ -100,6 +102,7 @@ impl<T: Real> Estimate<T> {
     }
 
     /// [`Self::quaternion`] when heading is available, otherwise [`Self::tilt_quaternion`].
+    #[inline(always)]
     pub fn best_quaternion(&self) -> Quaternion<T> {
         self.quaternion().unwrap_or_else(|| self.tilt_quaternion())
     }

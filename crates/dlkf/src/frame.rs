@@ -22,6 +22,7 @@ pub enum NavigationFrame {
 impl NavigationFrame {
     /// The rotation matrix `C_b^n` in this frame from the unit axes of the local NED frame
     /// expressed in body coordinates (`north`, `east`, `down`).
+    #[inline(always)]
     pub(crate) fn matrix<T: Real>(
         self,
         north: &Vector3<T>,
@@ -41,6 +42,7 @@ impl NavigationFrame {
 /// With a magnetic field vector `field`, north is its horizontal direction (TRIAD:
 /// `east = down × field`, `north = east × down`), rotated by `declination` (rad, positive east)
 /// to true north. Returns `None` when the field is parallel to the vertical.
+#[inline(always)]
 pub(crate) fn horizontal_axes<T: Real>(
     down: &Vector3<T>,
     field: &Vector3<T>,

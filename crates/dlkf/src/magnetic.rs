@@ -6,7 +6,7 @@ use crate::real::all_finite;
 use crate::rest::lowpass_gain;
 use crate::stage::VectorKf;
 use crate::state::{FieldCandidate, FieldState, MagneticState};
-use crate::vector::{from_na, to_na};
+use crate::vector::{from_na, to_na, Vec3};
 use crate::{FieldReference, MagGate, MagneticModel, Real, Rejection, Settings};
 use nalgebra::{Matrix3, Vector3};
 
@@ -127,7 +127,9 @@ impl<T: Real> MagneticState<T> {
 
     /// The time update over one gyro step (Eq 10 for the vector model; rotation plus heading
     /// variance growth `q_scale·uᵀSu + process_noise·dt`, `u` the vertical, for the heading
-    /// model). `None` when the result would not be finite.
+    /// model): the new field estimate and gate low-pass, to be stored with [`Self::set_predicted`].
+    /// `None` when the result would not be finite.
+    #[inline(always)]
     pub(crate) fn predicted(
         &self,
         settings: &Settings<T>,
@@ -136,9 +138,8 @@ impl<T: Real> MagneticState<T> {
         q_scale: T,
         dt: T,
         down: &Vector3<T>,
-    ) -> Option<Self> {
-        let mut next = *self;
-        next.field = match (&self.field, &settings.magnetic_model) {
+    ) -> Option<(FieldState<T>, Vec3<T>)> {
+        let field = match (&self.field, &settings.magnetic_model) {
             (FieldState::Vector(s), _) => FieldState::Vector(
                 VectorKf::from_state(s)
                     .predicted(phi, psd, q_scale)?
@@ -160,31 +161,56 @@ impl<T: Real> MagneticState<T> {
                 let vertical_psd = psd.dot(&down.component_mul(down));
                 // a heading can be no more uncertain than ±π
                 let variance = *heading_variance + q_scale * vertical_psd + extra;
+                if !all_finite(m.as_slice()) {
+                    return None;
+                }
                 FieldState::Heading {
                     vector: from_na(&m),
                     heading_variance: variance.min(T::pi() * T::pi()),
                 }
             }
         };
-        if settings.mag_gate.is_some_and(|g| g.filter_time.is_some()) {
-            next.filtered = from_na(&(phi * to_na(self.filtered)));
-        }
-        let v = next.vector();
-        (all_finite(v.as_slice()) && all_finite(&next.filtered)).then_some(next)
+        let filtered = if settings.mag_gate.is_some_and(|g| g.filter_time.is_some()) {
+            from_na(&(phi * to_na(self.filtered)))
+        } else {
+            self.filtered
+        };
+        all_finite(&filtered).then_some((field, filtered))
     }
 
-    /// Applies the gravity stage's tilt correction (the rotation taking `before` to `after`) to
-    /// the carried field vector, to first order: `m ← m + d × m`, `d = (g⁻ × g⁺)/(‖g⁻‖‖g⁺‖)`.
-    pub(crate) fn tilt_couple(&mut self, before: &Vector3<T>, after: &Vector3<T>) {
-        if let FieldState::Heading { vector, .. } = &mut self.field {
-            let d = before.cross(after) / (before.norm() * after.norm());
-            let m = to_na(*vector);
-            *vector = from_na(&(m + d.cross(&m)));
-        }
+    /// Stores a time update computed by [`Self::predicted`].
+    pub(crate) fn set_predicted(&mut self, (field, filtered): (FieldState<T>, Vec3<T>)) {
+        self.field = field;
+        self.filtered = filtered;
+    }
+
+    /// The gravity stage's tilt correction (the rotation taking `before` to `after`) applied to
+    /// the carried field vector of the heading model, to first order: `m ← m + d × m`,
+    /// `d = (g⁻ × g⁺)/(‖g⁻‖‖g⁺‖)`. `None` for the vector model, which is not coupled.
+    #[inline(always)]
+    pub(crate) fn tilt_coupled(
+        &self,
+        before: &Vector3<T>,
+        after: &Vector3<T>,
+    ) -> Option<FieldState<T>> {
+        let FieldState::Heading {
+            vector,
+            heading_variance,
+        } = self.field
+        else {
+            return None;
+        };
+        let d = before.cross(after) / (before.norm() * after.norm());
+        let m = to_na(vector);
+        Some(FieldState::Heading {
+            vector: from_na(&(m + d.cross(&m))),
+            heading_variance,
+        })
     }
 
     /// The magnetometer gate for sample `m`: `Ok` to use it. Also feeds the low-pass, learns the
     /// reference from accepted samples and adopts a new steady field.
+    #[inline(always)]
     pub(crate) fn gate(
         &mut self,
         g: &MagGate<T>,
@@ -194,13 +220,10 @@ impl<T: Real> MagneticState<T> {
         let z = match g.filter_time {
             Some(tau) => {
                 let f = to_na(self.filtered);
-                let f = f + (m - f) * gain(ctx, tau, self.samples);
-                self.filtered = from_na(&f);
-                f
+                f + (m - f) * gain(ctx, tau, self.samples)
             }
             None => *m,
         };
-        self.samples += T::one();
         let norm = z.norm();
         // the dip (an asin) only when something uses it: the Eq 14 gate alone does not
         let dip_used =
@@ -210,6 +233,15 @@ impl<T: Real> MagneticState<T> {
         } else {
             self.reference_dip
         };
+        // finite inputs can still overflow; from here on every change is a convex combination
+        // of finite values, so checking these keeps the whole stage finite
+        if !(all_finite(z.as_slice()) && all_finite(&[norm, dip])) {
+            return Err(Rejection::Numerical);
+        }
+        if g.filter_time.is_some() {
+            self.filtered = from_na(&z);
+        }
+        self.samples += T::one();
         let norm_ok = (norm - self.reference_norm).abs() < g.norm_threshold * self.reference_norm;
         let dip_ok = g
             .dip_threshold
@@ -280,6 +312,7 @@ impl<T: Real> MagneticState<T> {
     /// The heading-innovation gate: rejects a sample whose (low-passed) heading differs from the
     /// carried one by more than `threshold`, for at most `max_time` seconds in a row.
     /// `threshold` is given as its sine and cosine.
+    #[inline(always)]
     pub(crate) fn heading_gate(
         &mut self,
         threshold: [T; 2],
@@ -303,6 +336,7 @@ impl<T: Real> MagneticState<T> {
     }
 
     /// The measurement update with an accepted sample `m`.
+    #[inline(always)]
     pub(crate) fn correct(
         &mut self,
         settings: &Settings<T>,
@@ -344,8 +378,13 @@ impl<T: Real> MagneticState<T> {
                 let v = to_na(*vector);
                 let (sin, cos) = sin_cos_about(&u, &v, m);
                 let dpsi = sin.atan2(cos);
-                *vector = from_na(&(v + u.cross(&v) * (k * dpsi)));
-                *heading_variance *= T::one() - k;
+                let next = v + u.cross(&v) * (k * dpsi);
+                let variance = *heading_variance * (T::one() - k);
+                if !(all_finite(next.as_slice()) && variance.is_finite()) {
+                    return Err(Rejection::Numerical);
+                }
+                *vector = from_na(&next);
+                *heading_variance = variance;
             }
         }
         Ok(())

@@ -17,25 +17,58 @@ pub struct StageState<T> {
 }
 
 /// The transition matrix `Φ = exp(−[ω×]·dt)` of Eq 11 in closed form (Rodrigues):
-/// `Φ = I − (sin a/‖ω‖)[ω×] + (2 sin²(a/2)/‖ω‖²)[ω×]²` with `a = ‖ω‖·dt`, and the
-/// second-order series `I − [ω×]dt + ½([ω×]dt)²` when `a < 1e-8` (method-notes §1.1).
+/// `Φ = I − (sin a/‖ω‖)[ω×] + ((1 − cos a)/‖ω‖²)[ω×]²` with `a = ‖ω‖·dt` (method-notes §1.1).
+#[inline(always)]
 pub(crate) fn transition<T: Real>(omega: &Vector3<T>, dt: T) -> Matrix3<T> {
     let w = skew(omega);
-    let rate = omega.norm();
-    let a = rate * dt;
-    if a < T::lit(1e-8) {
-        let wdt = w * dt;
-        return Matrix3::identity() - wdt + wdt * wdt * T::lit(0.5);
+    let (sinc, cosc) = rodrigues_coefficients(omega.norm_squared() * dt * dt);
+    // [ω×]² = ωωᵀ − ‖ω‖²I
+    let w2 = omega * omega.transpose() - Matrix3::identity() * omega.norm_squared();
+    Matrix3::identity() - w * (sinc * dt) + w2 * (cosc * dt * dt)
+}
+
+/// `(sin a / a, (1 − cos a) / a²)` from `a²`. Below `a = 1/4` (a rotation of 14° in one sample)
+/// by their Taylor series to `a¹²`, whose truncation error (< 3·10⁻²¹) is far below `f64`
+/// rounding; this needs neither a square root nor `sin`/`cos`, and is exact as `a → 0`.
+#[inline(always)]
+fn rodrigues_coefficients<T: Real>(a2: T) -> (T, T) {
+    if a2 < T::lit(0.0625) {
+        // Horner in −a²: Σ (−a²)ᵏ/(2k+1)!  and  Σ (−a²)ᵏ/(2k+2)!
+        let x = -a2;
+        let series = |c: [f64; 7]| {
+            c.iter()
+                .rev()
+                .fold(T::zero(), |acc, &ck| acc * x + T::lit(ck))
+        };
+        let sinc = series([
+            1.0,
+            1.0 / 6.0,
+            1.0 / 120.0,
+            1.0 / 5040.0,
+            1.0 / 362_880.0,
+            1.0 / 39_916_800.0,
+            1.0 / 6_227_020_800.0,
+        ]);
+        let cosc = series([
+            1.0 / 2.0,
+            1.0 / 24.0,
+            1.0 / 720.0,
+            1.0 / 40_320.0,
+            1.0 / 3_628_800.0,
+            1.0 / 479_001_600.0,
+            1.0 / 87_178_291_200.0,
+        ]);
+        return (sinc, cosc);
     }
-    // sin a = 2 sin(a/2) cos(a/2): one sin_cos call for both coefficients; [ω×]² = ωωᵀ − ‖ω‖²I
+    let a = a2.sqrt();
     let (s, c) = (a * T::lit(0.5)).sin_cos();
-    let two_s = T::lit(2.0) * s;
-    let w2 = omega * omega.transpose() - Matrix3::identity() * (rate * rate);
-    Matrix3::identity() - w * (two_s * c / rate) + w2 * (two_s * s / (rate * rate))
+    // sin a = 2 sin(a/2) cos(a/2), 1 − cos a = 2 sin²(a/2): accurate for every a
+    (T::lit(2.0) * s * c / a, T::lit(2.0) * s * s / a2)
 }
 
 /// `Q = scale · L S Lᵀ` with `L = −[x×]` (Eq 17–18) and `S = diag(psd)`, written out
 /// (`(L S Lᵀ)₀₀ = z²s₁ + y²s₂`, `(L S Lᵀ)₀₁ = −xy·s₂`, …).
+#[inline(always)]
 pub(crate) fn process_noise<T: Real>(x: &Vector3<T>, psd: &Vector3<T>, scale: T) -> Matrix3<T> {
     let s = psd * scale;
     let (xx, yy, zz) = (x.x * x.x, x.y * x.y, x.z * x.z);
@@ -89,11 +122,12 @@ impl<T: Real> VectorKf<T> {
     /// An uncertainty larger than the vector itself carries no information, so when
     /// `tr P⁻ > ‖x‖²` (after a gap of minutes without measurements) `P⁻` is reset to `‖x‖²/3·I`;
     /// this keeps `P⁻ + R` well conditioned for the next update.
+    #[inline(always)]
     pub(crate) fn predicted(&self, phi: &Matrix3<T>, psd: &Vector3<T>, q_scale: T) -> Option<Self> {
         let q = process_noise(&self.x, psd, q_scale);
         let mut next = Self {
             x: phi * self.x,
-            p: phi * self.p * phi.transpose() + q,
+            p: symmetric_product(&(phi * self.p), phi) + q,
         };
         let cap = self.x.norm_squared();
         if next.p.trace() > cap {
@@ -103,17 +137,18 @@ impl<T: Real> VectorKf<T> {
     }
 
     /// Measurement update with `H = I`, `R = r·I` (Eq 13): `K = P⁻(P⁻ + rI)⁻¹`,
-    /// `x = x⁻ + K(z − x⁻)`. Because `P⁻` and `P⁻ + rI` commute, `K` is symmetric and the Joseph
-    /// form `(I−K)P⁻(I−K)ᵀ + rKKᵀ` equals `(I−K)P⁻ = r·K` exactly; the posterior is taken as
-    /// `r·(K + Kᵀ)/2`, which is symmetric and positive definite by construction.
+    /// `x = x⁻ + K(z − x⁻)`. Because `P⁻` and `P⁻ + rI` commute, `K` is symmetric (only its
+    /// upper triangle is computed) and the Joseph form `(I−K)P⁻(I−K)ᵀ + rKKᵀ` equals
+    /// `(I−K)P⁻ = r·K` exactly, which is the posterior: symmetric positive definite by construction.
     /// Returns `false` (state unchanged) when `P⁻ + rI` cannot be inverted.
+    #[inline(always)]
     pub(crate) fn correct(&mut self, z: &Vector3<T>, r: T) -> bool {
         let Some(s_inv) = symmetric_inverse(&(self.p + Matrix3::identity() * r)) else {
             return false;
         };
-        let k = self.p * s_inv;
+        let k = symmetric_product(&self.p, &s_inv);
         let x = self.x + k * (z - self.x);
-        let p = (k + k.transpose()) * (r * T::lit(0.5));
+        let p = k * r;
         if !(all_finite(x.as_slice()) && all_finite(p.as_slice())) {
             return false;
         }
@@ -123,8 +158,19 @@ impl<T: Real> VectorKf<T> {
     }
 }
 
+/// `A·Bᵀ` when the product is known to be symmetric: its upper triangle, mirrored (half the
+/// work of a full product, and exactly symmetric).
+#[inline(always)]
+fn symmetric_product<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let e =
+        |i: usize, j: usize| a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)];
+    let (p01, p02, p12) = (e(0, 1), e(0, 2), e(1, 2));
+    Matrix3::new(e(0, 0), p01, p02, p01, e(1, 1), p12, p02, p12, e(2, 2))
+}
+
 /// The inverse of a symmetric 3×3 matrix by cofactors (6 unique entries), or `None` when its
 /// determinant is not positive and finite (an innovation covariance is positive definite).
+#[inline(always)]
 fn symmetric_inverse<T: Real>(s: &Matrix3<T>) -> Option<Matrix3<T>> {
     let (a, b, c) = (s[(0, 0)], s[(0, 1)], s[(0, 2)]);
     let (d, e, f) = (s[(1, 1)], s[(1, 2)], s[(2, 2)]);
@@ -180,6 +226,16 @@ mod tests {
             sum += term;
         }
         assert!((transition(&w, 0.37) - sum).norm() < 1e-14);
+        // inside the series branch (a = 0.13 and a just below 1/4)
+        for dt in [0.05, 0.0935] {
+            let a = -skew(&w) * dt;
+            let (mut term, mut sum) = (Matrix3::identity(), Matrix3::identity());
+            for k in 1..30 {
+                term = term * a / k as f64;
+                sum += term;
+            }
+            assert!((transition(&w, dt) - sum).norm() < 1e-15, "dt {dt}");
+        }
         let tiny = Vector3::new(1e-12, 0.0, 0.0);
         assert!(
             (transition(&tiny, 0.01) - (Matrix3::identity() - skew(&tiny) * 0.01)).norm() < 1e-20

@@ -140,22 +140,28 @@ impl<T: Real> GravityState<T> {
     }
 }
 
+impl<T: Real> FieldState<T> {
+    /// `true` when every number is finite.
+    pub fn is_finite(&self) -> bool {
+        match self {
+            Self::Vector(s) => {
+                let p = &s.covariance;
+                finite(&s.vector) && finite(&p[0]) && finite(&p[1]) && finite(&p[2])
+            }
+            Self::Heading {
+                vector,
+                heading_variance,
+            } => finite(vector) && heading_variance.is_finite(),
+        }
+    }
+}
+
 impl<T: Real> MagneticState<T> {
     /// `true` when every number is finite (a cheap check; [`State::is_valid`] also checks the
     /// covariance).
     pub fn is_finite(&self) -> bool {
-        let field_ok = match &self.field {
-            FieldState::Vector(s) => {
-                let p = &s.covariance;
-                finite(&s.vector) && finite(&p[0]) && finite(&p[1]) && finite(&p[2])
-            }
-            FieldState::Heading {
-                vector,
-                heading_variance,
-            } => finite(vector) && heading_variance.is_finite(),
-        };
         let c = &self.candidate;
-        field_ok
+        self.field.is_finite()
             && finite(&self.filtered)
             && finite(&self.last_sample)
             && finite(&[
