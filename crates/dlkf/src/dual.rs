@@ -7,7 +7,7 @@ use crate::real::{all_finite, checked_gyro, checked_vector};
 use crate::rest::lowpass_gain;
 use crate::stage::{transition, StageState, VectorKf};
 use crate::state::{BiasState, GravityState, MagneticState, RestState, State};
-use crate::vector::{from_na, to_na};
+use crate::vector::{from_na, to_na, unit};
 use crate::{
     Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real, Rejection, Report,
     Settings, SettingsError, Vec3,
@@ -285,7 +285,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             Some(None) => return Report::rejected(Rejection::Numerical),
             g => g.flatten(),
         };
-        let down = gravity.map(|g| to_na(g.kf.vector).normalize());
+        let down = gravity.map(|g| unit(&to_na(g.kf.vector)));
         let magnetic = match (&self.state.magnetic, down) {
             (Some(m), Some(down)) => {
                 match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &down) {
@@ -376,7 +376,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let Some(gravity) = &self.state.gravity else {
             return Report::rejected(Rejection::NotInitialised);
         };
-        let down = to_na(gravity.kf.vector).normalize();
+        let down = unit(&to_na(gravity.kf.vector));
         let ctx = self.magnetic_context(down);
         let (settings, coefficients) = (&self.settings, &self.coefficients);
         let Some(stage) = &mut self.state.magnetic else {
@@ -414,7 +414,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         Some(Estimate::new(
             s.frame,
             s.declination,
-            (gv, crate::vector::mat_to_na(&g.kf.covariance)),
+            (gv, crate::vector::cov_to_na(&g.kf.covariance)),
             field,
         ))
     }

@@ -1,7 +1,7 @@
 //! The filter's outputs, computed on demand from the two estimated vectors (paper Eq 12).
 
 use crate::frame::{horizontal_axes, zero_yaw_axes};
-use crate::vector::{from_na, Mat3};
+use crate::vector::{from_na, unit, Mat3};
 use crate::{EulerAngles, NavigationFrame, Quaternion, Real, Vec3};
 use nalgebra::{Matrix3, Vector3};
 
@@ -44,7 +44,7 @@ impl<T: Real> Estimate<T> {
     }
 
     fn down(&self) -> Vector3<T> {
-        self.gravity / self.gravity.norm()
+        unit(&self.gravity)
     }
 
     /// `C_b^n` with heading, or `None` without a usable field estimate.

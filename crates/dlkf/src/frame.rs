@@ -54,7 +54,7 @@ pub(crate) fn horizontal_axes<T: Real>(
     if !well_defined {
         return None;
     }
-    let east_m = east_m / n;
+    let east_m = east_m * (T::one() / n);
     let north_m = east_m.cross(down);
     if declination == T::zero() {
         return Some((north_m, east_m));
@@ -68,7 +68,8 @@ pub(crate) fn horizontal_axes<T: Real>(
 pub(crate) fn zero_yaw_axes<T: Real>(down: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
     let r = (down.y * down.y + down.z * down.z).sqrt();
     let east = if r > T::zero() {
-        Vector3::new(T::zero(), down.z / r, -down.y / r)
+        let inv = T::one() / r;
+        Vector3::new(T::zero(), down.z * inv, -down.y * inv)
     } else {
         Vector3::new(T::zero(), T::one(), T::zero())
     };

@@ -113,7 +113,7 @@ impl<T: Real> MagneticState<T> {
         match &self.field {
             FieldState::Vector(s) => (
                 to_na(s.vector),
-                FieldUncertainty::Covariance(crate::vector::mat_to_na(&s.covariance)),
+                FieldUncertainty::Covariance(crate::vector::cov_to_na(&s.covariance)),
             ),
             FieldState::Heading {
                 vector,
@@ -200,7 +200,7 @@ impl<T: Real> MagneticState<T> {
         else {
             return None;
         };
-        let d = before.cross(after) / (before.norm() * after.norm());
+        let d = before.cross(after) * (T::one() / (before.norm() * after.norm()));
         let m = to_na(vector);
         Some(FieldState::Heading {
             vector: from_na(&(m + d.cross(&m))),

@@ -1,10 +1,10 @@
 //! Unit quaternions: Hamilton convention, scalar first, rotating body coordinates into
 //! navigation coordinates (`v_n = q ⊗ v_b ⊗ q*`).
 
-use crate::vector::{from_na, mat_from_na, mat_to_na, to_na, Mat3, Vec3};
+use crate::vector::{from_na, mat_from_na, to_na, Mat3, Vec3};
 use crate::{EulerAngles, Real};
 use core::ops::Mul;
-use nalgebra::{Quaternion as NaQuaternion, Rotation3, UnitQuaternion};
+use nalgebra::{Quaternion as NaQuaternion, UnitQuaternion};
 
 /// An orientation as a unit quaternion, Hamilton convention, `w` first.
 ///
@@ -47,10 +47,38 @@ impl<T: Real> Quaternion<T> {
         Self::new(half.cos(), a.x * s, a.y * s, a.z * s)
     }
 
-    /// The quaternion of a rotation matrix `C_b^n` (row-major, orthonormal with det +1).
+    /// The quaternion of a rotation matrix `C_b^n` (row-major, orthonormal with det +1), with
+    /// `w ≥ 0`.
+    ///
+    /// Shepperd's method: of `4w² = 1 + tr C`, `4x² = 1 + 2C₀₀ − tr C`, … (they sum to 4) the
+    /// largest, always ≥ 1, gives one component by a square root and the others from the
+    /// off-diagonal sums and differences (`4wx = C₂₁ − C₁₂`, `4xy = C₀₁ + C₁₀`, …), so the result is
+    /// accurate for every rotation.
     pub fn from_rotation_matrix(m: &Mat3<T>) -> Self {
-        let r = Rotation3::from_matrix_unchecked(mat_to_na(m));
-        Self::from_na(&UnitQuaternion::from_rotation_matrix(&r)).canonical()
+        let (m00, m11, m22) = (m[0][0], m[1][1], m[2][2]);
+        let trace = m00 + m11 + m22;
+        let quarter = T::lit(0.25);
+        // s = 4·(the largest component); every other component is (sum or difference) / s
+        let largest = |four_c2: T| {
+            let s = T::lit(2.0) * four_c2.sqrt();
+            (s * quarter, T::one() / s)
+        };
+        let (w_x, w_y, w_z) = (m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]);
+        let (x_y, x_z, y_z) = (m[0][1] + m[1][0], m[0][2] + m[2][0], m[1][2] + m[2][1]);
+        let q = if trace > m00.max(m11).max(m22) {
+            let (w, i) = largest(T::one() + trace);
+            Self::new(w, w_x * i, w_y * i, w_z * i)
+        } else if m00 >= m11 && m00 >= m22 {
+            let (x, i) = largest(T::one() + m00 + m00 - trace);
+            Self::new(w_x * i, x, x_y * i, x_z * i)
+        } else if m11 >= m22 {
+            let (y, i) = largest(T::one() + m11 + m11 - trace);
+            Self::new(w_y * i, x_y * i, y, y_z * i)
+        } else {
+            let (z, i) = largest(T::one() + m22 + m22 - trace);
+            Self::new(w_z * i, x_z * i, y_z * i, z)
+        };
+        q.canonical()
     }
 
     /// The rotation matrix `C_b^n` (row-major).
@@ -114,10 +142,6 @@ impl<T: Real> Quaternion<T> {
     pub(crate) fn to_na(self) -> UnitQuaternion<T> {
         UnitQuaternion::from_quaternion(NaQuaternion::new(self.w, self.x, self.y, self.z))
     }
-
-    pub(crate) fn from_na(q: &UnitQuaternion<T>) -> Self {
-        Self::new(q.w, q.i, q.j, q.k)
-    }
 }
 
 impl<T: Real> Mul for Quaternion<T> {
@@ -166,6 +190,61 @@ impl<T: Real> From<Quaternion<T>> for UnitQuaternion<T> {
 #[cfg(feature = "nalgebra")]
 impl<T: Real> From<UnitQuaternion<T>> for Quaternion<T> {
     fn from(q: UnitQuaternion<T>) -> Self {
-        Self::from_na(&q)
+        Self::new(q.w, q.i, q.j, q.k)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every branch of Shepperd's method: w largest (small rotations), and x, y or z largest
+    /// (half-turns and near-half-turns about each axis), with hand-known answers, plus a
+    /// round trip through the rotation matrix for rotations about skew axes.
+    #[test]
+    fn quaternion_from_rotation_matrix_in_every_branch() {
+        let h = core::f64::consts::FRAC_1_SQRT_2;
+        let cases: [(Mat3<f64>, [f64; 4]); 5] = [
+            (
+                [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                [1.0, 0.0, 0.0, 0.0],
+            ),
+            // 180° about x, y, z: C = diag with two −1
+            (
+                [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]],
+                [0.0, 1.0, 0.0, 0.0],
+            ),
+            (
+                [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+                [0.0, 0.0, 1.0, 0.0],
+            ),
+            (
+                [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]],
+                [0.0, 0.0, 0.0, 1.0],
+            ),
+            // 90° about z: x_n = −y_b, y_n = x_b
+            (
+                [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+                [h, 0.0, 0.0, h],
+            ),
+        ];
+        for (m, [w, x, y, z]) in cases {
+            let q = Quaternion::from_rotation_matrix(&m);
+            let err = (q.w - w).abs() + (q.x - x).abs() + (q.y - y).abs() + (q.z - z).abs();
+            assert!(err < 1e-15, "{m:?} gave {q:?}");
+        }
+        for (axis, angle) in [
+            ([1.0, 2.0, 3.0], 0.3),
+            ([1.0, -0.1, 0.2], 3.0),
+            ([0.1, -1.0, 0.2], 3.0),
+            ([0.1, 0.2, 1.0], -3.0),
+        ] {
+            let q = Quaternion::<f64>::from_axis_angle(axis, angle).canonical();
+            let back = Quaternion::from_rotation_matrix(&q.to_rotation_matrix());
+            assert!(
+                q.angle_to(&back) < 1e-7 && (q.w - back.w).abs() < 1e-14,
+                "{q:?} {back:?}"
+            );
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! (paper Eqs 10–13 with `H = I`). The gravity stage and the magnetic stage are two of these.
 
 use crate::real::all_finite;
-use crate::vector::{from_na, mat_from_na, mat_to_na, skew, to_na, Mat3, Vec3};
+use crate::vector::{cov_from_na, cov_to_na, from_na, mat_to_na, skew, to_na, Mat3, Vec3};
 use crate::Real;
 use nalgebra::{Matrix3, Vector3};
 
@@ -105,14 +105,14 @@ impl<T: Real> VectorKf<T> {
     pub(crate) fn from_state(s: &StageState<T>) -> Self {
         Self {
             x: to_na(s.vector),
-            p: mat_to_na(&s.covariance),
+            p: cov_to_na(&s.covariance),
         }
     }
 
     pub(crate) fn state(&self) -> StageState<T> {
         StageState {
             vector: from_na(&self.x),
-            covariance: mat_from_na(&self.p),
+            covariance: cov_from_na(&self.p),
         }
     }
 

@@ -29,6 +29,23 @@ pub(crate) fn mat_from_na<T: Real>(m: &Matrix3<T>) -> Mat3<T> {
     ]
 }
 
+/// A covariance (symmetric, so row-major and column-major agree) as an nalgebra matrix: the
+/// array is taken as nalgebra's column-major storage without reordering. The filter keeps every
+/// covariance exactly symmetric; for a restored one that is not, this reads its transpose.
+pub(crate) fn cov_to_na<T: Real>(m: &Mat3<T>) -> Matrix3<T> {
+    Matrix3::from(*m)
+}
+
+/// The inverse of [`cov_to_na`].
+pub(crate) fn cov_from_na<T: Real>(m: &Matrix3<T>) -> Mat3<T> {
+    (*m).into()
+}
+
+/// `v / ‖v‖` with one division (nalgebra's `normalize` divides each component).
+pub(crate) fn unit<T: Real>(v: &Vector3<T>) -> Vector3<T> {
+    v * (T::one() / v.norm())
+}
+
 /// The skew-symmetric cross-product matrix `[v×]`, so that `[v×] u = v × u`.
 pub(crate) fn skew<T: Real>(v: &Vector3<T>) -> Matrix3<T> {
     let z = T::zero();
