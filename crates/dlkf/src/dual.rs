@@ -174,9 +174,15 @@ impl<T: Real> Dlkf<T> {
         }
     }
 
-    /// The gravity measurement: the raw `z₁`, or the low-passed one (E1) after feeding `z`.
+    /// The gravity measurement: the raw `z₁`, or the low-passed one (E1) after feeding `z`
+    /// (which replaces the low-pass state when `direct`).
     #[inline(always)]
-    fn gravity_measurement(&self, g: &mut GravityState<T>, z: &Vector3<T>) -> Vector3<T> {
+    fn gravity_measurement(
+        &self,
+        g: &mut GravityState<T>,
+        z: &Vector3<T>,
+        direct: bool,
+    ) -> Vector3<T> {
         let Some(tau) = self.settings.accel_lowpass_time else {
             return *z;
         };
@@ -185,28 +191,70 @@ impl<T: Real> Dlkf<T> {
         if self.settings.startup.is_some() {
             a = a.max(T::one() / g.samples);
         }
+        if direct {
+            a = T::one();
+        }
         let f = to_na(g.filtered);
         let f = f + (z - f) * a;
         g.filtered = from_na(&f);
         f
     }
 
-    /// The accelerometer variance for this sample and whether it lies inside the innovation
-    /// gate, or why it is skipped: the §3 norm rule on the raw sample, then the innovation gate,
-    /// which after `max_gyro_only_time` of skips lets samples through again (recovery) until one
-    /// falls inside the gate.
+    /// [`crate::AccelConsistency`]'s test of the raw gravity measurement `z` against the
+    /// predicted stage: updates the consistency timers and returns whether `z` is to be used
+    /// directly (consistent for `min_duration`); `false` when the extension is off.
     #[inline(always)]
-    fn accel_variance(&self, g: &GravityState<T>, z: &Vector3<T>) -> Result<(T, bool), Rejection> {
+    fn consistent(&self, g: &mut GravityState<T>, z: &Vector3<T>) -> bool {
+        let Some(c) = &self.settings.accel_consistency else {
+            return false;
+        };
+        let dt = self.state.last_dt;
+        let p = &g.kf.covariance;
+        let expected = self.coefficients.accel_variance * T::lit(3.0) + p[0][0] + p[1][1] + p[2][2];
+        let inside = (z - to_na(g.kf.vector)).norm_squared() < c.width * c.width * expected;
+        g.consistent_time = if inside {
+            g.consistent_time + dt
+        } else {
+            T::zero()
+        };
+        let direct = g.consistent_time >= c.min_duration;
+        g.since_consistent = if direct {
+            T::zero()
+        } else {
+            g.since_consistent + dt
+        };
+        direct
+    }
+
+    /// The accelerometer variance for this sample and whether it lies inside the innovation
+    /// gate, or why it is skipped: the consistency norm gate and the §3 norm rule on the raw
+    /// sample, then the innovation gate, which after `max_gyro_only_time` of skips lets samples
+    /// through again (recovery) until one falls inside the gate. `direct`: see [`Self::consistent`].
+    #[inline(always)]
+    fn accel_variance(
+        &self,
+        g: &GravityState<T>,
+        z: &Vector3<T>,
+        direct: bool,
+    ) -> Result<(T, bool), Rejection> {
         if self.in_startup() {
             return Ok((self.coefficients.accel_variance, true));
         }
-        let rate = self.state.last_gyro.map(|w| to_na(w).norm());
-        let r = self.settings.accel_variance(z.norm(), rate)?;
+        let rate_squared = self.state.last_gyro.map(|w| to_na(w).norm_squared());
+        let norm = z.norm();
+        let mut r = self.settings.accel_variance(norm, rate_squared)?;
+        if let (Some(c), false) = (&self.settings.accel_consistency, direct) {
+            let e = (norm - self.settings.gravity).abs();
+            if g.since_consistent <= c.norm_gate_time && e >= c.reject_above {
+                return Err(Rejection::AccelerationNorm);
+            }
+            r = c.lowpass_std * c.lowpass_std;
+        }
         let Some(gate) = &self.settings.accel_innovation_gate else {
             return Ok((r, true));
         };
         let x = to_na(g.kf.vector);
-        let inside = z.dot(&x) >= gate.max_angle.cos() * z.norm() * x.norm();
+        let inside = z.dot(&x) >= gate.max_angle.cos() * norm * x.norm();
         if !inside && g.gyro_only_time <= gate.max_gyro_only_time {
             return Err(Rejection::AccelerationInnovation);
         }
@@ -223,6 +271,8 @@ impl<T: Real> Dlkf<T> {
             filtered: from_na(z),
             samples: T::one(),
             gyro_only_time: T::zero(),
+            consistent_time: T::zero(),
+            since_consistent: T::zero(),
         });
         self.state.time = T::zero();
         if self.settings.rest_bias.is_some() {
@@ -326,9 +376,10 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             return self.init_gravity(&z, &f);
         };
         let (rest, bias) = self.rest_and_bias(&f);
-        let measurement = self.gravity_measurement(&mut g, &z);
+        let direct = self.consistent(&mut g, &z);
+        let measurement = self.gravity_measurement(&mut g, &z, direct);
         let before = to_na(g.kf.vector);
-        let report = match self.accel_variance(&g, &z) {
+        let report = match self.accel_variance(&g, &z, direct) {
             Err(reason) => gated(reason, &measurement, &before),
             Ok((r, inside)) => {
                 let mut kf = VectorKf::from_state(&g.kf);

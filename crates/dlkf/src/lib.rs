@@ -67,8 +67,9 @@ pub use quaternion::Quaternion;
 pub use real::Real;
 pub use report::{Outcome, Rejection, Report, UpdateReport};
 pub use settings::{
-    AccelAdaptation, AccelInnovationGate, FieldReference, GyroSample, HeadingModel, MagGate,
-    MagneticModel, ProcessNoiseModel, RestBias, Settings, SettingsError, Startup,
+    AccelAdaptation, AccelConsistency, AccelInnovationGate, FieldReference, GyroSample,
+    HeadingModel, MagGate, MagneticModel, ProcessNoiseModel, RestBias, Settings, SettingsError,
+    Startup,
 };
 pub use stage::StageState;
 pub use state::{

@@ -129,7 +129,6 @@ impl<T: Real> MagneticState<T> {
     /// variance growth `q_scale·uᵀSu + process_noise·dt`, `u` the vertical, for the heading
     /// model): the new field estimate and gate low-pass, to be stored with [`Self::set_predicted`].
     /// `None` when the result would not be finite.
-    #[inline(always)]
     pub(crate) fn predicted(
         &self,
         settings: &Settings<T>,

@@ -35,10 +35,12 @@ mod sealed {
     impl Sealed for f64 {}
 }
 
-/// `true` when every component is finite (neither NaN nor infinite), without branches: `x·0` is
-/// 0 for a finite `x` and NaN for a NaN or an infinity, so the sum is 0 exactly when all are finite.
+/// `true` when every component is finite (neither NaN nor infinite) and their sum does not
+/// overflow, without branches: a NaN or an infinity makes the sum NaN or infinite, and `s·0` is
+/// 0 exactly for a finite sum `s`. (Values near the largest float, which no sensor produces,
+/// count as not finite.)
 pub(crate) fn all_finite<T: Real>(v: &[T]) -> bool {
-    v.iter().fold(T::zero(), |acc, x| acc + *x * T::zero()) == T::zero()
+    v.iter().fold(T::zero(), |acc, x| acc + *x) * T::zero() == T::zero()
 }
 
 /// A gyro sample and time step checked to be finite (and `dt > 0`), as an nalgebra vector.

@@ -147,7 +147,9 @@ pub struct RestBias<T> {
     pub max_rate: T,
     /// How long the sensor must be steady before it counts as at rest, s. Default 1.5 s.
     pub min_duration: T,
-    /// One-sigma noise of a gyro sample as a bias measurement at rest, rad/s. Default 0.005 rad/s.
+    /// One-sigma noise of a gyro sample as a bias measurement at rest, rad/s: the gyro's
+    /// per-sample white noise (it also sets the width of the bias filter's innovation gate).
+    /// Default 2.2e-3 rad/s (the default `gyro_noise_density` at 100 Hz, 2.157e-4·√100).
     pub measurement_std: T,
     /// Bias random walk, rad/s/√s. Default 1e-4.
     pub random_walk: T,
@@ -155,6 +157,34 @@ pub struct RestBias<T> {
     pub initial_std: T,
     /// Largest plausible bias magnitude per axis, rad/s; estimates are clipped to it. Default 2 °/s.
     pub clip: T,
+}
+
+/// When the accelerometer low-pass stands aside (beyond the paper): samples that agree with the
+/// predicted gravity within their noise for `min_duration` carry no linear acceleration, so they
+/// are used directly, with the sensor's noise `accel_noise_std`; otherwise the low-passed vector is
+/// used with its own error `lowpass_std`. Within `norm_gate_time` after such a consistent phase
+/// (e.g. the swing of a foot between two stance phases) samples whose norm deviation reaches
+/// `reject_above` are skipped: the gyro alone is then better than a strongly accelerated sample.
+/// Needs `accel_lowpass_time`; uses gyro and accelerometer only.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct AccelConsistency<T> {
+    /// Width of the consistency test in standard deviations, dimensionless: a sample `z` is
+    /// consistent when `‖z − x⁻‖² < width²·(3σ_a² + tr P⁻)` (x⁻, P⁻: the predicted gravity
+    /// stage, σ_a = `accel_noise_std`). Default 3.
+    pub width: T,
+    /// How long consecutive samples must be consistent before they are used directly, s
+    /// (> 0). Default 0.1 s.
+    pub min_duration: T,
+    /// One-sigma error per axis of the low-passed vector, m/s² (`R_a` when it is used).
+    /// Default 0.043 m/s² (keeps the gyro-to-accelerometer noise ratio of the filtered phases
+    /// before this extension, 1e-4/0.02, at the gyro density 2.157e-4).
+    pub lowpass_std: T,
+    /// How long after the last consistent sample the norm gate applies, s. Default 1 s.
+    pub norm_gate_time: T,
+    /// Norm deviation `| ‖a‖ − g |` at or beyond which a sample is skipped within
+    /// `norm_gate_time`, m/s². Default 1.5 m/s² (the paper's `reject_above`).
+    pub reject_above: T,
 }
 
 /// Accelerometer innovation gate with a bounded gyro-only time (beyond the paper; off by
@@ -205,16 +235,15 @@ pub struct Settings<T> {
     pub gravity: T,
     /// Gyro white-noise density (angle random walk) per body axis, rad/s/√Hz (= rad/√s).
     /// The per-sample variance of Eq 18 is `R_g = density²/dt`. Paper 2.157e-4 on every axis
-    /// (Table 1 Model 1, σ² = 4.654e-6 (rad/s)² at 100 Hz; 0.74 °/√h); default 1.0e-4
-    /// (0.34 °/√h, a current consumer MEMS gyro).
+    /// (Table 1 Model 1, σ² = 4.654e-6 (rad/s)² at 100 Hz; 0.74 °/√h), also the default.
     pub gyro_noise_density: [T; 3],
     /// How `Q` is discretised (Eq 17). Default [`ProcessNoiseModel::Discretised`].
     pub process_noise: ProcessNoiseModel,
     /// Which gyro sample drives `Φ` (Eq 11). Default [`GyroSample::Current`].
     pub gyro_sample: GyroSample,
     /// Accelerometer noise, one sigma per axis per sample at the data rate, m/s². `R_a = σ_a²·I`.
-    /// With `accel_lowpass_time`, the one-sigma error of the low-passed vector. Paper and
-    /// default 0.02 m/s².
+    /// With `accel_lowpass_time` but without `accel_consistency`, the one-sigma error of the
+    /// low-passed vector. Paper and default 0.02 m/s².
     pub accel_noise_std: T,
     /// Adaptive accelerometer covariance on the norm deviation (method-notes §3); `None`: always
     /// `R_a = σ_a²·I`. Paper: `Some` with the [`AccelAdaptation`] defaults. Default `None`
@@ -223,9 +252,13 @@ pub struct Settings<T> {
     /// Time constant of the accelerometer low-pass in the gyro-propagated frame, s: the gravity
     /// stage is corrected with `a_f ← Φa_f + (dt/τ)(z₁ − Φa_f)` instead of the raw sample, so a
     /// linear acceleration (whose mean over τ is bounded by Δv/τ) is averaged out while rotation
-    /// is not smeared. `None` (paper): raw samples. Default 2 s (with `accel_noise_std` then the
-    /// error of the filtered vector).
+    /// is not smeared. `None` (paper): raw samples. Default 2 s (its error is
+    /// `accel_consistency.lowpass_std`, or `accel_noise_std` without `accel_consistency`).
     pub accel_lowpass_time: Option<T>,
+    /// Consistent samples bypass the low-pass, which is then used with its own error; a norm
+    /// gate after consistent phases. `None` (paper): off. Default `Some` with the
+    /// [`AccelConsistency`] defaults.
+    pub accel_consistency: Option<AccelConsistency<T>>,
     /// Innovation gate with bounded gyro-only time. `None` (paper and default): off.
     pub accel_innovation_gate: Option<AccelInnovationGate<T>>,
     /// Gyro bias estimation at rest. `None` (paper): the gyro is used as it comes.
@@ -290,6 +323,18 @@ impl<T: Real> Default for AccelAdaptation<T> {
     }
 }
 
+impl<T: Real> Default for AccelConsistency<T> {
+    fn default() -> Self {
+        Self {
+            width: T::lit(3.0),
+            min_duration: T::lit(0.1),
+            lowpass_std: T::lit(0.043),
+            norm_gate_time: T::one(),
+            reject_above: T::lit(1.5),
+        }
+    }
+}
+
 impl<T: Real> Default for MagGate<T> {
     fn default() -> Self {
         Self {
@@ -337,7 +382,7 @@ impl<T: Real> Default for RestBias<T> {
             max_accel_deviation: T::lit(0.5),
             max_rate: dps(3.0),
             min_duration: T::lit(1.5),
-            measurement_std: T::lit(0.005),
+            measurement_std: T::lit(2.2e-3),
             random_walk: T::lit(1e-4),
             initial_std: dps(0.5),
             clip: dps(2.0),
@@ -362,10 +407,10 @@ impl<T: Real> Default for Settings<T> {
     /// gates, fast start-up), chosen once for all recordings.
     fn default() -> Self {
         Self {
-            gyro_noise_density: [T::lit(1.0e-4); 3],
             accel_noise_std: T::lit(0.02),
             accel_adaptation: None,
             accel_lowpass_time: Some(T::lit(2.0)),
+            accel_consistency: Some(AccelConsistency::default()),
             rest_bias: Some(RestBias::default()),
             mag_noise_std: T::lit(0.7),
             magnetic_model: MagneticModel::Heading(HeadingModel::default()),
@@ -391,6 +436,7 @@ impl<T: Real> Settings<T> {
             accel_noise_std: T::lit(0.02),
             accel_adaptation: Some(AccelAdaptation::default()),
             accel_lowpass_time: None,
+            accel_consistency: None,
             accel_innovation_gate: None,
             rest_bias: None,
             mag_noise_std: T::lit(0.5),
@@ -469,6 +515,38 @@ impl<T: Real> Settings<T> {
                 opt_positive(a.max_rate),
                 "accel_adaptation.max_rate",
                 "finite and > 0",
+            )?;
+        }
+        if let Some(c) = &self.accel_consistency {
+            check(
+                self.accel_lowpass_time.is_some(),
+                "accel_consistency",
+                "needs accel_lowpass_time (it decides when the low-pass is bypassed)",
+            )?;
+            check(
+                positive(c.width),
+                "accel_consistency.width",
+                "finite and > 0",
+            )?;
+            check(
+                positive(c.min_duration),
+                "accel_consistency.min_duration",
+                "finite and > 0 (s)",
+            )?;
+            check(
+                positive(c.lowpass_std),
+                "accel_consistency.lowpass_std",
+                "finite and > 0 (m/s²)",
+            )?;
+            check(
+                non_negative(c.norm_gate_time),
+                "accel_consistency.norm_gate_time",
+                "finite and ≥ 0 (s)",
+            )?;
+            check(
+                positive(c.reject_above),
+                "accel_consistency.reject_above",
+                "finite and > 0 (m/s²)",
             )?;
         }
         if let Some(g) = &self.accel_innovation_gate {
@@ -582,14 +660,22 @@ impl<T: Real> Settings<T> {
     }
 
     /// The accelerometer variance `R_a` (per axis) for a gravity measurement of norm `z_norm`
-    /// (m/s²) at angular rate `rate` (rad/s), or why the sample is rejected (method-notes §3).
-    pub(crate) fn accel_variance(&self, z_norm: T, rate: Option<T>) -> Result<T, Rejection> {
+    /// (m/s²) at squared angular rate `rate_squared` ((rad/s)²), or why the sample is rejected
+    /// (method-notes §3).
+    pub(crate) fn accel_variance(
+        &self,
+        z_norm: T,
+        rate_squared: Option<T>,
+    ) -> Result<T, Rejection> {
         let base = self.accel_noise_std * self.accel_noise_std;
         let Some(a) = &self.accel_adaptation else {
             return Ok(base);
         };
         let e = (z_norm - self.gravity).abs();
-        if a.max_rate.zip(rate).is_some_and(|(max, w)| w > max) {
+        if a.max_rate
+            .zip(rate_squared)
+            .is_some_and(|(max, w2)| w2 > max * max)
+        {
             Err(Rejection::AccelerationRate)
         } else if e >= a.reject_above {
             Err(Rejection::AccelerationNorm)

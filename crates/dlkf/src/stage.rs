@@ -133,7 +133,7 @@ impl<T: Real> VectorKf<T> {
         if next.p.trace() > cap {
             next.p = Matrix3::identity() * (cap / T::lit(3.0));
         }
-        (all_finite(next.x.as_slice()) && all_finite(next.p.as_slice())).then_some(next)
+        next.is_finite().then_some(next)
     }
 
     /// Measurement update with `H = I`, `R = r·I` (Eq 13): `K = P⁻(P⁻ + rI)⁻¹`,
@@ -149,12 +149,29 @@ impl<T: Real> VectorKf<T> {
         let k = symmetric_product(&self.p, &s_inv);
         let x = self.x + k * (z - self.x);
         let p = k * r;
-        if !(all_finite(x.as_slice()) && all_finite(p.as_slice())) {
+        let next = Self { x, p };
+        if !next.is_finite() {
             return false;
         }
-        self.x = x;
-        self.p = p;
+        *self = next;
         true
+    }
+
+    /// `true` when the vector and the covariance (exactly symmetric: its upper triangle) are
+    /// finite.
+    fn is_finite(&self) -> bool {
+        let (x, p) = (&self.x, &self.p);
+        all_finite(&[
+            x.x,
+            x.y,
+            x.z,
+            p[(0, 0)],
+            p[(0, 1)],
+            p[(0, 2)],
+            p[(1, 1)],
+            p[(1, 2)],
+            p[(2, 2)],
+        ])
     }
 }
 

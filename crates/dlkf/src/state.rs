@@ -42,6 +42,11 @@ pub struct GravityState<T> {
     /// Time since the last accelerometer update that was inside the innovation gate (or since
     /// the last update, without that gate), s.
     pub gyro_only_time: T,
+    /// How long the accelerometer samples have been consistent with the prediction
+    /// ([`crate::AccelConsistency`]), s.
+    pub consistent_time: T,
+    /// Time since the last sample used directly by [`crate::AccelConsistency`], s.
+    pub since_consistent: T,
 }
 
 /// The field estimate of the magnetic stage, by model.
@@ -136,7 +141,12 @@ impl<T: Real> GravityState<T> {
             && finite(&p[1])
             && finite(&p[2])
             && finite(&self.filtered)
-            && finite(&[self.samples, self.gyro_only_time])
+            && finite(&[
+                self.samples,
+                self.gyro_only_time,
+                self.consistent_time,
+                self.since_consistent,
+            ])
     }
 }
 

@@ -123,7 +123,7 @@ impl<T: Real> Zhu<T> {
     fn accel_variance(&self, z: &Vector3<T>) -> Result<T, Rejection> {
         self.settings
             .base
-            .accel_variance(z.norm(), Some(self.last_rate))
+            .accel_variance(z.norm(), Some(self.last_rate * self.last_rate))
     }
 
     /// Kalman update of `N` measured components selected by `h` (rows of I₆), Joseph form.

@@ -3,8 +3,8 @@
 mod common;
 use common::*;
 use dlkf::{
-    AccelInnovationGate, Dlkf, OrientationFilter, Outcome, Quaternion, Rejection, RestBias,
-    Settings,
+    AccelConsistency, AccelInnovationGate, Dlkf, OrientationFilter, Outcome, Quaternion, Rejection,
+    RestBias, Settings,
 };
 
 const DT: f64 = 0.01;
@@ -287,4 +287,37 @@ fn the_innovation_gate_skips_accelerations_for_a_bounded_time() {
         (199..=202).contains(&skipped),
         "skipped {skipped} samples (2 s at 100 Hz), then recovered"
     );
+}
+
+#[test]
+fn after_a_consistent_phase_strong_accelerations_are_skipped_for_the_gate_time() {
+    let c = AccelConsistency::<f64>::default();
+    let mut f = Dlkf::new(Settings {
+        startup: None,
+        rest_bias: None,
+        ..Settings::default()
+    })
+    .unwrap();
+    let q = Quaternion::identity();
+    // 1 s at rest, noise-free: consistent after min_duration (0.1 s)
+    for _ in 0..100 {
+        f.update([0.0; 3], accel_at_rest(&q), None, DT);
+    }
+    // then a vertical acceleration of 3 m/s² (norm deviation 3 ≥ reject_above 1.5) for 2 s:
+    // skipped for norm_gate_time (1 s = 100 samples), then used through the low-pass
+    let mut skipped = 0;
+    for _ in 0..200 {
+        let r = f.update([0.0; 3], [0.0, 0.0, -9.80665 - 3.0], None, DT);
+        if r.accel.outcome == Outcome::Rejected(Rejection::AccelerationNorm) {
+            skipped += 1;
+        }
+    }
+    let expected = (c.norm_gate_time / DT).round() as i32;
+    assert!(
+        (expected - 1..=expected + 1).contains(&skipped),
+        "skipped {skipped} samples, expected {expected}"
+    );
+    // a vertical acceleration never tilts the estimate
+    let e = f.estimate().unwrap();
+    assert!(e.roll().abs() < 1e-9 && e.pitch().abs() < 1e-9);
 }

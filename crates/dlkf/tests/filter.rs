@@ -353,3 +353,43 @@ fn invalid_settings_are_refused_with_the_field_name() {
     };
     assert_eq!(Zhu::new(z).unwrap_err().field, "forgetting_factor");
 }
+
+/// The same samples give bit-identical states whichever way the filter is called: the
+/// convenience `update` directly, through `&mut dyn OrientationFilter`, or as the three separate
+/// calls. (This guards against the compiler: one inlining configuration of the hot path was
+/// miscompiled by rustc 1.95 / LLVM 22 with overflow checks on, changing the gravity estimate
+/// through `dyn` dispatch only.)
+#[test]
+fn every_way_of_calling_the_filter_gives_the_same_state() {
+    for preset in [Settings::default(), Settings::paper()] {
+        let mut direct = Dlkf::new(preset).unwrap();
+        let mut dynamic = Dlkf::new(preset).unwrap();
+        let mut separate = Dlkf::new(preset).unwrap();
+        let mut rng = Rng::new(11);
+        let mut truth = q_deg(5.0, -3.0, 120.0);
+        for k in 0..3000 {
+            let t = k as f64 * 0.0035;
+            let omega = [0.8 * (1.1 * t).sin(), -0.6 * (0.7 * t).cos(), 0.4];
+            let w = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+            truth = truth * Quaternion::from_axis_angle(omega, w * 0.0035);
+            let gyro = add(omega, rng.gauss3(0.002));
+            let accel = add(accel_at_rest(&truth), rng.gauss3(0.05));
+            let mag = add(mag_reading(&truth), rng.gauss3(0.7));
+            let mag = (k % 3 == 0).then_some(mag);
+            direct.update(gyro, accel, mag, 0.0035);
+            let d: &mut dyn OrientationFilter<f64> = &mut dynamic;
+            d.update(gyro, accel, mag, 0.0035);
+            separate.update_gyro(gyro, 0.0035);
+            separate.update_accel(accel);
+            if let Some(m) = mag {
+                separate.update_mag(m);
+            }
+            assert_eq!(direct.state(), dynamic.state(), "dyn differs at sample {k}");
+            assert_eq!(
+                direct.state(),
+                separate.state(),
+                "separate calls differ at sample {k}"
+            );
+        }
+    }
+}

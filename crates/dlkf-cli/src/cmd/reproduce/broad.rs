@@ -188,6 +188,7 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
     let (p, d) = (Settings::<f64>::paper(), Settings::<f64>::default());
     let lowpass = Settings {
         accel_lowpass_time: d.accel_lowpass_time,
+        accel_consistency: d.accel_consistency,
         accel_adaptation: None,
         accel_noise_std: d.accel_noise_std,
         ..p
@@ -208,6 +209,7 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
     };
     let all = Settings {
         accel_lowpass_time: lowpass.accel_lowpass_time,
+        accel_consistency: lowpass.accel_consistency,
         accel_adaptation: None,
         accel_noise_std: lowpass.accel_noise_std,
         rest_bias: rest.rest_bias,
@@ -241,7 +243,7 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         (
             "paper_lowpass",
             "paper-lowpass",
-            "paper + accelerometer low-pass (`accel_lowpass_time`, adaptation off)",
+            "paper + accelerometer low-pass with its consistency bypass (`accel_lowpass_time`, `accel_consistency`, adaptation off)",
             lowpass,
         ),
         (
