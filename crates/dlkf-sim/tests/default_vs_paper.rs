@@ -53,7 +53,11 @@ fn rmse(scenario: &Scenario, settings: Settings<f64>, seed: u64) -> [f64; 3] {
             n_rh += 1.0;
         }
     }
-    [(sum[0] / n_rh).sqrt(), (sum[1] / n_p).sqrt(), (sum[2] / n_rh).sqrt()]
+    [
+        (sum[0] / n_rh).sqrt(),
+        (sum[1] / n_p).sqrt(),
+        (sum[2] / n_rh).sqrt(),
+    ]
 }
 
 /// The mean over the seeds of each RMSE, seeds run on two threads.
@@ -62,7 +66,10 @@ fn mean_rmse(scenario: &Scenario, settings: Settings<f64>) -> [f64; 3] {
         let handles: Vec<_> = (0..SEEDS)
             .map(|seed| scope.spawn(move || rmse(scenario, settings, seed)))
             .collect();
-        handles.into_iter().map(|h| h.join().expect("no panic")).collect()
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("no panic"))
+            .collect()
     });
     let mut mean = [0.0; 3];
     for r in &runs {

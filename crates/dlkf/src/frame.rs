@@ -49,12 +49,14 @@ pub(crate) fn horizontal_axes<T: Real>(
     declination: T,
 ) -> Option<(Vector3<T>, Vector3<T>)> {
     let east_m = down.cross(field);
-    let n = east_m.norm();
-    let well_defined = n > T::default_epsilon() * field.norm();
+    // ‖east‖ > ε‖field‖, compared squared (one square root fewer)
+    let n2 = east_m.norm_squared();
+    let eps = T::default_epsilon();
+    let well_defined = n2 > eps * eps * field.norm_squared();
     if !well_defined {
         return None;
     }
-    let east_m = east_m * (T::one() / n);
+    let east_m = east_m * (T::one() / n2.sqrt());
     let north_m = east_m.cross(down);
     if declination == T::zero() {
         return Some((north_m, east_m));

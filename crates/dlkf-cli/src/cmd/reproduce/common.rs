@@ -424,17 +424,16 @@ pub fn angle_figure(
     fig
 }
 
-/// Why the default preset can be worse than the paper preset on the simulated paper scenarios.
+/// How the default preset compares with the paper preset on the simulated paper scenarios.
 pub const DEFAULT_VS_PAPER: &str = "### Default and paper preset on the simulations\n\n\
-`Settings::default()` is chosen once for real recordings (section 7), not for these simulations, \
-whose sensors have exactly the noise the paper preset assumes. Where it is worse than \
-`Settings::paper()` on a simulated paper scenario, the sections say so. The main cause is its 2 s \
-accelerometer low-pass: it carries the gyro's slow Model-3 errors through its time constant, and in \
-the foot-mounted walk it averages the swing-phase accelerations that the paper preset's adaptive \
-covariance rejects. Its gyro noise density of 1e-4 rad/√s (the simulated gyro has the paper's \
-2.157e-4) adds the rest. To see each effect, rerun a table line with `settings/default.toml` edited: \
-`accel_lowpass_time = false` (and `accel_adaptation` from `settings/paper.toml` for the walk), or the \
-paper's `gyro_noise_density`.\n\n";
+`Settings::default()` is chosen once for real recordings (section 7); these simulations' sensors \
+have exactly the noise the paper preset assumes. The default uses the paper's gyro noise density, \
+and its accelerometer low-pass stands aside (`accel_consistency`) whenever the samples agree with \
+the predicted gravity within their noise, so on smooth motions it runs as the paper's filter does; \
+in the foot-mounted walk, the stairs and the vehicle it is better. Where a table below shows the \
+default worse, the difference is in the fourth decimal: the first 0.1 s after start-up, before the \
+consistency test has passed (`accel_consistency.min_duration`), are filtered through the low-pass. \
+`crates/dlkf-sim/tests/default_vs_paper.rs` checks every built-in scenario over four seeds.\n\n";
 
 /// A note listing where `Settings::default()` is worse than `Settings::paper()` on a simulated
 /// paper scenario, with the reason; `items` are (what, paper value, default value). Empty when
@@ -445,9 +444,10 @@ pub fn default_worse(items: &[(String, f64, f64)]) -> String {
         .filter(|(_, p, d)| d > p)
         .map(|(what, p, d)| {
             format!(
-                "{what}: {} with the default against {} with the paper preset",
-                deg(*d, 3),
-                deg(*p, 3)
+                "{what}: {} with the default against {} with the paper preset ({:+.4}°)",
+                deg(*d, 4),
+                deg(*p, 4),
+                d - p
             )
         })
         .collect();
