@@ -330,12 +330,13 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let gravity = match self
             .state
             .gravity
-            .map(|g| predict_gravity(&g, &phi, &psd, q_scale, lowpass))
+            .as_ref()
+            .map(|g| predict_gravity(g, &phi, &psd, q_scale, lowpass))
         {
             Some(None) => return Report::rejected(Rejection::Numerical),
             g => g.flatten(),
         };
-        let down = gravity.map(|g| unit(&to_na(g.kf.vector)));
+        let down = gravity.as_ref().map(|(kf, _)| unit(&to_na(kf.vector)));
         let magnetic = match (&self.state.magnetic, down) {
             (Some(m), Some(down)) => {
                 match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &down) {
@@ -353,11 +354,11 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             s.rest.feed_gyro(&r, &raw, dt);
             s.bias.predict(&r, dt);
         }
-        let Some(mut gravity) = gravity else {
+        let (Some(g), Some((kf, filtered))) = (&mut s.gravity, gravity) else {
             return Report::rejected(Rejection::NotInitialised);
         };
-        gravity.gyro_only_time += dt;
-        s.gravity = Some(gravity);
+        (g.kf, g.filtered) = (kf, filtered);
+        g.gyro_only_time += dt;
         if let (Some(m), Some(predicted)) = (&mut s.magnetic, magnetic) {
             m.set_predicted(predicted);
         }
@@ -487,8 +488,8 @@ fn predict_gravity<T: Real>(
     psd: &Vector3<T>,
     q_scale: T,
     lowpass: bool,
-) -> Option<GravityState<T>> {
-    let kf: StageState<T> = VectorKf::from_state(&g.kf)
+) -> Option<(StageState<T>, Vec3<T>)> {
+    let kf = VectorKf::from_state(&g.kf)
         .predicted(phi, psd, q_scale)?
         .state();
     let filtered = if lowpass {
@@ -496,5 +497,5 @@ fn predict_gravity<T: Real>(
     } else {
         g.filtered
     };
-    all_finite(&filtered).then_some(GravityState { kf, filtered, ..*g })
+    all_finite(&filtered).then_some((kf, filtered))
 }
