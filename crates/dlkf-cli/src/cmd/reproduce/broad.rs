@@ -193,6 +193,10 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         accel_noise_std: d.accel_noise_std,
         ..p
     };
+    let lowpass_only = Settings {
+        accel_consistency: None,
+        ..lowpass
+    };
     let rest = Settings {
         rest_bias: d.rest_bias,
         ..p
@@ -245,6 +249,12 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
             "paper-lowpass",
             "paper + accelerometer low-pass with its consistency bypass (`accel_lowpass_time`, `accel_consistency`, adaptation off)",
             lowpass,
+        ),
+        (
+            "paper_lowpass_only",
+            "paper-lowpass-only",
+            "paper + accelerometer low-pass without the consistency bypass (`accel_lowpass_time`, adaptation off)",
+            lowpass_only,
         ),
         (
             "paper_rest_bias",
@@ -420,6 +430,7 @@ fn write_section(
     };
     let singles: Vec<String> = [
         "paper_lowpass",
+        "paper_lowpass_only",
         "paper_rest_bias",
         "paper_heading",
         "paper_startup",
@@ -435,9 +446,8 @@ fn write_section(
          raw gyro bias, or to magnetic disturbances that pass its norm gate (method-notes §3); the \
          extensions address exactly these, and they work together: paper + all four extensions \
          gives {}°. The start-up extension only acts in the first 5 s, before the evaluated \
-         movement phase. The default differs from \"paper + all four\" only by a lower gyro \
-         noise density (1e-4 instead of 2.157e-4 rad/√s) and a magnetometer σ of 0.7 instead of \
-         0.5 µT.",
+         movement phase. The default differs from \"paper + all four\" only by a magnetometer σ \
+         of 0.7 instead of 0.5 µT.",
         deg(d("paper"), 2),
         deg(d("default"), 2),
         singles.join("; "),
