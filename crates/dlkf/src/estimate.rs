@@ -51,16 +51,13 @@ impl<T: Real> Estimate<T> {
     #[inline(always)]
     fn full_matrix(&self) -> Option<Mat3<T>> {
         let (m, _) = self.field.as_ref()?;
-        let down = self.down();
-        let (north, east) = horizontal_axes(&down, m, self.declination)?;
-        Some(self.frame.matrix(&north, &east, &down))
+        let axes = horizontal_axes(&self.gravity, m, self.declination)?;
+        Some(self.frame.matrix(&axes))
     }
 
     /// `C_b^n` with zero yaw.
     fn tilt_matrix(&self) -> Mat3<T> {
-        let down = self.down();
-        let (north, east) = zero_yaw_axes(&down);
-        self.frame.matrix(&north, &east, &down)
+        self.frame.matrix(&zero_yaw_axes(&self.gravity))
     }
 
     /// Roll, rad: the ZYX Euler angle in the chosen navigation frame, from gravity only (Eq 12).

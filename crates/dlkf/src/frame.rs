@@ -1,6 +1,6 @@
 //! Navigation frames and the construction of the attitude from the two estimated vectors.
 
-use crate::vector::Mat3;
+use crate::vector::{unit, Mat3};
 use crate::Real;
 use nalgebra::Vector3;
 
@@ -23,57 +23,73 @@ impl NavigationFrame {
     /// The rotation matrix `C_b^n` in this frame from the unit axes of the local NED frame
     /// expressed in body coordinates (`north`, `east`, `down`).
     #[inline(always)]
-    pub(crate) fn matrix<T: Real>(
-        self,
-        north: &Vector3<T>,
-        east: &Vector3<T>,
-        down: &Vector3<T>,
-    ) -> Mat3<T> {
+    pub(crate) fn matrix<T: Real>(self, a: &Axes<T>) -> Mat3<T> {
         let row = |v: &Vector3<T>| [v.x, v.y, v.z];
         match self {
-            Self::Ned => [row(north), row(east), row(down)],
-            Self::Enu => [row(east), row(north), row(&-down)],
+            Self::Ned => [row(&a.north), row(&a.east), row(&a.down)],
+            Self::Enu => [row(&a.east), row(&a.north), row(&-a.down)],
         }
     }
 }
 
-/// The horizontal axes (north, east) in body coordinates given the unit down vector `down`.
-///
-/// With a magnetic field vector `field`, north is its horizontal direction (TRIAD:
-/// `east = down × field`, `north = east × down`), rotated by `declination` (rad, positive east)
-/// to true north. Returns `None` when the field is parallel to the vertical.
+/// The unit axes of the local NED frame (north, east, down) in body coordinates.
+pub(crate) struct Axes<T: Real> {
+    pub north: Vector3<T>,
+    pub east: Vector3<T>,
+    pub down: Vector3<T>,
+}
+
+/// The NED axes in body coordinates from the gravity vector `gravity` (pointing down) and a
+/// magnetic field vector `field`: TRIAD, `east = down × field`, `north = east × down`, north
+/// rotated by `declination` (rad, positive east) to true north. `None` when the field is
+/// parallel to the vertical. (`down` and `east` are normalised independently, from the raw
+/// vectors, so their two square roots do not wait for each other.)
 #[inline(always)]
 pub(crate) fn horizontal_axes<T: Real>(
-    down: &Vector3<T>,
+    gravity: &Vector3<T>,
     field: &Vector3<T>,
     declination: T,
-) -> Option<(Vector3<T>, Vector3<T>)> {
-    let east_m = down.cross(field);
-    // ‖east‖ > ε‖field‖, compared squared (one square root fewer)
+) -> Option<Axes<T>> {
+    let east_m = gravity.cross(field);
+    // ‖ĝ × field‖ > ε‖field‖, compared squared
     let n2 = east_m.norm_squared();
     let eps = T::default_epsilon();
-    let well_defined = n2 > eps * eps * field.norm_squared();
+    let well_defined = n2 > eps * eps * gravity.norm_squared() * field.norm_squared();
     if !well_defined {
         return None;
     }
+    let down = unit(gravity);
     let east_m = east_m * (T::one() / n2.sqrt());
-    let north_m = east_m.cross(down);
+    let north_m = east_m.cross(&down);
     if declination == T::zero() {
-        return Some((north_m, east_m));
+        return Some(Axes {
+            north: north_m,
+            east: east_m,
+            down,
+        });
     }
     let (s, c) = declination.sin_cos();
-    Some((north_m * c - east_m * s, north_m * s + east_m * c))
+    Some(Axes {
+        north: north_m * c - east_m * s,
+        east: north_m * s + east_m * c,
+        down,
+    })
 }
 
-/// The horizontal axes of the zero-yaw attitude (`yaw = 0`, i.e. `Rz(0)·Ry(θ)·Rx(φ)`) with the
-/// given unit down vector: east is `[0, cos φ, −sin φ]` and north completes the frame.
-pub(crate) fn zero_yaw_axes<T: Real>(down: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
-    let r = (down.y * down.y + down.z * down.z).sqrt();
+/// The NED axes of the zero-yaw attitude (`yaw = 0`, i.e. `Rz(0)·Ry(θ)·Rx(φ)`) for the gravity
+/// vector `gravity`: east is `[0, cos φ, −sin φ]` and north completes the frame.
+pub(crate) fn zero_yaw_axes<T: Real>(gravity: &Vector3<T>) -> Axes<T> {
+    let r = (gravity.y * gravity.y + gravity.z * gravity.z).sqrt();
     let east = if r > T::zero() {
         let inv = T::one() / r;
-        Vector3::new(T::zero(), down.z * inv, -down.y * inv)
+        Vector3::new(T::zero(), gravity.z * inv, -gravity.y * inv)
     } else {
         Vector3::new(T::zero(), T::one(), T::zero())
     };
-    (east.cross(down), east)
+    let down = unit(gravity);
+    Axes {
+        north: east.cross(&down),
+        east,
+        down,
+    }
 }
