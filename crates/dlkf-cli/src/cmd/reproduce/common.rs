@@ -255,7 +255,10 @@ impl Files {
     pub fn settings(&self, name: &str, settings: Settings<f64>, zhu: ZhuOptions) -> Result<String> {
         let rel = format!("settings/{name}.toml");
         let fs = FilterSettings { settings, zhu };
-        let text = settings_toml(&fs)?;
+        let text = format!(
+            "# Written by `dlkf reproduce`; read with `dlkf filter --settings THIS_FILE`.\n{}",
+            dlkf_io::settings_toml(&fs)
+        );
         let back = FilterSettings::parse(&text, &rel)?;
         ensure!(
             back == fs,
@@ -278,35 +281,6 @@ impl Files {
         );
         self.write(&rel, &text)?;
         Ok(rel)
-    }
-}
-
-/// The settings file text: the values as TOML, with `false` for every optional setting that is
-/// switched off (the settings file's convention), and the `[zhu]` table.
-fn settings_toml(fs: &FilterSettings) -> Result<String> {
-    let mut table = toml::Table::try_from(fs.settings).context("serialising settings")?;
-    let defaults =
-        toml::Table::try_from(Settings::<f64>::default()).context("serialising settings")?;
-    mark_switched_off(&mut table, &defaults);
-    let zhu = toml::Table::try_from(fs.zhu).context("serialising Method B options")?;
-    table.insert("zhu".into(), toml::Value::Table(zhu));
-    let body = toml::to_string(&table).context("serialising settings")?;
-    Ok(format!(
-        "# Written by `dlkf reproduce`; read with `dlkf filter --settings THIS_FILE`.\n{body}"
-    ))
-}
-
-/// Inserts `false` for every key of `defaults` that `table` lacks (a setting that is `None`),
-/// recursing into tables present in both.
-fn mark_switched_off(table: &mut toml::Table, defaults: &toml::Table) {
-    for (k, d) in defaults {
-        match (table.get_mut(k), d) {
-            (None, d) if !d.is_bool() => {
-                table.insert(k.clone(), toml::Value::Boolean(false));
-            }
-            (Some(toml::Value::Table(t)), toml::Value::Table(dt)) => mark_switched_off(t, dt),
-            _ => {}
-        }
     }
 }
 
