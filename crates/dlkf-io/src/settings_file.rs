@@ -356,7 +356,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("process_noise", "How the process noise Q is discretised: \"discretised\" (Q = dt·L S Lᵀ) or \"paper_literal\" (as printed in the paper, about 1/dt² too large).", Present),
     ("gyro_sample", "Gyro sample driving the propagation: \"current\" (the mean rate over the interval ending at the sample) or \"mean_of_last_two\" (trapezoidal, for instantaneous rates).", Present),
     ("accel_noise_std", "Accelerometer noise, one sigma per axis per sample, m/s² (with accel_lowpass_time but without accel_consistency: the error of the low-passed vector).", Present),
-    ("accel_lowpass_time", "Time constant of the accelerometer low-pass in the gyro-propagated frame, s: averages out linear accelerations without smearing rotation. `accel_lowpass_time = false` (with `accel_consistency = false`, which needs it): raw samples (the paper).", Present),
+    ("accel_lowpass_time", "Time constant of the accelerometer low-pass in the gyro-propagated frame, s: averages out linear accelerations without smearing rotation. `accel_lowpass_time = false`: raw samples (the paper; accel_consistency then has no effect).", Present),
     ("skip_repeated_mag", "Skip a magnetometer sample bit-identical to the previous one (a sensor repeating its last reading), true/false.", Present),
     ("mag_noise_std", "Magnetometer noise, one sigma per axis per sample, magnetometer units (µT).", Present),
     ("declination", "Magnetic declination added to the magnetic heading, rad, positive east; 0 = magnetic heading. dlkf filter --declination (degrees) overrides it.", Present),
@@ -368,7 +368,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("accel_adaptation.reject_above", "Norm deviation at or beyond which the accelerometer sample is skipped, m/s².", Off("1.5")),
     ("accel_adaptation.inflation_gain", "Factor c of the variance inflation c·e², dimensionless.", Off("1.0")),
     ("accel_adaptation.max_rate", "Angular rate above which the accelerometer sample is skipped, rad/s; omit for no rate test.", Off("10.0")),
-    ("accel_consistency", "When the low-pass stands aside: samples consistent with the predicted gravity within their noise for min_duration are used directly with accel_noise_std, otherwise the low-passed vector with lowpass_std; after a consistent phase, strongly accelerated samples are skipped for norm_gate_time. Needs accel_lowpass_time; `accel_consistency = false` (above the first table) switches it off.", Present),
+    ("accel_consistency", "When the low-pass stands aside: samples consistent with the predicted gravity within their noise for min_duration are used directly with accel_noise_std, otherwise the low-passed vector with lowpass_std; after a consistent phase, strongly accelerated samples are skipped for norm_gate_time. No effect without accel_lowpass_time; `accel_consistency = false` (above the first table) switches it off.", Present),
     ("accel_consistency.width", "Width of the consistency test in standard deviations: consistent when ‖z − x⁻‖² < width²·(3σ_a² + tr P⁻), dimensionless.", Present),
     ("accel_consistency.min_duration", "How long consecutive samples must be consistent before they are used directly, s (> 0).", Present),
     ("accel_consistency.lowpass_std", "One-sigma error per axis of the low-passed vector (its R_a), m/s².", Present),
@@ -568,7 +568,7 @@ mod tests {
 
     #[test]
     fn partial_file_overrides_only_what_it_names() {
-        let text = "frame = \"enu\"\nmag_gate = false\nrest_bias = false\naccel_lowpass_time = false\naccel_consistency = false\n[zhu]\nforgetting_factor = 0.99\n";
+        let text = "frame = \"enu\"\nmag_gate = false\nrest_bias = false\naccel_lowpass_time = false\n[zhu]\nforgetting_factor = 0.99\n";
         let s = FilterSettings::parse(text, "s.toml").unwrap();
         assert_eq!(s.settings.frame, NavigationFrame::Enu);
         assert!(s.settings.mag_gate.is_none());

@@ -24,7 +24,8 @@ fn wrapped_deg(a: f64, b: f64) -> f64 {
 }
 
 /// RMSE of roll, pitch and heading (degrees) over the whole record; roll and heading leave out
-/// samples within 10° of ±90° pitch, where they are not defined.
+/// samples within 10° of ±90° pitch, where they are not defined. A sample without a heading
+/// output counts as a heading error of 180°.
 fn rmse(scenario: &Scenario, settings: Settings<f64>, seed: u64) -> [f64; 3] {
     let mut filter = Dlkf::new(settings).expect("valid settings");
     let (mut sum, mut n_rh, mut n_p) = ([0.0; 3], 0.0, 0.0);
@@ -47,7 +48,7 @@ fn rmse(scenario: &Scenario, settings: Settings<f64>, seed: u64) -> [f64; 3] {
         n_p += 1.0;
         if truth.pitch.abs() < 80f64.to_radians() {
             let roll = wrapped_deg(e.roll(), truth.roll);
-            let heading = e.heading().map_or(0.0, |h| wrapped_deg(h, truth.yaw));
+            let heading = e.heading().map_or(180.0, |h| wrapped_deg(h, truth.yaw));
             sum[0] += roll * roll;
             sum[2] += heading * heading;
             n_rh += 1.0;

@@ -200,12 +200,19 @@ impl<T: Real> Dlkf<T> {
         f
     }
 
+    /// The consistency settings, when they apply: [`crate::AccelConsistency`] decides when the
+    /// low-pass stands aside, so without `accel_lowpass_time` it has no effect.
+    fn consistency(&self) -> Option<&crate::AccelConsistency<T>> {
+        self.settings.accel_lowpass_time?;
+        self.settings.accel_consistency.as_ref()
+    }
+
     /// [`crate::AccelConsistency`]'s test of the raw gravity measurement `z` against the
     /// predicted stage: updates the consistency timers and returns whether `z` is to be used
-    /// directly (consistent for `min_duration`); `false` when the extension is off.
+    /// directly (consistent for `min_duration`); `false` when the extension does not apply.
     #[inline(always)]
-    fn consistent(&self, g: &mut GravityState<T>, z: &Vector3<T>) -> bool {
-        let Some(c) = &self.settings.accel_consistency else {
+    fn use_directly(&self, g: &mut GravityState<T>, z: &Vector3<T>) -> bool {
+        let Some(c) = self.consistency() else {
             return false;
         };
         let dt = self.state.last_dt;
@@ -219,9 +226,9 @@ impl<T: Real> Dlkf<T> {
         };
         let direct = g.consistent_time >= c.min_duration;
         g.since_consistent = if direct {
-            T::zero()
+            Some(T::zero())
         } else {
-            g.since_consistent + dt
+            g.since_consistent.map(|t| t + dt)
         };
         direct
     }
@@ -229,7 +236,8 @@ impl<T: Real> Dlkf<T> {
     /// The accelerometer variance for this sample and whether it lies inside the innovation
     /// gate, or why it is skipped: the consistency norm gate and the §3 norm rule on the raw
     /// sample, then the innovation gate, which after `max_gyro_only_time` of skips lets samples
-    /// through again (recovery) until one falls inside the gate. `direct`: see [`Self::consistent`].
+    /// through again (recovery) until one falls inside the gate. `direct`: see
+    /// [`Self::use_directly`]. During start-up every sample is used with `accel_noise_std`.
     #[inline(always)]
     fn accel_variance(
         &self,
@@ -243,9 +251,10 @@ impl<T: Real> Dlkf<T> {
         let rate_squared = self.state.last_gyro.map(|w| to_na(w).norm_squared());
         let norm = z.norm();
         let mut r = self.settings.accel_variance(norm, rate_squared)?;
-        if let (Some(c), false) = (&self.settings.accel_consistency, direct) {
+        if let (Some(c), false) = (self.consistency(), direct) {
             let e = (norm - self.settings.gravity).abs();
-            if g.since_consistent <= c.norm_gate_time && e >= c.reject_above {
+            let gated = g.since_consistent.is_some_and(|t| t <= c.norm_gate_time);
+            if gated && e >= c.reject_above {
                 return Err(Rejection::AccelerationNorm);
             }
             r = c.lowpass_std * c.lowpass_std;
@@ -272,7 +281,7 @@ impl<T: Real> Dlkf<T> {
             samples: T::one(),
             gyro_only_time: T::zero(),
             consistent_time: T::zero(),
-            since_consistent: T::zero(),
+            since_consistent: None,
         });
         self.state.time = T::zero();
         if self.settings.rest_bias.is_some() {
@@ -377,7 +386,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             return self.init_gravity(&z, &f);
         };
         let (rest, bias) = self.rest_and_bias(&f);
-        let direct = self.consistent(&mut g, &z);
+        let direct = self.use_directly(&mut g, &z);
         let measurement = self.gravity_measurement(&mut g, &z, direct);
         let before = to_na(g.kf.vector);
         let report = match self.accel_variance(&g, &z, direct) {
@@ -404,7 +413,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         // stored (finite inputs can still overflow)
         let finite = all_finite(&g.filtered)
             && (self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias))
-            && coupled.is_none_or(|f| f.is_finite());
+            && coupled.is_none_or(|field| field.is_finite());
         if !finite {
             return gated(Rejection::Numerical, &measurement, &before);
         }

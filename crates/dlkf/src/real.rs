@@ -9,9 +9,12 @@ pub trait Real: nalgebra::RealField + Copy + Default + sealed::Sealed {
     fn lit(x: f64) -> Self;
     /// Converts this value to `f64` exactly.
     fn to_f64(self) -> f64;
+    /// The smallest positive normal value (`f32::MIN_POSITIVE`, `f64::MIN_POSITIVE`).
+    const MIN_POSITIVE: Self;
 }
 
 impl Real for f32 {
+    const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
     fn lit(x: f64) -> Self {
         x as f32
     }
@@ -21,6 +24,7 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
     fn lit(x: f64) -> Self {
         x
     }
@@ -35,37 +39,41 @@ mod sealed {
     impl Sealed for f64 {}
 }
 
-/// `true` when every component is finite (neither NaN nor infinite) and their sum does not
-/// overflow, without branches: a NaN or an infinity makes the sum NaN or infinite, and `s·0` is
-/// 0 exactly for a finite sum `s`. (Values near the largest float, which no sensor produces,
-/// count as not finite.)
+/// The filter's own check of values it computed: `true` when every component is finite (neither
+/// NaN nor infinite) and their sum does not overflow, without branches: a NaN or an infinity makes
+/// the sum NaN or infinite, and `s·0` is 0 exactly for a finite sum `s`. (Values near the largest
+/// float count as not finite; the inputs are bounded far below that by [`checked_vector`].)
 pub(crate) fn all_finite<T: Real>(v: &[T]) -> bool {
     v.iter().fold(T::zero(), |acc, x| acc + *x) * T::zero() == T::zero()
 }
 
-/// A gyro sample and time step checked to be finite (and `dt > 0`), as an nalgebra vector.
+/// A gyro sample and time step checked to be finite (with a finite squared norm) and `dt > 0`,
+/// as an nalgebra vector.
 pub(crate) fn checked_gyro<T: Real>(
     gyro: &[T; 3],
     dt: T,
 ) -> Result<nalgebra::Vector3<T>, crate::Rejection> {
-    if !all_finite(gyro) {
+    let w = nalgebra::Vector3::new(gyro[0], gyro[1], gyro[2]);
+    if !w.norm_squared().is_finite() {
         return Err(crate::Rejection::NonFinite);
     }
     if !(dt.is_finite() && dt > T::zero()) {
         return Err(crate::Rejection::InvalidDt);
     }
-    Ok(nalgebra::Vector3::new(gyro[0], gyro[1], gyro[2]))
+    Ok(w)
 }
 
-/// A measurement vector checked to be finite and non-zero, as an nalgebra vector.
+/// A measurement vector checked to have a finite squared norm of at least the smallest normal
+/// float (so that the squares and products of the filter neither overflow nor vanish), as an
+/// nalgebra vector.
 pub(crate) fn checked_vector<T: Real>(
     v: &[T; 3],
 ) -> Result<nalgebra::Vector3<T>, crate::Rejection> {
-    if !all_finite(v) {
-        return Err(crate::Rejection::NonFinite);
-    }
     let v = nalgebra::Vector3::new(v[0], v[1], v[2]);
-    if v.norm_squared() > T::zero() {
+    let n2 = v.norm_squared();
+    if !n2.is_finite() {
+        Err(crate::Rejection::NonFinite)
+    } else if n2 >= T::MIN_POSITIVE {
         Ok(v)
     } else {
         Err(crate::Rejection::ZeroNorm)

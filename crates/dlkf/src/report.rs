@@ -6,9 +6,11 @@ use crate::Vec3;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Rejection {
-    /// A component is NaN or infinite.
+    /// A component is NaN or infinite, or the vector is so long that its squared length
+    /// overflows (beyond about 1e154 in `f64`, 1e19 in `f32`: no sensor reading).
     NonFinite,
-    /// The vector has zero length, so it carries no direction.
+    /// The vector has zero length (or a squared length below the smallest normal float), so it
+    /// carries no direction.
     ZeroNorm,
     /// The time step is zero, negative or not finite.
     InvalidDt,

@@ -165,7 +165,11 @@ pub struct RestBias<T> {
 /// used with its own error `lowpass_std`. Within `norm_gate_time` after such a consistent phase
 /// (e.g. the swing of a foot between two stance phases) samples whose norm deviation reaches
 /// `reject_above` are skipped: the gyro alone is then better than a strongly accelerated sample.
-/// Needs `accel_lowpass_time`; uses gyro and accelerometer only.
+/// Outside the consistent phases the low-passed vector's `lowpass_std` replaces the variance of
+/// `accel_adaptation` (whose norm rule still applies). During the start-up phase every sample is
+/// used, with `accel_noise_std`. The timers advance by the last gyro step per accelerometer
+/// sample (with an accelerometer slower than the gyro they run slow by the rate ratio, like the
+/// low-pass gain). Has no effect without `accel_lowpass_time`; uses gyro and accelerometer only.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AccelConsistency<T> {
@@ -403,8 +407,9 @@ impl<T: Real> Default for Startup<T> {
 
 impl<T: Real> Default for Settings<T> {
     /// The recommended settings: the paper's filter plus the extensions of docs/extensions.md
-    /// (accelerometer low-pass, rest bias estimation, heading-only magnetic stage with learned
-    /// gates, fast start-up), chosen once for all recordings.
+    /// (accelerometer low-pass that stands aside while the samples agree with the prediction,
+    /// rest bias estimation, heading-only magnetic stage with learned gates, fast start-up),
+    /// chosen once for all recordings.
     fn default() -> Self {
         Self {
             accel_noise_std: T::lit(0.02),
@@ -518,11 +523,6 @@ impl<T: Real> Settings<T> {
             )?;
         }
         if let Some(c) = &self.accel_consistency {
-            check(
-                self.accel_lowpass_time.is_some(),
-                "accel_consistency",
-                "needs accel_lowpass_time (it decides when the low-pass is bypassed)",
-            )?;
             check(
                 positive(c.width),
                 "accel_consistency.width",

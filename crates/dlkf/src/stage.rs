@@ -243,8 +243,8 @@ mod tests {
             sum += term;
         }
         assert!((transition(&w, 0.37) - sum).norm() < 1e-14);
-        // inside the series branch (a = 0.13 and a just below 1/4)
-        for dt in [0.05, 0.0935] {
+        // inside the series branch (a = 0.13 and a just below 1/4) and just above it
+        for dt in [0.05, 0.0935, 0.0946] {
             let a = -skew(&w) * dt;
             let (mut term, mut sum) = (Matrix3::identity(), Matrix3::identity());
             for k in 1..30 {

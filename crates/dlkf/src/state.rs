@@ -45,8 +45,9 @@ pub struct GravityState<T> {
     /// How long the accelerometer samples have been consistent with the prediction
     /// ([`crate::AccelConsistency`]), s.
     pub consistent_time: T,
-    /// Time since the last sample used directly by [`crate::AccelConsistency`], s.
-    pub since_consistent: T,
+    /// Time since the last sample used directly by [`crate::AccelConsistency`], s; `None` before
+    /// the first one.
+    pub since_consistent: Option<T>,
 }
 
 /// The field estimate of the magnetic stage, by model.
@@ -128,7 +129,7 @@ pub struct RestState<T> {
 }
 
 fn finite<T: Real>(v: &[T]) -> bool {
-    crate::real::all_finite(v)
+    v.iter().all(|x| x.is_finite())
 }
 
 impl<T: Real> GravityState<T> {
@@ -141,12 +142,8 @@ impl<T: Real> GravityState<T> {
             && finite(&p[1])
             && finite(&p[2])
             && finite(&self.filtered)
-            && finite(&[
-                self.samples,
-                self.gyro_only_time,
-                self.consistent_time,
-                self.since_consistent,
-            ])
+            && finite(&[self.samples, self.gyro_only_time, self.consistent_time])
+            && self.since_consistent.is_none_or(|t| t.is_finite())
     }
 }
 

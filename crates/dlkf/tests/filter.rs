@@ -3,8 +3,8 @@
 mod common;
 use common::*;
 use dlkf::{
-    Dlkf, MagGate, OrientationFilter, Outcome, ProcessNoiseModel, Quaternion, Rejection, Settings,
-    Zhu, ZhuSettings,
+    AccelConsistency, Dlkf, MagGate, OrientationFilter, Outcome, ProcessNoiseModel, Quaternion,
+    Rejection, Settings, Zhu, ZhuSettings,
 };
 
 fn rest_filter(q: &Quaternion<f64>, settings: Settings<f64>, steps: usize, seed: u64) -> Dlkf<f64> {
@@ -347,6 +347,67 @@ fn invalid_settings_are_refused_with_the_field_name() {
         ..Settings::default()
     };
     assert_eq!(Dlkf::new(s).unwrap_err().field, "gyro_noise_density");
+    let c = AccelConsistency::<f64>::default();
+    for (bad, field) in [
+        (
+            AccelConsistency { width: 0.0, ..c },
+            "accel_consistency.width",
+        ),
+        (
+            AccelConsistency {
+                min_duration: 0.0,
+                ..c
+            },
+            "accel_consistency.min_duration",
+        ),
+        (
+            AccelConsistency {
+                lowpass_std: f64::NAN,
+                ..c
+            },
+            "accel_consistency.lowpass_std",
+        ),
+        (
+            AccelConsistency {
+                norm_gate_time: -1.0,
+                ..c
+            },
+            "accel_consistency.norm_gate_time",
+        ),
+        (
+            AccelConsistency {
+                reject_above: f64::INFINITY,
+                ..c
+            },
+            "accel_consistency.reject_above",
+        ),
+    ] {
+        let s = Settings {
+            accel_consistency: Some(bad),
+            ..Settings::default()
+        };
+        assert_eq!(Dlkf::new(s).unwrap_err().field, field);
+    }
+    // without the low-pass the bypass has nothing to bypass: valid, and no effect
+    let no_lowpass = Settings {
+        accel_lowpass_time: None,
+        ..Settings::default()
+    };
+    let both_off = Settings {
+        accel_consistency: None,
+        ..no_lowpass
+    };
+    let (mut a, mut b) = (Dlkf::new(no_lowpass).unwrap(), Dlkf::new(both_off).unwrap());
+    let mut rng = Rng::new(3);
+    for _ in 0..500 {
+        let (g, acc) = (rng.gauss3(0.01), add([0.0, 0.0, -9.81], rng.gauss3(0.3)));
+        a.update(g, acc, None, 0.01);
+        b.update(g, acc, None, 0.01);
+    }
+    assert_eq!(
+        a.state().gravity.map(|g| g.kf),
+        b.state().gravity.map(|g| g.kf)
+    );
     let z = ZhuSettings::<f64> {
         forgetting_factor: 1.5,
         ..ZhuSettings::default()
@@ -356,9 +417,9 @@ fn invalid_settings_are_refused_with_the_field_name() {
 
 /// The same samples give bit-identical states whichever way the filter is called: the
 /// convenience `update` directly, through `&mut dyn OrientationFilter`, or as the three separate
-/// calls. (This guards against the compiler: one inlining configuration of the hot path was
-/// miscompiled by rustc 1.95 / LLVM 22 with overflow checks on, changing the gravity estimate
-/// through `dyn` dispatch only.)
+/// calls. (A guard against the compiler: with rustc 1.95 / LLVM 22, forcing the inlining of the
+/// magnetic time update gave a different gravity estimate through `dyn` dispatch, in builds with
+/// overflow checks only; this test failed then. The hot path has no `unsafe`.)
 #[test]
 fn every_way_of_calling_the_filter_gives_the_same_state() {
     for preset in [Settings::default(), Settings::paper()] {

@@ -223,3 +223,33 @@ fn covariances_stay_symmetric_positive_definite_over_ten_million_updates() {
         assert!(err < 2.0, "still tracking after 10⁷ steps: {err}°");
     }
 }
+
+/// Finite vectors whose squared length underflows or overflows are refused before they reach the
+/// state (a 1e-162 first sample used to leave a zero covariance, a 1e200 one to wedge the filter).
+#[test]
+fn vectors_too_short_or_too_long_for_their_squares_are_refused() {
+    for preset in [Settings::paper(), Settings::default()] {
+        let mut f = Dlkf::new(preset).unwrap();
+        assert_eq!(
+            f.update_accel([1.6e-162, 0.0, 0.0]).outcome,
+            Outcome::Rejected(Rejection::ZeroNorm)
+        );
+        assert_eq!(
+            f.update_accel([1e200, 0.0, 0.0]).outcome,
+            Outcome::Rejected(Rejection::NonFinite)
+        );
+        assert_eq!(
+            f.update_gyro([1e200, 0.0, 0.0], 0.01).outcome,
+            Outcome::Rejected(Rejection::NonFinite)
+        );
+        let mut g = initialised(2, preset);
+        let before = *g.state();
+        assert!(!g.update_accel([1e200, 0.0, 0.0]).used());
+        assert!(!g.update_mag([0.0, 1e-170, 0.0]).used());
+        assert_eq!(*g.state(), before);
+        for _ in 0..100 {
+            g.update([0.0; 3], [0.0, 0.0, 9.81], Some([20.0, 0.0, 40.0]), 0.01);
+        }
+        assert!(g.state().is_valid() && g.update_gyro([0.0; 3], 0.01).used());
+    }
+}

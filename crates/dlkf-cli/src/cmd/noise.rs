@@ -586,6 +586,13 @@ fn write_settings(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()
             s.gyro_noise_density[axis] = units::white_density(white_variance(c, rate)?, rate);
         }
     }
+    // the gyro's per-sample white noise is also the rest-bias filter's measurement noise
+    if let (Some(v), Some(r)) = (
+        mean_std(results, &["gx", "gy", "gz"], rate)?,
+        s.rest_bias.as_mut(),
+    ) {
+        r.measurement_std = v;
+    }
     if let Some(v) = mean_std(results, &["ax", "ay", "az"], rate)? {
         s.accel_noise_std = v;
     }
@@ -596,7 +603,10 @@ fn write_settings(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()
         .map_err(|e| anyhow::anyhow!("derived filter settings are invalid: {e}"))?;
     let text = format!(
         "# Filter settings from `dlkf noise` (white-noise part of the static record at {rate} Hz).\n{}",
-        toml::to_string(&s)?
+        dlkf_io::settings_toml(&dlkf_io::FilterSettings {
+            settings: s,
+            ..Default::default()
+        })
     );
     write_atomically(path, text.as_bytes())
 }
@@ -702,9 +712,15 @@ mod tests {
             seed: 0,
         })
         .unwrap();
-        let s: dlkf::Settings<f64> =
-            toml::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        let s = dlkf_io::FilterSettings::load(&out).unwrap().settings;
         let density = 2e-3 / 10.0; // σ √ts
+        let rest = s.rest_bias.unwrap();
+        // only gx was analysed: its per-sample σ, 2e-3 rad/s, is the rest-bias measurement noise
+        assert!(
+            (rest.measurement_std / 2e-3 - 1.0).abs() < 0.03,
+            "{}",
+            rest.measurement_std
+        );
         assert!(
             (s.gyro_noise_density[0] / density - 1.0).abs() < 0.03,
             "{:?}",

@@ -193,8 +193,12 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         accel_noise_std: d.accel_noise_std,
         ..p
     };
+    // the same low-pass error, so that the row shows the bypass alone
     let lowpass_only = Settings {
         accel_consistency: None,
+        accel_noise_std: d
+            .accel_consistency
+            .map_or(d.accel_noise_std, |c| c.lowpass_std),
         ..lowpass
     };
     let rest = Settings {
@@ -253,7 +257,7 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         (
             "paper_lowpass_only",
             "paper-lowpass-only",
-            "paper + accelerometer low-pass without the consistency bypass (`accel_lowpass_time`, adaptation off)",
+            "paper + accelerometer low-pass without the consistency bypass (`accel_lowpass_time`, adaptation off, `accel_noise_std` = the bypass's `lowpass_std`)",
             lowpass_only,
         ),
         (

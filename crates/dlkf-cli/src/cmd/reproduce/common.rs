@@ -404,9 +404,8 @@ pub const DEFAULT_VS_PAPER: &str = "### Default and paper preset on the simulati
 have exactly the noise the paper preset assumes. The default uses the paper's gyro noise density, \
 and its accelerometer low-pass stands aside (`accel_consistency`) whenever the samples agree with \
 the predicted gravity within their noise, so on smooth motions it runs as the paper's filter does; \
-in the foot-mounted walk, the stairs and the vehicle it is better. Where a table below shows the \
-default worse, the difference is in the fourth decimal: the first 0.1 s after start-up, before the \
-consistency test has passed (`accel_consistency.min_duration`), are filtered through the low-pass. \
+in the foot-mounted walk, the stairs and the vehicle its roll and pitch are better. Where a table \
+below (one seed) shows the default worse, the difference is within the seed-to-seed scatter: \
 `crates/dlkf-sim/tests/default_vs_paper.rs` checks every built-in scenario over four seeds.\n\n";
 
 /// A note listing where `Settings::default()` is worse than `Settings::paper()` on a simulated
@@ -415,7 +414,7 @@ consistency test has passed (`accel_consistency.min_duration`), are filtered thr
 pub fn default_worse(items: &[(String, f64, f64)]) -> String {
     let worse: Vec<String> = items
         .iter()
-        .filter(|(_, p, d)| d > p)
+        .filter(|(_, p, d)| deg(*d, 4) != deg(*p, 4) && d > p)
         .map(|(what, p, d)| {
             format!(
                 "{what}: {} with the default against {} with the paper preset ({:+.4}°)",
