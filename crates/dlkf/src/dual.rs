@@ -7,10 +7,10 @@ use crate::real::{all_finite, checked_gyro, checked_vector};
 use crate::rest::lowpass_gain;
 use crate::stage::{transition, StageState, VectorKf};
 use crate::state::{BiasState, GravityState, MagneticState, RestState, State};
-use crate::vector::{from_na, to_na, unit};
+use crate::vector::{cov_to_na, from_na, to_na, unit};
 use crate::{
-    Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real, Rejection, Report,
-    Settings, SettingsError, Vec3,
+    AccelConsistency, Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real,
+    Rejection, Report, Settings, SettingsError, Vec3,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -202,7 +202,7 @@ impl<T: Real> Dlkf<T> {
 
     /// The consistency settings, when they apply: [`crate::AccelConsistency`] decides when the
     /// low-pass stands aside, so without `accel_lowpass_time` it has no effect.
-    fn consistency(&self) -> Option<&crate::AccelConsistency<T>> {
+    fn consistency(&self) -> Option<&AccelConsistency<T>> {
         self.settings.accel_lowpass_time?;
         self.settings.accel_consistency.as_ref()
     }
@@ -345,7 +345,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             Some(None) => return Report::rejected(Rejection::Numerical),
             g => g.flatten(),
         };
-        let down = gravity.as_ref().map(|(kf, _)| unit(&to_na(kf.vector)));
+        let down = gravity.as_ref().map(|p| unit(&to_na(p.kf.vector)));
         let magnetic = match (&self.state.magnetic, down) {
             (Some(m), Some(down)) => {
                 match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &down) {
@@ -363,10 +363,10 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             s.rest.feed_gyro(&r, &raw, dt);
             s.bias.predict(&r, dt);
         }
-        let (Some(g), Some((kf, filtered))) = (&mut s.gravity, gravity) else {
+        let (Some(g), Some(p)) = (&mut s.gravity, gravity) else {
             return Report::rejected(Rejection::NotInitialised);
         };
-        (g.kf, g.filtered) = (kf, filtered);
+        (g.kf, g.filtered) = (p.kf, p.filtered);
         g.gyro_only_time += dt;
         if let (Some(m), Some(predicted)) = (&mut s.magnetic, magnetic) {
             m.set_predicted(predicted);
@@ -475,7 +475,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         Some(Estimate::new(
             s.frame,
             s.declination,
-            (gv, crate::vector::cov_to_na(&g.kf.covariance)),
+            (gv, cov_to_na(&g.kf.covariance)),
             field,
         ))
     }
@@ -488,6 +488,14 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
     }
 }
 
+/// The gravity stage's time update (what [`predict_gravity`] changes).
+struct PredictedGravity<T> {
+    /// The propagated Kalman filter.
+    kf: StageState<T>,
+    /// The propagated accelerometer low-pass, body axes, m/s².
+    filtered: Vec3<T>,
+}
+
 /// The gravity stage's time update: the Kalman filter (Eq 10) and the rotation of the
 /// accelerometer low-pass into the new body frame. `None` when not finite.
 #[inline(always)]
@@ -497,7 +505,7 @@ fn predict_gravity<T: Real>(
     psd: &Vector3<T>,
     q_scale: T,
     lowpass: bool,
-) -> Option<(StageState<T>, Vec3<T>)> {
+) -> Option<PredictedGravity<T>> {
     let kf = VectorKf::from_state(&g.kf)
         .predicted(phi, psd, q_scale)?
         .state();
@@ -506,5 +514,5 @@ fn predict_gravity<T: Real>(
     } else {
         g.filtered
     };
-    all_finite(&filtered).then_some((kf, filtered))
+    all_finite(&filtered).then_some(PredictedGravity { kf, filtered })
 }

@@ -6,7 +6,7 @@ use crate::real::all_finite;
 use crate::rest::lowpass_gain;
 use crate::stage::VectorKf;
 use crate::state::{FieldCandidate, FieldState, MagneticState};
-use crate::vector::{from_na, to_na, Vec3};
+use crate::vector::{cov_to_na, from_na, to_na, Vec3};
 use crate::{FieldReference, MagGate, MagneticModel, Real, Rejection, Settings};
 use nalgebra::{Matrix3, Vector3};
 
@@ -22,6 +22,14 @@ pub(crate) struct Context<T> {
     pub startup_fast_time: Option<T>,
     /// Whether start-up is configured at all (growing-memory gains).
     pub growing_memory: bool,
+}
+
+/// The magnetic stage's time update (what [`MagneticState::predicted`] changes).
+pub(crate) struct PredictedField<T> {
+    /// The propagated field estimate.
+    pub field: FieldState<T>,
+    /// The propagated gate low-pass, body axes.
+    pub filtered: Vec3<T>,
 }
 
 /// The dip angle of field `m` below the horizontal plane of unit down vector `down`, rad.
@@ -113,7 +121,7 @@ impl<T: Real> MagneticState<T> {
         match &self.field {
             FieldState::Vector(s) => (
                 to_na(s.vector),
-                FieldUncertainty::Covariance(crate::vector::cov_to_na(&s.covariance)),
+                FieldUncertainty::Covariance(cov_to_na(&s.covariance)),
             ),
             FieldState::Heading {
                 vector,
@@ -137,7 +145,7 @@ impl<T: Real> MagneticState<T> {
         q_scale: T,
         dt: T,
         down: &Vector3<T>,
-    ) -> Option<(FieldState<T>, Vec3<T>)> {
+    ) -> Option<PredictedField<T>> {
         let field = match (&self.field, &settings.magnetic_model) {
             (FieldState::Vector(s), _) => FieldState::Vector(
                 VectorKf::from_state(s)
@@ -174,13 +182,13 @@ impl<T: Real> MagneticState<T> {
         } else {
             self.filtered
         };
-        all_finite(&filtered).then_some((field, filtered))
+        all_finite(&filtered).then_some(PredictedField { field, filtered })
     }
 
     /// Stores a time update computed by [`Self::predicted`].
-    pub(crate) fn set_predicted(&mut self, (field, filtered): (FieldState<T>, Vec3<T>)) {
-        self.field = field;
-        self.filtered = filtered;
+    pub(crate) fn set_predicted(&mut self, p: PredictedField<T>) {
+        self.field = p.field;
+        self.filtered = p.filtered;
     }
 
     /// The gravity stage's tilt correction (the rotation taking `before` to `after`) applied to
