@@ -1,5 +1,18 @@
 #![no_std]
 #![forbid(unsafe_code)]
+// The core never panics on any input: no unwrap/expect/panic outside tests (the only ones in
+// this crate are in rustdoc examples and #[cfg(test)] modules).
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented
+    )
+)]
 #![warn(missing_docs)]
 //! # dlkf — the dual-linear Kalman filter for orientation from low-cost MEMS sensors
 //!
