@@ -187,13 +187,13 @@ impl<T: Real> Dlkf<T> {
             return *z;
         };
         g.samples += T::one();
-        let mut a = lowpass_gain(self.state.last_dt, tau);
-        if self.settings.startup.is_some() {
-            a = a.max(T::one() / g.samples);
-        }
-        if direct {
-            a = T::one();
-        }
+        let a = if direct {
+            T::one()
+        } else if self.settings.startup.is_some() {
+            lowpass_gain(self.state.last_dt, tau).max(T::one() / g.samples)
+        } else {
+            lowpass_gain(self.state.last_dt, tau)
+        };
         let f = to_na(g.filtered);
         let f = f + (z - f) * a;
         g.filtered = from_na(&f);
@@ -252,9 +252,8 @@ impl<T: Real> Dlkf<T> {
         let norm = z.norm();
         let mut r = self.settings.accel_variance(norm, rate_squared)?;
         if let (Some(c), false) = (self.consistency(), direct) {
-            let e = (norm - self.settings.gravity).abs();
             let gated = g.since_consistent.is_some_and(|t| t <= c.norm_gate_time);
-            if gated && e >= c.reject_above {
+            if gated && self.settings.norm_deviation(norm) >= c.reject_above {
                 return Err(Rejection::AccelerationNorm);
             }
             r = c.lowpass_std * c.lowpass_std;

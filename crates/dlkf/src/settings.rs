@@ -659,6 +659,12 @@ impl<T: Real> Settings<T> {
         }
     }
 
+    /// The deviation `| ‖z‖ − g |` of a gravity measurement of norm `z_norm` from the local
+    /// gravity, m/s² (the statistic of the norm rules).
+    pub(crate) fn norm_deviation(&self, z_norm: T) -> T {
+        (z_norm - self.gravity).abs()
+    }
+
     /// The accelerometer variance `R_a` (per axis) for a gravity measurement of norm `z_norm`
     /// (m/s²) at squared angular rate `rate_squared` ((rad/s)²), or why the sample is rejected
     /// (method-notes §3).
@@ -671,7 +677,7 @@ impl<T: Real> Settings<T> {
         let Some(a) = &self.accel_adaptation else {
             return Ok(base);
         };
-        let e = (z_norm - self.gravity).abs();
+        let e = self.norm_deviation(z_norm);
         if a.max_rate
             .zip(rate_squared)
             .is_some_and(|(max, w2)| w2 > max * max)

@@ -21,9 +21,10 @@ pub struct StageState<T> {
 #[inline(always)]
 pub(crate) fn transition<T: Real>(omega: &Vector3<T>, dt: T) -> Matrix3<T> {
     let w = skew(omega);
-    let (sinc, cosc) = rodrigues_coefficients(omega.norm_squared() * dt * dt);
+    let rate2 = omega.norm_squared();
+    let (sinc, cosc) = rodrigues_coefficients(rate2 * dt * dt);
     // [ω×]² = ωωᵀ − ‖ω‖²I
-    let w2 = omega * omega.transpose() - Matrix3::identity() * omega.norm_squared();
+    let w2 = omega * omega.transpose() - Matrix3::identity() * rate2;
     Matrix3::identity() - w * (sinc * dt) + w2 * (cosc * dt * dt)
 }
 

@@ -84,7 +84,7 @@ pub struct Zhu<T: Real> {
     p: Matrix6<T>,
     gravity_ready: bool,
     field_ready: bool,
-    last_rate: T,
+    last_rate_squared: T,
 }
 
 const FIELD: usize = 0;
@@ -100,7 +100,7 @@ impl<T: Real> Zhu<T> {
             p: Matrix6::zeros(),
             gravity_ready: false,
             field_ready: false,
-            last_rate: T::zero(),
+            last_rate_squared: T::zero(),
         })
     }
 
@@ -123,7 +123,7 @@ impl<T: Real> Zhu<T> {
     fn accel_variance(&self, z: &Vector3<T>) -> Result<T, Rejection> {
         self.settings
             .base
-            .accel_variance(z.norm(), Some(self.last_rate * self.last_rate))
+            .accel_variance(z.norm(), Some(self.last_rate_squared))
     }
 
     /// Kalman update of `N` measured components selected by `h` (rows of I₆), Joseph form.
@@ -191,7 +191,7 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
             Err(r) => return Report::rejected(r),
         };
         if !self.gravity_ready {
-            self.last_rate = omega.norm();
+            self.last_rate_squared = omega.norm_squared();
             return Report::rejected(Rejection::NotInitialised);
         }
         let phi = match self.settings.transition {
@@ -218,7 +218,7 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
         if !x.iter().chain(p.iter()).all(|v| v.is_finite()) {
             return Report::rejected(Rejection::Numerical);
         }
-        (self.x, self.p, self.last_rate) = (x, p, omega.norm());
+        (self.x, self.p, self.last_rate_squared) = (x, p, omega.norm_squared());
         Report::outcome(Outcome::Accepted)
     }
 
