@@ -7,11 +7,12 @@ use crate::real::{all_finite, checked_gyro, checked_vector};
 use crate::rest::lowpass_gain;
 use crate::stage::{transition, StageState, VectorKf};
 use crate::state::{BiasState, GravityState, MagneticState, RestState, State};
-use crate::vector::{cov_to_na, from_na, to_na, unit};
+use crate::vector::{cov_to_na, from_na, to_na};
 use crate::{
     AccelConsistency, Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real,
     Rejection, Report, Settings, SettingsError, Vec3,
 };
+use core::cell::OnceCell;
 use nalgebra::{Matrix3, Vector3};
 
 /// Values derived once from [`Settings`] (VQF's "coefficients"): what the update equations use.
@@ -164,9 +165,10 @@ impl<T: Real> Dlkf<T> {
     }
 
     #[inline(always)]
-    fn magnetic_context(&self, down: Vector3<T>) -> Context<T> {
+    fn magnetic_context(&self, gravity: Vector3<T>) -> Context<T> {
         Context {
-            down,
+            gravity,
+            down: OnceCell::new(),
             dt: self.state.last_dt,
             rate: to_na(self.state.last_rate).norm(),
             startup_fast_time: self.startup_fast_time(),
@@ -344,10 +346,9 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             Some(None) => return Report::rejected(Rejection::Numerical),
             g => g.flatten(),
         };
-        let down = gravity.as_ref().map(|p| unit(&to_na(p.kf.vector)));
-        let magnetic = match (&self.state.magnetic, down) {
-            (Some(m), Some(down)) => {
-                match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &down) {
+        let magnetic = match (&self.state.magnetic, &gravity) {
+            (Some(m), Some(g)) => {
+                match m.predicted(&self.settings, &phi, &psd, q_scale, dt, &to_na(g.kf.vector)) {
                     None => return Report::rejected(Rejection::Numerical),
                     some => some,
                 }
@@ -436,11 +437,10 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let Some(gravity) = &self.state.gravity else {
             return Report::rejected(Rejection::NotInitialised);
         };
-        let down = unit(&to_na(gravity.kf.vector));
-        let ctx = self.magnetic_context(down);
+        let ctx = self.magnetic_context(to_na(gravity.kf.vector));
         let (settings, coefficients) = (&self.settings, &self.coefficients);
         let Some(stage) = &mut self.state.magnetic else {
-            self.state.magnetic = Some(MagneticState::new(settings, &m, &down));
+            self.state.magnetic = Some(MagneticState::new(settings, &m, ctx.down()));
             return Report::outcome(Outcome::Initialised);
         };
         let repeated = stage.last_sample == mag;

@@ -6,14 +6,18 @@ use crate::real::all_finite;
 use crate::rest::lowpass_gain;
 use crate::stage::VectorKf;
 use crate::state::{FieldCandidate, FieldState, MagneticState};
-use crate::vector::{cov_to_na, from_na, to_na, Vec3};
+use crate::vector::{cov_to_na, from_na, to_na, unit, Vec3};
 use crate::{FieldReference, MagGate, MagneticModel, Real, Rejection, Settings};
+use core::cell::OnceCell;
 use nalgebra::{Matrix3, Vector3};
 
 /// What the magnetic stage needs to know about the moment of a magnetometer sample.
 pub(crate) struct Context<T> {
-    /// Unit down vector of the gravity estimate, body axes.
-    pub down: Vector3<T>,
+    /// The gravity estimate, body axes, m/s².
+    pub gravity: Vector3<T>,
+    /// Its unit vector, computed on first use (the paper's Eq 14 gate and vector model do not
+    /// need it).
+    pub down: OnceCell<Vector3<T>>,
     /// The last gyro time step, s.
     pub dt: T,
     /// The last bias-corrected angular rate magnitude, rad/s.
@@ -22,6 +26,13 @@ pub(crate) struct Context<T> {
     pub startup_fast_time: Option<T>,
     /// Whether start-up is configured at all (growing-memory gains).
     pub growing_memory: bool,
+}
+
+impl<T: Real> Context<T> {
+    /// Unit down vector of the gravity estimate, body axes.
+    pub(crate) fn down(&self) -> &Vector3<T> {
+        self.down.get_or_init(|| unit(&self.gravity))
+    }
 }
 
 /// The magnetic stage's time update (what [`MagneticState::predicted`] changes).
@@ -144,7 +155,7 @@ impl<T: Real> MagneticState<T> {
         psd: &Vector3<T>,
         q_scale: T,
         dt: T,
-        down: &Vector3<T>,
+        gravity: &Vector3<T>,
     ) -> Option<PredictedField<T>> {
         let field = match (&self.field, &settings.magnetic_model) {
             (FieldState::Vector(s), _) => FieldState::Vector(
@@ -164,11 +175,12 @@ impl<T: Real> MagneticState<T> {
                     MagneticModel::Heading(h) => h.process_noise * dt,
                     MagneticModel::Vector => T::zero(),
                 };
-                // gyro noise about the vertical: uᵀ S u
-                let vertical_psd = psd.dot(&down.component_mul(down));
+                // gyro noise about the vertical: uᵀ S u = gᵀ S g / ‖g‖²
+                let vertical_psd =
+                    psd.dot(&gravity.component_mul(gravity)) / gravity.norm_squared();
                 // a heading can be no more uncertain than ±π
                 let variance = *heading_variance + q_scale * vertical_psd + extra;
-                if !all_finite(m.as_slice()) {
+                if !all_finite(&from_na(&m)) {
                     return None;
                 }
                 FieldState::Heading {
@@ -236,13 +248,13 @@ impl<T: Real> MagneticState<T> {
         let dip_used =
             g.dip_threshold.is_some() || g.new_field_time.is_some() || g.learning_time.is_some();
         let dip = if dip_used {
-            dip_angle(&z, &ctx.down)
+            dip_angle(&z, ctx.down())
         } else {
             self.reference_dip
         };
         // finite inputs can still overflow; from here on every change is a convex combination
         // of finite values, so checking these keeps the whole stage finite
-        if !(all_finite(z.as_slice()) && all_finite(&[norm, dip])) {
+        if !(all_finite(&from_na(&z)) && all_finite(&[norm, dip])) {
             return Err(Rejection::Numerical);
         }
         if g.filter_time.is_some() {
@@ -326,7 +338,7 @@ impl<T: Real> MagneticState<T> {
         max_time: T,
         ctx: &Context<T>,
     ) -> Result<(), Rejection> {
-        let u = -ctx.down;
+        let u = -ctx.down();
         let (sin, cos) = sin_cos_about(&u, &self.vector(), &to_na(self.filtered));
         // |angle| > threshold without atan2: |sin|·cos(th) > cos·sin(th) (both scaled by ‖a‖‖b‖)
         let off = sin.abs() * threshold[1] > cos * threshold[0];
@@ -366,7 +378,7 @@ impl<T: Real> MagneticState<T> {
                 },
                 model,
             ) => {
-                let u = -ctx.down;
+                let u = -ctx.down();
                 let horizontal = (m - u * u.dot(m)).norm();
                 if horizontal.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
                     return Err(Rejection::Numerical);
@@ -387,7 +399,7 @@ impl<T: Real> MagneticState<T> {
                 let dpsi = sin.atan2(cos);
                 let next = v + u.cross(&v) * (k * dpsi);
                 let variance = *heading_variance * (T::one() - k);
-                if !(all_finite(next.as_slice()) && variance.is_finite()) {
+                if !(all_finite(&from_na(&next)) && variance.is_finite()) {
                     return Err(Rejection::Numerical);
                 }
                 *vector = from_na(&next);

@@ -43,7 +43,8 @@ mod sealed {
 /// NaN nor infinite) and their sum does not overflow, without branches: a NaN or an infinity makes
 /// the sum NaN or infinite, and `s·0` is 0 exactly for a finite sum `s`. (Values near the largest
 /// float count as not finite; the inputs are bounded far below that by [`checked_vector`].)
-pub(crate) fn all_finite<T: Real>(v: &[T]) -> bool {
+#[inline(always)]
+pub(crate) fn all_finite<T: Real, const N: usize>(v: &[T; N]) -> bool {
     v.iter().fold(T::zero(), |acc, x| acc + *x) * T::zero() == T::zero()
 }
 
