@@ -165,11 +165,12 @@ impl<T: Real> Dlkf<T> {
     }
 
     #[inline(always)]
-    fn magnetic_context(&self, gravity: Vector3<T>) -> Context<T> {
+    fn magnetic_context(&self, gravity: Vector3<T>, sample_dt: T) -> Context<T> {
         Context {
             gravity,
             down: OnceCell::new(),
-            dt: self.state.last_dt,
+            sample_dt,
+            gyro_dt: self.state.last_dt,
             rate: to_na(self.state.last_rate).norm(),
             startup_fast_time: self.startup_fast_time(),
             growing_memory: self.settings.startup.is_some(),
@@ -192,9 +193,9 @@ impl<T: Real> Dlkf<T> {
         let a = if direct {
             T::one()
         } else if self.settings.startup.is_some() {
-            lowpass_gain(self.state.last_dt, tau).max(T::one() / g.samples)
+            lowpass_gain(g.since_sample, tau).max(T::one() / g.samples)
         } else {
-            lowpass_gain(self.state.last_dt, tau)
+            lowpass_gain(g.since_sample, tau)
         };
         let f = to_na(g.filtered);
         let f = f + (z - f) * a;
@@ -217,7 +218,7 @@ impl<T: Real> Dlkf<T> {
         let Some(c) = self.consistency() else {
             return false;
         };
-        let dt = self.state.last_dt;
+        let dt = g.since_sample;
         let p = &g.kf.covariance;
         let expected = self.coefficients.accel_variance * T::lit(3.0) + p[0][0] + p[1][1] + p[2][2];
         let inside = (z - to_na(g.kf.vector)).norm_squared() < c.width * c.width * expected;
@@ -283,6 +284,7 @@ impl<T: Real> Dlkf<T> {
             gyro_only_time: T::zero(),
             consistent_time: T::zero(),
             since_consistent: None,
+            since_sample: T::zero(),
         });
         self.state.time = T::zero();
         if self.settings.rest_bias.is_some() {
@@ -291,14 +293,14 @@ impl<T: Real> Dlkf<T> {
         Report::outcome(Outcome::Initialised)
     }
 
-    /// Rest detection and the bias update at rest (gyro and accelerometer only): the new rest
-    /// detector and bias states.
+    /// Rest detection and the bias update at rest (gyro and accelerometer only), `dt` after the
+    /// previous accelerometer sample: the new rest detector and bias states.
     #[inline(always)]
-    fn rest_and_bias(&self, accel: &Vector3<T>) -> (RestState<T>, BiasState<T>) {
+    fn rest_and_bias(&self, accel: &Vector3<T>, dt: T) -> (RestState<T>, BiasState<T>) {
         let (mut rest, mut bias) = (self.state.rest, self.state.bias);
         if let (Some(s), Some(gyro)) = (self.settings.rest_bias, self.state.last_gyro) {
             let gyro = to_na(gyro);
-            if rest.feed_accel(&s, accel, &gyro, self.state.last_dt) {
+            if rest.feed_accel(&s, accel, &gyro, dt) {
                 bias.update_at_rest(&s, &gyro);
             }
         }
@@ -368,8 +370,9 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         };
         (g.kf, g.filtered) = (p.kf, p.filtered);
         g.gyro_only_time += dt;
+        g.since_sample += dt;
         if let (Some(m), Some(predicted)) = (&mut s.magnetic, magnetic) {
-            m.set_predicted(predicted);
+            m.set_predicted(predicted, dt);
         }
         s.time += dt;
         Report::outcome(Outcome::Accepted)
@@ -385,7 +388,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let Some(mut g) = self.state.gravity else {
             return self.init_gravity(&z, &f);
         };
-        let (rest, bias) = self.rest_and_bias(&f);
+        let (rest, bias) = self.rest_and_bias(&f, g.since_sample);
         let direct = self.use_directly(&mut g, &z);
         let measurement = self.gravity_measurement(&mut g, &z, direct);
         let before = to_na(g.kf.vector);
@@ -417,6 +420,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         if !finite {
             return gated(Rejection::Numerical, &measurement, &before);
         }
+        g.since_sample = T::zero();
         let s = &mut self.state;
         (s.gravity, s.rest, s.bias) = (Some(g), rest, bias);
         if let (Some(m), Some(field)) = (&mut s.magnetic, coupled) {
@@ -437,7 +441,12 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let Some(gravity) = &self.state.gravity else {
             return Report::rejected(Rejection::NotInitialised);
         };
-        let ctx = self.magnetic_context(to_na(gravity.kf.vector));
+        let since_sample = self
+            .state
+            .magnetic
+            .as_ref()
+            .map_or(T::zero(), |m| m.since_sample);
+        let ctx = self.magnetic_context(to_na(gravity.kf.vector), since_sample);
         let (settings, coefficients) = (&self.settings, &self.coefficients);
         let Some(stage) = &mut self.state.magnetic else {
             self.state.magnetic = Some(MagneticState::new(settings, &m, ctx.down()));
@@ -454,6 +463,9 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             Some(g) => stage.gate(g, &m, &ctx),
             None => Ok(()),
         };
+        if verdict != Err(Rejection::Numerical) {
+            stage.since_sample = T::zero(); // the gate has taken this sample's time step
+        }
         if let (Ok(()), MagneticModel::Heading(h), Some(gate)) =
             (verdict, &settings.magnetic_model, coefficients.heading_gate)
         {

@@ -18,8 +18,11 @@ pub(crate) struct Context<T> {
     /// Its unit vector, computed on first use (the paper's Eq 14 gate and vector model do not
     /// need it).
     pub down: OnceCell<Vector3<T>>,
+    /// Time since the previous magnetometer sample (the time step of the gate's low-passes and
+    /// timers), s.
+    pub sample_dt: T,
     /// The last gyro time step, s.
-    pub dt: T,
+    pub gyro_dt: T,
     /// The last bias-corrected angular rate magnitude, rad/s.
     pub rate: T,
     /// `Some(fast_time)` during the start-up phase.
@@ -70,7 +73,7 @@ fn sin_cos_about<T: Real>(u: &Vector3<T>, a: &Vector3<T>, b: &Vector3<T>) -> (T,
 
 /// A low-pass gain `dt/τ`, with the growing-memory floor `1/(n+1)` when start-up is configured.
 fn gain<T: Real>(ctx: &Context<T>, tau: T, n: T) -> T {
-    let a = lowpass_gain(ctx.dt, tau);
+    let a = lowpass_gain(ctx.sample_dt, tau);
     if ctx.growing_memory {
         a.max(T::one() / (n + T::one()))
     } else {
@@ -116,6 +119,7 @@ impl<T: Real> MagneticState<T> {
             },
             heading_rejected_time: T::zero(),
             last_sample: from_na(m),
+            since_sample: T::zero(),
         }
     }
 
@@ -197,10 +201,11 @@ impl<T: Real> MagneticState<T> {
         all_finite(&filtered).then_some(PredictedField { field, filtered })
     }
 
-    /// Stores a time update computed by [`Self::predicted`].
-    pub(crate) fn set_predicted(&mut self, p: PredictedField<T>) {
+    /// Stores a time update over `dt` seconds computed by [`Self::predicted`].
+    pub(crate) fn set_predicted(&mut self, p: PredictedField<T>, dt: T) {
         self.field = p.field;
         self.filtered = p.filtered;
+        self.since_sample += dt;
     }
 
     /// The gravity stage's tilt correction (the rotation taking `before` to `after`) applied to
@@ -274,7 +279,7 @@ impl<T: Real> MagneticState<T> {
             verdict = Ok(());
         }
         if let Some(t_new) = g.new_field_time {
-            if self.track_candidate(g, norm, dip, norm_ok && dip_ok, t_new, ctx.dt) {
+            if self.track_candidate(g, norm, dip, norm_ok && dip_ok, t_new, ctx.sample_dt) {
                 verdict = Ok(());
             }
         }
@@ -282,7 +287,7 @@ impl<T: Real> MagneticState<T> {
             self.accepted += T::one();
             let mut a = gain(ctx, tau, self.accepted);
             if let Some(fast) = ctx.startup_fast_time {
-                a = a.max(lowpass_gain(ctx.dt, fast));
+                a = a.max(lowpass_gain(ctx.sample_dt, fast));
             }
             self.reference_norm += (norm - self.reference_norm) * a;
             self.reference_dip += (dip - self.reference_dip) * a;
@@ -346,7 +351,7 @@ impl<T: Real> MagneticState<T> {
             self.heading_rejected_time = T::zero();
             return Ok(());
         }
-        self.heading_rejected_time += ctx.dt;
+        self.heading_rejected_time += ctx.sample_dt;
         if self.heading_rejected_time > max_time {
             Ok(())
         } else {
@@ -386,13 +391,13 @@ impl<T: Real> MagneticState<T> {
                 let timing = match model {
                     MagneticModel::Heading(h) => h
                         .timing_uncertainty
-                        .map_or(T::zero(), |t| t * ctx.dt * ctx.rate),
+                        .map_or(T::zero(), |t| t * ctx.gyro_dt * ctx.rate),
                     MagneticModel::Vector => T::zero(),
                 };
                 let r_heading = r / (horizontal * horizontal) + timing * timing;
                 let mut k = *heading_variance / (*heading_variance + r_heading);
                 if let Some(fast) = ctx.startup_fast_time {
-                    k = k.max(lowpass_gain(ctx.dt, fast));
+                    k = k.max(lowpass_gain(ctx.sample_dt, fast));
                 }
                 let v = to_na(*vector);
                 let (sin, cos) = sin_cos_about(&u, &v, m);

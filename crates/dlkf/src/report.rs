@@ -2,7 +2,8 @@
 
 use crate::Vec3;
 
-/// Why an input was not used. The filter state is unchanged by a rejected input.
+/// Why an input was not used. A rejected input leaves the estimate unchanged; only a gate's own
+/// memory (its low-passes, timers and learned reference) may take the sample in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Rejection {

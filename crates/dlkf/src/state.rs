@@ -48,6 +48,10 @@ pub struct GravityState<T> {
     /// Time since the last sample used directly by [`crate::AccelConsistency`], s; `None` before
     /// the first one.
     pub since_consistent: Option<T>,
+    /// Time since the previous accelerometer sample (the sum of the gyro steps since then), s:
+    /// the time step of the accelerometer's low-pass and timers, so that they keep their time
+    /// constants when the accelerometer is slower than the gyro.
+    pub since_sample: T,
 }
 
 /// The field estimate of the magnetic stage, by model.
@@ -89,6 +93,10 @@ pub struct MagneticState<T> {
     pub heading_rejected_time: T,
     /// The previous magnetometer sample (for skipping repeated samples).
     pub last_sample: Vec3<T>,
+    /// Time since the previous magnetometer sample (the sum of the gyro steps since then), s:
+    /// the time step of the gate's low-passes and timers, so that they keep their time constants
+    /// when the magnetometer is slower than the gyro.
+    pub since_sample: T,
 }
 
 /// The field that might become the new reference: the steady field of the samples the gate
@@ -142,7 +150,12 @@ impl<T: Real> GravityState<T> {
             && finite(&p[1])
             && finite(&p[2])
             && finite(&self.filtered)
-            && finite(&[self.samples, self.gyro_only_time, self.consistent_time])
+            && finite(&[
+                self.samples,
+                self.gyro_only_time,
+                self.consistent_time,
+                self.since_sample,
+            ])
             && self.since_consistent.is_none_or(|t| t.is_finite())
     }
 }
@@ -177,6 +190,7 @@ impl<T: Real> MagneticState<T> {
                 self.accepted,
                 self.samples,
                 self.heading_rejected_time,
+                self.since_sample,
             ])
             && finite(&[c.norm, c.dip, c.steady_time])
     }

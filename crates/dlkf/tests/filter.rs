@@ -309,6 +309,58 @@ fn non_uniform_sampling_uses_each_dt() {
 }
 
 #[test]
+fn sensors_slower_than_the_gyro_keep_their_time_constants() {
+    // At rest and level, with accelerometer and magnetometer readings that drift slowly: a
+    // 32 Hz gyro with every sample, and a 128 Hz gyro with an accelerometer and magnetometer
+    // sample on every fourth step (binary time steps, so that both clocks are exact). The low-passes (accelerometer E1, rest detector, magnetometer
+    // gate) and timers run in seconds, so they must agree; with the gyro step as their time step
+    // the 128 Hz filter's would run four times slower.
+    let reading = |t: f64| {
+        let a = [0.2 * (0.7 * t).sin(), 0.1 * (0.3 * t).cos(), -9.80665];
+        let m = [20.0 + 0.5 * (0.5 * t).sin(), 0.3 * (0.2 * t).cos(), 40.0];
+        (a, m)
+    };
+    let mut slow = Dlkf::<f64>::new(Settings::default()).unwrap();
+    let mut fast = Dlkf::<f64>::new(Settings::default()).unwrap();
+    for k in 0..500 {
+        let (a, m) = reading(k as f64 / 32.0);
+        slow.update([0.0; 3], a, Some(m), 1.0 / 32.0);
+        for _ in 0..4 {
+            fast.update_gyro([0.0; 3], 1.0 / 128.0);
+        }
+        fast.update_accel(a);
+        fast.update_mag(m);
+    }
+    let (s, f) = (slow.state(), fast.state());
+    let close = |x: f64, y: f64, what: &str| {
+        assert!(
+            (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
+            "{what}: {x} vs {y}"
+        );
+    };
+    let (gs, gf) = (s.gravity.unwrap(), f.gravity.unwrap());
+    for i in 0..3 {
+        close(gs.filtered[i], gf.filtered[i], "accelerometer low-pass");
+        close(
+            s.rest.accel_lowpass.unwrap()[i],
+            f.rest.accel_lowpass.unwrap()[i],
+            "rest detector low-pass",
+        );
+    }
+    close(s.rest.steady_time, f.rest.steady_time, "rest time");
+    assert!(slow.at_rest() && fast.at_rest());
+    let (ms, mf) = (s.magnetic.unwrap(), f.magnetic.unwrap());
+    for i in 0..3 {
+        close(ms.filtered[i], mf.filtered[i], "magnetometer gate low-pass");
+    }
+    close(ms.reference_norm, mf.reference_norm, "learned field norm");
+    close(ms.reference_dip, mf.reference_dip, "learned dip");
+    assert_eq!(s.time, f.time);
+    assert_eq!(gf.since_sample, 0.0);
+    assert_eq!(mf.since_sample, 0.0);
+}
+
+#[test]
 fn state_can_be_saved_and_restored() {
     for preset in [Settings::paper(), Settings::default()] {
         let q = q_deg(3.0, 4.0, 5.0);
