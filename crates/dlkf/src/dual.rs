@@ -12,7 +12,6 @@ use crate::{
     AccelConsistency, Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real,
     Rejection, Report, Settings, SettingsError, Vec3,
 };
-use core::cell::OnceCell;
 use nalgebra::{Matrix3, Vector3};
 
 /// Values derived once from [`Settings`] (VQF's "coefficients"): what the update equations use.
@@ -168,7 +167,6 @@ impl<T: Real> Dlkf<T> {
     fn magnetic_context(&self, gravity: Vector3<T>, sample_dt: T) -> Context<T> {
         Context {
             gravity,
-            down: OnceCell::new(),
             sample_dt,
             gyro_dt: self.state.last_dt,
             rate: to_na(self.state.last_rate).norm(),
@@ -449,7 +447,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let ctx = self.magnetic_context(to_na(gravity.kf.vector), since_sample);
         let (settings, coefficients) = (&self.settings, &self.coefficients);
         let Some(stage) = &mut self.state.magnetic else {
-            self.state.magnetic = Some(MagneticState::new(settings, &m, ctx.down()));
+            self.state.magnetic = Some(MagneticState::new(settings, &m, &ctx.down()));
             return Report::outcome(Outcome::Initialised);
         };
         let repeated = stage.last_sample == mag;

@@ -8,16 +8,12 @@ use crate::stage::VectorKf;
 use crate::state::{FieldCandidate, FieldState, MagneticState};
 use crate::vector::{cov_to_na, from_na, to_na, unit, Vec3};
 use crate::{FieldReference, MagGate, MagneticModel, Real, Rejection, Settings};
-use core::cell::OnceCell;
 use nalgebra::{Matrix3, Vector3};
 
 /// What the magnetic stage needs to know about the moment of a magnetometer sample.
 pub(crate) struct Context<T> {
     /// The gravity estimate, body axes, m/s².
     pub gravity: Vector3<T>,
-    /// Its unit vector, computed on first use (the paper's Eq 14 gate and vector model do not
-    /// need it).
-    pub down: OnceCell<Vector3<T>>,
     /// Time since the previous magnetometer sample (the time step of the gate's low-passes and
     /// timers), s.
     pub sample_dt: T,
@@ -32,9 +28,12 @@ pub(crate) struct Context<T> {
 }
 
 impl<T: Real> Context<T> {
-    /// Unit down vector of the gravity estimate, body axes.
-    pub(crate) fn down(&self) -> &Vector3<T> {
-        self.down.get_or_init(|| unit(&self.gravity))
+    /// Unit down vector of the gravity estimate, body axes: computed where it is used (the
+    /// paper's Eq 14 gate and vector model never use it; the compiler merges the calls of one
+    /// magnetometer update, which all see the same `gravity`).
+    #[inline(always)]
+    pub(crate) fn down(&self) -> Vector3<T> {
+        unit(&self.gravity)
     }
 }
 
@@ -253,7 +252,7 @@ impl<T: Real> MagneticState<T> {
         let dip_used =
             g.dip_threshold.is_some() || g.new_field_time.is_some() || g.learning_time.is_some();
         let dip = if dip_used {
-            dip_angle(&z, ctx.down())
+            dip_angle(&z, &ctx.down())
         } else {
             self.reference_dip
         };
