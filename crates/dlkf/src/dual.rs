@@ -461,15 +461,17 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             Some(g) => stage.gate(g, &m, &ctx),
             None => Ok(()),
         };
-        if verdict != Err(Rejection::Numerical) {
-            stage.since_sample = T::zero(); // the gate has taken this sample's time step
-        }
+        let gate_fed = settings.mag_gate.is_some() && verdict != Err(Rejection::Numerical);
         if let (Ok(()), MagneticModel::Heading(h), Some(gate)) =
             (verdict, &settings.magnetic_model, coefficients.heading_gate)
         {
             verdict = stage.heading_gate(gate, h.max_gyro_only_time, &ctx);
         }
-        match verdict.and_then(|()| stage.correct(settings, &m, &ctx)) {
+        let result = verdict.and_then(|()| stage.correct(settings, &m, &ctx));
+        if gate_fed || result != Err(Rejection::Numerical) {
+            stage.since_sample = T::zero(); // this sample's time step has been taken in
+        }
+        match result {
             Ok(()) => accepted(&m, &x),
             Err(reason) => gated(reason, &m, &x),
         }

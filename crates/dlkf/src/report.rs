@@ -2,8 +2,12 @@
 
 use crate::Vec3;
 
-/// Why an input was not used. A rejected input leaves the estimate unchanged; only a gate's own
-/// memory (its low-passes, timers and learned reference) may take the sample in.
+/// Why an input was not used. An input rejected for what it is (`NonFinite`, `ZeroNorm`,
+/// `InvalidDt`, `NotInitialised`, `StageDisabled`) leaves the whole state unchanged. A measurement
+/// rejected by a gate or by a numerical failure of its Kalman update leaves the estimate (vector
+/// and covariance) unchanged, but the sample still feeds what observes the sensor: the
+/// accelerometer low-pass, the rest detector and the bias update at rest, the magnetometer gate's
+/// low-pass, timers and learned reference.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Rejection {
@@ -73,7 +77,7 @@ pub enum Outcome {
     Accepted,
     /// The input initialised its stage (its state is set to the measurement).
     Initialised,
-    /// The input was skipped; the state is unchanged.
+    /// The input was not used by the estimate (see [`Rejection`] for what it may still feed).
     Rejected(Rejection),
 }
 
@@ -88,7 +92,7 @@ pub struct Report<T> {
 }
 
 impl<T> Report<T> {
-    /// `true` when the input changed the state (accepted or initialised).
+    /// `true` when the input was used by the estimate (accepted or initialised).
     pub fn used(&self) -> bool {
         !matches!(self.outcome, Outcome::Rejected(_))
     }

@@ -140,6 +140,10 @@ fn finite<T: Real>(v: &[T]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+fn non_negative<T: Real>(v: &[T]) -> bool {
+    v.iter().all(|x| *x >= T::zero())
+}
+
 impl<T: Real> GravityState<T> {
     /// `true` when every number is finite (a cheap check; [`State::is_valid`] also checks the
     /// covariance).
@@ -206,8 +210,8 @@ impl<T: Real> RestState<T> {
 }
 
 impl<T: Real> State<T> {
-    /// `true` when every number in the state is finite and every covariance is symmetric
-    /// positive definite.
+    /// `true` when every number in the state is finite, every time and count is ≥ 0, and every
+    /// covariance is symmetric positive definite.
     pub fn is_valid(&self) -> bool {
         let gravity_ok = self
             .gravity
@@ -227,6 +231,34 @@ impl<T: Real> State<T> {
         let clock_ok = finite(&[self.time, self.last_dt])
             && finite(&self.last_rate)
             && self.last_gyro.is_none_or(|g| finite(&g));
-        gravity_ok && magnetic_ok && bias_ok && self.rest.is_finite() && clock_ok
+        gravity_ok
+            && magnetic_ok
+            && bias_ok
+            && self.rest.is_finite()
+            && clock_ok
+            && self.counts_ok()
+    }
+
+    /// `true` when every time and count is ≥ 0 (a negative one would turn a low-pass gain negative).
+    fn counts_ok(&self) -> bool {
+        let gravity = self.gravity.is_none_or(|g| {
+            non_negative(&[
+                g.samples,
+                g.gyro_only_time,
+                g.consistent_time,
+                g.since_consistent.unwrap_or(T::zero()),
+                g.since_sample,
+            ])
+        });
+        let magnetic = self.magnetic.is_none_or(|m| {
+            non_negative(&[
+                m.accepted,
+                m.samples,
+                m.candidate.steady_time,
+                m.heading_rejected_time,
+                m.since_sample,
+            ])
+        });
+        gravity && magnetic && non_negative(&[self.time, self.last_dt, self.rest.steady_time])
     }
 }

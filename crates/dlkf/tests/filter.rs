@@ -3,8 +3,8 @@
 mod common;
 use common::*;
 use dlkf::{
-    AccelConsistency, Dlkf, MagGate, OrientationFilter, Outcome, ProcessNoiseModel, Quaternion,
-    Rejection, Settings, Zhu, ZhuSettings,
+    AccelConsistency, Dlkf, FieldState, MagGate, OrientationFilter, Outcome, ProcessNoiseModel,
+    Quaternion, Rejection, Settings, Zhu, ZhuSettings,
 };
 
 fn rest_filter(q: &Quaternion<f64>, settings: Settings<f64>, steps: usize, seed: u64) -> Dlkf<f64> {
@@ -308,56 +308,123 @@ fn non_uniform_sampling_uses_each_dt() {
     }
 }
 
-#[test]
-fn sensors_slower_than_the_gyro_keep_their_time_constants() {
-    // At rest and level, with accelerometer and magnetometer readings that drift slowly: a
-    // 32 Hz gyro with every sample, and a 128 Hz gyro with an accelerometer and magnetometer
-    // sample on every fourth step (binary time steps, so that both clocks are exact). The low-passes (accelerometer E1, rest detector, magnetometer
-    // gate) and timers run in seconds, so they must agree; with the gyro step as their time step
-    // the 128 Hz filter's would run four times slower.
-    let reading = |t: f64| {
-        let a = [0.2 * (0.7 * t).sin(), 0.1 * (0.3 * t).cos(), -9.80665];
-        let m = [20.0 + 0.5 * (0.5 * t).sin(), 0.3 * (0.2 * t).cos(), 40.0];
-        (a, m)
+/// Accelerometer and magnetometer readings of a sensor at rest and level that drift slowly, with
+/// a magnetic disturbance: the field turned by 30° about the vertical for 6–10 s (the heading gate
+/// rejects it), then 20 % stronger from 11 s (the norm gate rejects it; a new-field candidate).
+fn drifting_reading(t: f64) -> ([f64; 3], [f64; 3]) {
+    let a = [0.2 * (0.7 * t).sin(), 0.1 * (0.3 * t).cos(), -9.80665];
+    let (n, e) = (20.0 + 0.5 * (0.5 * t).sin(), 0.3 * (0.2 * t).cos());
+    let turn = if (6.0..10.0).contains(&t) {
+        30f64.to_radians()
+    } else {
+        0.0
     };
-    let mut slow = Dlkf::<f64>::new(Settings::default()).unwrap();
-    let mut fast = Dlkf::<f64>::new(Settings::default()).unwrap();
-    for k in 0..500 {
-        let (a, m) = reading(k as f64 / 32.0);
-        slow.update([0.0; 3], a, Some(m), 1.0 / 32.0);
-        for _ in 0..4 {
-            fast.update_gyro([0.0; 3], 1.0 / 128.0);
-        }
-        fast.update_accel(a);
-        fast.update_mag(m);
-    }
+    let scale = if t >= 11.0 { 1.2 } else { 1.0 };
+    let (c, s) = (turn.cos(), turn.sin());
+    (
+        a,
+        [
+            scale * (c * n - s * e),
+            scale * (s * n + c * e),
+            scale * 40.0,
+        ],
+    )
+}
+
+/// Asserts that two filters' measurement-side memories (low-passes, timers, learned references)
+/// and estimates agree.
+fn assert_same_time_constants(slow: &Dlkf<f64>, fast: &Dlkf<f64>, t: f64) {
     let (s, f) = (slow.state(), fast.state());
     let close = |x: f64, y: f64, what: &str| {
         assert!(
             (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
-            "{what}: {x} vs {y}"
+            "t = {t} s, {what}: {x} vs {y}"
         );
     };
+    assert_eq!(s.time, f.time);
     let (gs, gf) = (s.gravity.unwrap(), f.gravity.unwrap());
     for i in 0..3 {
         close(gs.filtered[i], gf.filtered[i], "accelerometer low-pass");
-        close(
-            s.rest.accel_lowpass.unwrap()[i],
-            f.rest.accel_lowpass.unwrap()[i],
-            "rest detector low-pass",
-        );
+        close(gs.kf.vector[i], gf.kf.vector[i], "gravity estimate");
+        let (rs, rf) = (s.rest.accel_lowpass.unwrap(), f.rest.accel_lowpass.unwrap());
+        close(rs[i], rf[i], "rest detector low-pass");
     }
-    close(s.rest.steady_time, f.rest.steady_time, "rest time");
-    assert!(slow.at_rest() && fast.at_rest());
+    close(gs.consistent_time, gf.consistent_time, "consistency timer");
+    close(s.rest.steady_time, f.rest.steady_time, "rest timer");
     let (ms, mf) = (s.magnetic.unwrap(), f.magnetic.unwrap());
     for i in 0..3 {
         close(ms.filtered[i], mf.filtered[i], "magnetometer gate low-pass");
     }
     close(ms.reference_norm, mf.reference_norm, "learned field norm");
     close(ms.reference_dip, mf.reference_dip, "learned dip");
-    assert_eq!(s.time, f.time);
-    assert_eq!(gf.since_sample, 0.0);
-    assert_eq!(mf.since_sample, 0.0);
+    close(
+        ms.heading_rejected_time,
+        mf.heading_rejected_time,
+        "heading gate timer",
+    );
+    close(ms.candidate.norm, mf.candidate.norm, "new-field candidate");
+    close(
+        ms.candidate.steady_time,
+        mf.candidate.steady_time,
+        "new-field timer",
+    );
+    let (
+        FieldState::Heading {
+            vector: vs,
+            heading_variance: ps,
+        },
+        FieldState::Heading {
+            vector: vf,
+            heading_variance: pf,
+        },
+    ) = (ms.field, mf.field)
+    else {
+        panic!("the default uses the heading model");
+    };
+    for i in 0..3 {
+        close(vs[i], vf[i], "field estimate");
+    }
+    close(ps, pf, "heading variance");
+}
+
+#[test]
+fn sensors_slower_than_the_gyro_keep_their_time_constants() {
+    // A 32 Hz gyro with every sample, and a 128 Hz gyro with an accelerometer sample after every
+    // fourth step and the magnetometer either after every fourth step too, or after every step
+    // holding its value for four steps (BROAD's magnetometer repeats its value; repeated samples are
+    // skipped). Binary time steps keep both clocks exact. The low-passes, gates, timers and
+    // start-up gains run in seconds, so the two filters must agree at every second, through the
+    // start-up phase and the disturbances; with the gyro step as their time step the 128 Hz
+    // filter's would run four times slower.
+    for held in [false, true] {
+        let mut slow = Dlkf::<f64>::new(Settings::default()).unwrap();
+        let mut fast = Dlkf::<f64>::new(Settings::default()).unwrap();
+        let (mut previous, mut longest_rejection) = (None, 0.0f64);
+        for k in 0..512 {
+            let t = k as f64 / 32.0;
+            let (a, m) = drifting_reading(t);
+            slow.update([0.0; 3], a, Some(m), 1.0 / 32.0);
+            for _ in 0..3 {
+                fast.update_gyro([0.0; 3], 1.0 / 128.0);
+                if let (true, Some(m)) = (held, previous) {
+                    let report = fast.update_mag(m);
+                    assert_eq!(report.outcome, Outcome::Rejected(Rejection::RepeatedSample));
+                }
+            }
+            fast.update([0.0; 3], a, Some(m), 1.0 / 128.0);
+            previous = Some(m);
+            if k % 32 == 31 {
+                assert_same_time_constants(&slow, &fast, t);
+            }
+            let m = slow.state().magnetic.unwrap();
+            longest_rejection = longest_rejection.max(m.heading_rejected_time);
+        }
+        // the disturbances did exercise the heading gate's and the new field's timers
+        let m = slow.state().magnetic.unwrap();
+        assert!(longest_rejection > 1.0, "{longest_rejection}");
+        assert!(m.candidate.steady_time > 4.0, "{m:?}");
+        assert!(slow.at_rest() && fast.at_rest());
+    }
 }
 
 #[test]
@@ -382,6 +449,18 @@ fn state_can_be_saved_and_restored() {
         bad.gravity.as_mut().unwrap().kf.covariance[0][1] = 1.0; // not symmetric
         assert!(f.set_state(&bad).is_err());
         assert_eq!(*f.state(), saved);
+        // a negative time would make a low-pass gain negative
+        for negative in [
+            |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().since_sample = -1.0,
+            |s: &mut dlkf::State<f64>| s.magnetic.as_mut().unwrap().since_sample = -1.0,
+            |s: &mut dlkf::State<f64>| s.rest.steady_time = -1.0,
+            |s: &mut dlkf::State<f64>| s.magnetic.as_mut().unwrap().heading_rejected_time = -1e300,
+        ] {
+            let mut bad = saved;
+            negative(&mut bad);
+            assert!(f.set_state(&bad).is_err());
+            assert_eq!(*f.state(), saved);
+        }
         f.reset();
         assert!(f.estimate().is_none());
     }
