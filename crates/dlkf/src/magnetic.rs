@@ -402,7 +402,10 @@ impl<T: Real> MagneticState<T> {
                 let (sin, cos) = sin_cos_about(&u, &v, m);
                 let dpsi = sin.atan2(cos);
                 let next = v + u.cross(&v) * (k * dpsi);
-                let variance = *heading_variance * (T::one() - k);
+                // Joseph form: exact for any gain, also the start-up's raised one (for the optimal
+                // gain it equals (1 − k)·p)
+                let variance =
+                    (T::one() - k) * (T::one() - k) * *heading_variance + k * k * r_heading;
                 if !(all_finite(&from_na(&next)) && variance.is_finite()) {
                     return Err(Rejection::Numerical);
                 }
@@ -411,5 +414,52 @@ impl<T: Real> MagneticState<T> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_raised_start_up_gain_keeps_the_heading_variance_honest() {
+        // Level, horizontal field 20 µT north; heading variance 1e-4 rad² against a measurement
+        // variance of (0.7/20)² = 1.2e-3 rad²: the optimal gain 0.075 is raised to
+        // dt/fast_time = 0.5. The posterior variance of a gain k is (1 − k)²p + k²r (3.3e-4 here;
+        // (1 − k)p = 5e-5 holds only for the optimal gain and would be overconfident).
+        let settings = Settings::<f64>::default();
+        let down = Vector3::new(0.0, 0.0, 1.0);
+        let field = Vector3::new(20.0, 0.0, 40.0);
+        let mut stage = MagneticState::new(&settings, &field, &down);
+        let p = 1e-4;
+        if let FieldState::Heading {
+            heading_variance, ..
+        } = &mut stage.field
+        {
+            *heading_variance = p;
+        }
+        let ctx = Context {
+            gravity: down * 9.81,
+            sample_dt: 0.5,
+            gyro_dt: 0.01,
+            rate: 0.0,
+            startup_fast_time: Some(1.0),
+            growing_memory: true,
+        };
+        let turned = Vector3::new(20.0 * 0.01f64.cos(), 20.0 * 0.01f64.sin(), 40.0);
+        stage.correct(&settings, &turned, &ctx).unwrap();
+        let r = (settings.mag_noise_std / 20.0).powi(2);
+        let (k, expected) = (0.5, 0.25 * p + 0.25 * r);
+        assert!(p / (p + r) < k, "the gain is raised");
+        let FieldState::Heading {
+            heading_variance, ..
+        } = stage.field
+        else {
+            panic!("heading model");
+        };
+        assert!(
+            (heading_variance - expected).abs() < 1e-15,
+            "{heading_variance} vs {expected}"
+        );
     }
 }
