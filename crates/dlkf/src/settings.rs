@@ -168,7 +168,8 @@ pub struct RestBias<T> {
 /// Outside the consistent phases the low-passed vector's `lowpass_std` replaces the variance of
 /// `accel_adaptation` (whose norm rule still applies). During the start-up phase every sample is
 /// used, with `accel_noise_std`. The timers advance by the time since the previous
-/// accelerometer sample (so they run in seconds whatever the accelerometer's rate). Has no effect without `accel_lowpass_time`; uses gyro and accelerometer only.
+/// accelerometer sample (so they run in seconds whatever the accelerometer's rate). Has no
+/// effect without `accel_lowpass_time`; uses gyro and accelerometer only.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AccelConsistency<T> {
