@@ -2,7 +2,7 @@
 //! (paper Eqs 10–13 with `H = I`). The gravity stage and the magnetic stage are two of these.
 
 use crate::real::all_finite;
-use crate::vector::{cov_from_na, cov_to_na, from_na, mat_to_na, skew, to_na, Mat3, Vec3};
+use crate::vector::{cov_from_na, cov_to_na, from_na, mat_to_na, to_na, Mat3, Vec3};
 use crate::Real;
 use nalgebra::{Matrix3, Vector3};
 
@@ -17,15 +17,28 @@ pub struct StageState<T> {
 }
 
 /// The transition matrix `Φ = exp(−[ω×]·dt)` of Eq 11 in closed form (Rodrigues):
-/// `Φ = I − (sin a/‖ω‖)[ω×] + ((1 − cos a)/‖ω‖²)[ω×]²` with `a = ‖ω‖·dt` (method-notes §1.1).
+/// `Φ = I − (sin a/a)[v×] + ((1 − cos a)/a²)[v×]²` with `v = ω·dt`, `a = ‖v‖` (method-notes §1.1),
+/// written out entry by entry (`[v×]² = vvᵀ − a²I`), which skips the products with the zeros
+/// of `[v×]` and `I` that a generic matrix expression would compute.
 #[inline(always)]
 pub(crate) fn transition<T: Real>(omega: &Vector3<T>, dt: T) -> Matrix3<T> {
-    let w = skew(omega);
-    let rate2 = omega.norm_squared();
-    let (sinc, cosc) = rodrigues_coefficients(rate2 * dt * dt);
-    // [ω×]² = ωωᵀ − ‖ω‖²I
-    let w2 = omega * omega.transpose() - Matrix3::identity() * rate2;
-    Matrix3::identity() - w * (sinc * dt) + w2 * (cosc * dt * dt)
+    let v = omega * dt;
+    let (sinc, cosc) = rodrigues_coefficients(v.norm_squared());
+    let (s, c) = (v * sinc, v * cosc);
+    let (xx, yy, zz) = (c.x * v.x, c.y * v.y, c.z * v.z);
+    let (xy, xz, yz) = (c.x * v.y, c.x * v.z, c.y * v.z);
+    let one = T::one();
+    Matrix3::new(
+        one - (yy + zz),
+        xy + s.z,
+        xz - s.y,
+        xy - s.z,
+        one - (xx + zz),
+        yz + s.x,
+        xz + s.y,
+        yz - s.x,
+        one - (xx + yy),
+    )
 }
 
 /// `(sin a / a, (1 − cos a) / a²)` from `a²`. Below `a = 1/4` (a rotation of 14° in one sample)
@@ -144,7 +157,11 @@ impl<T: Real> VectorKf<T> {
     /// Returns `false` (state unchanged) when `P⁻ + rI` cannot be inverted.
     #[inline(always)]
     pub(crate) fn correct(&mut self, z: &Vector3<T>, r: T) -> bool {
-        let Some(s_inv) = symmetric_inverse(&(self.p + Matrix3::identity() * r)) else {
+        let mut s = self.p;
+        for i in 0..3 {
+            s[(i, i)] += r; // S = P⁻ + rI
+        }
+        let Some(s_inv) = symmetric_inverse(&s) else {
             return false;
         };
         let k = symmetric_product(&self.p, &s_inv);
@@ -223,6 +240,7 @@ pub(crate) fn valid_stage_state<T: Real>(s: &StageState<T>) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vector::skew;
 
     #[test]
     fn process_noise_matches_l_s_lt() {
