@@ -231,7 +231,9 @@ fn format_row(line: &mut String, t: f64, estimate: Option<&Estimate<f64>>, used:
         }
         None => line.push_str(",,,,,,,"),
     }
-    let _ = write!(line, ",{},{}", u8::from(used.accel), u8::from(used.mag));
+    for flag in [used.accel, used.mag] {
+        line.push_str(if flag { ",1" } else { ",0" });
+    }
     let stds = estimate.map_or([None, None], |e| [Some(e.tilt_std()), e.heading_std()]);
     for v in stds {
         line.push(',');
@@ -242,8 +244,9 @@ fn format_row(line: &mut String, t: f64, estimate: Option<&Estimate<f64>>, used:
     line.push('\n');
 }
 
-/// Appends `v` with exactly `decimals` decimals (at most 9), through integer formatting (much
-/// faster than `{:.N}`); values too large for that are written in full.
+/// Appends `v` with exactly `decimals` decimals (at most 9), as two integers written by `itoa`
+/// (several times faster than `{:.N}` and than `core::fmt`'s integer formatting, which dominated
+/// the run time of `dlkf filter`); values too large for that are written in full.
 fn push_fixed(out: &mut String, v: f64, decimals: u32) {
     let unit = 10u64.pow(decimals);
     let scaled = (v * unit as f64).round();
@@ -256,7 +259,14 @@ fn push_fixed(out: &mut String, v: f64, decimals: u32) {
         out.push('-');
     }
     let a = n.unsigned_abs();
-    let _ = write!(out, "{}.{:0w$}", a / unit, a % unit, w = decimals as usize);
+    let mut digits = itoa::Buffer::new();
+    out.push_str(digits.format(a / unit));
+    out.push('.');
+    let fraction = digits.format(a % unit);
+    for _ in fraction.len()..decimals as usize {
+        out.push('0');
+    }
+    out.push_str(fraction);
 }
 
 #[cfg(test)]
@@ -300,6 +310,20 @@ mod tests {
                 format!("{v}")
             };
             assert_eq!(s, expected, "{v}");
+        }
+    }
+
+    #[test]
+    fn fixed_decimals_keep_the_leading_zeros_of_the_fraction() {
+        // values whose fraction has 0 to 8 leading zeros, both signs, against `{:.N}`
+        for d in [4, 9] {
+            for k in 0..=d {
+                for v in [3.0 + 7.0 * 10f64.powi(-k), -(0.0 + 5.0 * 10f64.powi(-k))] {
+                    let mut s = String::new();
+                    push_fixed(&mut s, v, d as u32);
+                    assert_eq!(s, format!("{v:.*}", d as usize), "{v} with {d} decimals");
+                }
+            }
         }
     }
 
