@@ -353,7 +353,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("frame", "Navigation frame of the outputs: \"ned\" (north-east-down, gravity [0, 0, +g]) or \"enu\" (east-north-up). dlkf filter --frame overrides it.", Present),
     ("gravity", "Local gravity magnitude g, m/s².", Present),
     ("gyro_noise_density", "Gyro white-noise density (angle random walk) per body axis [x, y, z], rad/s/√Hz; the per-sample variance is density²/dt. The paper's gyro: 2.157e-4.", Present),
-    ("process_noise", "How the process noise Q is discretised: \"discretised\" (Q = dt·L S Lᵀ) or \"paper_literal\" (as printed in the paper, about 1/dt² too large).", Present),
+    ("process_noise", "How the process noise Q is discretised: \"discretised\" (Q = dt·L S Lᵀ, S the gyro noise PSD, L = −[x×]) or \"paper_literal\" (as printed in the paper, about 1/dt² too large).", Present),
     ("gyro_sample", "Gyro sample driving the propagation: \"current\" (the mean rate over the interval ending at the sample) or \"mean_of_last_two\" (trapezoidal, for instantaneous rates).", Present),
     ("accel_noise_std", "Accelerometer noise, one sigma per axis per sample, m/s² (with accel_lowpass_time but without accel_consistency: the error of the low-passed vector).", Present),
     ("accel_lowpass_time", "Time constant of the accelerometer low-pass in the gyro-propagated frame, s: averages out linear accelerations without smearing rotation. `accel_lowpass_time = false`: raw samples (the paper; accel_consistency then has no effect).", Present),
@@ -455,7 +455,8 @@ pub fn default_settings_toml() -> String {
     let mut out = String::from(
         "# dlkf filter settings (TOML), read by `dlkf filter --settings FILE`.\n\
          # Every setting is listed with its meaning and unit; the values shown are the defaults.\n\
-         # Delete a line to use the default. SI units and radians; magnetometer quantities in the\n\
+         # Delete a top-level line to use its default (inside a table every field without `#` is\n\
+         # required, and an optional field left out is off). SI units and radians; magnetometer quantities in the\n\
          # magnetometer's unit (µT by convention). Command-line options (--frame, --declination,\n\
          # --no-mag, --calib) override the file. Lines starting with `# [` or `# name =` are\n\
          # settings that are off by default: uncomment them to switch them on.\n",

@@ -36,7 +36,7 @@ pub struct Sample {
     pub accel: Option<[f64; 3]>,
     /// Magnetometer reading, µT, body axes; `None` on rows without a reading.
     pub mag: Option<[f64; 3]>,
-    /// True orientation body → NED at the nominal instant k/fs (Hamilton, w first, w ≥ 0).
+    /// True orientation body → NED at the instant `t` (Hamilton, w first, w ≥ 0).
     pub truth: Quaternion<f64>,
 }
 

@@ -55,7 +55,7 @@ impl<T: Real> Estimate<T> {
         Some(self.frame.matrix(&axes))
     }
 
-    /// `C_b^n` with zero yaw.
+    /// `C_b^n` of the zero-yaw attitude (x axis turned to north: NED yaw 0, ENU yaw 90°).
     fn tilt_matrix(&self) -> Mat3<T> {
         self.frame.matrix(&zero_yaw_axes(&self.gravity))
     }

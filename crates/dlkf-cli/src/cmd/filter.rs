@@ -1,6 +1,7 @@
 //! `dlkf filter`: orientation estimates from a CSV log, streamed in constant memory.
 //!
-//! Every input row gives one output row; the first row only initialises the filter (there is no
+//! Every input row gives one output row (rows with a NaN or infinite value are skipped, with a
+//! warning at the end); the first row only initialises the filter (there is no
 //! time step before it), later rows run one full update with `dt` from the timestamps.
 
 use anyhow::Context;
