@@ -113,6 +113,7 @@ impl FilterSettings {
     /// Parses a settings file's text; `file` names it in messages.
     pub fn parse(text: &str, file: &str) -> Result<Self, SettingsFileError> {
         let mut table = parse_toml(text, file)?;
+        check_finite(&table, "", file, text)?;
         let zhu = match table.remove("zhu") {
             Some(v) => v
                 .try_into()
@@ -159,18 +160,64 @@ fn check_types(table: &Table, file: &str, text: &str) -> Result<(), SettingsFile
 
 /// A type error in setting `key`, located at the line that sets it (`key = …` or `[key…]`).
 fn setting_error(file: &str, text: &str, key: &str, e: &toml::de::Error) -> SettingsFileError {
-    let line = text.lines().position(|l| {
-        let l = l.trim_start();
-        l.strip_prefix(key)
+    located(file, text, key, e.message())
+}
+
+/// Rejects a NaN or an infinity anywhere in the file (TOML allows `nan` and `inf`; no setting
+/// takes them), naming the setting and its line.
+fn check_finite(
+    table: &Table,
+    prefix: &str,
+    file: &str,
+    text: &str,
+) -> Result<(), SettingsFileError> {
+    for (k, v) in table {
+        let path = format!("{prefix}{k}");
+        let bad = match v {
+            Value::Float(x) => !x.is_finite(),
+            Value::Array(a) => a
+                .iter()
+                .any(|e| matches!(e, Value::Float(x) if !x.is_finite())),
+            Value::Table(t) => {
+                check_finite(t, &format!("{path}."), file, text)?;
+                false
+            }
+            _ => false,
+        };
+        if bad {
+            let message = format!("expected a finite number, found {v}");
+            return Err(located(file, text, &path, &message));
+        }
+    }
+    Ok(())
+}
+
+/// An error in setting `key` (a dotted path) with `message`, located at the line that sets it:
+/// `name = …` (after its table's `[…]` line for a key inside a table), or the line that opens
+/// the table `[key]` or one of its sub-tables.
+fn located(file: &str, text: &str, key: &str, message: &str) -> SettingsFileError {
+    let (table, name) = key.rsplit_once('.').unwrap_or(("", key));
+    let opens = |l: &str, t: &str| {
+        l.strip_prefix('[')
+            .and_then(|r| r.strip_prefix(t))
+            .is_some_and(|r| r.starts_with(']') || r.starts_with('.'))
+    };
+    let sets = |l: &str| {
+        l.strip_prefix(name)
             .is_some_and(|r| r.trim_start().starts_with('='))
-            || l.strip_prefix('[')
-                .and_then(|r| r.strip_prefix(key))
-                .is_some_and(|r| r.starts_with(']') || r.starts_with('.'))
-    });
+    };
+    let lines: Vec<&str> = text.lines().map(str::trim_start).collect();
+    let start = match table {
+        "" => Some(0),
+        t => lines.iter().position(|l| opens(l, t)),
+    };
+    let line = start
+        .and_then(|s| lines[s..].iter().position(|l| sets(l)).map(|i| s + i))
+        .or_else(|| lines.iter().position(|l| opens(l, key)));
     SettingsFileError::Syntax {
         file: file.to_string(),
         location: line.map_or(String::new(), |l| format!("line {}: ", l + 1)),
-        message: format!("setting `{key}`: {}", e.message().replace('\n', " ").trim()),
+        message: format!("setting `{key}`: {}", message.replace('\n', " ").trim()),
     }
 }
 
@@ -246,7 +293,8 @@ fn first_missing(user: &Table, back: &Table, prefix: &str) -> Option<String> {
     for (k, v) in user {
         let path = format!("{prefix}{k}");
         match (v, back.get(k)) {
-            (v, None) if *v == Value::Boolean(false) => {}
+            // `name = false` switches off a setting, which must exist
+            (v, None) if *v == Value::Boolean(false) && doc(&path).is_some() => {}
             (_, None) => return Some(path),
             (Value::Table(u), Some(Value::Table(b))) => {
                 if let Some(p) = first_missing(u, b, &format!("{path}.")) {
@@ -640,6 +688,42 @@ mod tests {
     }
 
     #[test]
+    fn a_misspelt_setting_switched_off_is_an_unknown_setting() {
+        for (text, key) in [
+            ("mag_gat = false\n", "mag_gat"),
+            ("restbias = false\n", "restbias"),
+            (
+                "[mag_gate]\nnorm_threshold = 0.1\nreference = \"first_sample\"\nfoo = false\n",
+                "mag_gate.foo",
+            ),
+        ] {
+            let e = FilterSettings::parse(text, "s.toml").unwrap_err();
+            assert!(
+                e.to_string()
+                    .starts_with(&format!("s.toml: unknown setting `{key}`")),
+                "{text}: {e}"
+            );
+        }
+        // real optional settings still switch off, whether on or off by default
+        let s = FilterSettings::parse("mag_gate = false\naccel_adaptation = false\n", "s.toml");
+        let s = s.unwrap().settings;
+        assert!(s.mag_gate.is_none() && s.accel_adaptation.is_none());
+    }
+
+    #[test]
+    fn a_nan_or_infinite_setting_is_named_with_its_line() {
+        for (text, message) in [
+            ("gravity = nan\n", "s.toml: line 1: setting `gravity`: expected a finite number, found nan"),
+            ("frame = \"ned\"\ngravity = -inf\n", "s.toml: line 2: setting `gravity`: expected a finite number, found -inf"),
+            ("gyro_noise_density = [1e-3, nan, 1e-3]\n", "s.toml: line 1: setting `gyro_noise_density`: expected a finite number, found [0.001, nan, 0.001]"),
+            ("[rest_bias]\nfilter_time = 1.0\n[mag_gate]\nfilter_time = inf\n", "s.toml: line 4: setting `mag_gate.filter_time`: expected a finite number, found inf"),
+        ] {
+            let e = FilterSettings::parse(text, "s.toml").unwrap_err();
+            assert_eq!(e.to_string(), message, "{text}");
+        }
+    }
+
+    #[test]
     fn plain_settings_files_round_trip_including_switched_off_parts() {
         for settings in [Settings::<f64>::default(), Settings::<f64>::paper()] {
             let s = FilterSettings {
@@ -694,5 +778,17 @@ mod tests {
             e.to_string().ends_with("calibration matrix is singular"),
             "{e}"
         );
+        for (text, expected) in [
+            ("[gryo]\noffset = [0.5, 0, 0]\n", "unknown field `gryo`"),
+            (
+                "[gyro]\nmatrix = [[1.0,0,0],[0,1,0],[0,0,1]]\nofset = [0.5, 0, 0]\n",
+                "unknown field `ofset`",
+            ),
+            ("field_norm = -50.0\n", "calibration field_norm must be > 0"),
+        ] {
+            std::fs::write(&p, text).unwrap();
+            let e = load_calibration(&p).unwrap_err().to_string();
+            assert!(e.contains(expected) && !e.contains('\n'), "{text}: {e}");
+        }
     }
 }

@@ -15,6 +15,7 @@ use nalgebra::Matrix3;
 /// Units: `offset` in the sensor's raw unit, `matrix` maps raw units to corrected units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Calibration<T> {
     /// Correction matrix `M` (row-major). Default: identity.
     pub matrix: Mat3<T>,
@@ -29,6 +30,8 @@ pub enum CalibrationError {
     NonFinite,
     /// The matrix is singular (or nearly so) and would destroy information.
     SingularMatrix,
+    /// The field magnitude is zero or negative.
+    FieldNorm,
 }
 
 impl core::error::Error for CalibrationError {}
@@ -38,6 +41,7 @@ impl core::fmt::Display for CalibrationError {
         match self {
             Self::NonFinite => write!(f, "calibration has a non-finite entry"),
             Self::SingularMatrix => write!(f, "calibration matrix is singular"),
+            Self::FieldNorm => write!(f, "calibration field_norm must be > 0"),
         }
     }
 }
@@ -92,6 +96,7 @@ impl<T: Real> Calibration<T> {
 /// The calibration of a whole IMU, as written by `dlkf calib` and read by `dlkf filter --calib`.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ImuCalibration<T> {
     /// Gyroscope correction (rad/s in, rad/s out). `None`: uncorrected.
     pub gyro: Option<Calibration<T>>,
@@ -112,10 +117,12 @@ impl<T: Real> ImuCalibration<T> {
             c.validate()?;
         }
         let ok = |v: Option<T>| v.is_none_or(|x| x.is_finite());
-        if ok(self.field_norm) && ok(self.dip) {
-            Ok(())
-        } else {
+        if !(ok(self.field_norm) && ok(self.dip)) {
             Err(CalibrationError::NonFinite)
+        } else if self.field_norm.is_some_and(|n| n <= T::zero()) {
+            Err(CalibrationError::FieldNorm)
+        } else {
+            Ok(())
         }
     }
 }
