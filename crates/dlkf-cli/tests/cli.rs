@@ -593,6 +593,57 @@ fn unwritable_output() {
 }
 
 #[test]
+fn the_input_file_is_never_the_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = rest_rows(3);
+    let input = write(dir.path(), "rest.csv", &text);
+    let same = dir.path().join(".").join("rest.csv");
+    let a = dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&same)
+        .assert()
+        .failure();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&input).unwrap(), text);
+    assert_eq!(entries(dir.path()), vec!["rest.csv".to_string()]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_pipe_is_not_replaced_by_the_output() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(3));
+    let fifo = dir.path().join("fifo.csv");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("skipped: mkfifo is not available");
+        return;
+    }
+    let a = dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&fifo)
+        .assert()
+        .failure();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("fifo.csv: cannot write output: is not a regular file"),
+        "{err}"
+    );
+    let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+    assert!(kind.is_fifo());
+}
+
+#[test]
 fn failure_midway_keeps_the_previous_output() {
     let dir = tempfile::tempdir().unwrap();
     let text = rest_rows(50).replacen("\n0.3,", "\n0.3x,", 1);

@@ -36,17 +36,23 @@ impl OutputError {
 /// without persisting deletes it.
 #[derive(Debug)]
 pub struct TempPath {
+    /// The path the user gave (for messages).
     destination: PathBuf,
+    /// The file that is replaced: `destination` with symbolic links followed.
+    target: PathBuf,
     temp: PathBuf,
     persisted: bool,
 }
 
 impl TempPath {
-    /// Reserves a unique temporary file in the directory of `destination`.
+    /// Reserves a unique temporary file in the directory of `destination` (see
+    /// [`AtomicFile::create`] for which destinations are accepted).
     pub fn new(destination: &Path) -> Result<Self, OutputError> {
-        let (temp, _) = create_temp(destination)?;
+        let target = replaceable(destination)?;
+        let (temp, _) = create_temp(destination, &target)?;
         Ok(Self {
             destination: destination.to_path_buf(),
+            target,
             temp,
             persisted: false,
         })
@@ -64,8 +70,7 @@ impl TempPath {
 
     /// Moves the temporary file over the destination (atomic on one file system).
     pub fn persist(mut self) -> Result<(), OutputError> {
-        fs::rename(&self.temp, &self.destination)
-            .map_err(|e| OutputError::new(&self.destination, e))?;
+        fs::rename(&self.temp, &self.target).map_err(|e| OutputError::new(&self.destination, e))?;
         self.persisted = true;
         Ok(())
     }
@@ -80,10 +85,59 @@ impl Drop for TempPath {
     }
 }
 
-/// Creates `<dir>/.<stem>.tmp-<pid>-<n>.<ext>` with `create_new`, retrying on a name clash.
-fn create_temp(destination: &Path) -> Result<(PathBuf, File), OutputError> {
+/// The file to replace for `destination`: the path itself when nothing is there yet, the final
+/// target of a symbolic link (so the link is kept and its target replaced), and an error for what
+/// must not be replaced by a new file: a directory, something other than a regular file (a
+/// device such as `/dev/null`, a pipe, a socket) or a read-only file.
+fn replaceable(destination: &Path) -> Result<PathBuf, OutputError> {
+    let refuse = |why: &str| Err(OutputError::new(destination, io::Error::other(why)));
+    match fs::metadata(destination) {
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(destination.to_path_buf()),
+        Err(e) => Err(OutputError::new(destination, e)),
+        Ok(m) if m.is_dir() => refuse("is a directory, expected a file name"),
+        Ok(m) if !m.is_file() => refuse(
+            "is not a regular file (a device, pipe or socket), expected a file name, or `-` for standard output where the command offers it",
+        ),
+        Ok(m) if m.permissions().readonly() => refuse("the file is read-only"),
+        Ok(_) => fs::canonicalize(destination).map_err(|e| OutputError::new(destination, e)),
+    }
+}
+
+/// An error when `output` names the same file as `input` (writing would destroy the input),
+/// through symbolic links and, on Unix, hard links too. `-` (a standard stream) is never the
+/// same file, nor is an output that does not exist yet.
+pub fn check_not_input(output: &Path, input: &Path) -> Result<(), OutputError> {
+    if output.as_os_str() == "-" || input.as_os_str() == "-" {
+        return Ok(());
+    }
+    let (Ok(o), Ok(i)) = (fs::metadata(output), fs::metadata(input)) else {
+        return Ok(());
+    };
+    #[cfg(unix)]
+    let same = {
+        use std::os::unix::fs::MetadataExt;
+        o.dev() == i.dev() && o.ino() == i.ino()
+    };
+    #[cfg(not(unix))]
+    let same = {
+        let _ = (o, i);
+        fs::canonicalize(output).ok() == fs::canonicalize(input).ok()
+    };
+    if same {
+        let why = format!(
+            "is the input file {}, expected a different output file",
+            input.display()
+        );
+        return Err(OutputError::new(output, io::Error::other(why)));
+    }
+    Ok(())
+}
+
+/// Creates `<dir>/.<stem>.tmp-<pid>-<n>.<ext>` with `create_new` in the directory of `target`,
+/// retrying on a name clash (the name comes from `destination`, which errors name).
+fn create_temp(destination: &Path, target: &Path) -> Result<(PathBuf, File), OutputError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let dir = match destination.parent() {
+    let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
@@ -116,13 +170,17 @@ pub struct AtomicFile {
 }
 
 impl AtomicFile {
-    /// Starts writing a file that will replace `destination` on commit.
+    /// Starts writing a file that will replace `destination` on commit. A symbolic link is
+    /// followed (its target is replaced); a directory, a device, a pipe, a socket or a read-only
+    /// file is refused.
     pub fn create(destination: &Path) -> Result<Self, OutputError> {
-        let (temp, file) = create_temp(destination)?;
+        let target = replaceable(destination)?;
+        let (temp, file) = create_temp(destination, &target)?;
         Ok(Self {
             writer: BufWriter::with_capacity(1 << 16, file),
             temp: TempPath {
                 destination: destination.to_path_buf(),
+                target,
                 temp,
                 persisted: false,
             },
@@ -250,6 +308,70 @@ mod tests {
         }
         assert_eq!(fs::read_to_string(&dest).unwrap(), "old");
         assert_eq!(entries(dir.path()), vec!["out.csv".to_string()]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_symbolic_link_keeps_pointing_to_the_replaced_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let (target, link) = (dir.path().join("target.csv"), dir.path().join("link.csv"));
+        fs::write(&target, "old").unwrap();
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let mut f = AtomicFile::create(&link).unwrap();
+        f.write_all(b"new").unwrap();
+        f.commit().unwrap();
+        assert!(fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(fs::read_to_string(&target).unwrap(), "new");
+    }
+
+    #[test]
+    fn directories_devices_and_read_only_files_are_not_replaced() {
+        let dir = tempfile::tempdir().unwrap();
+        let read_only = dir.path().join("ro.csv");
+        fs::write(&read_only, "keep").unwrap();
+        let mut perms = fs::metadata(&read_only).unwrap().permissions();
+        perms.set_readonly(true);
+        fs::set_permissions(&read_only, perms).unwrap();
+        let mut refused = vec![
+            (dir.path().to_path_buf(), "is a directory"),
+            (read_only.clone(), "read-only"),
+        ];
+        if cfg!(unix) && fs::metadata("/dev/null").is_ok_and(|m| !m.is_file()) {
+            // a device: refused before any temporary file is created in /dev
+            refused.push((PathBuf::from("/dev/null"), "not a regular file"));
+        }
+        for (path, why) in refused {
+            let e = AtomicFile::create(&path).unwrap_err().to_string();
+            assert!(e.contains(why), "{}: {e}", path.display());
+            let e = TempPath::new(&path).unwrap_err().to_string();
+            assert!(e.contains(why), "{}: {e}", path.display());
+        }
+        assert_eq!(fs::read_to_string(&read_only).unwrap(), "keep");
+        assert_eq!(entries(dir.path()), vec!["ro.csv".to_string()]);
+    }
+
+    #[test]
+    fn the_input_file_is_not_an_output() {
+        let dir = tempfile::tempdir().unwrap();
+        let (input, other) = (dir.path().join("in.csv"), dir.path().join("out.csv"));
+        fs::write(&input, "t\n").unwrap();
+        let e = check_not_input(&input, &input).unwrap_err().to_string();
+        assert!(e.contains("is the input file"), "{e}");
+        let dotted = dir.path().join(".").join("in.csv");
+        assert!(check_not_input(&dotted, &input).is_err());
+        #[cfg(unix)]
+        {
+            let hard = dir.path().join("hard.csv");
+            fs::hard_link(&input, &hard).unwrap();
+            assert!(check_not_input(&hard, &input).is_err());
+        }
+        assert!(check_not_input(&other, &input).is_ok()); // does not exist yet
+        fs::write(&other, "x").unwrap();
+        assert!(check_not_input(&other, &input).is_ok());
+        assert!(check_not_input(Path::new("-"), &input).is_ok());
     }
 
     #[test]

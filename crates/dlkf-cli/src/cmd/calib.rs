@@ -82,6 +82,9 @@ pub struct Args {
 
 /// Runs `dlkf calib`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    for output in args.output.iter().chain(&args.plot) {
+        dlkf_io::check_not_input(output, &args.input)?;
+    }
     let choice = choose(args.target, args.model)?;
     let samples = read_samples(&args.input)?;
     let existing = match &args.output {

@@ -89,6 +89,7 @@ pub struct Args {
 
 /// Runs `dlkf filter`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    dlkf_io::check_not_input(&args.output, &args.input)?;
     let calibration = args.calib.as_deref().map(load_calibration).transpose()?;
     let settings = settings(&args, calibration.as_ref())?;
     let mut filter = new_filter(args.method, &settings)?;

@@ -82,6 +82,9 @@ struct ColumnResult {
 
 /// Runs `dlkf noise`.
 pub fn run(args: Args) -> Result<()> {
+    for output in args.plot.iter().chain(&args.settings_out) {
+        dlkf_io::check_not_input(output, &args.input)?;
+    }
     let models = parse_models(&args.model)?;
     let Record {
         names,
@@ -611,27 +614,12 @@ fn write_settings(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()
     write_atomically(path, text.as_bytes())
 }
 
-/// Writes to a temporary file in the destination directory, then renames it into place.
+/// Writes `bytes` through an [`dlkf_io::AtomicFile`] (complete or not at all).
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: expected a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
-        .and_then(|_| std::fs::rename(&tmp, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("writing {}", path.display()))
+    let mut out = dlkf_io::AtomicFile::create(path)?;
+    out.write_all(bytes)
+        .with_context(|| format!("{}: cannot write output", path.display()))?;
+    Ok(out.commit()?)
 }
 
 #[cfg(test)]

@@ -35,6 +35,9 @@ pub struct Args {
 
 /// Runs `dlkf plot`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    for input in std::iter::once(&args.estimate).chain(&args.truth) {
+        dlkf_io::check_not_input(&args.output, input)?;
+    }
     let est = Orientations::read(&args.estimate, None)?;
     let truth = args
         .truth

@@ -5,7 +5,6 @@ use dlkf_sim::{
     builtin_names, builtin_toml, write_csv_header, write_csv_row, Scenario, ScenarioError,
 };
 use indicatif::{ProgressBar, ProgressStyle};
-use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -126,35 +125,15 @@ fn progress_bar(rows: usize) -> ProgressBar {
     bar
 }
 
-/// Streams into a temporary file in the destination's directory, then renames it into place;
-/// on failure the temporary file is removed and the destination is left untouched.
+/// Streams into an [`dlkf_io::AtomicFile`]: the destination appears only when complete, and on
+/// failure it is left untouched.
 fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let file_name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        file_name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = File::create(&tmp).and_then(|f| {
-        let mut out = BufWriter::new(f);
-        write(&mut out)?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()
-    });
-    let result = result.and_then(|()| std::fs::rename(&tmp, path));
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("writing {}", path.display()));
-    }
-    Ok(())
+    let mut out = dlkf_io::AtomicFile::create(path)?;
+    write(&mut out).with_context(|| format!("{}: cannot write output", path.display()))?;
+    Ok(out.commit()?)
 }
 
 #[cfg(test)]
