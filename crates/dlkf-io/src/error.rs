@@ -92,7 +92,8 @@ impl fmt::Display for InputError {
             write!(f, ": line {l}")?;
         }
         if let Some(c) = &self.column {
-            write!(f, ": column `{c}`")?;
+            let name: String = c.chars().flat_map(printable).collect();
+            write!(f, ": column `{name}`")?;
         }
         write!(f, ": {}", self.kind)
     }
@@ -179,12 +180,24 @@ impl std::error::Error for GzipMarker {}
 /// Shortens a field for an error message (at most 40 characters).
 pub(crate) fn shorten(field: &[u8]) -> String {
     let s = String::from_utf8_lossy(field);
-    if s.chars().count() > 40 {
-        let cut: String = s.chars().take(37).collect();
-        format!("{cut}...")
-    } else {
-        s.into_owned()
+    let long = s.chars().count() > 40;
+    let mut out: String = s
+        .chars()
+        .take(if long { 37 } else { 40 })
+        .flat_map(printable)
+        .collect();
+    if long {
+        out.push_str("...");
     }
+    out
+}
+
+/// `c`, or its escape (`\r`, `\u{1b}`) when it is a control character, so that a message
+/// quoting user data cannot move the cursor or colour the terminal.
+fn printable(c: char) -> impl Iterator<Item = char> {
+    let escaped = c.is_control().then(|| c.escape_default());
+    let plain = (!c.is_control()).then_some(c);
+    escaped.into_iter().flatten().chain(plain)
 }
 
 #[cfg(test)]
@@ -222,5 +235,23 @@ mod tests {
         let s = shorten(&[b'x'; 100]);
         assert_eq!(s.chars().count(), 40);
         assert!(s.ends_with("..."));
+    }
+
+    #[test]
+    fn control_characters_are_escaped() {
+        assert_eq!(shorten(b"0.13\r8"), "0.13\\r8");
+        assert_eq!(shorten(b"\x1b[31mRED"), "\\u{1b}[31mRED");
+        assert_eq!(shorten("12 µT".as_bytes()), "12 µT");
+        let e = InputError {
+            file: "x.csv".into(),
+            line: Some(2),
+            column: Some("g\x1bx".into()),
+            kind: InputErrorKind::EmptyField,
+        };
+        assert!(
+            e.to_string()
+                .starts_with("x.csv: line 2: column `g\\u{1b}x`"),
+            "{e}"
+        );
     }
 }

@@ -111,6 +111,7 @@ impl FromStr for ColumnMap {
     type Err = String;
     fn from_str(spec: &str) -> Result<Self, String> {
         let mut map = Self::default();
+        let mut given = [false; 10];
         for pair in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
             let (logical, header) = pair
                 .split_once('=')
@@ -128,7 +129,18 @@ impl FromStr for ColumnMap {
             if header.is_empty() {
                 return Err(format!("`{pair}`: expected a header name after `=`"));
             }
+            if std::mem::replace(&mut given[i], true) {
+                return Err(format!("`{logical}` is mapped twice, expected it once"));
+            }
             map.names[i] = header.to_string();
+        }
+        for (i, name) in map.names.iter().enumerate() {
+            if let Some(j) = (i + 1..10).find(|&j| map.names[j] == *name) {
+                return Err(format!(
+                    "`{}` and `{}` would both read the header column `{name}`, expected a different column for each",
+                    IMU_COLUMNS[i], IMU_COLUMNS[j]
+                ));
+            }
         }
         Ok(map)
     }
@@ -421,6 +433,22 @@ mod tests {
         assert!(e.to_string().contains("column `gyro_x`: missing"), "{e}");
         assert!("gq=x".parse::<ColumnMap>().is_err());
         assert!("gx".parse::<ColumnMap>().is_err());
+        for (spec, expected) in [
+            ("t=time,t=wx", "`t` is mapped twice"),
+            (
+                "gx=wx,gy=wx",
+                "`gx` and `gy` would both read the header column `wx`",
+            ),
+            (
+                "gx=ax",
+                "`gx` and `ax` would both read the header column `ax`",
+            ),
+        ] {
+            let e = spec.parse::<ColumnMap>().unwrap_err();
+            assert!(e.starts_with(expected), "{spec}: {e}");
+        }
+        // swapping two columns is fine
+        assert!("gx=gy,gy=gx".parse::<ColumnMap>().is_ok());
         assert!("gx=".parse::<ColumnMap>().is_err());
     }
 
