@@ -490,6 +490,34 @@ fn non_finite_rows_are_skipped_with_a_warning_or_rejected_with_strict() {
 }
 
 #[test]
+fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
+    let text = rest_rows(10).replacen("0.03,0.001", "0.03,1e300", 1);
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "huge.csv", &text);
+    let out = dir.path().join("o.csv");
+    let a = dlkf()
+        .arg("filter")
+        .arg("-i")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("rejected the gyro sample of 1 rows")
+            && err.contains("huge.csv: line 5: non-finite input"),
+        "{err}"
+    );
+    let msg = filter_fails("huge.csv", text.as_bytes(), &["--strict"]);
+    assert!(
+        msg.contains("huge.csv: line 5: the filter rejected the gyro sample (non-finite input)"),
+        "{msg}"
+    );
+}
+
+#[test]
 fn missing_column() {
     let msg = filter_fails("m.csv", b"t,gx,gy,ax,ay,az\n0,0,0,0,0,-9.8\n", &[]);
     assert!(msg.contains("m.csv: line 1: column `gz`: missing"), "{msg}");

@@ -247,6 +247,11 @@ impl ImuReader {
         self.csv.file()
     }
 
+    /// The line number (1-based) of the last sample returned.
+    pub fn line(&self) -> u64 {
+        self.csv.line()
+    }
+
     /// Whether magnetometer columns are read.
     pub fn has_magnetometer(&self) -> bool {
         self.mag_idx.is_some()

@@ -1,7 +1,7 @@
 //! Feeding samples to a filter the way `dlkf filter` does, so every tool runs the filter alike.
 
 use crate::ImuSample;
-use dlkf::OrientationFilter;
+use dlkf::{OrientationFilter, Outcome, Rejection, Report};
 
 /// Which measurements one [`step`] used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -10,6 +10,20 @@ pub struct Used {
     pub accel: bool,
     /// The magnetometer sample initialised or corrected the magnetic stage.
     pub mag: bool,
+    /// Why the filter refused this row's gyro sample, when it did (a reading so large that its
+    /// square overflows, a time step that is not positive after calibration…): the estimate was
+    /// then not propagated over this row's time step. `None` when it was, and on rows before the
+    /// filter is initialised.
+    pub gyro_rejected: Option<Rejection>,
+}
+
+/// The reason of a gyro report's rejection, except "not initialised yet" (no data problem).
+fn gyro_rejection(report: &Report<f64>) -> Option<Rejection> {
+    match report.outcome {
+        Outcome::Rejected(Rejection::NotInitialised) => None,
+        Outcome::Rejected(reason) => Some(reason),
+        Outcome::Accepted | Outcome::Initialised => None,
+    }
 }
 
 /// One filter step for sample `s`. The first sample (no previous timestamp) only initialises the
@@ -29,13 +43,15 @@ pub fn step(
             Used {
                 accel: r.accel.used(),
                 mag: r.mag.is_some_and(|m| m.used()),
+                gyro_rejected: gyro_rejection(&r.gyro),
             }
         }
         (Some(p), None) => {
-            filter.update_gyro(s.gyro, s.t - p);
+            let gyro = filter.update_gyro(s.gyro, s.t - p);
             Used {
                 accel: false,
                 mag: used_mag(filter),
+                gyro_rejected: gyro_rejection(&gyro),
             }
         }
         (None, accel) => {
@@ -43,6 +59,7 @@ pub fn step(
             Used {
                 accel,
                 mag: used_mag(filter),
+                gyro_rejected: None,
             }
         }
     }

@@ -79,6 +79,11 @@ impl CsvReader {
         &self.file
     }
 
+    /// The line number (1-based) of the last line read; 0 before the header.
+    pub fn line(&self) -> u64 {
+        self.line
+    }
+
     /// The column names of the header, trimmed and unquoted.
     pub fn header(&self) -> &[String] {
         &self.header

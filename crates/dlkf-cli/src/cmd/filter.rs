@@ -82,7 +82,8 @@ pub struct Args {
     /// norm and dip become the magnetometer gate's reference.
     #[arg(long)]
     pub calib: Option<PathBuf>,
-    /// Reject rows with NaN or infinite values instead of skipping them.
+    /// Reject rows with NaN or infinite values, and gyro samples the filter refuses (e.g. 1e300
+    /// rad/s), instead of skipping them with a warning.
     #[arg(long)]
     pub strict: bool,
 }
@@ -106,9 +107,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     output.write_line(OUTPUT_HEADER.as_bytes())?;
     let mut line = String::with_capacity(256);
     let mut previous_t = None;
+    let mut gyro_rejected = (0_u64, None);
     while let Some(raw) = reader.next_sample()? {
         let sample = calibrate(raw, calibration.as_ref());
         let used = step(filter.as_mut(), &sample, previous_t);
+        if let Some(reason) = used.gyro_rejected {
+            let at = format!("{}: line {}", reader.file(), reader.line());
+            if args.strict {
+                anyhow::bail!("{at}: the filter rejected the gyro sample ({reason}), expected an angular rate a sensor can report");
+            }
+            gyro_rejected.0 += 1;
+            gyro_rejected.1.get_or_insert(format!("{at}: {reason}"));
+        }
         previous_t = Some(sample.t);
         format_row(&mut line, sample.t, filter.estimate().as_ref(), used);
         output.write_line(line.as_bytes())?;
@@ -122,6 +132,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "dlkf: warning: {}: skipped {} rows with NaN or infinite values (use --strict to reject them)",
             reader.file(),
             reader.skipped()
+        );
+    }
+    if let (n, Some(first)) = gyro_rejected {
+        eprintln!(
+            "dlkf: warning: the filter rejected the gyro sample of {n} rows, which were not propagated (first: {first}; use --strict to reject them)"
         );
     }
     Ok(())
@@ -278,15 +293,7 @@ mod tests {
     #[test]
     fn row_before_initialisation_has_empty_estimate_fields() {
         let mut line = String::new();
-        format_row(
-            &mut line,
-            0.5,
-            None,
-            Used {
-                accel: false,
-                mag: false,
-            },
-        );
+        format_row(&mut line, 0.5, None, Used::default());
         assert_eq!(line, "0.5,,,,,,,,0,0,,\n");
         assert_eq!(
             line.matches(',').count(),
