@@ -86,7 +86,8 @@ mod tests {
             step(&mut f, &sample(0.0, Some([0.0, 0.0, -9.81])), None),
             Used {
                 accel: true,
-                mag: true
+                mag: true,
+                gyro_rejected: None,
             }
         );
         let u = step(&mut f, &sample(0.01, None), Some(0.0));
@@ -94,7 +95,8 @@ mod tests {
             u,
             Used {
                 accel: false,
-                mag: true
+                mag: true,
+                gyro_rejected: None,
             }
         );
         // the gyro still propagated: 0.1 rad/s about z for 10 ms turns the field estimate
