@@ -48,7 +48,18 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            eprintln!("dlkf: error: {} (see --help)", one_line(&e.to_string()));
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            // --help, --version: clap's text as it is
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+    };
     let result = match cli.command {
         Command::Reproduce(a) => cmd::reproduce::run(a),
         Command::Filter(a) => cmd::filter::run(a),
@@ -66,5 +77,30 @@ fn main() -> ExitCode {
             eprintln!("dlkf: error: {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// A command-line error of clap as one line, like every other error of dlkf: its message and tips
+/// without the `error:` prefix and the usage that follows.
+fn one_line(clap_message: &str) -> String {
+    let parts: Vec<&str> = clap_message
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+        .collect();
+    let text = parts.join(" ").replace(" tip: ", "; tip: ");
+    text.trim_start_matches("error: ").to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn clap_errors_become_one_line() {
+        let clap = "error: unexpected argument '-9' found\n\n  tip: to pass '-9' as a value, use '-- -9'\n\nUsage: dlkf calib [OPTIONS]\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            super::one_line(clap),
+            "unexpected argument '-9' found; tip: to pass '-9' as a value, use '-- -9'"
+        );
     }
 }

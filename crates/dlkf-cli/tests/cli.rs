@@ -518,6 +518,19 @@ fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
 }
 
 #[test]
+fn command_line_errors_are_one_line() {
+    for args in [
+        &["filter"][..],
+        &["filter", "-i", "a", "-o", "b", "--gyro-unit", "rpm"],
+    ] {
+        let a = dlkf().args(args).assert().failure().code(2);
+        let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("dlkf: error: "), "{err}");
+    }
+}
+
+#[test]
 fn missing_column() {
     let msg = filter_fails("m.csv", b"t,gx,gy,ax,ay,az\n0,0,0,0,0,-9.8\n", &[]);
     assert!(msg.contains("m.csv: line 1: column `gz`: missing"), "{msg}");

@@ -18,11 +18,12 @@ const FIELD_NED: [f64; 3] = [20.0, 0.0, 45.0];
 /// Arguments of `dlkf bench`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Samples in the simulated record (each method runs over all of them per repetition).
-    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(100..))]
+    /// Samples in the simulated record, 100 to 10 million (each method runs over all of them per
+    /// repetition; the record takes 108 bytes per sample in memory).
+    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(100..=10_000_000))]
     pub samples: u64,
-    /// Repetitions per method; the median is reported.
-    #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Repetitions per method, 1 to 1000; the median is reported.
+    #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u64).range(1..=1000))]
     pub repeats: u64,
     /// Print one JSON object `{"ns_per_update": {...}}` instead of a table.
     #[arg(long)]
