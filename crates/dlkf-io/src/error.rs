@@ -83,6 +83,8 @@ pub enum InputErrorKind {
     PartialAccelerometer,
     /// The text is not valid UTF-8 (in the header).
     NotText,
+    /// A line longer than [`crate::table::MAX_LINE_BYTES`] (not a CSV log, e.g. `/dev/zero`).
+    LineTooLong,
 }
 
 impl fmt::Display for InputError {
@@ -151,6 +153,11 @@ impl fmt::Display for InputErrorKind {
                 "empty, expected all three accelerometer fields or none (no sample) to be empty"
             ),
             NotText => write!(f, "expected UTF-8 text"),
+            LineTooLong => write!(
+                f,
+                "line longer than {} MiB, expected the lines of a CSV log",
+                crate::table::MAX_LINE_BYTES >> 20
+            ),
         }
     }
 }

@@ -19,6 +19,9 @@ pub const STDIN_NAME: &str = "<stdin>";
 /// Buffer size of the underlying reader, bytes.
 const BUFFER_BYTES: usize = 1 << 16;
 
+/// The longest line accepted, bytes (64 MiB: far beyond any log line, small enough to hold).
+pub const MAX_LINE_BYTES: u64 = 64 << 20;
+
 /// A streaming CSV table reader (see the module documentation for the accepted format).
 pub struct CsvReader {
     file: String,
@@ -155,11 +158,12 @@ impl CsvReader {
     }
 
     /// Reads one line into the buffer without its line end. Returns `None` at the end of the
-    /// input, otherwise whether the line was terminated by `\n`.
+    /// input, otherwise whether the line was terminated by `\n`. A line longer than
+    /// [`MAX_LINE_BYTES`] is an error (memory stays bounded whatever the input).
     fn read_line(&mut self) -> Result<Option<bool>, InputError> {
         self.buf.clear();
-        let n = self
-            .input
+        let n = (&mut self.input)
+            .take(MAX_LINE_BYTES + 1)
             .read_until(b'\n', &mut self.buf)
             .map_err(|e| read_error(&self.file, self.line + 1, e))?;
         if n == 0 {
@@ -167,6 +171,9 @@ impl CsvReader {
         }
         self.line += 1;
         let terminated = self.buf.last() == Some(&b'\n');
+        if !terminated && n as u64 > MAX_LINE_BYTES {
+            return Err(self.error(None, InputErrorKind::LineTooLong));
+        }
         if terminated {
             self.buf.pop();
         }
@@ -356,6 +363,17 @@ mod tests {
             assert!(e.contains("corrupt or truncated gzip"), "{what}: {e}");
             assert!(e.starts_with("x.csv.gz: line "), "{what}: {e}");
         }
+    }
+
+    #[test]
+    fn an_endless_line_is_an_error_not_unbounded_memory() {
+        let endless = (&b"t,gx\n"[..]).chain(io::repeat(b'x'));
+        let mut r = CsvReader::from_reader("zero", endless).unwrap();
+        let e = r.next_row().err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "zero: line 2: line longer than 64 MiB, expected the lines of a CSV log"
+        );
     }
 
     #[test]
