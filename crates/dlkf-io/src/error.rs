@@ -1,6 +1,7 @@
 //! Input errors: every one names the file, and where it applies the line, the column and what
 //! was expected, so the command line can print it as a single clear line.
 
+use crate::Shortest;
 use std::fmt;
 use std::io;
 
@@ -138,11 +139,14 @@ impl fmt::Display for InputErrorKind {
             NonFinite { found } => write!(f, "expected a finite number, found `{found}`"),
             DuplicateTimestamp { t } => write!(
                 f,
-                "duplicate timestamp {t} s, expected a value greater than the previous line's"
+                "duplicate timestamp {} s, expected a value greater than the previous line's",
+                Shortest(*t)
             ),
             NonMonotonicTimestamp { previous, t } => write!(
                 f,
-                "timestamp {t} s goes backwards, expected a value greater than {previous} s"
+                "timestamp {} s goes backwards, expected a value greater than {} s",
+                Shortest(*t),
+                Shortest(*previous)
             ),
             PartialMagnetometer => write!(
                 f,

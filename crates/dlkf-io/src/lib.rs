@@ -9,6 +9,7 @@ pub mod imu;
 pub mod output;
 pub mod run;
 pub mod settings_file;
+pub mod shortest;
 pub mod table;
 
 pub use error::{InputError, InputErrorKind};
@@ -25,4 +26,5 @@ pub use settings_file::{
     apply_field_reference, default_settings_toml, load_calibration, settings_toml, FilterSettings,
     SettingsFileError, ZhuOptions,
 };
+pub use shortest::Shortest;
 pub use table::{CsvReader, Row};

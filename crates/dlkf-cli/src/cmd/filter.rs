@@ -227,11 +227,11 @@ fn calibrate(s: ImuSample, c: Option<&ImuCalibration<f64>>) -> ImuSample {
 
 /// Formats one output line (with its newline) into `line`. Before initialisation every estimate
 /// field is empty; without heading, yaw and its uncertainty are empty and the quaternion is the
-/// tilt-only one. The time is written exactly (shortest round-trip form), the quaternion with 9
+/// tilt-only one. The time is written exactly ([`dlkf_io::Shortest`]), the quaternion with 9
 /// decimals, angles and uncertainties in degrees with 4.
 fn format_row(line: &mut String, t: f64, estimate: Option<&Estimate<f64>>, used: Used) {
     line.clear();
-    let _ = write!(line, "{t}");
+    let _ = write!(line, "{}", dlkf_io::Shortest(t));
     match estimate {
         Some(e) => {
             let q = e.best_quaternion().canonical();
@@ -268,7 +268,7 @@ fn push_fixed(out: &mut String, v: f64, decimals: u32) {
     let unit = 10u64.pow(decimals);
     let scaled = (v * unit as f64).round();
     if scaled.is_nan() || scaled.abs() >= 9.0e15 {
-        let _ = write!(out, "{v}");
+        let _ = write!(out, "{}", dlkf_io::Shortest(v));
         return;
     }
     let n = scaled as i64;
@@ -316,7 +316,7 @@ mod tests {
             let expected = if v.abs() < 1e15 {
                 format!("{v:.*}", d as usize).replace("-0.0000", "0.0000")
             } else {
-                format!("{v}")
+                dlkf_io::Shortest(v).to_string()
             };
             assert_eq!(s, expected, "{v}");
         }
