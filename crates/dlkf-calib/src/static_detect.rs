@@ -115,15 +115,16 @@ impl StaticDetector {
         let min_len = ((self.min_duration_s / median_dt(samples)).round() as usize).max(1);
         let mut still = vec![false; samples.len()];
         if samples.len() >= w {
-            let g = MovingStd::new(samples.iter().map(|s| s.gyro));
-            let a = MovingStd::new(samples.iter().map(|s| s.accel));
+            let g: Vec<Vec3<f64>> = samples.iter().map(|s| s.gyro).collect();
+            let a: Vec<Vec3<f64>> = samples.iter().map(|s| s.accel).collect();
             let m = self
                 .mag_std_max
-                .map(|lim| (lim, MovingStd::new(forward_filled_mag(samples))));
+                .map(|lim| (lim, forward_filled_mag(samples).collect::<Vec<_>>()));
             for i in 0..=samples.len() - w {
-                let ok = g.max_std(i, w) <= self.gyro_std_max
-                    && a.max_std(i, w) <= self.accel_std_max
-                    && m.as_ref().is_none_or(|(lim, ms)| ms.max_std(i, w) <= *lim);
+                let ok = max_std(&g[i..i + w]) <= self.gyro_std_max
+                    && max_std(&a[i..i + w]) <= self.accel_std_max
+                    && m.as_ref()
+                        .is_none_or(|(lim, ms)| max_std(&ms[i..i + w]) <= *lim);
                 if ok {
                     still[i..i + w].iter_mut().for_each(|s| *s = true);
                 }
@@ -196,38 +197,27 @@ fn forward_filled_mag(samples: &[ImuSample]) -> impl Iterator<Item = Vec3<f64>> 
     })
 }
 
-/// Prefix sums for O(1) window standard deviations (values shifted by the first sample to
-/// limit cancellation).
-struct MovingStd {
-    sum: Vec<[f64; 3]>,
-    sum_sq: Vec<[f64; 3]>,
-}
-
-impl MovingStd {
-    fn new(values: impl Iterator<Item = Vec3<f64>>) -> Self {
-        let mut values = values.peekable();
-        let origin = values.peek().copied().unwrap_or([0.0; 3]);
-        let (mut sum, mut sum_sq) = (vec![[0.0; 3]], vec![[0.0; 3]]);
-        for v in values {
-            let (p, q) = (sum[sum.len() - 1], sum_sq[sum_sq.len() - 1]);
-            let d: [f64; 3] = core::array::from_fn(|i| v[i] - origin[i]);
-            sum.push(core::array::from_fn(|i| p[i] + d[i]));
-            sum_sq.push(core::array::from_fn(|i| q[i] + d[i] * d[i]));
-        }
-        Self { sum, sum_sq }
-    }
-
-    /// Largest per-axis sample standard deviation of samples `i..i + w`.
-    fn max_std(&self, i: usize, w: usize) -> f64 {
-        let n = w as f64;
-        (0..3)
-            .map(|k| {
-                let s = self.sum[i + w][k] - self.sum[i][k];
-                let q = self.sum_sq[i + w][k] - self.sum_sq[i][k];
-                ((q - s * s / n) / (n - 1.0)).max(0.0).sqrt()
-            })
-            .fold(0.0, f64::max)
-    }
+/// The largest per-axis sample standard deviation of a window, computed from the window alone
+/// (mean, then squared deviations), so a wild sample (a glitch of 1e10 or 1e300) affects only
+/// the windows that contain it; a standard deviation that is not a number (from an overflow)
+/// counts as infinite, never as still.
+fn max_std(window: &[Vec3<f64>]) -> f64 {
+    let n = window.len() as f64;
+    (0..3)
+        .map(|k| {
+            let mean = window.iter().map(|v| v[k]).sum::<f64>() / n;
+            let sq = window
+                .iter()
+                .map(|v| (v[k] - mean) * (v[k] - mean))
+                .sum::<f64>();
+            let std = (sq / (n - 1.0)).sqrt();
+            if std.is_nan() {
+                f64::INFINITY
+            } else {
+                std
+            }
+        })
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]
@@ -282,6 +272,34 @@ mod tests {
             segs[1].start >= 500 && segs[1].start < 550 && segs[1].end == 775,
             "{segs:?}"
         );
+    }
+
+    /// A single glitch (1e300 or 1e10 on one row) removes only the windows that contain it from
+    /// the static segments: the rest of the record is unaffected.
+    #[test]
+    fn a_wild_sample_affects_only_its_own_windows() {
+        let clean = StaticDetector::default()
+            .segments(&record(), Sensor::Gyro)
+            .unwrap();
+        for (glitch, on_gyro) in [(1e300, true), (1e10, false)] {
+            let mut samples = record();
+            if on_gyro {
+                samples[100].gyro[0] = glitch;
+            } else {
+                samples[100].accel[1] = glitch;
+            }
+            let segs = StaticDetector::default()
+                .segments(&samples, Sensor::Gyro)
+                .unwrap();
+            // the 50-row windows containing row 100 are gone and the guard trims 25 rows more;
+            // the part before the glitch is shorter than the minimum duration
+            let expected = vec![Segment {
+                start: 126,
+                end: 775,
+            }];
+            assert_eq!(segs, expected, "glitch {glitch:e}");
+            assert_ne!(segs, clean);
+        }
     }
 
     /// Timestamps that do not increase are a typed error naming the row.

@@ -37,7 +37,14 @@ mod tests {
         ] {
             assert_eq!(Shortest(x).to_string(), text);
         }
-        for x in [1e300, 3.3e-9, 0.1 + 0.2, 123_456_789.123_456_79, 9.99e15, 1e16] {
+        for x in [
+            1e300,
+            3.3e-9,
+            0.1 + 0.2,
+            123_456_789.123_456_79,
+            9.99e15,
+            1e16,
+        ] {
             assert_eq!(Shortest(x).to_string().parse::<f64>().unwrap(), x);
         }
     }
