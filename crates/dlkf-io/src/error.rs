@@ -84,6 +84,11 @@ pub enum InputErrorKind {
     PartialAccelerometer,
     /// The text is not valid UTF-8 (in the header).
     NotText,
+    /// A finite number too large for the computation (its square would overflow).
+    OutOfRange {
+        /// The field as written (shortened).
+        found: String,
+    },
     /// A line longer than [`crate::table::MAX_LINE_BYTES`] (not a CSV log, e.g. `/dev/zero`).
     LineTooLong,
 }
@@ -137,6 +142,9 @@ impl fmt::Display for InputErrorKind {
             NotNumeric { found } => write!(f, "expected a number, found `{found}`"),
             EmptyField => write!(f, "expected a number, found an empty field"),
             NonFinite { found } => write!(f, "expected a finite number, found `{found}`"),
+            OutOfRange { found } => {
+                write!(f, "expected a magnitude below 1e150, found `{found}`")
+            }
             DuplicateTimestamp { t } => write!(
                 f,
                 "duplicate timestamp {} s, expected a value greater than the previous line's",
@@ -188,8 +196,8 @@ impl fmt::Display for GzipMarker {
 
 impl std::error::Error for GzipMarker {}
 
-/// Shortens a field for an error message (at most 40 characters).
-pub(crate) fn shorten(field: &[u8]) -> String {
+/// A field as quoted in an error message: at most 40 characters, control characters escaped.
+pub fn shorten(field: &[u8]) -> String {
     let s = String::from_utf8_lossy(field);
     let long = s.chars().count() > 40;
     let mut out: String = s

@@ -286,7 +286,7 @@ impl ImuReader {
                 ..sample
             };
             if let Some(prev) = self.last_t {
-                check_time(&row, self.idx[0], prev, sample.t)?;
+                row.check_later(self.idx[0], prev, sample.t)?;
             }
             self.last_t = Some(sample.t);
             return Ok(Some(sample));
@@ -358,16 +358,6 @@ fn parse_triple(
             let k = values.iter().position(Option::is_none).unwrap_or(0);
             Err(row.error(idx[k], partial))
         }
-    }
-}
-
-fn check_time(row: &Row<'_>, col: usize, previous: f64, t: f64) -> Result<(), InputError> {
-    if t > previous {
-        Ok(())
-    } else if t == previous {
-        Err(row.error(col, InputErrorKind::DuplicateTimestamp { t }))
-    } else {
-        Err(row.error(col, InputErrorKind::NonMonotonicTimestamp { previous, t }))
     }
 }
 

@@ -276,6 +276,18 @@ impl Row<'_> {
             .ok_or_else(|| self.error(i, InputErrorKind::EmptyField))
     }
 
+    /// An error unless the timestamp `t` read from column `col` is later than `previous` (the
+    /// previous row's): a duplicate or a step backwards names both.
+    pub fn check_later(&self, col: usize, previous: f64, t: f64) -> Result<(), InputError> {
+        if t > previous {
+            Ok(())
+        } else if t == previous {
+            Err(self.error(col, InputErrorKind::DuplicateTimestamp { t }))
+        } else {
+            Err(self.error(col, InputErrorKind::NonMonotonicTimestamp { previous, t }))
+        }
+    }
+
     /// An error at this line in column `i`.
     pub fn error(&self, i: usize, kind: InputErrorKind) -> InputError {
         InputError {

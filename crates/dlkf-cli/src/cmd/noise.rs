@@ -170,8 +170,9 @@ fn read_with_spinner(path: &Path, wanted: Option<&[String]>, hidden: bool) -> Re
     record
 }
 
-/// Reads the requested columns (and `t`, if present) as numbers; NaN, infinity, empty or
-/// non-numeric fields are errors naming the file, line and column.
+/// Reads the requested columns (and `t`, if present) as numbers; NaN, infinity, values beyond
+/// 1e150 (whose squares would overflow in the variances), empty or non-numeric fields and
+/// timestamps that do not increase are errors naming the file, line and column.
 /// `rows_read` is called every 65536 rows.
 fn read_columns(
     path: &Path,
@@ -206,7 +207,11 @@ fn read_columns(
             col.push(finite(&row, i)?);
         }
         if let (Some(t), Some(i)) = (times.as_mut(), t_idx) {
-            t.push(finite(&row, i)?);
+            let now = finite(&row, i)?;
+            if let Some(&previous) = t.last() {
+                row.check_later(i, previous, now)?;
+            }
+            t.push(now);
         }
         if data[0].len() % 65536 == 0 {
             rows_read(data[0].len() as u64);
@@ -217,15 +222,16 @@ fn read_columns(
 
 fn finite(row: &dlkf_io::table::Row<'_>, i: usize) -> Result<f64, InputError> {
     let v = row.required(i)?;
-    if v.is_finite() {
+    if v.abs() < 1e150 {
         Ok(v)
     } else {
-        Err(row.error(
-            i,
-            InputErrorKind::NonFinite {
-                found: String::from_utf8_lossy(row.text(i)).into_owned(),
-            },
-        ))
+        let found = dlkf_io::error::shorten(row.text(i));
+        let kind = if v.is_finite() {
+            InputErrorKind::OutOfRange { found }
+        } else {
+            InputErrorKind::NonFinite { found }
+        };
+        Err(row.error(i, kind))
     }
 }
 
@@ -656,6 +662,27 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(msg.contains("line 3") && msg.contains("`gx`"), "{msg}");
+        for (text, expected) in [
+            (
+                "t,gx\n0,1\n0.01,1e300\n",
+                "line 3: column `gx`: expected a magnitude below 1e150, found `1e300`",
+            ),
+            (
+                "t,gx\n0,1\n0.01,2\n0.005,3\n",
+                "line 4: column `t`: timestamp 0.005 s goes backwards",
+            ),
+            (
+                "t,gx\n0,1\n0,2\n",
+                "line 3: column `t`: duplicate timestamp 0 s",
+            ),
+        ] {
+            let bad = write(&dir, "bad.csv", text);
+            let msg = read_columns(&bad, None, &mut |_| {})
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(msg.contains(expected), "{text}: {msg}");
+        }
     }
 
     #[test]
