@@ -33,10 +33,12 @@ pub enum SettingsFileError {
         message: String,
     },
     /// A key that is not a setting.
-    #[error("{file}: unknown setting `{key}`, expected a field of dlkf::Settings (see `dlkf settings --print-default`) or [zhu]")]
+    #[error("{file}: {location}unknown setting `{key}`, expected a field of dlkf::Settings (see `dlkf settings --print-default`) or [zhu]")]
     Unknown {
         /// The file name.
         file: String,
+        /// `line N: ` when known.
+        location: String,
         /// The dotted key path.
         key: String,
     },
@@ -131,7 +133,7 @@ impl FilterSettings {
                 file: file.to_string(),
                 key: switched_off.join(", "),
             })?;
-        check_round_trip(&table, &settings, file)?;
+        check_round_trip(&table, &settings, file, text)?;
         let out = Self { settings, zhu };
         out.validate().map_err(|error| SettingsFileError::Invalid {
             file: file.to_string(),
@@ -192,10 +194,18 @@ fn check_finite(
     Ok(())
 }
 
-/// An error in setting `key` (a dotted path) with `message`, located at the line that sets it:
-/// `name = …` (after its table's `[…]` line for a key inside a table), or the line that opens
-/// the table `[key]` or one of its sub-tables.
+/// An error in setting `key` (a dotted path) with `message`, located by [`line_of`].
 fn located(file: &str, text: &str, key: &str, message: &str) -> SettingsFileError {
+    SettingsFileError::Syntax {
+        file: file.to_string(),
+        location: line_of(text, key).map_or(String::new(), |l| format!("line {l}: ")),
+        message: format!("setting `{key}`: {}", message.replace('\n', " ").trim()),
+    }
+}
+
+/// The line (1-based) that sets `key` (a dotted path): `name = …` (after its table's `[…]` line
+/// for a key inside a table), or else the line that opens the table `[key]` or a sub-table.
+fn line_of(text: &str, key: &str) -> Option<usize> {
     let (table, name) = key.rsplit_once('.').unwrap_or(("", key));
     let opens = |l: &str, t: &str| {
         l.strip_prefix('[')
@@ -211,14 +221,10 @@ fn located(file: &str, text: &str, key: &str, message: &str) -> SettingsFileErro
         "" => Some(0),
         t => lines.iter().position(|l| opens(l, t)),
     };
-    let line = start
+    start
         .and_then(|s| lines[s..].iter().position(|l| sets(l)).map(|i| s + i))
-        .or_else(|| lines.iter().position(|l| opens(l, key)));
-    SettingsFileError::Syntax {
-        file: file.to_string(),
-        location: line.map_or(String::new(), |l| format!("line {}: ", l + 1)),
-        message: format!("setting `{key}`: {}", message.replace('\n', " ").trim()),
-    }
+        .or_else(|| lines.iter().position(|l| opens(l, key)))
+        .map(|l| l + 1)
 }
 
 /// Whether `v` is a `false` that switches off a non-boolean setting with default `default`.
@@ -279,11 +285,13 @@ fn check_round_trip(
     user: &Table,
     settings: &Settings<f64>,
     file: &str,
+    text: &str,
 ) -> Result<(), SettingsFileError> {
     let back = Table::try_from(*settings).expect("settings serialise");
     first_missing(user, &back, "").map_or(Ok(()), |key| {
         Err(SettingsFileError::Unknown {
             file: file.to_string(),
+            location: line_of(text, &key).map_or(String::new(), |l| format!("line {l}: ")),
             key,
         })
     })
@@ -647,7 +655,7 @@ mod tests {
         let e = FilterSettings::parse("gravty = 9.8\n", "s.toml").unwrap_err();
         assert!(
             e.to_string()
-                .starts_with("s.toml: unknown setting `gravty`"),
+                .starts_with("s.toml: line 1: unknown setting `gravty`"),
             "{e}"
         );
         let e = FilterSettings::parse(
@@ -657,7 +665,7 @@ mod tests {
         .unwrap_err();
         assert!(
             e.to_string()
-                .starts_with("s.toml: unknown setting `mag_gate.learnig_time`"),
+                .starts_with("s.toml: line 4: unknown setting `mag_gate.learnig_time`"),
             "{e}"
         );
         let e = FilterSettings::parse("[zhu]\nlambda = 1\n", "s.toml").unwrap_err();
@@ -700,7 +708,7 @@ mod tests {
             let e = FilterSettings::parse(text, "s.toml").unwrap_err();
             assert!(
                 e.to_string()
-                    .starts_with(&format!("s.toml: unknown setting `{key}`")),
+                    .contains(&format!(": unknown setting `{key}`")),
                 "{text}: {e}"
             );
         }
