@@ -268,12 +268,20 @@ pub enum Join {
 /// Two timestamps closer than this are the same sample when joining on time, s.
 pub const TIME_TOLERANCE: f64 = 1e-6;
 
-/// Pairs of (estimate row, truth row): by row order for equal lengths, else by time.
+/// Pairs of (estimate row, truth row): by row order for equal lengths (when both files have
+/// timestamps, only if they agree row by row within [`TIME_TOLERANCE`]), else by time.
 pub fn pair_rows(
     est: &Orientations,
     truth: &Orientations,
 ) -> Result<(Vec<(usize, usize)>, Join), EvalError> {
-    if est.q.len() == truth.q.len() {
+    let same_times = match (&est.t, &truth.t) {
+        (Some(te), Some(tg)) => te
+            .iter()
+            .zip(tg)
+            .all(|(a, b)| (a - b).abs() <= TIME_TOLERANCE),
+        _ => true,
+    };
+    if est.q.len() == truth.q.len() && same_times {
         return Ok(((0..est.q.len()).map(|i| (i, i)).collect(), Join::RowOrder));
     }
     let (Some(te), Some(tg)) = (&est.t, &truth.t) else {
@@ -480,5 +488,13 @@ mod tests {
             evaluate(&no_t, &all_masked),
             Err(EvalError::NoSamples { .. })
         ));
+        // equal lengths but different times: joined on time, so a shifted record has no pairs
+        let shifted = series(Some(vec![1000.1, 1000.3]), vec![x3, x3], None);
+        let two = series(Some(vec![0.1, 0.3]), vec![id, id], None);
+        assert!(matches!(
+            evaluate(&shifted, &two),
+            Err(EvalError::NoSamples { .. })
+        ));
+        assert_eq!(evaluate(&est, &two).unwrap().1, Join::RowOrder);
     }
 }

@@ -151,6 +151,10 @@ fn table(s: &Summary) -> String {
             &s.rmse_deg,
         ));
     }
-    out.push_str("RMSE in degrees; (t): rows joined on time.\n");
+    out.push_str("RMSE in degrees");
+    if s.per_file.iter().any(|f| f.join == "time") {
+        out.push_str("; (t): rows joined on time");
+    }
+    out.push_str(".\n");
     out
 }
