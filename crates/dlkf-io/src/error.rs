@@ -89,6 +89,8 @@ pub enum InputErrorKind {
         /// The field as written (shortened).
         found: String,
     },
+    /// The header contains a carriage return: lines end with `\r` alone (classic Mac OS).
+    CarriageReturnLines,
     /// A line longer than [`crate::table::MAX_LINE_BYTES`] (not a CSV log, e.g. `/dev/zero`).
     LineTooLong,
 }
@@ -165,6 +167,10 @@ impl fmt::Display for InputErrorKind {
                 "empty, expected all three accelerometer fields or none (no sample) to be empty"
             ),
             NotText => write!(f, "expected UTF-8 text"),
+            CarriageReturnLines => write!(
+                f,
+                "lines end with a carriage return alone, expected `\\n` or `\\r\\n` line ends"
+            ),
             LineTooLong => write!(
                 f,
                 "line longer than {} MiB, expected the lines of a CSV log",

@@ -122,7 +122,8 @@ impl CsvReader {
             match self.read_line()? {
                 None if self.rows == 0 => return Err(self.error(None, InputErrorKind::NoRows)),
                 None => return Ok(None),
-                Some(_) if self.buf.is_empty() => continue,
+                // blank lines, also with only spaces or tabs, are skipped
+                Some(_) if self.buf.iter().all(u8::is_ascii_whitespace) => continue,
                 Some(t) => break t,
             }
         };
@@ -192,6 +193,9 @@ impl CsvReader {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         if text.trim().is_empty() {
             return Err(self.error(None, InputErrorKind::Empty));
+        }
+        if text.contains('\r') {
+            return Err(self.error(None, InputErrorKind::CarriageReturnLines));
         }
         self.header = text
             .split(',')
@@ -395,6 +399,19 @@ mod tests {
         let mut r = reader(b"t,a\n").unwrap();
         let e = r.next_row().err().unwrap();
         assert!(matches!(e.kind, InputErrorKind::NoRows), "{e}");
+        let e = reader(b"t,a\r0,1\r1,2\r").err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "x.csv: line 1: lines end with a carriage return alone, expected `\\n` or `\\r\\n` line ends"
+        );
+    }
+
+    #[test]
+    fn lines_of_only_spaces_are_blank_lines() {
+        let mut r = reader(b"t,a\n0,1\n  \t \n1,2\n").unwrap();
+        assert_eq!(r.next_row().unwrap().unwrap().number(1).unwrap(), Some(1.0));
+        let row = r.next_row().unwrap().unwrap();
+        assert_eq!((row.line(), row.number(1).unwrap()), (4, Some(2.0)));
     }
 
     #[test]
