@@ -296,7 +296,7 @@ fn print_quality(q: &FitQuality, unit: &str, coverage_of: &str) {
 fn print_mag(fit: &MagFit) {
     if let Some(why) = &fit.fallback {
         eprintln!(
-            "warning: ellipsoid fit refused, fell back to the sphere (hard iron only): {why}"
+            "dlkf: warning: ellipsoid fit refused, fell back to the sphere (hard iron only): {why}"
         );
     }
     out!("magnetometer model: {:?}", fit.model);
@@ -308,7 +308,7 @@ fn print_mag(fit: &MagFit) {
             dip.to_degrees(), dip_residual_std.to_degrees(), condition
         ),
         Alignment::Skipped(why) => {
-            eprintln!("warning: magnetometer not aligned to the accelerometer, no dip: {why}")
+            eprintln!("dlkf: warning: magnetometer not aligned to the accelerometer, no dip: {why}")
         }
     }
     print_quality(&fit.quality, "µT", "72 equal-area cells");
@@ -316,7 +316,7 @@ fn print_mag(fit: &MagFit) {
 
 fn print_accel(fit: &AccelFit) {
     if let Some(why) = &fit.fallback {
-        eprintln!("warning: cross-axis terms not estimated (diagonal model): {why}");
+        eprintln!("dlkf: warning: cross-axis terms not estimated (diagonal model): {why}");
     }
     out!(
         "accelerometer model: {:?}, {} static poses",

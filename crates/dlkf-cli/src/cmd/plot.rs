@@ -26,7 +26,7 @@ pub struct Args {
     #[arg(long, short)]
     pub output: PathBuf,
     /// Draw the errors only where this column of the truth file is 1 (e.g. `movement`).
-    #[arg(long, value_name = "COLUMN")]
+    #[arg(long, value_name = "COLUMN", requires = "truth")]
     pub mask: Option<String>,
     /// Figure title (default: the estimate's file name).
     #[arg(long)]
