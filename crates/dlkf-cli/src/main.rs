@@ -48,6 +48,11 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Ctrl-C: no output file is left half-written, and no temporary file is left behind either
+    let _ = ctrlc::set_handler(|| {
+        dlkf_io::remove_temporary_files();
+        std::process::exit(130);
+    });
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {

@@ -684,6 +684,41 @@ fn a_pipe_is_not_replaced_by_the_output() {
     assert!(kind.is_fifo());
 }
 
+#[cfg(unix)]
+#[test]
+fn ctrl_c_leaves_neither_output_nor_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+        .args(["filter", "--input", "-", "--output"])
+        .arg(&out)
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    stdin.write_all(rest_rows(5).as_bytes()).unwrap();
+    stdin.flush().unwrap();
+    // the temporary file appears once the header has been read
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    while entries(dir.path()).is_empty() && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(entries(dir.path()).len(), 1, "{:?}", entries(dir.path()));
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    if !killed.is_ok_and(|s| s.success()) {
+        eprintln!("skipped: kill is not available");
+        let _ = child.kill();
+        return;
+    }
+    let status = child.wait().unwrap();
+    drop(stdin);
+    assert_eq!(status.code(), Some(130));
+    assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
+}
+
 #[test]
 fn failure_midway_keeps_the_previous_output() {
     let dir = tempfile::tempdir().unwrap();

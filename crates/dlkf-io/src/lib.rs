@@ -20,7 +20,9 @@ pub use eval::{
 pub use imu::{
     AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample, STANDARD_GRAVITY,
 };
-pub use output::{check_not_input, AtomicFile, LineOutput, OutputError, TempPath};
+pub use output::{
+    check_not_input, remove_temporary_files, AtomicFile, LineOutput, OutputError, TempPath,
+};
 pub use run::{step, Used};
 pub use settings_file::{
     apply_field_reference, default_settings_toml, load_calibration, settings_toml, FilterSettings,

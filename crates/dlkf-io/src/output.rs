@@ -6,6 +6,23 @@ use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
+/// The temporary files of this process that are not yet renamed into place or removed, so that
+/// an interrupted command can remove them ([`remove_temporary_files`]).
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending() -> MutexGuard<'static, Vec<PathBuf>> {
+    PENDING.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Removes every temporary file this process has created and not yet renamed into place, for a
+/// signal handler (Ctrl-C) that then exits. Destinations are never touched.
+pub fn remove_temporary_files() {
+    for temp in pending().drain(..) {
+        let _ = fs::remove_file(temp);
+    }
+}
 
 /// An output file could not be created, written or moved into place.
 #[derive(Debug, thiserror::Error)]
@@ -78,6 +95,7 @@ impl TempPath {
 
 impl Drop for TempPath {
     fn drop(&mut self) {
+        pending().retain(|p| *p != self.temp);
         if !self.persisted {
             // Best effort: the file may already be gone.
             let _ = fs::remove_file(&self.temp);
@@ -154,7 +172,10 @@ fn create_temp(destination: &Path, target: &Path) -> Result<(PathBuf, File), Out
         let name = format!(".{stem}.tmp-{}-{n}{ext}", std::process::id());
         let temp = dir.join(name);
         match OpenOptions::new().write(true).create_new(true).open(&temp) {
-            Ok(f) => return Ok((temp, f)),
+            Ok(f) => {
+                pending().push(temp.clone());
+                return Ok((temp, f));
+            }
             Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
             Err(e) => return Err(OutputError::new(destination, e)),
         }
