@@ -711,6 +711,7 @@ fn ctrl_c_leaves_neither_output_nor_temporary_file() {
     if !killed.is_ok_and(|s| s.success()) {
         eprintln!("skipped: kill is not available");
         let _ = child.kill();
+        let _ = child.wait();
         return;
     }
     let status = child.wait().unwrap();
