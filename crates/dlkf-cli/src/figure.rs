@@ -311,6 +311,33 @@ impl Panel {
     }
 }
 
+/// The image format of a figure file, from its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FigureFormat {
+    /// `.png`: a bitmap.
+    Png,
+    /// `.svg`: vector graphics.
+    Svg,
+}
+
+impl FigureFormat {
+    /// The format of `path` from its extension (case-insensitive), or an error naming the
+    /// path: commands call it before any work, so a wrong name fails at once.
+    pub fn of(path: &Path) -> anyhow::Result<Self> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("png") => Ok(Self::Png),
+            Some("svg") => Ok(Self::Svg),
+            _ => bail!(
+                "{}: unsupported figure format, expected a .png or .svg file name",
+                path.display()
+            ),
+        }
+    }
+}
+
 /// A figure: a title and panels stacked top to bottom.
 #[derive(Clone, Debug)]
 pub struct Figure {
@@ -347,16 +374,7 @@ impl Figure {
     /// Writes the figure as PNG or SVG according to the extension of `path` (case-insensitive),
     /// via a temporary file in the same directory renamed on success.
     pub fn save(&self, path: &Path) -> anyhow::Result<()> {
-        let ext = path
-            .extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .unwrap_or_default();
-        if ext != "png" && ext != "svg" {
-            bail!(
-                "{}: unsupported figure format (expected a .png or .svg file name)",
-                path.display()
-            );
-        }
+        let format = FigureFormat::of(path)?;
         if self.panels.is_empty() {
             bail!("{}: figure has no panels", path.display());
         }
@@ -366,12 +384,15 @@ impl Figure {
             self.width,
             TITLE_HEIGHT + self.panel_height * self.panels.len() as u32,
         );
-        if ext == "png" {
-            let root = BitMapBackend::new(temp.path(), size).into_drawing_area();
-            self.draw(&root)?;
-        } else {
-            let root = SVGBackend::new(temp.path(), size).into_drawing_area();
-            self.draw(&root)?;
+        match format {
+            FigureFormat::Png => {
+                let root = BitMapBackend::new(temp.path(), size).into_drawing_area();
+                self.draw(&root)?;
+            }
+            FigureFormat::Svg => {
+                let root = SVGBackend::new(temp.path(), size).into_drawing_area();
+                self.draw(&root)?;
+            }
         }
         temp.persist()?;
         Ok(())
@@ -651,6 +672,11 @@ mod tests {
     fn unsupported_extension_and_empty_figure_are_errors() {
         let dir = tempfile::tempdir().unwrap();
         assert!(sample().save(&dir.path().join("f.jpg")).is_err());
+        assert_eq!(
+            FigureFormat::of(Path::new("a.SVG")).unwrap(),
+            FigureFormat::Svg
+        );
+        assert!(FigureFormat::of(Path::new("png")).is_err());
         assert!(Figure::new("x").save(&dir.path().join("f.png")).is_err());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }

@@ -85,6 +85,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for output in args.output.iter().chain(&args.plot) {
         dlkf_io::check_not_input(output, &args.input)?;
     }
+    if let Some(plot) = &args.plot {
+        crate::figure::FigureFormat::of(plot)?;
+    }
     let choice = choose(args.target, args.model)?;
     let samples = read_samples(&args.input)?;
     let existing = match &args.output {

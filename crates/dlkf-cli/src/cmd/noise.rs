@@ -85,6 +85,9 @@ pub fn run(args: Args) -> Result<()> {
     for output in args.plot.iter().chain(&args.settings_out) {
         dlkf_io::check_not_input(output, &args.input)?;
     }
+    if let Some(plot) = &args.plot {
+        crate::figure::FigureFormat::of(plot)?;
+    }
     let models = parse_models(&args.model)?;
     let Record {
         names,
