@@ -91,6 +91,10 @@ pub enum InputErrorKind {
     },
     /// The header contains a carriage return: lines end with `\r` alone (classic Mac OS).
     CarriageReturnLines,
+    /// Some but not all of the four quaternion fields are empty.
+    PartialQuaternion,
+    /// The four quaternion fields are all zero.
+    ZeroQuaternion,
     /// A line longer than [`crate::table::MAX_LINE_BYTES`] (not a CSV log, e.g. `/dev/zero`).
     LineTooLong,
 }
@@ -167,6 +171,11 @@ impl fmt::Display for InputErrorKind {
                 "empty, expected all three accelerometer fields or none (no sample) to be empty"
             ),
             NotText => write!(f, "expected UTF-8 text"),
+            PartialQuaternion => write!(
+                f,
+                "empty, expected all four of qw,qx,qy,qz or none (no estimate at this row)"
+            ),
+            ZeroQuaternion => write!(f, "quaternion is zero, expected a unit quaternion"),
             CarriageReturnLines => write!(
                 f,
                 "lines end with a carriage return alone, expected `\\n` or `\\r\\n` line ends"

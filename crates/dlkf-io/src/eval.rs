@@ -13,8 +13,8 @@
 //! mask = 1 when a mask is given); over several files, the plain mean of the per-file RMSEs.
 //! Estimate and truth must be expressed in the same navigation frame.
 
-use crate::error::InputError;
-use crate::table::CsvReader;
+use crate::error::{InputError, InputErrorKind};
+use crate::table::{CsvReader, Row};
 use dlkf::Quaternion;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -208,8 +208,7 @@ impl Orientations {
         };
         while let Some(row) = csv.next_row()? {
             let f = |i: usize| row.number(i).map(|v| v.unwrap_or(f64::NAN));
-            out.q
-                .push(Quaternion::new(f(qi[0])?, f(qi[1])?, f(qi[2])?, f(qi[3])?));
+            out.q.push(quaternion(&row, &qi)?);
             if let (Some(i), Some(t)) = (ti, out.t.as_mut()) {
                 t.push(row.required(i)?);
             }
@@ -220,9 +219,31 @@ impl Orientations {
         Ok(out)
     }
 
+    /// Whether row `i` holds an estimate (its four components finite).
     fn finite(&self, i: usize) -> bool {
         let q = &self.q[i];
         [q.w, q.x, q.y, q.z].iter().all(|v| v.is_finite()) && q.norm() > 0.0
+    }
+}
+
+/// The quaternion of a row: all four fields empty is "no estimate" (NaN); some but not all
+/// empty, or all zero, is an error naming the line and column.
+fn quaternion(row: &Row<'_>, qi: &[usize; 4]) -> Result<Quaternion<f64>, InputError> {
+    let mut v = [f64::NAN; 4];
+    let mut empty = None;
+    for (slot, &i) in v.iter_mut().zip(qi) {
+        match row.number(i)? {
+            Some(x) => *slot = x,
+            None => empty = empty.or(Some(i)),
+        }
+    }
+    let q = Quaternion::new(v[0], v[1], v[2], v[3]);
+    match empty {
+        Some(i) if v.iter().any(|x| !x.is_nan()) => {
+            Err(row.error(i, InputErrorKind::PartialQuaternion))
+        }
+        None if q.norm() == 0.0 => Err(row.error(qi[0], InputErrorKind::ZeroQuaternion)),
+        _ => Ok(q),
     }
 }
 
@@ -466,6 +487,25 @@ mod tests {
         assert_eq!(r.samples, 2);
         assert!((r.total - 10f64.sqrt()).abs() < 1e-9, "{}", r.total);
         assert!((r.roll - 10f64.sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn empty_rows_are_no_estimate_and_partial_or_zero_quaternions_are_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let read = |text: &str| {
+            let p = dir.path().join("e.csv");
+            std::fs::write(&p, text).unwrap();
+            Orientations::read(&p, None).map_err(|e| e.to_string())
+        };
+        let ok = read("t,qw,qx,qy,qz\n0,,,,\n0.01,1,0,0,0\n").unwrap();
+        assert!(!ok.finite(0) && ok.finite(1));
+        let e = read("t,qw,qx,qy,qz\n0,,0,0,0\n").unwrap_err();
+        assert!(e.ends_with("line 2: column `qw`: empty, expected all four of qw,qx,qy,qz or none (no estimate at this row)"), "{e}");
+        let e = read("t,qw,qx,qy,qz\n0,1,0,0,0\n0.01,0,0,0,0\n").unwrap_err();
+        assert!(
+            e.ends_with("line 3: column `qw`: quaternion is zero, expected a unit quaternion"),
+            "{e}"
+        );
     }
 
     #[test]
