@@ -115,16 +115,15 @@ impl StaticDetector {
         let min_len = ((self.min_duration_s / median_dt(samples)).round() as usize).max(1);
         let mut still = vec![false; samples.len()];
         if samples.len() >= w {
-            let g: Vec<Vec3<f64>> = samples.iter().map(|s| s.gyro).collect();
-            let a: Vec<Vec3<f64>> = samples.iter().map(|s| s.accel).collect();
+            let g = WindowStd::new(samples.iter().map(|s| s.gyro), w);
+            let a = WindowStd::new(samples.iter().map(|s| s.accel), w);
             let m = self
                 .mag_std_max
-                .map(|lim| (lim, forward_filled_mag(samples).collect::<Vec<_>>()));
+                .map(|lim| (lim, WindowStd::new(forward_filled_mag(samples), w)));
             for i in 0..=samples.len() - w {
-                let ok = max_std(&g[i..i + w]) <= self.gyro_std_max
-                    && max_std(&a[i..i + w]) <= self.accel_std_max
-                    && m.as_ref()
-                        .is_none_or(|(lim, ms)| max_std(&ms[i..i + w]) <= *lim);
+                let ok = g.max_std(i) <= self.gyro_std_max
+                    && a.max_std(i) <= self.accel_std_max
+                    && m.as_ref().is_none_or(|(lim, ms)| ms.max_std(i) <= *lim);
                 if ok {
                     still[i..i + w].iter_mut().for_each(|s| *s = true);
                 }
@@ -197,27 +196,68 @@ fn forward_filled_mag(samples: &[ImuSample]) -> impl Iterator<Item = Vec3<f64>> 
     })
 }
 
-/// The largest per-axis sample standard deviation of a window, computed from the window alone
-/// (mean, then squared deviations), so a wild sample (a glitch of 1e10 or 1e300) affects only
-/// the windows that contain it; a standard deviation that is not a number (from an overflow)
-/// counts as infinite, never as still.
-fn max_std(window: &[Vec3<f64>]) -> f64 {
-    let n = window.len() as f64;
-    (0..3)
-        .map(|k| {
-            let mean = window.iter().map(|v| v[k]).sum::<f64>() / n;
-            let sq = window
-                .iter()
-                .map(|v| (v[k] - mean) * (v[k] - mean))
-                .sum::<f64>();
-            let std = (sq / (n - 1.0)).sqrt();
-            if std.is_nan() {
-                f64::INFINITY
-            } else {
-                std
+/// Per-axis sums and sums of squares (after subtracting the first sample, to limit
+/// cancellation) of one stretch of rows.
+type Sums = [f64; 6];
+
+/// Standard deviations of every `w`-row window in O(1) each, from running sums that restart at
+/// every block of `w` rows: within each block, sums from its first row (`prefix`) and to its last
+/// row (`suffix`). A window is one block's `prefix` or one block's `suffix` plus the next block's
+/// `prefix`, so its sums contain its own rows only: a wild sample (a glitch of 1e10 or 1e300)
+/// affects only the windows that contain it, and no cancellation builds up along the record.
+struct WindowStd {
+    w: usize,
+    prefix: Vec<Sums>,
+    suffix: Vec<Sums>,
+}
+
+impl WindowStd {
+    fn new(values: impl Iterator<Item = Vec3<f64>>, w: usize) -> Self {
+        let mut values = values.peekable();
+        let origin = values.peek().copied().unwrap_or([0.0; 3]);
+        let terms: Vec<Sums> = values
+            .map(|v| {
+                let d: [f64; 3] = core::array::from_fn(|k| v[k] - origin[k]);
+                [d[0], d[1], d[2], d[0] * d[0], d[1] * d[1], d[2] * d[2]]
+            })
+            .collect();
+        let add = |a: &Sums, b: &Sums| -> Sums { core::array::from_fn(|k| a[k] + b[k]) };
+        let mut prefix = terms.clone();
+        for j in 1..terms.len() {
+            if j % w != 0 {
+                prefix[j] = add(&prefix[j - 1], &terms[j]);
             }
-        })
-        .fold(0.0, f64::max)
+        }
+        let mut suffix = terms.clone();
+        for j in (0..terms.len().saturating_sub(1)).rev() {
+            if (j + 1) % w != 0 {
+                suffix[j] = add(&suffix[j + 1], &terms[j]);
+            }
+        }
+        Self { w, prefix, suffix }
+    }
+
+    /// The largest per-axis sample standard deviation of rows `i..i + w`; one that is not a
+    /// number (from an overflow) counts as infinite, never as still.
+    fn max_std(&self, i: usize) -> f64 {
+        let last = i + self.w - 1;
+        let sums = if i % self.w == 0 {
+            self.prefix[last]
+        } else {
+            core::array::from_fn(|k| self.suffix[i][k] + self.prefix[last][k])
+        };
+        let n = self.w as f64;
+        (0..3)
+            .map(|k| {
+                let var = (sums[k + 3] - sums[k] * sums[k] / n) / (n - 1.0);
+                if var.is_nan() {
+                    f64::INFINITY
+                } else {
+                    var.max(0.0).sqrt()
+                }
+            })
+            .fold(0.0, f64::max)
+    }
 }
 
 #[cfg(test)]

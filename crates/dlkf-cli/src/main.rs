@@ -48,13 +48,14 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    // Ctrl-C: no output file is left half-written, and no temporary file is left behind either
-    let _ = ctrlc::set_handler(|| {
-        dlkf_io::remove_temporary_files();
-        std::process::exit(130);
-    });
+    remove_temporary_files_on_interrupt();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // `dlkf` alone: the help, as a reminder of the commands, and a usage-error status
+            let _ = e.print();
+            return ExitCode::from(2);
+        }
         Err(e) if e.use_stderr() => {
             eprintln!("dlkf: error: {} (see --help)", one_line(&e.to_string()));
             return ExitCode::from(2);
@@ -84,6 +85,28 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// On Ctrl-C (SIGINT), SIGTERM or SIGHUP: removes the temporary files of unfinished outputs, then
+/// dies of the signal as it would have without the handler (so a shell loop stops too). No output
+/// file is ever half-written; this also leaves no temporary file behind.
+#[cfg(unix)]
+fn remove_temporary_files_on_interrupt() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return; // without the handler, an interrupt may leave a temporary file (documented)
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            dlkf_io::remove_temporary_files();
+            let _ = signal_hook::low_level::emulate_default_handler(signal);
+            std::process::exit(128 + signal);
+        }
+    });
+}
+
+/// Elsewhere, an interrupt may leave a temporary file behind (never a half-written output).
+#[cfg(not(unix))]
+fn remove_temporary_files_on_interrupt() {}
 
 /// A command-line error of clap as one line, like every other error of dlkf: its message and tips
 /// without the `error:` prefix and the usage that follows.

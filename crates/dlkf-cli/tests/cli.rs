@@ -506,19 +506,23 @@ fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
     let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.contains("rejected the gyro sample of 1 rows")
-            && err.contains("huge.csv: line 5: non-finite input"),
+        err.contains("rejected the gyro sample of 1 row(s)")
+            && err.contains("huge.csv: line 5: non-finite input, or one whose square overflows"),
         "{err}"
     );
     let msg = filter_fails("huge.csv", text.as_bytes(), &["--strict"]);
     assert!(
-        msg.contains("huge.csv: line 5: the filter rejected the gyro sample (non-finite input)"),
+        msg.contains("huge.csv: line 5: the filter rejected the gyro sample (non-finite input"),
         "{msg}"
     );
 }
 
 #[test]
 fn command_line_errors_are_one_line() {
+    // without a command: the help (the list of commands), with a usage-error status
+    let a = dlkf().assert().failure().code(2);
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("Commands:") && err.contains("filter"), "{err}");
     for args in [
         &["filter"][..],
         &["filter", "-i", "a", "-o", "b", "--gyro-unit", "rpm"],
@@ -651,7 +655,29 @@ fn the_input_file_is_never_the_output() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("is the input file"), "{err}");
     assert_eq!(std::fs::read_to_string(&input).unwrap(), text);
-    assert_eq!(entries(dir.path()), vec!["rest.csv".to_string()]);
+    // nor the settings or calibration file it reads
+    let settings = write(dir.path(), "s.toml", "frame = \"ned\"\n");
+    for flag in ["--settings", "--calib"] {
+        let a = dlkf()
+            .args(["filter", "-i"])
+            .arg(&input)
+            .arg(flag)
+            .arg(&settings)
+            .arg("-o")
+            .arg(&settings)
+            .assert()
+            .failure();
+        let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        assert!(err.contains("is the input file"), "{flag}: {err}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(&settings).unwrap(),
+        "frame = \"ned\"\n"
+    );
+    assert_eq!(
+        entries(dir.path()),
+        vec!["rest.csv".to_string(), "s.toml".to_string()]
+    );
 }
 
 #[cfg(unix)]
@@ -716,7 +742,9 @@ fn ctrl_c_leaves_neither_output_nor_temporary_file() {
     }
     let status = child.wait().unwrap();
     drop(stdin);
-    assert_eq!(status.code(), Some(130));
+    // it dies of the signal, as without a handler (so a shell loop around it stops too)
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(status.signal(), Some(2), "{status:?}");
     assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
 }
 

@@ -111,7 +111,7 @@ impl FromStr for ColumnMap {
     type Err = String;
     fn from_str(spec: &str) -> Result<Self, String> {
         let mut map = Self::default();
-        let mut given = [false; 10];
+        let mut given = [false; IMU_COLUMNS.len()];
         for pair in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
             let (logical, header) = pair
                 .split_once('=')
@@ -135,7 +135,7 @@ impl FromStr for ColumnMap {
             map.names[i] = header.to_string();
         }
         for (i, name) in map.names.iter().enumerate() {
-            if let Some(j) = (i + 1..10).find(|&j| map.names[j] == *name) {
+            if let Some(j) = (i + 1..IMU_COLUMNS.len()).find(|&j| map.names[j] == *name) {
                 return Err(format!(
                     "`{}` and `{}` would both read the header column `{name}`, expected a different column for each",
                     IMU_COLUMNS[i], IMU_COLUMNS[j]

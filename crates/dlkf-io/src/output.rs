@@ -110,7 +110,7 @@ impl Drop for TempPath {
 fn replaceable(destination: &Path) -> Result<PathBuf, OutputError> {
     let refuse = |why: &str| Err(OutputError::new(destination, io::Error::other(why)));
     match fs::metadata(destination) {
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(destination.to_path_buf()),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(dangling_target(destination)),
         Err(e) => Err(OutputError::new(destination, e)),
         Ok(m) if m.is_dir() => refuse("is a directory, expected a file name"),
         Ok(m) if !m.is_file() => refuse(
@@ -118,6 +118,16 @@ fn replaceable(destination: &Path) -> Result<PathBuf, OutputError> {
         ),
         Ok(m) if m.permissions().readonly() => refuse("the file is read-only"),
         Ok(_) => fs::canonicalize(destination).map_err(|e| OutputError::new(destination, e)),
+    }
+}
+
+/// The file a dangling symbolic link points to (to be created, the link kept), or `path` itself
+/// when it is not a link.
+fn dangling_target(path: &Path) -> PathBuf {
+    match fs::read_link(path) {
+        Ok(link) if link.is_absolute() => link,
+        Ok(link) => path.parent().unwrap_or(Path::new("")).join(link),
+        Err(_) => path.to_path_buf(),
     }
 }
 
@@ -346,6 +356,15 @@ mod tests {
             .file_type()
             .is_symlink());
         assert_eq!(fs::read_to_string(&target).unwrap(), "new");
+        // a dangling link: its target is created
+        let (absent, dangling) = (dir.path().join("absent.csv"), dir.path().join("d.csv"));
+        std::os::unix::fs::symlink("absent.csv", &dangling).unwrap();
+        let mut f = AtomicFile::create(&dangling).unwrap();
+        f.write_all(b"created").unwrap();
+        f.commit().unwrap();
+        let kind = fs::symlink_metadata(&dangling).unwrap().file_type();
+        assert!(kind.is_symlink());
+        assert_eq!(fs::read_to_string(&absent).unwrap(), "created");
     }
 
     #[test]

@@ -383,7 +383,8 @@ mod tests {
 
     #[test]
     fn an_endless_line_is_an_error_not_unbounded_memory() {
-        let endless = (&b"t,gx\n"[..]).chain(io::repeat(b'x'));
+        // finite, so that a reader without the limit fails this test instead of the machine
+        let endless = (&b"t,gx\n"[..]).chain(io::repeat(b'x').take(MAX_LINE_BYTES + 2));
         let mut r = CsvReader::from_reader("zero", endless).unwrap();
         let e = r.next_row().err().unwrap();
         assert_eq!(

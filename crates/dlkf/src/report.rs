@@ -51,7 +51,7 @@ impl core::error::Error for Rejection {}
 impl core::fmt::Display for Rejection {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(match self {
-            Self::NonFinite => "non-finite input",
+            Self::NonFinite => "non-finite input, or one whose square overflows",
             Self::ZeroNorm => "zero-norm vector",
             Self::InvalidDt => "time step not finite and positive",
             Self::NotInitialised => "stage not initialised",

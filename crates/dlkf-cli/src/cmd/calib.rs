@@ -85,6 +85,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for output in args.output.iter().chain(&args.plot) {
         dlkf_io::check_not_input(output, &args.input)?;
     }
+    if args.output.is_some() && args.output == args.plot {
+        anyhow::bail!("--output and --plot name the same file, expected two different files");
+    }
     if let Some(plot) = &args.plot {
         crate::figure::FigureFormat::of(plot)?;
     }

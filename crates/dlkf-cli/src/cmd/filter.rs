@@ -90,7 +90,14 @@ pub struct Args {
 
 /// Runs `dlkf filter`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    dlkf_io::check_not_input(&args.output, &args.input)?;
+    let inputs = [
+        Some(&args.input),
+        args.settings.as_ref(),
+        args.calib.as_ref(),
+    ];
+    for input in inputs.into_iter().flatten() {
+        dlkf_io::check_not_input(&args.output, input)?;
+    }
     let calibration = args.calib.as_deref().map(load_calibration).transpose()?;
     let settings = settings(&args, calibration.as_ref())?;
     let mut filter = new_filter(args.method, &settings)?;
@@ -112,12 +119,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let sample = calibrate(raw, calibration.as_ref());
         let used = step(filter.as_mut(), &sample, previous_t);
         if let Some(reason) = used.gyro_rejected {
-            let at = format!("{}: line {}", reader.file(), reader.line());
-            if args.strict {
-                anyhow::bail!("{at}: the filter rejected the gyro sample ({reason}), expected an angular rate a sensor can report");
+            if args.strict || gyro_rejected.1.is_none() {
+                let at = format!("{}: line {}", reader.file(), reader.line());
+                if args.strict {
+                    anyhow::bail!("{at}: the filter rejected the gyro sample ({reason}), expected an angular rate a sensor can report");
+                }
+                gyro_rejected.1 = Some(format!("{at}: {reason}"));
             }
             gyro_rejected.0 += 1;
-            gyro_rejected.1.get_or_insert(format!("{at}: {reason}"));
         }
         previous_t = Some(sample.t);
         format_row(&mut line, sample.t, filter.estimate().as_ref(), used);
@@ -136,7 +145,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if let (n, Some(first)) = gyro_rejected {
         eprintln!(
-            "dlkf: warning: the filter rejected the gyro sample of {n} rows, which were not propagated (first: {first}; use --strict to reject them)"
+            "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
         );
     }
     Ok(())

@@ -85,6 +85,9 @@ pub fn run(args: Args) -> Result<()> {
     for output in args.plot.iter().chain(&args.settings_out) {
         dlkf_io::check_not_input(output, &args.input)?;
     }
+    if args.plot.is_some() && args.plot == args.settings_out {
+        bail!("--plot and --settings-out name the same file, expected two different files");
+    }
     if let Some(plot) = &args.plot {
         crate::figure::FigureFormat::of(plot)?;
     }
