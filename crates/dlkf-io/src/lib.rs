@@ -21,7 +21,8 @@ pub use imu::{
     AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample, STANDARD_GRAVITY,
 };
 pub use output::{
-    check_not_input, remove_temporary_files, AtomicFile, LineOutput, OutputError, TempPath,
+    check_not_input, remove_temporary_files, write_file, AtomicFile, LineOutput, OutputError,
+    TempPath,
 };
 pub use run::{step, Used};
 pub use settings_file::{

@@ -251,6 +251,15 @@ impl Write for AtomicFile {
     }
 }
 
+/// Writes `bytes` as the whole content of `destination` through an [`AtomicFile`]: complete or
+/// not at all.
+pub fn write_file(destination: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let mut f = AtomicFile::create(destination)?;
+    f.write_all(bytes)
+        .map_err(|e| OutputError::new(destination, e))?;
+    f.commit()
+}
+
 /// Where line-oriented output goes: an [`AtomicFile`], or standard output flushed after every
 /// line (so a downstream process sees each estimate as soon as it is computed).
 #[derive(Debug)]

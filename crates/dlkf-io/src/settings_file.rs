@@ -512,9 +512,9 @@ pub fn default_settings_toml() -> String {
         "# dlkf filter settings (TOML), read by `dlkf filter --settings FILE`.\n\
          # Every setting is listed with its meaning and unit; the values shown are the defaults.\n\
          # Delete a top-level line to use its default (inside a table every field without `#` is\n\
-         # required, and an optional field left out is off). SI units and radians; magnetometer quantities in the\n\
-         # magnetometer's unit (µT by convention). Command-line options (--frame, --declination,\n\
-         # --no-mag, --calib) override the file. Lines starting with `# [` or `# name =` are\n\
+         # required, and an optional field left out is off). SI units and radians; magnetometer\n\
+         # quantities in the magnetometer's unit (µT by convention). Command-line options (--frame,\n\
+         # --declination, --no-mag, --calib) override the file. Lines starting with `# [` or `# name =` are\n\
          # settings that are off by default: uncomment them to switch them on.\n",
     );
     print_table(&mut out, &default_table(), "");

@@ -10,7 +10,6 @@ use dlkf_calib::{
     AccelFit, AccelModel, AccelSettings, Alignment, FitQuality, GyroFit, GyroSettings, ImuSample,
     MagFit, MagModel, MagSettings, StaticDetector,
 };
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Which sensor to calibrate.
@@ -266,12 +265,8 @@ fn read_calibration(path: &Path) -> anyhow::Result<ImuCalibration<f64>> {
 }
 
 fn write_calibration(path: &Path, cal: &ImuCalibration<f64>) -> anyhow::Result<()> {
-    let mut out = dlkf_io::AtomicFile::create(path)?;
     let text = file::to_toml(cal).context("cannot serialise the calibration")?;
-    out.write_all(text.as_bytes())
-        .with_context(|| format!("{}: write failed", path.display()))?;
-    out.commit()?;
-    Ok(())
+    Ok(dlkf_io::write_file(path, text.as_bytes())?)
 }
 
 fn print_calibration(c: &Calibration<f64>, unit: &str) {

@@ -10,8 +10,8 @@ use std::path::PathBuf;
 #[command(
     after_help = "Pairs: give --estimate and --truth once per file, in the same order \
 (the n-th --estimate goes with the n-th --truth). Both files need columns qw,qx,qy,qz (body to \
-navigation, same frame); rows are joined by row order when the row counts are equal, otherwise \
-by the `t` column (timestamps equal within 1 µs). Rows whose truth is NaN or empty are skipped, \
+navigation, same frame); rows are joined by row order when the row counts (and the `t` columns, when \
+both have one) are equal, otherwise by the `t` column (timestamps equal within 1 µs). Rows whose truth is NaN or empty are skipped, \
 and with --mask so are rows where the truth file's mask column is not 1. Reported (degrees): \
 roll, pitch and yaw RMSE (ZYX Euler differences, wrapped to ±180°) and the BROAD total, heading \
 and inclination errors; the mean over files is the plain mean of the per-file RMSEs."

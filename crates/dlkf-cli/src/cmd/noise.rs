@@ -19,7 +19,6 @@ use dlkf_noise::{
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{json, Value};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::figure::{Axis, Figure, Panel, Series};
@@ -623,15 +622,7 @@ fn write_settings(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()
             ..Default::default()
         })
     );
-    write_atomically(path, text.as_bytes())
-}
-
-/// Writes `bytes` through an [`dlkf_io::AtomicFile`] (complete or not at all).
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut out = dlkf_io::AtomicFile::create(path)?;
-    out.write_all(bytes)
-        .with_context(|| format!("{}: cannot write output", path.display()))?;
-    Ok(out.commit()?)
+    Ok(dlkf_io::write_file(path, text.as_bytes())?)
 }
 
 #[cfg(test)]

@@ -15,10 +15,8 @@ mod turntable;
 
 use anyhow::{Context, Result};
 use common::Files;
-use dlkf_io::AtomicFile;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `dlkf reproduce`.
@@ -175,20 +173,15 @@ fn preamble(ctx: &Ctx, elapsed: f64) -> String {
 /// Writes report.md and summary.json (each via a temporary file).
 fn write_outputs(ctx: &Ctx, mut report: Report, elapsed: f64) -> Result<()> {
     let md = preamble(ctx, elapsed) + &report.md;
-    write_atomic(&ctx.out.join("report.md"), md.as_bytes())?;
+    dlkf_io::write_file(&ctx.out.join("report.md"), md.as_bytes())?;
     let s = &mut report.summary;
     s.insert("quick".into(), ctx.quick.into());
     s.insert("seed".into(), ctx.seed.into());
     s.insert("elapsed_s".into(), elapsed.into());
     s.insert("figures".into(), report.figures.clone().into());
     let json = serde_json::to_string_pretty(&report.summary)?;
-    write_atomic(&ctx.out.join("summary.json"), json.as_bytes())
-}
-
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut f = AtomicFile::create(path)?;
-    f.write_all(bytes)
-        .with_context(|| format!("{}: cannot write", path.display()))?;
-    f.commit()?;
-    Ok(())
+    Ok(dlkf_io::write_file(
+        &ctx.out.join("summary.json"),
+        json.as_bytes(),
+    )?)
 }

@@ -8,11 +8,10 @@ use dlkf::{
     Dlkf, NavigationFrame, OrientationFilter, Quaternion, Settings, Vec3, Zhu, ZhuSettings,
 };
 use dlkf_io::{
-    evaluate, sample_errors, AtomicFile, FilterSettings, ImuSample, Orientations, Rmse,
-    SampleErrors, ZhuOptions,
+    evaluate, sample_errors, FilterSettings, ImuSample, Orientations, Rmse, SampleErrors,
+    ZhuOptions,
 };
 use dlkf_sim::Scenario;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// A record in memory: sensor samples, ground truth and an optional evaluation mask.
@@ -242,11 +241,7 @@ impl Files {
 
     /// Writes `text` to `out/rel` atomically.
     pub fn write(&self, rel: &str, text: &str) -> Result<()> {
-        let mut f = AtomicFile::create(&self.out.join(rel))?;
-        f.write_all(text.as_bytes())
-            .with_context(|| format!("{}: cannot write", self.out.join(rel).display()))?;
-        f.commit()?;
-        Ok(())
+        Ok(dlkf_io::write_file(&self.out.join(rel), text.as_bytes())?)
     }
 
     /// Writes a settings file (Method A settings, and the Method B options) that
