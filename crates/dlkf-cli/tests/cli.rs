@@ -2,6 +2,7 @@
 //! malformed input (one clear stderr line, non-zero exit, no panic, no output file left behind).
 
 use assert_cmd::Command;
+use std::ffi::OsStr;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -51,6 +52,18 @@ fn dlkf() -> Command {
     Command::cargo_bin("dlkf").expect("binary built")
 }
 
+/// `dlkf filter -i INPUT -o OUTPUT`, for further options.
+fn filter(input: impl AsRef<OsStr>, output: impl AsRef<OsStr>) -> Command {
+    let mut c = dlkf();
+    c.arg("filter").arg("-i").arg(input).arg("-o").arg(output);
+    c
+}
+
+/// The standard error of a finished command, as text.
+fn stderr(a: &assert_cmd::assert::Assert) -> String {
+    String::from_utf8(a.get_output().stderr.clone()).unwrap()
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
@@ -72,16 +85,8 @@ fn filter_fails(name: &str, input: &[u8], extra: &[&str]) -> String {
     let input_path = dir.path().join(name);
     std::fs::write(&input_path, input).unwrap();
     let out = dir.path().join("out.csv");
-    let a = dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input_path)
-        .arg("-o")
-        .arg(&out)
-        .args(extra)
-        .assert()
-        .failure();
-    let stderr = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let a = filter(&input_path, &out).args(extra).assert().failure();
+    let stderr = stderr(&a);
     let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(
         lines.len(),
@@ -149,14 +154,7 @@ fn filter_then_eval_recovers_a_level_sensor_at_rest() {
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "rest.csv", &rest_rows(400));
     let est = dir.path().join("est.csv");
-    dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&est)
-        .assert()
-        .success();
+    filter(&input, &est).assert().success();
     let text = std::fs::read_to_string(&est).unwrap();
     let mut lines = text.lines();
     assert_eq!(
@@ -274,12 +272,7 @@ fn six_axis_input_column_map_units_and_gzip() {
     let input = dir.path().join("six.csv.gz");
     std::fs::write(&input, gzip_stored(text.as_bytes())).unwrap();
     let out = dir.path().join("out.csv");
-    dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
+    filter(&input, &out)
         .args([
             "--columns",
             "t=time,gx=wx,gy=wy,gz=wz",
@@ -319,12 +312,7 @@ fn settings_print_default_is_accepted_by_check_and_filter() {
         .assert()
         .success();
     let input = write(dir.path(), "rest.csv", &rest_rows(20));
-    dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(dir.path().join("o.csv"))
+    filter(&input, dir.path().join("o.csv"))
         .arg("--settings")
         .arg(&path)
         .args(["--method", "zhu", "--frame", "enu"])
@@ -355,7 +343,7 @@ fn settings_print_default_is_accepted_by_check_and_filter() {
         .arg(&bad)
         .assert()
         .failure();
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let err = stderr(&a);
     assert!(err.contains("bad.toml") && err.contains("gravty"), "{err}");
 }
 
@@ -364,14 +352,7 @@ fn plot_writes_png_and_svg() {
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "rest.csv", &rest_rows(100));
     let est = dir.path().join("est.csv");
-    dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&est)
-        .assert()
-        .success();
+    filter(&input, &est).assert().success();
     for name in ["f.png", "f.svg"] {
         let fig = dir.path().join(name);
         dlkf()
@@ -471,15 +452,8 @@ fn non_finite_rows_are_skipped_with_a_warning_or_rejected_with_strict() {
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "nan.csv", &text);
     let out = dir.path().join("o.csv");
-    let a = dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .assert()
-        .success();
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let a = filter(&input, &out).assert().success();
+    let err = stderr(&a);
     assert!(err.contains("skipped 1 rows with NaN"), "{err}");
     assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 10);
     let msg = filter_fails("nan.csv", text.as_bytes(), &["--strict"]);
@@ -495,15 +469,8 @@ fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "huge.csv", &text);
     let out = dir.path().join("o.csv");
-    let a = dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .assert()
-        .success();
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let a = filter(&input, &out).assert().success();
+    let err = stderr(&a);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
         err.contains("rejected the gyro sample of 1 row(s)")
@@ -521,14 +488,14 @@ fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
 fn command_line_errors_are_one_line() {
     // without a command: the help (the list of commands), with a usage-error status
     let a = dlkf().assert().failure().code(2);
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let err = stderr(&a);
     assert!(err.contains("Commands:") && err.contains("filter"), "{err}");
     for args in [
         &["filter"][..],
         &["filter", "-i", "a", "-o", "b", "--gyro-unit", "rpm"],
     ] {
         let a = dlkf().args(args).assert().failure().code(2);
-        let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        let err = stderr(&a);
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
         assert!(err.starts_with("dlkf: error: "), "{err}");
     }
@@ -621,15 +588,8 @@ fn unwritable_output() {
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "rest.csv", &rest_rows(3));
     let out = dir.path().join("no-such-dir").join("out.csv");
-    let a = dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .assert()
-        .failure();
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let a = filter(&input, &out).assert().failure();
+    let err = stderr(&a);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
         err.contains("no-such-dir/out.csv: cannot write output"),
@@ -643,31 +603,20 @@ fn the_input_file_is_never_the_output() {
     let text = rest_rows(3);
     let input = write(dir.path(), "rest.csv", &text);
     let same = dir.path().join(".").join("rest.csv");
-    let a = dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&same)
-        .assert()
-        .failure();
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let a = filter(&input, &same).assert().failure();
+    let err = stderr(&a);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("is the input file"), "{err}");
     assert_eq!(std::fs::read_to_string(&input).unwrap(), text);
     // nor the settings or calibration file it reads
     let settings = write(dir.path(), "s.toml", "frame = \"ned\"\n");
     for flag in ["--settings", "--calib"] {
-        let a = dlkf()
-            .args(["filter", "-i"])
-            .arg(&input)
+        let a = filter(&input, &settings)
             .arg(flag)
-            .arg(&settings)
-            .arg("-o")
             .arg(&settings)
             .assert()
             .failure();
-        let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        let err = stderr(&a);
         assert!(err.contains("is the input file"), "{flag}: {err}");
     }
     assert_eq!(
@@ -692,15 +641,8 @@ fn a_pipe_is_not_replaced_by_the_output() {
         eprintln!("skipped: mkfifo is not available");
         return;
     }
-    let a = dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&fifo)
-        .assert()
-        .failure();
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let a = filter(&input, &fifo).assert().failure();
+    let err = stderr(&a);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
         err.contains("fifo.csv: cannot write output: is not a regular file"),
@@ -754,14 +696,7 @@ fn failure_midway_keeps_the_previous_output() {
     let text = rest_rows(50).replacen("\n0.3,", "\n0.3x,", 1);
     let input = write(dir.path(), "mid.csv", &text);
     let out = write(dir.path(), "out.csv", "previous contents\n");
-    dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .assert()
-        .failure();
+    filter(&input, &out).assert().failure();
     assert_eq!(
         std::fs::read_to_string(&out).unwrap(),
         "previous contents\n"
@@ -782,12 +717,7 @@ fn calibration_file_is_applied_and_a_singular_one_refused() {
         "field_norm = 49.25\ndip = 1.15\n[accel]\nmatrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\noffset = [0.01, -0.02, 0.0]\n[gyro]\nmatrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\noffset = [0.001, -0.002, 0.0005]\n",
     );
     let out = dir.path().join("o.csv");
-    dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
+    filter(&input, &out)
         .arg("--calib")
         .arg(&cal)
         .assert()
@@ -803,17 +733,12 @@ fn calibration_file_is_applied_and_a_singular_one_refused() {
         "bad.toml",
         "[mag]\nmatrix = [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\noffset = [0.0, 0.0, 0.0]\n",
     );
-    let a = dlkf()
-        .arg("filter")
-        .arg("-i")
-        .arg(&input)
-        .arg("-o")
-        .arg(dir.path().join("o2.csv"))
+    let a = filter(&input, dir.path().join("o2.csv"))
         .arg("--calib")
         .arg(&bad)
         .assert()
         .failure();
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    let err = stderr(&a);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
         err.contains("bad.toml") && err.contains("singular"),
