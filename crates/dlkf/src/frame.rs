@@ -1,6 +1,6 @@
 //! Navigation frames and the construction of the attitude from the two estimated vectors.
 
-use crate::vector::{unit, Mat3};
+use crate::vector::{inverse_sqrt, unit, Mat3};
 use crate::Real;
 use nalgebra::Vector3;
 
@@ -59,7 +59,7 @@ pub(crate) fn horizontal_axes<T: Real>(
         return None;
     }
     let down = unit(gravity);
-    let east_m = east_m * (T::one() / n2.sqrt());
+    let east_m = east_m * inverse_sqrt(n2);
     let north_m = east_m.cross(&down);
     if declination == T::zero() {
         return Some(Axes {

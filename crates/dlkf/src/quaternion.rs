@@ -57,11 +57,11 @@ impl<T: Real> Quaternion<T> {
     pub fn from_rotation_matrix(m: &Mat3<T>) -> Self {
         let (m00, m11, m22) = (m[0][0], m[1][1], m[2][2]);
         let trace = m00 + m11 + m22;
-        let quarter = T::lit(0.25);
         // s = 4·(the largest component); every other component is (sum or difference) / s
+        // (√(4c²)/2 and 1/(2√(4c²)) = √(4c²)·(½/(4c²)): the root and the division in parallel)
         let largest = |four_c2: T| {
-            let s = T::lit(2.0) * four_c2.sqrt();
-            (s * quarter, T::one() / s)
+            let root = four_c2.sqrt();
+            (root * T::lit(0.5), root * (T::lit(0.5) / four_c2))
         };
         let (w_x, w_y, w_z) = (m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]);
         let (x_y, x_z, y_z) = (m[0][1] + m[1][0], m[0][2] + m[2][0], m[1][2] + m[2][1]);

@@ -43,9 +43,17 @@ mod sealed {
 /// NaN nor infinite) and their sum does not overflow, without branches: a NaN or an infinity makes
 /// the sum NaN or infinite, and `s·0` is 0 exactly for a finite sum `s`. (Values near the largest
 /// float count as not finite; the inputs are bounded far below that by [`checked_vector`].)
+///
+/// The sum is taken in four interleaved partial sums, so that the check of a 9-vector waits for
+/// four additions rather than nine (the filter's speed is bound by such chains).
 #[inline(always)]
 pub(crate) fn all_finite<T: Real, const N: usize>(v: &[T; N]) -> bool {
-    v.iter().fold(T::zero(), |acc, x| acc + *x) * T::zero() == T::zero()
+    let mut partial = [T::zero(); 4];
+    for (i, x) in v.iter().enumerate() {
+        partial[i % 4] = if i < 4 { *x } else { partial[i % 4] + *x };
+    }
+    let sum = (partial[0] + partial[1]) + (partial[2] + partial[3]);
+    sum * T::zero() == T::zero()
 }
 
 /// A gyro sample and time step checked to be finite (with a finite squared norm) and `dt > 0`,

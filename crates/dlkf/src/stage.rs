@@ -47,12 +47,16 @@ pub(crate) fn transition<T: Real>(omega: &Vector3<T>, dt: T) -> Matrix3<T> {
 #[inline(always)]
 fn rodrigues_coefficients<T: Real>(a2: T) -> (T, T) {
     if a2 < T::lit(0.0625) {
-        // Horner in −a²: Σ (−a²)ᵏ/(2k+1)!  and  Σ (−a²)ᵏ/(2k+2)!
+        // Σ (−a²)ᵏ/(2k+1)!  and  Σ (−a²)ᵏ/(2k+2)!, by Estrin's scheme in x = −a²: three
+        // dependent multiply-adds instead of Horner's seven (Φ starts every sample's update)
         let x = -a2;
+        let x2 = x * x;
+        let x4 = x2 * x2;
         let series = |c: [f64; 7]| {
-            c.iter()
-                .rev()
-                .fold(T::zero(), |acc, &ck| acc * x + T::lit(ck))
+            let c = c.map(T::lit);
+            let low = (c[0] + c[1] * x) + (c[2] + c[3] * x) * x2;
+            let high = (c[4] + c[5] * x) + c[6] * x2;
+            low + high * x4
         };
         let sinc = series([
             1.0,
@@ -154,19 +158,23 @@ impl<T: Real> VectorKf<T> {
     /// `x = x⁻ + K(z − x⁻)`. Because `P⁻` and `P⁻ + rI` commute, `K` is symmetric (only its
     /// upper triangle is computed) and the Joseph form `(I−K)P⁻(I−K)ᵀ + rKKᵀ` equals
     /// `(I−K)P⁻ = r·K` exactly, which is the posterior: symmetric positive definite by construction.
-    /// Returns `false` (state unchanged) when `P⁻ + rI` cannot be inverted.
+    /// `K = P⁻·adj(S)/det S` is formed as the product with the adjugate, scaled last, so that the
+    /// product does not wait for the division. Returns `false` (state unchanged) when
+    /// `S = P⁻ + rI` cannot be inverted.
     #[inline(always)]
     pub(crate) fn correct(&mut self, z: &Vector3<T>, r: T) -> bool {
         let mut s = self.p;
         for i in 0..3 {
             s[(i, i)] += r; // S = P⁻ + rI
         }
-        let Some(s_inv) = symmetric_inverse(&s) else {
-            return false;
-        };
-        let k = symmetric_product(&self.p, &s_inv);
-        let x = self.x + k * (z - self.x);
-        let p = k * r;
+        let (adjugate, det) = symmetric_adjugate(&s);
+        if !(det > T::zero() && det.is_finite()) {
+            return false; // an innovation covariance is positive definite
+        }
+        let inverse_det = T::one() / det;
+        let k_det = symmetric_product(&self.p, &adjugate); // K·det S
+        let x = self.x + (k_det * (z - self.x)) * inverse_det;
+        let p = k_det * (r * inverse_det);
         let next = Self { x, p };
         if !next.is_finite() {
             return false;
@@ -203,24 +211,21 @@ fn symmetric_product<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
     Matrix3::new(e(0, 0), p01, p02, p01, e(1, 1), p12, p02, p12, e(2, 2))
 }
 
-/// The inverse of a symmetric 3×3 matrix by cofactors (6 unique entries), or `None` when its
-/// determinant is not positive and finite (an innovation covariance is positive definite).
+/// The adjugate (the matrix of cofactors, 6 unique entries) and the determinant of a symmetric
+/// 3×3 matrix: `S⁻¹ = adj(S)/det S`.
 #[inline(always)]
-fn symmetric_inverse<T: Real>(s: &Matrix3<T>) -> Option<Matrix3<T>> {
+fn symmetric_adjugate<T: Real>(s: &Matrix3<T>) -> (Matrix3<T>, T) {
     let (a, b, c) = (s[(0, 0)], s[(0, 1)], s[(0, 2)]);
     let (d, e, f) = (s[(1, 1)], s[(1, 2)], s[(2, 2)]);
     let c00 = d * f - e * e;
     let c01 = c * e - b * f;
     let c02 = b * e - c * d;
-    let det = a * c00 + b * c01 + c * c02;
-    if !(det > T::zero() && det.is_finite()) {
-        return None;
-    }
-    let i = T::one() / det;
     let c11 = a * f - c * c;
     let c12 = b * c - a * e;
     let c22 = a * d - b * b;
-    Some(Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22) * i)
+    let det = a * c00 + b * c01 + c * c02;
+    let adjugate = Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22);
+    (adjugate, det)
 }
 
 /// `true` when `s` is finite and its covariance symmetric (to 1e-6 relative) with a positive

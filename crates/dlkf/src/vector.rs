@@ -43,7 +43,14 @@ pub(crate) fn cov_from_na<T: Real>(m: &Matrix3<T>) -> Mat3<T> {
 
 /// `v / ‖v‖` with one division (nalgebra's `normalize` divides each component).
 pub(crate) fn unit<T: Real>(v: &Vector3<T>) -> Vector3<T> {
-    v * (T::one() / v.norm())
+    v * inverse_sqrt(v.norm_squared())
+}
+
+/// `1/√x` as `√x · (1/x)`: the square root and the division do not wait for each other, which
+/// shortens the chain of dependent operations that produces an estimate (each is ≈ 15 cycles).
+#[inline(always)]
+pub(crate) fn inverse_sqrt<T: Real>(x: T) -> T {
+    x.sqrt() * (T::one() / x)
 }
 
 /// The skew-symmetric cross-product matrix `[v×]`, so that `[v×] u = v × u`.
