@@ -42,6 +42,7 @@ pub trait OrientationFilter<T: Real> {
 
 /// The accelerometer and then (when given) the magnetometer update after a gyro step whose report
 /// is `gyro`: the body of [`OrientationFilter::update`], shared with filters that override it.
+#[inline(always)]
 pub(crate) fn sequential_measurements<T: Real, F: OrientationFilter<T> + ?Sized>(
     filter: &mut F,
     gyro: Report<T>,

@@ -63,11 +63,12 @@ pub(crate) fn heading_variance<T: Real>(down: &Vector3<T>, m: &Vector3<T>, p: &M
 }
 
 /// Sine and cosine (both scaled by the product of the horizontal lengths) of the signed angle
-/// from `a` to `b` about the unit axis `u`, after projecting both on the plane ⟂ u.
+/// from `a` to `b` about the unit axis `u`, after projecting both on the plane ⟂ u:
+/// with `h = v − u(u·v)`, `(h_a × h_b)·u = (a × b)·u` and `h_a·h_b = a·b − (u·a)(u·b)`, so that
+/// the products of `a` and `b` do not wait for `u`.
+#[inline(always)]
 fn sin_cos_about<T: Real>(u: &Vector3<T>, a: &Vector3<T>, b: &Vector3<T>) -> (T, T) {
-    let ha = a - u * u.dot(a);
-    let hb = b - u * u.dot(b);
-    (ha.cross(&hb).dot(u), ha.dot(&hb))
+    (a.cross(b).dot(u), a.dot(b) - u.dot(a) * u.dot(b))
 }
 
 /// A low-pass gain `dt/τ`, with the growing-memory floor `1/(n+1)` when start-up is configured.
@@ -151,6 +152,7 @@ impl<T: Real> MagneticState<T> {
     /// variance growth `q_scale·uᵀSu + process_noise·dt`, `u` the vertical, for the heading
     /// model): the new field estimate and gate low-pass, to be stored with [`Self::set_predicted`].
     /// `None` when the result would not be finite.
+    #[inline(always)]
     pub(crate) fn predicted(
         &self,
         settings: &Settings<T>,
@@ -383,8 +385,9 @@ impl<T: Real> MagneticState<T> {
                 model,
             ) => {
                 let u = -ctx.down();
-                let horizontal = (m - u * u.dot(m)).norm();
-                if horizontal.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
+                let horizontal_squared = (m - u * u.dot(m)).norm_squared();
+                if horizontal_squared.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater)
+                {
                     return Err(Rejection::Numerical);
                 }
                 let timing = match model {
@@ -393,8 +396,12 @@ impl<T: Real> MagneticState<T> {
                         .map_or(T::zero(), |t| t * ctx.gyro_dt * ctx.rate),
                     MagneticModel::Vector => T::zero(),
                 };
-                let r_heading = r / (horizontal * horizontal) + timing * timing;
-                let mut k = *heading_variance / (*heading_variance + r_heading);
+                // the heading noise R_ψ = r/‖m_h‖² + timing² and the gain p/(p + R_ψ), both
+                // multiplied through by ‖m_h‖² so that the two divisions run side by side
+                let r_scaled = r + timing * timing * horizontal_squared;
+                let p_scaled = *heading_variance * horizontal_squared;
+                let r_heading = r_scaled / horizontal_squared;
+                let mut k = p_scaled / (p_scaled + r_scaled);
                 if let Some(fast) = ctx.startup_fast_time {
                     k = k.max(lowpass_gain(ctx.sample_dt, fast));
                 }
