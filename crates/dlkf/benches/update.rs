@@ -44,9 +44,10 @@ fn run<T: Real, F: OrientationFilter<T>>(
     let mut acc = T::zero();
     for (g, a, m) in data {
         filter.update(*g, *a, mag.then_some(*m), dt);
-        let e = filter.estimate();
-        if let Some(e) = e {
-            acc += e.best_quaternion().w;
+        if let Some(e) = filter.estimate() {
+            // the whole quaternion is used, so none of it can be optimised away
+            let q = black_box(e.best_quaternion());
+            acc += q.w;
         }
     }
     acc

@@ -58,9 +58,11 @@ pub(crate) fn horizontal_axes<T: Real>(
     if !well_defined {
         return None;
     }
-    let down = unit(gravity);
-    let east_m = east_m * inverse_sqrt(n2);
-    let north_m = east_m.cross(&down);
+    // north = (east × down)/(‖east‖‖down‖), from the raw vectors in parallel with the roots
+    let (inv_down, inv_east) = (inverse_sqrt(gravity.norm_squared()), inverse_sqrt(n2));
+    let north_m = east_m.cross(gravity) * (inv_down * inv_east);
+    let down = gravity * inv_down;
+    let east_m = east_m * inv_east;
     if declination == T::zero() {
         return Some(Axes {
             north: north_m,

@@ -57,26 +57,28 @@ impl<T: Real> Quaternion<T> {
     pub fn from_rotation_matrix(m: &Mat3<T>) -> Self {
         let (m00, m11, m22) = (m[0][0], m[1][1], m[2][2]);
         let trace = m00 + m11 + m22;
-        // s = 4·(the largest component); every other component is (sum or difference) / s
-        // (√(4c²)/2 and 1/(2√(4c²)) = √(4c²)·(½/(4c²)): the root and the division in parallel)
-        let largest = |four_c2: T| {
+        // the largest component c is √(4c²)/2 and the others are (sum or difference)/(2√(4c²)),
+        // formed as (sum or difference)·(½/(4c²))·√(4c²) so that the root and the division
+        // proceed in parallel
+        let largest = |four_c2: T, others: [T; 3]| {
             let root = four_c2.sqrt();
-            (root * T::lit(0.5), root * (T::lit(0.5) / four_c2))
+            let half_inverse = T::lit(0.5) / four_c2;
+            (root * T::lit(0.5), others.map(|o| o * half_inverse * root))
         };
         let (w_x, w_y, w_z) = (m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]);
         let (x_y, x_z, y_z) = (m[0][1] + m[1][0], m[0][2] + m[2][0], m[1][2] + m[2][1]);
         let q = if trace > m00.max(m11).max(m22) {
-            let (w, i) = largest(T::one() + trace);
-            Self::new(w, w_x * i, w_y * i, w_z * i)
+            let (w, [x, y, z]) = largest(T::one() + trace, [w_x, w_y, w_z]);
+            Self::new(w, x, y, z)
         } else if m00 >= m11 && m00 >= m22 {
-            let (x, i) = largest(T::one() + m00 + m00 - trace);
-            Self::new(w_x * i, x, x_y * i, x_z * i)
+            let (x, [w, y, z]) = largest(T::one() + m00 + m00 - trace, [w_x, x_y, x_z]);
+            Self::new(w, x, y, z)
         } else if m11 >= m22 {
-            let (y, i) = largest(T::one() + m11 + m11 - trace);
-            Self::new(w_y * i, x_y * i, y, y_z * i)
+            let (y, [w, x, z]) = largest(T::one() + m11 + m11 - trace, [w_y, x_y, y_z]);
+            Self::new(w, x, y, z)
         } else {
-            let (z, i) = largest(T::one() + m22 + m22 - trace);
-            Self::new(w_z * i, x_z * i, y_z * i, z)
+            let (z, [w, x, y]) = largest(T::one() + m22 + m22 - trace, [w_z, x_z, y_z]);
+            Self::new(w, x, y, z)
         };
         q.canonical()
     }
