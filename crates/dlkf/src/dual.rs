@@ -420,7 +420,10 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         }
         g.since_sample = T::zero();
         let s = &mut self.state;
-        (s.gravity, s.rest, s.bias) = (Some(g), rest, bias);
+        s.gravity = Some(g);
+        if self.settings.rest_bias.is_some() {
+            (s.rest, s.bias) = (rest, bias);
+        }
         if let (Some(m), Some(field)) = (&mut s.magnetic, coupled) {
             m.field = field;
         }
