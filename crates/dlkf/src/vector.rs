@@ -43,11 +43,12 @@ pub(crate) fn cov_from_na<T: Real>(m: &Matrix3<T>) -> Mat3<T> {
 
 /// `v / ‖v‖` with one division (nalgebra's `normalize` divides each component).
 pub(crate) fn unit<T: Real>(v: &Vector3<T>) -> Vector3<T> {
-    v * inverse_sqrt(v.norm_squared())
+    v * (T::one() / v.norm())
 }
 
 /// `1/√x` as `√x · (1/x)`: the square root and the division do not wait for each other, which
 /// shortens the chain of dependent operations that produces an estimate (each is ≈ 15 cycles).
+/// Only for a normal `x` (`≥ T::MIN_POSITIVE`): the reciprocal of a subnormal one overflows.
 #[inline(always)]
 pub(crate) fn inverse_sqrt<T: Real>(x: T) -> T {
     x.sqrt() * (T::one() / x)
