@@ -1,6 +1,6 @@
 //! Navigation frames and the construction of the attitude from the two estimated vectors.
 
-use crate::vector::{inverse_sqrt, unit, Mat3};
+use crate::vector::{inverse_sqrt, unit, unit_fast, Mat3};
 use crate::Real;
 use nalgebra::Vector3;
 
@@ -42,29 +42,27 @@ pub(crate) struct Axes<T: Real> {
 /// The NED axes in body coordinates from the gravity vector `gravity` (pointing down) and a
 /// magnetic field vector `field`: TRIAD, `east = down × field`, `north = east × down`, north
 /// rotated by `declination` (rad, positive east) to true north. `None` when the field is
-/// parallel to the vertical, or a squared norm is below the smallest normal float (vectors of
-/// 10⁻¹⁵⁴ units and less). (`down` and `east` are normalised independently, from the raw
-/// vectors, so their two square roots do not wait for each other.)
+/// parallel to the vertical, or its horizontal part is below the smallest valid measurement
+/// (`‖field_h‖² < T::MIN_POSITIVE`, about 10⁻¹⁵⁴ units). (`down` comes from `gravity`, which is
+/// known before the field's correction; `east` and `north` are scaled by one `1/‖east‖` whose
+/// root and division run side by side.)
 #[inline(always)]
 pub(crate) fn horizontal_axes<T: Real>(
     gravity: &Vector3<T>,
     field: &Vector3<T>,
     declination: T,
 ) -> Option<Axes<T>> {
-    let east_m = gravity.cross(field);
-    // ‖ĝ × field‖ > ε‖field‖, compared squared; both squares normal for `inverse_sqrt`
-    let (n2, g2) = (east_m.norm_squared(), gravity.norm_squared());
+    let down = unit_fast(gravity);
+    let east_m = down.cross(field);
+    // ‖down × field‖ > ε‖field‖, compared squared, and a normal square for `inverse_sqrt`
+    let n2 = east_m.norm_squared();
     let eps = T::default_epsilon();
-    let well_defined = n2 > eps * eps * g2 * field.norm_squared()
-        && n2 >= T::MIN_POSITIVE
-        && g2 >= T::MIN_POSITIVE;
+    let well_defined = n2 > eps * eps * field.norm_squared() && n2 >= T::MIN_POSITIVE;
     if !well_defined {
         return None;
     }
-    // north = (east × down)/(‖east‖‖down‖), from the raw vectors in parallel with the roots
-    let (inv_down, inv_east) = (inverse_sqrt(g2), inverse_sqrt(n2));
-    let north_m = east_m.cross(gravity) * (inv_down * inv_east);
-    let down = gravity * inv_down;
+    let inv_east = inverse_sqrt(n2);
+    let north_m = east_m.cross(&down) * inv_east;
     let east_m = east_m * inv_east;
     if declination == T::zero() {
         return Some(Axes {
@@ -114,19 +112,27 @@ mod tests {
     }
 
     #[test]
-    fn horizontal_axes_are_orthonormal_and_tiny_vectors_give_none() {
+    fn horizontal_axes_are_orthonormal_down_to_the_smallest_valid_field() {
         // level, field north and down (dip 60°): the NED axes themselves
         let (g, m) = (Vector3::new(0.0, 0.0, 9.81), Vector3::new(20.0, 0.0, 34.6));
         let a = horizontal_axes(&g, &m, 0.0).expect("well defined");
         assert!(orthonormal(&a));
         assert!((a.north - Vector3::x()).norm() < 1e-12 && (a.east - Vector3::y()).norm() < 1e-12);
-        // tilted and scaled down to 10⁻⁷⁰ (‖g × m‖² ≈ 10⁻²⁷⁶ still normal): orthonormal
+        // tilted, then both scaled to 10⁻⁷⁹ (valid inputs; ‖g × m‖² would be subnormal): the
+        // same axes
         let (g, m) = (Vector3::new(3.0, -2.0, 9.0), Vector3::new(20.0, 5.0, 30.0));
-        let small = horizontal_axes(&(g * 1e-70), &(m * 1e-70), 0.0).expect("well defined");
-        assert!(orthonormal(&small));
-        // squared norms below the smallest normal float: None, never infinite or NaN axes
-        assert!(horizontal_axes(&(g * 1e-160), &m, 0.0).is_none());
-        assert!(horizontal_axes(&(g * 1e-80), &(m * 1e-80), 0.0).is_none());
+        let tiny = horizontal_axes(&(g * 1e-79), &(m * 1e-79), 0.0).expect("well defined");
+        let normal = horizontal_axes(&g, &m, 0.0).expect("well defined");
+        assert!(orthonormal(&tiny) && (tiny.north - normal.north).norm() < 1e-12);
+        // a gravity estimate far below any valid measurement (subnormal squares): finite axes
+        let finite = |a: Axes<f64>| {
+            [a.north, a.east, a.down]
+                .iter()
+                .all(|v| v.iter().all(|c| c.is_finite()))
+        };
+        assert!(horizontal_axes(&(g * 1e-160), &m, 0.0).is_some_and(finite));
+        // a horizontal field below the smallest valid measurement: None, never infinite axes
+        assert!(horizontal_axes(&g, &(m * 1e-160), 0.0).is_none());
         // a vertical field: None
         assert!(horizontal_axes(&g, &(g * 4.0), 0.0).is_none());
     }

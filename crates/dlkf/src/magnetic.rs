@@ -396,12 +396,8 @@ impl<T: Real> MagneticState<T> {
                         .map_or(T::zero(), |t| t * ctx.gyro_dt * ctx.rate),
                     MagneticModel::Vector => T::zero(),
                 };
-                // the heading noise R_ψ = r/‖m_h‖² + timing² and the gain p/(p + R_ψ), both
-                // multiplied through by ‖m_h‖² so that the two divisions run side by side
-                let r_scaled = r + timing * timing * horizontal_squared;
-                let p_scaled = *heading_variance * horizontal_squared;
-                let r_heading = r_scaled / horizontal_squared;
-                let mut k = p_scaled / (p_scaled + r_scaled);
+                let r_heading = r / horizontal_squared + timing * timing;
+                let mut k = *heading_variance / (*heading_variance + r_heading);
                 if let Some(fast) = ctx.startup_fast_time {
                     k = k.max(lowpass_gain(ctx.sample_dt, fast));
                 }

@@ -159,8 +159,9 @@ impl<T: Real> VectorKf<T> {
     /// upper triangle is computed) and the Joseph form `(I−K)P⁻(I−K)ᵀ + rKKᵀ` equals
     /// `(I−K)P⁻ = r·K` exactly, which is the posterior: symmetric positive definite by construction.
     /// `K = P⁻·adj(S)/det S` is formed as the product with the adjugate, scaled last, so that the
-    /// product does not wait for the division. Returns `false` (state unchanged) when
-    /// `S = P⁻ + rI` cannot be inverted.
+    /// product does not wait for the division (scaling `K` before it is used keeps every later
+    /// product in range: `P⁻·adj(S)` is of the order of `det S`). Returns `false` (state
+    /// unchanged) when `S = P⁻ + rI` cannot be inverted.
     #[inline(always)]
     pub(crate) fn correct(&mut self, z: &Vector3<T>, r: T) -> bool {
         let mut s = self.p;
@@ -171,10 +172,9 @@ impl<T: Real> VectorKf<T> {
         if !(det > T::zero() && det.is_finite()) {
             return false; // an innovation covariance is positive definite
         }
-        let inverse_det = T::one() / det;
-        let k_det = symmetric_product(&self.p, &adjugate); // K·det S
-        let x = self.x + (k_det * (z - self.x)) * inverse_det;
-        let p = k_det * (r * inverse_det);
+        let k = symmetric_product(&self.p, &adjugate) * (T::one() / det);
+        let x = self.x + k * (z - self.x);
+        let p = k * r;
         let next = Self { x, p };
         if !next.is_finite() {
             return false;

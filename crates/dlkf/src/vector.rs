@@ -46,6 +46,25 @@ pub(crate) fn unit<T: Real>(v: &Vector3<T>) -> Vector3<T> {
     v * (T::one() / v.norm())
 }
 
+/// [`unit`] with the square root and the division side by side ([`inverse_sqrt`]), for the
+/// estimate's dependent path; a vector whose squared norm is subnormal takes [`unit`] on a
+/// branch kept out of line (a select would wait for both).
+#[inline(always)]
+pub(crate) fn unit_fast<T: Real>(v: &Vector3<T>) -> Vector3<T> {
+    let n2 = v.norm_squared();
+    if n2 >= T::MIN_POSITIVE {
+        v * inverse_sqrt(n2)
+    } else {
+        unit_of_tiny(v)
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn unit_of_tiny<T: Real>(v: &Vector3<T>) -> Vector3<T> {
+    unit(v)
+}
+
 /// `1/√x` as `√x · (1/x)`: the square root and the division do not wait for each other, which
 /// shortens the chain of dependent operations that produces an estimate (each is ≈ 15 cycles).
 /// Only for a normal `x` (`≥ T::MIN_POSITIVE`): the reciprocal of a subnormal one overflows.
