@@ -79,6 +79,16 @@ fn entries(dir: &Path) -> Vec<String> {
     v
 }
 
+/// Runs `dlkf filter` on `input` saved as `name`, expecting success: its standard error and the
+/// output file's text.
+fn filter_succeeds(name: &str, input: &str) -> (String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let input_path = write(dir.path(), name, input);
+    let out = dir.path().join("out.csv");
+    let a = filter(&input_path, &out).assert().success();
+    (stderr(&a), std::fs::read_to_string(&out).unwrap())
+}
+
 /// Runs `dlkf filter` on `input_text` and checks the failure contract; returns the stderr line.
 fn filter_fails(name: &str, input: &[u8], extra: &[&str]) -> String {
     let dir = tempfile::tempdir().unwrap();
@@ -449,13 +459,9 @@ fn live_pipe_answers_each_line_before_the_next_is_sent() {
 fn non_finite_rows_are_skipped_with_a_warning_or_rejected_with_strict() {
     let mut text = rest_rows(10);
     text = text.replacen("0.03,0.001", "0.03,nan", 1);
-    let dir = tempfile::tempdir().unwrap();
-    let input = write(dir.path(), "nan.csv", &text);
-    let out = dir.path().join("o.csv");
-    let a = filter(&input, &out).assert().success();
-    let err = stderr(&a);
+    let (err, output) = filter_succeeds("nan.csv", &text);
     assert!(err.contains("skipped 1 rows with NaN"), "{err}");
-    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 10);
+    assert_eq!(output.lines().count(), 10);
     let msg = filter_fails("nan.csv", text.as_bytes(), &["--strict"]);
     assert!(
         msg.contains("line 5: column `gx`: expected a finite number, found `nan`"),
@@ -466,11 +472,7 @@ fn non_finite_rows_are_skipped_with_a_warning_or_rejected_with_strict() {
 #[test]
 fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
     let text = rest_rows(10).replacen("0.03,0.001", "0.03,1e300", 1);
-    let dir = tempfile::tempdir().unwrap();
-    let input = write(dir.path(), "huge.csv", &text);
-    let out = dir.path().join("o.csv");
-    let a = filter(&input, &out).assert().success();
-    let err = stderr(&a);
+    let (err, _) = filter_succeeds("huge.csv", &text);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
         err.contains("rejected the gyro sample of 1 row(s)")
