@@ -4,7 +4,7 @@
 
 use crate::magnetic::Context;
 use crate::real::{all_finite, checked_gyro, checked_vector};
-use crate::rest::lowpass_gain;
+use crate::rest::{growing_memory_gain, lowpass_gain};
 use crate::stage::{transition, StageState, VectorKf};
 use crate::state::{BiasState, GravityState, MagneticState, RestState, State};
 use crate::vector::{cov_to_na, from_na, to_na};
@@ -172,6 +172,10 @@ impl<T: Real> Dlkf<T> {
             rate: to_na(self.state.last_rate).norm(),
             startup_fast_time: self.startup_fast_time(),
             growing_memory: self.settings.startup.is_some(),
+            down: self
+                .settings
+                .uses_down()
+                .then(|| crate::vector::unit(&gravity)),
         }
     }
 
@@ -191,7 +195,7 @@ impl<T: Real> Dlkf<T> {
         let a = if direct {
             T::one()
         } else if self.settings.startup.is_some() {
-            lowpass_gain(g.since_sample, tau).max(T::one() / g.samples)
+            growing_memory_gain(lowpass_gain(g.since_sample, tau), g.samples)
         } else {
             lowpass_gain(g.since_sample, tau)
         };

@@ -3,7 +3,7 @@
 
 use crate::estimate::FieldUncertainty;
 use crate::real::all_finite;
-use crate::rest::lowpass_gain;
+use crate::rest::{growing_memory_gain, lowpass_gain};
 use crate::stage::VectorKf;
 use crate::state::{FieldCandidate, FieldState, MagneticState};
 use crate::vector::{cov_to_na, from_na, to_na, unit, Vec3};
@@ -25,15 +25,17 @@ pub(crate) struct Context<T> {
     pub startup_fast_time: Option<T>,
     /// Whether start-up is configured at all (growing-memory gains).
     pub growing_memory: bool,
+    /// The unit down vector of `gravity`, computed once up front when the settings use it (the
+    /// dip gate, the heading gate and the heading model's correction do; the paper's Eq 14 gate
+    /// and vector model do not).
+    pub down: Option<Vector3<T>>,
 }
 
 impl<T: Real> Context<T> {
-    /// Unit down vector of the gravity estimate, body axes: computed where it is used (the
-    /// paper's Eq 14 gate and vector model never use it; the compiler merges the calls of one
-    /// magnetometer update, which all see the same `gravity`).
+    /// Unit down vector of the gravity estimate, body axes.
     #[inline(always)]
     pub(crate) fn down(&self) -> Vector3<T> {
-        unit(&self.gravity)
+        self.down.unwrap_or_else(|| unit(&self.gravity))
     }
 }
 
@@ -75,7 +77,7 @@ fn sin_cos_about<T: Real>(u: &Vector3<T>, a: &Vector3<T>, b: &Vector3<T>) -> (T,
 fn gain<T: Real>(ctx: &Context<T>, tau: T, n: T) -> T {
     let a = lowpass_gain(ctx.sample_dt, tau);
     if ctx.growing_memory {
-        a.max(T::one() / (n + T::one()))
+        growing_memory_gain(a, n + T::one())
     } else {
         a
     }
@@ -251,9 +253,7 @@ impl<T: Real> MagneticState<T> {
         };
         let norm = z.norm();
         // the dip (an asin) only when something uses it: the Eq 14 gate alone does not
-        let dip_used =
-            g.dip_threshold.is_some() || g.new_field_time.is_some() || g.learning_time.is_some();
-        let dip = if dip_used {
+        let dip = if g.uses_dip() {
             dip_angle(&z, &ctx.down())
         } else {
             self.reference_dip
@@ -448,6 +448,7 @@ mod tests {
             rate: 0.0,
             startup_fast_time: Some(1.0),
             growing_memory: true,
+            down: None,
         };
         let turned = Vector3::new(20.0 * 0.01f64.cos(), 20.0 * 0.01f64.sin(), 40.0);
         stage.correct(&settings, &turned, &ctx).unwrap();

@@ -11,6 +11,18 @@ pub(crate) fn lowpass_gain<T: Real>(dt: T, tau: T) -> T {
     (dt / tau).min(T::one())
 }
 
+/// `max(a, 1/n)`: a low-pass gain `a` with the growing-memory floor of the `n`-th sample (the
+/// running mean while `1/n` is the larger). The division is taken only while the floor applies,
+/// i.e. in the first `≈ τ/dt` samples.
+#[inline(always)]
+pub(crate) fn growing_memory_gain<T: Real>(a: T, n: T) -> T {
+    if a * n >= T::one() {
+        a
+    } else {
+        T::one() / n
+    }
+}
+
 impl<T: Real> RestState<T> {
     /// Feeds one gyro sample (bias included, rad/s) to the gyro low-pass.
     pub(crate) fn feed_gyro(&mut self, s: &RestBias<T>, gyro: &Vector3<T>, dt: T) {

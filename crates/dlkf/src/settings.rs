@@ -353,6 +353,14 @@ impl<T: Real> Default for MagGate<T> {
 }
 
 impl<T: Real> MagGate<T> {
+    /// Whether the gate computes the dip angle (the dip threshold, the new-field rule and the
+    /// reference learning use it; the paper's norm gate alone does not).
+    pub(crate) fn uses_dip(&self) -> bool {
+        self.dip_threshold.is_some()
+            || self.new_field_time.is_some()
+            || self.learning_time.is_some()
+    }
+
     /// The paper's Eq 14: a 5 % norm gate around the first sample's magnitude, nothing else.
     pub fn paper() -> Self {
         Self {
@@ -650,6 +658,12 @@ impl<T: Real> Settings<T> {
 }
 
 impl<T: Real> Settings<T> {
+    /// Whether the magnetometer update uses the unit down vector (the dip and the heading model).
+    pub(crate) fn uses_down(&self) -> bool {
+        self.mag_gate.as_ref().is_some_and(MagGate::uses_dip)
+            || matches!(self.magnetic_model, MagneticModel::Heading(_))
+    }
+
     /// The `Q` scale for one step of `dt` seconds: `dt` for the discretised model, `1/dt` for the
     /// paper-literal one (method-notes §1.4), so that `Q = scale · L S Lᵀ`.
     pub(crate) fn q_scale(&self, dt: T) -> T {
