@@ -1,6 +1,6 @@
 //! The filter's outputs, computed on demand from the two estimated vectors (paper Eq 12).
 
-use crate::frame::{horizontal_axes, zero_yaw_axes};
+use crate::frame::{horizontal_axes, zero_yaw_axes, zero_yaw_quaternion};
 use crate::vector::{from_na, unit, Mat3};
 use crate::{EulerAngles, NavigationFrame, Quaternion, Real, Vec3};
 use nalgebra::{Matrix3, Vector3};
@@ -93,9 +93,10 @@ impl<T: Real> Estimate<T> {
     }
 
     /// The attitude with zero yaw: `C_b^n = Ry(pitch)·Rx(roll)` in NED, or the same physical
-    /// orientation expressed in ENU. Defined without a magnetometer.
+    /// orientation expressed in ENU (`w ≥ 0`). Defined without a magnetometer.
+    #[inline(always)]
     pub fn tilt_quaternion(&self) -> Quaternion<T> {
-        Quaternion::from_rotation_matrix(&self.tilt_matrix())
+        self.frame.express(zero_yaw_quaternion(&self.gravity))
     }
 
     /// [`Self::quaternion`] when heading is available, otherwise [`Self::tilt_quaternion`].

@@ -1,7 +1,7 @@
 //! Navigation frames and the construction of the attitude from the two estimated vectors.
 
 use crate::vector::{inverse_sqrt, unit, unit_fast, Mat3};
-use crate::Real;
+use crate::{Quaternion, Real};
 use nalgebra::Vector3;
 
 /// The navigation (earth) frame in which orientations are expressed.
@@ -29,6 +29,26 @@ impl NavigationFrame {
             Self::Ned => [row(&a.north), row(&a.east), row(&a.down)],
             Self::Enu => [row(&a.east), row(&a.north), row(&-a.down)],
         }
+    }
+
+    /// The attitude `q`, given in NED, expressed in this frame (with `w ≥ 0`): ENU is NED
+    /// turned by 180° about `(1, 1, 0)/√2` (north ↔ east, down → up), `q_ENU = (0, s, s, 0) ⊗ q`
+    /// with `s = 1/√2`.
+    #[inline(always)]
+    pub(crate) fn express<T: Real>(self, q: Quaternion<T>) -> Quaternion<T> {
+        let q = match self {
+            Self::Ned => q,
+            Self::Enu => {
+                let s = T::lit(core::f64::consts::FRAC_1_SQRT_2);
+                Quaternion::new(
+                    -s * (q.x + q.y),
+                    s * (q.w + q.z),
+                    s * (q.w - q.z),
+                    s * (q.y - q.x),
+                )
+            }
+        };
+        q.canonical()
     }
 }
 
@@ -77,6 +97,44 @@ pub(crate) fn horizontal_axes<T: Real>(
         east: north_m * s + east_m * c,
         down,
     })
+}
+
+/// The zero-yaw attitude of [`zero_yaw_axes`] as a NED quaternion (not canonical), by half
+/// angles. With `n = ‖g‖` and `r = √(g_y² + g_z²)`, `Ry(θ)·Rx(φ)` has `cos θ = r/n`,
+/// `sin θ = −g_x/n`, `cos φ = g_z/r` and `sin φ = g_y/r`, so `(cos ½θ, sin ½θ)` is proportional
+/// to `(n + r, −g_x)`, of squared length `2n(n + r)`, and `(cos ½φ, sin ½φ)` to `(r + g_z, g_y)`
+/// or, without cancellation when `g_z < 0`, to `±(g_y, r − g_z)`, of squared length
+/// `2r(r + |g_z|)`; `q = q_y ⊗ q_x` then needs one normalisation, whose square root and division
+/// run side by side (Shepperd's method on the axes needs two levels of them). The product of
+/// the squared lengths lies in `[4n²r², 16n²r²]`: where that is not a range of normal floats
+/// (a gravity vector beyond ≈ `10^±77` units) `g` is scaled to unit length first; where roll is
+/// not defined (`r² = 0`, or too small for that product) roll is taken as zero, as in
+/// [`zero_yaw_axes`].
+#[inline(always)]
+pub(crate) fn zero_yaw_quaternion<T: Real>(g: &Vector3<T>) -> Quaternion<T> {
+    let in_range = |n2: T, r2: T| {
+        let bound = n2 * r2;
+        T::lit(4.0) * bound >= T::MIN_POSITIVE && (T::lit(16.0) * bound).is_finite()
+    };
+    let (mut n2, mut r2) = (g.norm_squared(), g.y * g.y + g.z * g.z);
+    let mut g = *g;
+    if !in_range(n2, r2) {
+        g = unit(&g);
+        (n2, r2) = (g.norm_squared(), g.y * g.y + g.z * g.z);
+    }
+    let roll_defined = in_range(n2, r2);
+    let (n, r) = (n2.sqrt(), r2.sqrt());
+    let (a0, a1) = (n + r, -g.x);
+    let (b0, b1, b2) = if !roll_defined {
+        (T::one(), T::zero(), T::lit(0.5))
+    } else if g.z >= T::zero() {
+        (r + g.z, g.y, r * (r + g.z))
+    } else {
+        (g.y, r - g.z, r * (r - g.z))
+    };
+    let s = inverse_sqrt(T::lit(4.0) * n * a0 * b2);
+    let (a0, a1) = (a0 * s, a1 * s);
+    Quaternion::new(a0 * b0, a0 * b1, a1 * b0, -(a1 * b1))
 }
 
 /// The NED axes of the zero-yaw attitude (`yaw = 0`, i.e. `Rz(0)·Ry(θ)·Rx(φ)`) for the gravity
@@ -135,5 +193,85 @@ mod tests {
         assert!(horizontal_axes(&g, &(m * 1e-160), 0.0).is_none());
         // a vertical field: None
         assert!(horizontal_axes(&g, &(g * 4.0), 0.0).is_none());
+    }
+
+    /// `Quaternion::from_rotation_matrix` of the zero-yaw axes (the definition) in `frame`.
+    fn from_axes(g: &Vector3<f64>, frame: NavigationFrame) -> Quaternion<f64> {
+        Quaternion::from_rotation_matrix(&frame.matrix(&zero_yaw_axes(g)))
+    }
+
+    #[test]
+    fn zero_yaw_quaternion_is_the_rotation_of_the_zero_yaw_axes() {
+        let degrees = [
+            -180.0, -179.99, -135.0, -90.0, -30.0, -1e-9, 0.0, 1e-9, 45.0, 90.0, 150.0, 179.99,
+        ];
+        let pitches = [-90.0, -89.999, -60.0, -10.0, 0.0, 20.0, 89.999, 90.0];
+        for scale in [1e-150, 1e-80, 1e-3, 9.81, 1e80, 1e150] {
+            for roll in degrees {
+                for pitch in pitches {
+                    let (r, p) = (f64::to_radians(roll), f64::to_radians(pitch));
+                    // body-axes down of Ry(pitch)·Rx(roll)
+                    let d = Vector3::new(-p.sin(), r.sin() * p.cos(), r.cos() * p.cos());
+                    let g = d * scale;
+                    for (frame, down) in [(NavigationFrame::Ned, 1.0), (NavigationFrame::Enu, -1.0)]
+                    {
+                        let q = frame.express(zero_yaw_quaternion(&g));
+                        let expected = from_axes(&g, frame);
+                        // the axes lose roll where g_y² + g_z² underflows (pitch within
+                        // ≈ 1e-17 rad of ±90° at scale 1e-150): there only the tilt is compared
+                        let axes_exact = g.y * g.y + g.z * g.z >= f64::MIN_POSITIVE
+                            || (g.y == 0.0 && g.z == 0.0);
+                        let v = q.rotate([d.x, d.y, d.z]);
+                        let ok = (!axes_exact || q.angle_to(&expected) < 1e-12)
+                            && (v[0].abs() + v[1].abs() + (v[2] - down).abs()) < 1e-14
+                            && (q.norm() - 1.0).abs() < 1e-14
+                            && q.w >= 0.0;
+                        assert!(
+                            ok,
+                            "{scale:e} {roll} {pitch} {frame:?}: {q:?} vs {expected:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn zero_yaw_quaternion_by_hand() {
+        let q = |g: [f64; 3], frame: NavigationFrame| {
+            let q = frame.express(zero_yaw_quaternion(&Vector3::from(g)));
+            [q.w, q.x, q.y, q.z]
+        };
+        let s = core::f64::consts::FRAC_1_SQRT_2;
+        let close = |a: [f64; 4], b: [f64; 4]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-15);
+        // level: the identity in NED; in ENU the 180° turn about (1, 1, 0)/√2
+        assert!(close(
+            q([0.0, 0.0, 9.81], NavigationFrame::Ned),
+            [1.0, 0.0, 0.0, 0.0]
+        ));
+        assert!(close(
+            q([0.0, 0.0, 9.81], NavigationFrame::Enu),
+            [0.0, s, s, 0.0]
+        ));
+        // upside down (roll 180°): (0, 1, 0, 0)
+        assert!(close(
+            q([0.0, 0.0, -9.81], NavigationFrame::Ned),
+            [0.0, 1.0, 0.0, 0.0]
+        ));
+        // right wing down (roll 90°): gravity along body +y
+        assert!(close(
+            q([0.0, 9.81, 0.0], NavigationFrame::Ned),
+            [s, s, 0.0, 0.0]
+        ));
+        // nose down (pitch −90°, roll undefined and taken as 0): gravity along body +x
+        assert!(close(
+            q([9.81, 0.0, 0.0], NavigationFrame::Ned),
+            [s, 0.0, -s, 0.0]
+        ));
+        // nose up 90° minus 1e-200 rad: roll undefined in floats, also 0
+        assert!(close(
+            q([-9.81, 0.0, 9.81e-200], NavigationFrame::Ned),
+            [s, 0.0, s, 0.0]
+        ));
     }
 }
