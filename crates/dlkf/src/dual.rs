@@ -2,6 +2,7 @@
 //! stage, two independent filters sharing one gyro propagation, plus the extensions of
 //! docs/extensions.md, each a setting.
 
+use crate::frame::declination_sin_cos;
 use crate::magnetic::Context;
 use crate::real::{all_finite, checked_gyro, checked_vector};
 use crate::rest::{growing_memory_gain, lowpass_gain};
@@ -25,6 +26,10 @@ pub struct Coefficients<T> {
     pub mag_variance: T,
     /// Sine and cosine of the heading-innovation gate width, when that gate is on.
     pub heading_gate: Option<[T; 2]>,
+    /// Sine and cosine of the declination (`[0, 1]` for none).
+    pub declination: [T; 2],
+    /// Cosine of the accelerometer innovation gate's `max_angle`, when that gate is on.
+    pub accel_gate_cos: Option<T>,
 }
 
 /// A [`State`] that [`Dlkf::set_state`] refused.
@@ -79,6 +84,8 @@ impl<T: Real> Dlkf<T> {
                     MagneticModel::Heading(h) => h.innovation_gate.map(|t| [t.sin(), t.cos()]),
                     MagneticModel::Vector => None,
                 },
+                declination: declination_sin_cos(settings.declination),
+                accel_gate_cos: settings.accel_innovation_gate.map(|g| g.max_angle.cos()),
             },
             state: State {
                 bias: settings
@@ -263,11 +270,14 @@ impl<T: Real> Dlkf<T> {
             }
             r = c.lowpass_std * c.lowpass_std;
         }
-        let Some(gate) = &self.settings.accel_innovation_gate else {
+        let (Some(gate), Some(cos_max)) = (
+            &self.settings.accel_innovation_gate,
+            self.coefficients.accel_gate_cos,
+        ) else {
             return Ok((r, true));
         };
         let x = to_na(g.kf.vector);
-        let inside = z.dot(&x) >= gate.max_angle.cos() * norm * x.norm();
+        let inside = z.dot(&x) >= cos_max * norm * x.norm();
         if !inside && g.gyro_only_time <= gate.max_gyro_only_time {
             return Err(Rejection::AccelerationInnovation);
         }
@@ -492,7 +502,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let s = &self.settings;
         Some(Estimate::new(
             s.frame,
-            s.declination,
+            self.coefficients.declination,
             (gv, cov_to_na(&g.kf.covariance)),
             field,
         ))

@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Estimate<T: Real> {
     frame: NavigationFrame,
-    declination: T,
+    declination: [T; 2],
     gravity: Vector3<T>,
     gravity_covariance: Matrix3<T>,
     /// The field vector and its uncertainty.
@@ -30,7 +30,7 @@ pub(crate) enum FieldUncertainty<T: Real> {
 impl<T: Real> Estimate<T> {
     pub(crate) fn new(
         frame: NavigationFrame,
-        declination: T,
+        declination: [T; 2],
         gravity: (Vector3<T>, Matrix3<T>),
         field: Option<(Vector3<T>, FieldUncertainty<T>)>,
     ) -> Self {

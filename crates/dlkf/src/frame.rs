@@ -52,6 +52,13 @@ impl NavigationFrame {
     }
 }
 
+/// The sine and cosine that turn magnetic into true north by `declination` (rad, positive
+/// east): derived once from the setting, so that no estimate computes them (`[0, 1]` for zero).
+pub(crate) fn declination_sin_cos<T: Real>(declination: T) -> [T; 2] {
+    let (sin, cos) = declination.sin_cos();
+    [sin, cos]
+}
+
 /// The unit axes of the local NED frame (north, east, down) in body coordinates.
 pub(crate) struct Axes<T: Real> {
     pub north: Vector3<T>,
@@ -61,7 +68,7 @@ pub(crate) struct Axes<T: Real> {
 
 /// The NED axes in body coordinates from the gravity vector `gravity` (pointing down) and a
 /// magnetic field vector `field`: TRIAD, `east = down × field`, `north = east × down`, north
-/// rotated by `declination` (rad, positive east) to true north. `None` when the field is
+/// rotated by the declination (its sine and cosine) to true north. `None` when the field is
 /// parallel to the vertical, or its horizontal part is below the smallest valid measurement
 /// (`‖field_h‖² < T::MIN_POSITIVE`, about 10⁻¹⁵⁴ units). (`down` comes from `gravity`, which is
 /// known before the field's correction; `east` and `north` are scaled by one `1/‖east‖` whose
@@ -70,7 +77,7 @@ pub(crate) struct Axes<T: Real> {
 pub(crate) fn horizontal_axes<T: Real>(
     gravity: &Vector3<T>,
     field: &Vector3<T>,
-    declination: T,
+    declination: [T; 2],
 ) -> Option<Axes<T>> {
     let down = unit_fast(gravity);
     let east_m = down.cross(field);
@@ -84,14 +91,14 @@ pub(crate) fn horizontal_axes<T: Real>(
     let inv_east = inverse_sqrt(n2);
     let north_m = east_m.cross(&down) * inv_east;
     let east_m = east_m * inv_east;
-    if declination == T::zero() {
+    let [s, c] = declination;
+    if s == T::zero() {
         return Some(Axes {
             north: north_m,
             east: east_m,
             down,
         });
     }
-    let (s, c) = declination.sin_cos();
     Some(Axes {
         north: north_m * c - east_m * s,
         east: north_m * s + east_m * c,
@@ -173,14 +180,14 @@ mod tests {
     fn horizontal_axes_are_orthonormal_down_to_the_smallest_valid_field() {
         // level, field north and down (dip 60°): the NED axes themselves
         let (g, m) = (Vector3::new(0.0, 0.0, 9.81), Vector3::new(20.0, 0.0, 34.6));
-        let a = horizontal_axes(&g, &m, 0.0).expect("well defined");
+        let a = horizontal_axes(&g, &m, [0.0, 1.0]).expect("well defined");
         assert!(orthonormal(&a));
         assert!((a.north - Vector3::x()).norm() < 1e-12 && (a.east - Vector3::y()).norm() < 1e-12);
         // tilted, then both scaled to 10⁻⁷⁹ (valid inputs; ‖g × m‖² would be subnormal): the
         // same axes
         let (g, m) = (Vector3::new(3.0, -2.0, 9.0), Vector3::new(20.0, 5.0, 30.0));
-        let tiny = horizontal_axes(&(g * 1e-79), &(m * 1e-79), 0.0).expect("well defined");
-        let normal = horizontal_axes(&g, &m, 0.0).expect("well defined");
+        let tiny = horizontal_axes(&(g * 1e-79), &(m * 1e-79), [0.0, 1.0]).expect("well defined");
+        let normal = horizontal_axes(&g, &m, [0.0, 1.0]).expect("well defined");
         assert!(orthonormal(&tiny) && (tiny.north - normal.north).norm() < 1e-12);
         // a gravity estimate far below any valid measurement (subnormal squares): finite axes
         let finite = |a: Axes<f64>| {
@@ -188,11 +195,11 @@ mod tests {
                 .iter()
                 .all(|v| v.iter().all(|c| c.is_finite()))
         };
-        assert!(horizontal_axes(&(g * 1e-160), &m, 0.0).is_some_and(finite));
+        assert!(horizontal_axes(&(g * 1e-160), &m, [0.0, 1.0]).is_some_and(finite));
         // a horizontal field below the smallest valid measurement: None, never infinite axes
-        assert!(horizontal_axes(&g, &(m * 1e-160), 0.0).is_none());
+        assert!(horizontal_axes(&g, &(m * 1e-160), [0.0, 1.0]).is_none());
         // a vertical field: None
-        assert!(horizontal_axes(&g, &(g * 4.0), 0.0).is_none());
+        assert!(horizontal_axes(&g, &(g * 4.0), [0.0, 1.0]).is_none());
     }
 
     /// `Quaternion::from_rotation_matrix` of the zero-yaw axes (the definition) in `frame`.

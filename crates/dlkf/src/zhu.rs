@@ -9,6 +9,7 @@
 
 use crate::estimate::FieldUncertainty;
 use crate::filter::sequential_measurements;
+use crate::frame::declination_sin_cos;
 use crate::real::{checked_gyro, checked_vector};
 use crate::stage::transition;
 use crate::vector::{from_na, skew};
@@ -85,6 +86,8 @@ pub struct Zhu<T: Real> {
     gravity_ready: bool,
     field_ready: bool,
     last_rate_squared: T,
+    /// Sine and cosine of the declination setting.
+    declination: [T; 2],
 }
 
 const FIELD: usize = 0;
@@ -95,6 +98,7 @@ impl<T: Real> Zhu<T> {
     pub fn new(settings: ZhuSettings<T>) -> Result<Self, SettingsError> {
         settings.validate()?;
         Ok(Self {
+            declination: declination_sin_cos(settings.base.declination),
             settings,
             x: Vector6::zeros(),
             p: Matrix6::zeros(),
@@ -305,7 +309,7 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
         let field = self
             .field_ready
             .then_some((m, FieldUncertainty::Covariance(pm)));
-        Some(Estimate::new(b.frame, b.declination, (g, pg), field))
+        Some(Estimate::new(b.frame, self.declination, (g, pg), field))
     }
 
     fn set_magnetic_stage(&mut self, enabled: bool) {
