@@ -1,6 +1,7 @@
 //! ns per update (with the quaternion output) of Method A (6D and 9D, default and paper
 //! settings) and Method B, in f32 and f64, on a simulated record of 10,000 samples held in
-//! memory. Run: `cargo bench -p dlkf --bench update`; divide the times by 10,000.
+//! memory. Run: `cargo bench -p dlkf --bench update`; divide the times by 10,000. The `clock`
+//! benchmarks, first and last, give the clock frequency during the run.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dlkf::{Dlkf, Real, Settings, Zhu, ZhuSettings};
@@ -41,9 +42,27 @@ fn bench_type<T: Real>(c: &mut Criterion, name: &str) {
     group.finish();
 }
 
+/// The clock during the run: 1,000 dependent 64-bit multiplications take 3,000 cycles on current
+/// x86-64 cores (3 cycles each), so `3000 / ns` is the frequency in GHz, which converts the other
+/// figures to cycles (a shared machine's clock varies between runs).
+fn clock(c: &mut Criterion, when: &str) {
+    // one chain through all iterations, so that the processor cannot overlap them
+    let mut x = black_box(3u64);
+    c.bench_function(&format!("clock/imul_chain_1000_{when}"), |b| {
+        b.iter(|| {
+            for _ in 0..1000 {
+                x = x.wrapping_mul(x);
+            }
+            x
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
+    clock(c, "first");
     bench_type::<f64>(c, "f64");
     bench_type::<f32>(c, "f32");
+    clock(c, "last");
 }
 
 criterion_group!(update, benches);
