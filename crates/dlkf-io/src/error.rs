@@ -40,12 +40,23 @@ pub enum InputErrorKind {
     },
     /// The header names the same column twice.
     DuplicateColumn,
-    /// A line has a different number of fields from the header.
+    /// A line (ended by a line end) has fewer fields than the header; the error's column is the
+    /// first one missing.
     FieldCount {
         /// Fields in the header.
         expected: usize,
         /// Fields on this line.
         found: usize,
+    },
+    /// A line has more fields than the header: the extra ones have no column (the error names
+    /// none).
+    ExtraFields {
+        /// Fields in the header.
+        expected: usize,
+        /// Fields on this line.
+        found: usize,
+        /// The header's last column, after which the extra fields come.
+        last_column: String,
     },
     /// The last line has no line end and too few fields: the file was cut off.
     Truncated {
@@ -141,6 +152,17 @@ impl fmt::Display for InputErrorKind {
                     "expected {expected} fields as in the header, found {found}"
                 )
             }
+            ExtraFields {
+                expected,
+                found,
+                last_column,
+            } => write!(
+                f,
+                "expected {expected} fields as in the header (the last `{}`), found {found}: \
+                 {} without a column",
+                last_column.chars().flat_map(printable).collect::<String>(),
+                found - expected
+            ),
             Truncated { expected, found } => write!(
                 f,
                 "file ends in the middle of a line, expected {expected} fields, found {found}"

@@ -130,14 +130,22 @@ impl CsvReader {
         self.rows += 1;
         split_fields(&self.buf, &mut self.fields);
         let (expected, found) = (self.header.len(), self.fields.len());
-        if found != expected {
-            let kind = if !terminated && found < expected {
-                InputErrorKind::Truncated { expected, found }
-            } else {
-                InputErrorKind::FieldCount { expected, found }
+        if found > expected {
+            let last_column = self.header[expected - 1].clone();
+            let kind = InputErrorKind::ExtraFields {
+                expected,
+                found,
+                last_column,
             };
-            let col = if terminated { found } else { found - 1 };
-            return Err(self.error(Some(col.min(expected - 1)), kind));
+            return Err(self.error(None, kind));
+        }
+        if found < expected {
+            let (col, kind) = if terminated {
+                (found, InputErrorKind::FieldCount { expected, found })
+            } else {
+                (found - 1, InputErrorKind::Truncated { expected, found })
+            };
+            return Err(self.error(Some(col), kind));
         }
         Ok(Some(Row {
             file: &self.file,
@@ -431,6 +439,19 @@ mod tests {
             e.to_string(),
             "x.csv: line 3: column `a`: file ends in the middle of a line, expected 3 fields, found 2"
         );
+        for text in [
+            &b"t,a,b\n0,1,2\n1,2,3,4,5\n"[..],
+            &b"t,a,b\n0,1,2\n1,2,3,4,5"[..],
+        ] {
+            let mut r = reader(text).unwrap();
+            r.next_row().unwrap();
+            let e = r.next_row().err().unwrap();
+            assert_eq!(
+                e.to_string(),
+                "x.csv: line 3: expected 3 fields as in the header (the last `b`), found 5: \
+                 2 without a column"
+            );
+        }
     }
 
     #[test]
