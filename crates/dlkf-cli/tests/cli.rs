@@ -487,6 +487,52 @@ fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
 }
 
 #[test]
+fn measurement_updates_that_fail_numerically_are_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dlkf()
+        .args(["settings", "--print-paper"])
+        .assert()
+        .success();
+    let paper = String::from_utf8(a.get_output().stdout.clone()).unwrap();
+    assert!(paper.lines().any(|l| l.starts_with("accel_noise_std = ")));
+    // finite and positive, so valid, but its square overflows
+    let absurd: String = paper
+        .lines()
+        .map(|l| match l.starts_with("accel_noise_std = ") {
+            true => "accel_noise_std = 1e200\n".to_string(),
+            false => format!("{l}\n"),
+        })
+        .collect();
+    let settings = write(dir.path(), "absurd.toml", &absurd);
+    let input = write(dir.path(), "rest.csv", &rest_rows(10));
+    let out = dir.path().join("o.csv");
+    let a = filter(&input, &out)
+        .arg("--settings")
+        .arg(&settings)
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("update of 9 row(s) failed numerically")
+            && err.contains("(first: ")
+            && err.contains("rest.csv: line 3)"),
+        "{err}"
+    );
+    // the rows are still written, with the accelerometer marked unused after the first
+    let text = std::fs::read_to_string(&out).unwrap();
+    let accel_used: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(8).unwrap())
+        .collect();
+    assert_eq!(
+        accel_used,
+        ["1", "0", "0", "0", "0", "0", "0", "0", "0", "0"]
+    );
+}
+
+#[test]
 fn command_line_errors_are_one_line() {
     // without a command: the help (the list of commands), with a usage-error status
     let a = dlkf().assert().failure().code(2);

@@ -15,6 +15,16 @@ pub struct Used {
     /// then not propagated over this row's time step. `None` when it was, and on rows before the
     /// filter is initialised.
     pub gyro_rejected: Option<Rejection>,
+    /// This row's accelerometer or magnetometer update failed numerically
+    /// ([`Rejection::Numerical`]: it would have overflowed, or its innovation covariance could not
+    /// be inverted). Never expected with real data and sensible settings: a sign of settings or
+    /// values far out of range (a noise std of 1e200, say).
+    pub numerical: bool,
+}
+
+/// Whether a measurement report is a numerical failure.
+fn numerical(report: &Report<f64>) -> bool {
+    report.outcome == Outcome::Rejected(Rejection::Numerical)
 }
 
 /// The reason of a gyro report's rejection, except "not initialised yet" (no data problem).
@@ -35,33 +45,26 @@ pub fn step(
     s: &ImuSample,
     previous_t: Option<f64>,
 ) -> Used {
-    let used_mag =
-        |f: &mut dyn OrientationFilter<f64>| s.mag.is_some_and(|m| f.update_mag(m).used());
-    match (previous_t, s.accel) {
+    let mag = |f: &mut dyn OrientationFilter<f64>| s.mag.map(|m| f.update_mag(m));
+    let (gyro, accel, mag) = match (previous_t, s.accel) {
         (Some(p), Some(accel)) => {
             let r = filter.update(s.gyro, accel, s.mag, s.t - p);
-            Used {
-                accel: r.accel.used(),
-                mag: r.mag.is_some_and(|m| m.used()),
-                gyro_rejected: gyro_rejection(&r.gyro),
-            }
+            (Some(r.gyro), Some(r.accel), r.mag)
         }
         (Some(p), None) => {
             let gyro = filter.update_gyro(s.gyro, s.t - p);
-            Used {
-                accel: false,
-                mag: used_mag(filter),
-                gyro_rejected: gyro_rejection(&gyro),
-            }
+            (Some(gyro), None, mag(filter))
         }
         (None, accel) => {
-            let accel = accel.is_some_and(|a| filter.update_accel(a).used());
-            Used {
-                accel,
-                mag: used_mag(filter),
-                gyro_rejected: None,
-            }
+            let accel = accel.map(|a| filter.update_accel(a));
+            (None, accel, mag(filter))
         }
+    };
+    Used {
+        accel: accel.is_some_and(|r| r.used()),
+        mag: mag.is_some_and(|r| r.used()),
+        gyro_rejected: gyro.as_ref().and_then(gyro_rejection),
+        numerical: accel.iter().chain(mag.iter()).any(numerical),
     }
 }
 
@@ -87,7 +90,7 @@ mod tests {
             Used {
                 accel: true,
                 mag: true,
-                gyro_rejected: None,
+                ..Used::default()
             }
         );
         let u = step(&mut f, &sample(0.01, None), Some(0.0));
@@ -96,7 +99,7 @@ mod tests {
             Used {
                 accel: false,
                 mag: true,
-                gyro_rejected: None,
+                ..Used::default()
             }
         );
         // the gyro still propagated: 0.1 rad/s about z for 10 ms turns the field estimate
@@ -108,5 +111,32 @@ mod tests {
         // a first row without accelerometer initialises nothing
         let mut g = Dlkf::new(Settings::paper()).unwrap();
         assert_eq!(step(&mut g, &sample(0.0, None), None), Used::default());
+    }
+
+    #[test]
+    fn numerical_failures_of_the_measurement_updates_are_flagged() {
+        // a noise std whose variance overflows: every correction fails numerically (the first
+        // accelerometer sample only initialises, so it is used)
+        let settings = Settings {
+            accel_noise_std: 1e200,
+            mag_noise_std: 1e200,
+            ..Settings::paper()
+        };
+        let mut f = Dlkf::new(settings).unwrap();
+        let first = step(&mut f, &sample(0.0, Some([0.0, 0.0, -9.81])), None);
+        assert!(first.accel && !first.numerical);
+        let later = step(&mut f, &sample(0.01, Some([0.0, 0.0, -9.81])), Some(0.0));
+        assert!(!later.accel && !later.mag && later.numerical, "{later:?}");
+        // sensible settings: never
+        let mut g = Dlkf::new(Settings::paper()).unwrap();
+        for k in 0..100 {
+            let t = f64::from(k) * 0.01;
+            let u = step(
+                &mut g,
+                &sample(t, Some([0.0, 0.0, -9.81])),
+                (k > 0).then_some(t - 0.01),
+            );
+            assert!(u.accel && !u.numerical, "{k}: {u:?}");
+        }
     }
 }

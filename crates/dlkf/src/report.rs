@@ -65,7 +65,7 @@ impl core::fmt::Display for Rejection {
             }
             Self::RepeatedSample => "magnetometer sample repeats the previous one",
             Self::StageDisabled => "magnetic stage switched off",
-            Self::Numerical => "innovation covariance not invertible",
+            Self::Numerical => "update would overflow or innovation covariance not invertible",
         })
     }
 }

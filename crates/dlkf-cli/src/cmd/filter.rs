@@ -115,6 +115,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut line = String::with_capacity(256);
     let mut previous_t = None;
     let mut gyro_rejected = (0_u64, None);
+    let mut numerical = (0_u64, None);
     while let Some(raw) = reader.next_sample()? {
         let sample = calibrate(raw, calibration.as_ref());
         let used = step(filter.as_mut(), &sample, previous_t);
@@ -127,6 +128,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 gyro_rejected.1 = Some(format!("{at}: {reason}"));
             }
             gyro_rejected.0 += 1;
+        }
+        if used.numerical {
+            numerical.0 += 1;
+            numerical
+                .1
+                .get_or_insert_with(|| format!("{}: line {}", reader.file(), reader.line()));
         }
         previous_t = Some(sample.t);
         format_row(&mut line, sample.t, filter.estimate().as_ref(), used);
@@ -146,6 +153,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let (n, Some(first)) = gyro_rejected {
         eprintln!(
             "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
+        );
+    }
+    if let (n, Some(first)) = numerical {
+        eprintln!(
+            "dlkf: warning: the accelerometer or magnetometer update of {n} row(s) failed numerically and was skipped (first: {first}); expected settings and values of sensible magnitude (check the noise settings and the units)"
         );
     }
     Ok(())
