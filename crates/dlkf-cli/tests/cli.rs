@@ -622,7 +622,12 @@ fn corrupt_gzip() {
     let mut bad_crc = good.clone();
     let n = bad_crc.len();
     bad_crc[n - 6] ^= 0x55;
-    for data in [good[..n / 2].to_vec(), bad_crc] {
+    // a flipped byte in the data (stored uncompressed) makes a row unreadable long before the
+    // checksum at the end shows the corruption: still reported as corrupt gzip
+    let mut bad_data = good.clone();
+    let at = n / 2 + good[n / 2..].iter().position(|&b| b == b',').unwrap();
+    bad_data[at] = b';';
+    for data in [good[..n / 2].to_vec(), bad_crc, bad_data] {
         let msg = filter_fails("bad.csv.gz", &data, &[]);
         assert!(
             msg.contains("bad.csv.gz: line ") && msg.contains("corrupt or truncated gzip data"),

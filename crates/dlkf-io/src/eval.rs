@@ -206,16 +206,16 @@ impl Orientations {
             mask: mi.map(|_| Vec::new()),
             ..Default::default()
         };
-        while let Some(row) = csv.next_row()? {
-            let f = |i: usize| row.number(i).map(|v| v.unwrap_or(f64::NAN));
-            out.q.push(quaternion(&row, &qi)?);
+        csv.for_each_row(|row| {
+            out.q.push(quaternion(row, &qi)?);
             if let (Some(i), Some(t)) = (ti, out.t.as_mut()) {
                 t.push(row.required(i)?);
             }
             if let (Some(i), Some(m)) = (mi, out.mask.as_mut()) {
-                m.push(f(i)?);
+                m.push(row.number(i)?.unwrap_or(f64::NAN));
             }
-        }
+            Ok(())
+        })?;
         Ok(out)
     }
 

@@ -262,8 +262,13 @@ impl ImuReader {
         self.skipped
     }
 
-    /// The next valid sample, or `None` at the end of the file.
+    /// The next valid sample, or `None` at the end of the file. An error in gzip input from a
+    /// file is reported as the gzip corruption behind it, if any ([`CsvReader::diagnose`]).
     pub fn next_sample(&mut self) -> Result<Option<ImuSample>, InputError> {
+        self.read_sample().map_err(|e| self.csv.diagnose(e))
+    }
+
+    fn read_sample(&mut self) -> Result<Option<ImuSample>, InputError> {
         loop {
             let Some(row) = self.csv.next_row()? else {
                 return Ok(None);

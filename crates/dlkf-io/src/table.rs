@@ -31,6 +31,8 @@ pub struct CsvReader {
     header: Vec<String>,
     line: u64,
     rows: u64,
+    /// The input is gzip, read from a file (see [`CsvReader::diagnose`]).
+    gzip_file: bool,
 }
 
 impl CsvReader {
@@ -72,8 +74,9 @@ impl CsvReader {
             header: Vec::new(),
             line: 0,
             rows: 0,
+            gzip_file: gzip && name != STDIN_NAME,
         };
-        r.read_header()?;
+        r.read_header().map_err(|e| r.diagnose(e))?;
         Ok(r)
     }
 
@@ -115,8 +118,47 @@ impl CsvReader {
         }
     }
 
+    /// Calls `f` on every data line in turn, until the end of the input or the first error, which
+    /// is returned through [`Self::diagnose`].
+    pub fn for_each_row(
+        &mut self,
+        mut f: impl FnMut(&Row<'_>) -> Result<(), InputError>,
+    ) -> Result<(), InputError> {
+        loop {
+            let result = match self.next_row() {
+                Ok(Some(row)) => f(&row),
+                Ok(None) => return Ok(()),
+                Err(e) => Err(e),
+            };
+            if let Err(e) = result {
+                return Err(self.diagnose(e));
+            }
+        }
+    }
+
+    /// `e`, an error found in this input, or the gzip corruption behind it. Gzip verifies its
+    /// data only at the end of each member (checksum and length), so corrupt compressed data can
+    /// decode to text that fails to parse before the decoder notices anything. For gzip input
+    /// from a file this reads the rest of the input and, when the decoder then reports corruption,
+    /// returns that (at `e`'s line, without a column) instead of `e`. Standard input is not read
+    /// further (a live writer could keep it open): there `e` is returned as it is.
+    pub fn diagnose(&mut self, e: InputError) -> InputError {
+        if !self.gzip_file || matches!(e.kind, InputErrorKind::Read(_)) {
+            return e;
+        }
+        match io::copy(&mut self.input, &mut io::sink()) {
+            Err(corrupt) => InputError {
+                column: None,
+                kind: InputErrorKind::Read(corrupt),
+                ..e
+            },
+            Ok(_) => e,
+        }
+    }
+
     /// The next data line, or `None` at the end of the input. A file without any data line is
-    /// an error ([`InputErrorKind::NoRows`]).
+    /// an error ([`InputErrorKind::NoRows`]). Errors are not diagnosed (see
+    /// [`Self::for_each_row`] and [`Self::diagnose`]).
     pub fn next_row(&mut self) -> Result<Option<Row<'_>>, InputError> {
         let terminated = loop {
             match self.read_line()? {
@@ -387,6 +429,53 @@ mod tests {
             assert!(e.contains("corrupt or truncated gzip"), "{what}: {e}");
             assert!(e.starts_with("x.csv.gz: line "), "{what}: {e}");
         }
+    }
+
+    #[test]
+    fn text_errors_from_corrupt_gzip_data_are_reported_as_gzip_corruption() {
+        // stored (uncompressed) blocks: a flipped byte changes the text, and only the checksum
+        // at the end shows it
+        let text = b"t,a\n0,1\n1,2\n2,3\n3,4\n";
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::none());
+        e.write_all(text).unwrap();
+        let good = e.finish().unwrap();
+        let at = good.windows(4).position(|w| w == b"1,2\n").unwrap();
+        let read = |data: Vec<u8>, name: &str| {
+            let mut r = CsvReader::from_reader(name, std::io::Cursor::new(data)).unwrap();
+            let mut values = Vec::new();
+            r.for_each_row(|row| {
+                values.push(row.required(1)?);
+                Ok(())
+            })
+            .map(|()| values)
+        };
+        assert_eq!(
+            read(good.clone(), "x.csv.gz").unwrap(),
+            [1.0, 2.0, 3.0, 4.0]
+        );
+        let mut bad = good.clone();
+        bad[at + 2] = b'x'; // line 3 now reads `1,x`
+        let e = read(bad.clone(), "x.csv.gz").unwrap_err().to_string();
+        assert!(
+            e.starts_with("x.csv.gz: line 3: corrupt or truncated gzip data"),
+            "{e}"
+        );
+        // from standard input the text error stands (the rest is not read)
+        let e = read(bad, STDIN_NAME).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "<stdin>: line 3: column `a`: expected a number, found `x`"
+        );
+        // a text error in intact gzip data is reported as it is
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::none());
+        e.write_all(b"t,a\n0,1\n1,x\n2,3\n").unwrap();
+        let e = read(e.finish().unwrap(), "x.csv.gz")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "x.csv.gz: line 3: column `a`: expected a number, found `x`"
+        );
     }
 
     #[test]

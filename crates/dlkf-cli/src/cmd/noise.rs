@@ -207,12 +207,12 @@ fn read_columns(
     let t_idx = csv.column("t");
     let mut data = vec![Vec::new(); names.len()];
     let mut times = t_idx.map(|_| Vec::new());
-    while let Some(row) = csv.next_row()? {
+    csv.for_each_row(|row| {
         for (col, &i) in data.iter_mut().zip(&idx) {
-            col.push(finite(&row, i)?);
+            col.push(finite(row, i)?);
         }
         if let (Some(t), Some(i)) = (times.as_mut(), t_idx) {
-            let now = finite(&row, i)?;
+            let now = finite(row, i)?;
             if let Some(&previous) = t.last() {
                 row.check_later(i, previous, now)?;
             }
@@ -221,7 +221,8 @@ fn read_columns(
         if data[0].len() % 65536 == 0 {
             rows_read(data[0].len() as u64);
         }
-    }
+        Ok(())
+    })?;
     Ok(Record { names, data, times })
 }
 

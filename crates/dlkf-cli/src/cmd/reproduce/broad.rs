@@ -132,21 +132,21 @@ fn read_trial(path: &Path) -> Result<Record> {
         .collect::<Result<_, _>>()?;
     let mut r = Record::with_capacity(65_536);
     let mut mask = Vec::with_capacity(65_536);
-    while let Some(row) = csv.next_row()? {
+    csv.for_each_row(|row| {
         let mut v = [0.0; 15];
         for (slot, &i) in v.iter_mut().zip(&idx) {
             *slot = row.number(i)?.unwrap_or(f64::NAN);
         }
-        if !v[..10].iter().all(|x| x.is_finite()) {
-            continue;
+        if v[..10].iter().all(|x| x.is_finite()) {
+            r.t.push(v[0]);
+            r.gyro.push([v[1], v[2], v[3]]);
+            r.accel.push(Some([v[4], v[5], v[6]]));
+            r.mag.push(Some([v[7], v[8], v[9]]));
+            r.truth.push(Quaternion::new(v[10], v[11], v[12], v[13]));
+            mask.push(v[14]);
         }
-        r.t.push(v[0]);
-        r.gyro.push([v[1], v[2], v[3]]);
-        r.accel.push(Some([v[4], v[5], v[6]]));
-        r.mag.push(Some([v[7], v[8], v[9]]));
-        r.truth.push(Quaternion::new(v[10], v[11], v[12], v[13]));
-        mask.push(v[14]);
-    }
+        Ok(())
+    })?;
     r.mask = Some(mask);
     Ok(r)
 }
