@@ -412,6 +412,33 @@ fn bench_json_has_every_configuration() {
 }
 
 #[test]
+fn a_reader_that_stops_early_ends_the_filter_quietly() {
+    // as `dlkf filter … -o - | head -1`: far more output than a pipe buffers, and a reader that
+    // takes one line and closes its end
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "long.csv", &rest_rows(50_000));
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+        .args(["filter", "--output", "-", "--input"])
+        .arg(&input)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut header = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut header)
+        .unwrap();
+    assert!(header.starts_with("t,qw"), "{header}");
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        out.status.success() && err.is_empty(),
+        "{:?}: {err}",
+        out.status
+    );
+}
+
+#[test]
 fn live_pipe_answers_each_line_before_the_next_is_sent() {
     let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
         .args(["filter", "--input", "-", "--output", "-"])

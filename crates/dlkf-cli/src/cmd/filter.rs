@@ -137,7 +137,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         previous_t = Some(sample.t);
         format_row(&mut line, sample.t, filter.estimate().as_ref(), used);
-        output.write_line(line.as_bytes())?;
+        match output.write_line(line.as_bytes()) {
+            // the reader of standard output stopped early (e.g. `| head`), as `dlkf sim` allows
+            Err(e) if e.error.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+            other => other?,
+        }
     }
     output.finish()?;
     if let Some(p) = progress {
