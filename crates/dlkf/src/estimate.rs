@@ -93,7 +93,8 @@ impl<T: Real> Estimate<T> {
     }
 
     /// The attitude with zero yaw: `C_b^n = Ry(pitch)·Rx(roll)` in NED, or the same physical
-    /// orientation expressed in ENU (`w ≥ 0`). Defined without a magnetometer.
+    /// orientation expressed in ENU; canonical (`w ≥ 0`) in both frames. Defined without a
+    /// magnetometer.
     #[inline(always)]
     pub fn tilt_quaternion(&self) -> Quaternion<T> {
         self.frame.express(zero_yaw_quaternion(&self.gravity))

@@ -112,16 +112,24 @@ pub(crate) fn horizontal_axes<T: Real>(
 /// to `(n + r, −g_x)`, of squared length `2n(n + r)`, and `(cos ½φ, sin ½φ)` to `(r + g_z, g_y)`
 /// or, without cancellation when `g_z < 0`, to `±(g_y, r − g_z)`, of squared length
 /// `2r(r + |g_z|)`; `q = q_y ⊗ q_x` then needs one normalisation, whose square root and division
-/// run side by side (Shepperd's method on the axes needs two levels of them). The product of
-/// the squared lengths lies in `[4n²r², 16n²r²]`: where that is not a range of normal floats
-/// (a gravity vector beyond ≈ `10^±77` units) `g` is scaled to unit length first; where roll is
-/// not defined (`r² = 0`, or too small for that product) roll is taken as zero, as in
-/// [`zero_yaw_axes`].
+/// run side by side (Shepperd's method on the axes needs two levels of them).
+///
+/// Range: the product of the squared lengths lies in `[4n²r², 16n²r²]`, and it is formed as
+/// `((4·b)·n)·a` (`b = r(r + |g_z|)`, `a = n + r`), whose partial products stay within those
+/// bounds (up to a factor 2 below), so nothing overflows or loses precision while `16n²r²` is
+/// finite, `4n²r²` normal and `r²` itself normal. Otherwise (a gravity vector beyond
+/// ≈ `10^±77` units, or a roll axis whose `r²` is subnormal) `g` is scaled to unit length
+/// first; where roll is then still not defined (`r² = 0`, or below the smallest normal float:
+/// pitch within ≈ 1e-154 rad of ±90° in f64) roll is taken as zero. ([`zero_yaw_axes`], and so
+/// `roll()`, take it as zero only where `r = 0`: in the sliver between, the two differ in roll,
+/// which is meaningless there.)
 #[inline(always)]
 pub(crate) fn zero_yaw_quaternion<T: Real>(g: &Vector3<T>) -> Quaternion<T> {
     let in_range = |n2: T, r2: T| {
         let bound = n2 * r2;
-        T::lit(4.0) * bound >= T::MIN_POSITIVE && (T::lit(16.0) * bound).is_finite()
+        r2 >= T::MIN_POSITIVE
+            && T::lit(4.0) * bound >= T::MIN_POSITIVE
+            && (T::lit(16.0) * bound).is_finite()
     };
     let (mut n2, mut r2) = (g.norm_squared(), g.y * g.y + g.z * g.z);
     let mut g = *g;
@@ -139,7 +147,7 @@ pub(crate) fn zero_yaw_quaternion<T: Real>(g: &Vector3<T>) -> Quaternion<T> {
     } else {
         (g.y, r - g.z, r * (r - g.z))
     };
-    let s = inverse_sqrt(T::lit(4.0) * n * a0 * b2);
+    let s = inverse_sqrt(T::lit(4.0) * b2 * n * a0);
     let (a0, a1) = (a0 * s, a1 * s);
     Quaternion::new(a0 * b0, a0 * b1, a1 * b0, -(a1 * b1))
 }
@@ -213,7 +221,7 @@ mod tests {
             -180.0, -179.99, -135.0, -90.0, -30.0, -1e-9, 0.0, 1e-9, 45.0, 90.0, 150.0, 179.99,
         ];
         let pitches = [-90.0, -89.999, -60.0, -10.0, 0.0, 20.0, 89.999, 90.0];
-        for scale in [1e-150, 1e-80, 1e-3, 9.81, 1e80, 1e150] {
+        for scale in [1e-150, 1e-80, 1e-3, 9.81, 1e80, 1e150, 1.3e154] {
             for roll in degrees {
                 for pitch in pitches {
                     let (r, p) = (f64::to_radians(roll), f64::to_radians(pitch));
@@ -280,5 +288,25 @@ mod tests {
             q([-9.81, 0.0, 9.81e-200], NavigationFrame::Ned),
             [s, 0.0, s, 0.0]
         ));
+        // nose down, at the largest valid magnitudes and with a subnormal r²: still unit
+        // quaternions of the same attitude
+        for g in [
+            [1e154, 0.0, 0.1],
+            [1.3e154, 0.0, 1e-3],
+            [1e10, 0.0, 3e-162],
+            [300.0, 1e-157, 1e-157],
+        ] {
+            assert!(
+                close(q(g, NavigationFrame::Ned), [s, 0.0, -s, 0.0]),
+                "{g:?}"
+            );
+        }
+        let q32 = zero_yaw_quaternion(&Vector3::new(1e19f32, 0.0, 0.1));
+        let q32 = [q32.w, q32.x, q32.y, q32.z];
+        let expected = [s as f32, 0.0, -s as f32, 0.0];
+        assert!(
+            q32.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-6),
+            "{q32:?}"
+        );
     }
 }

@@ -32,6 +32,10 @@ fn initialised(seed: u64, preset: Settings<f64>) -> Dlkf<f64> {
     f
 }
 
+fn finite_quaternion<T: dlkf::Real>(q: Quaternion<T>) -> bool {
+    [q.w, q.x, q.y, q.z].iter().all(|c| c.is_finite())
+}
+
 fn degenerate(v: &[f64; 3]) -> bool {
     v.iter().any(|x| !x.is_finite()) || v.iter().all(|x| *x == 0.0)
 }
@@ -67,6 +71,7 @@ proptest! {
         prop_assert!(f.state().is_valid());
         if let Some(e) = f.estimate() {
             prop_assert!(e.roll().is_finite() && e.pitch().is_finite() && e.tilt_std().is_finite());
+            prop_assert!(finite_quaternion(e.tilt_quaternion()) && finite_quaternion(e.best_quaternion()));
         }
     }
 
@@ -252,4 +257,36 @@ fn vectors_too_short_or_too_long_for_their_squares_are_refused() {
         }
         assert!(g.state().is_valid() && g.update_gyro([0.0; 3], 0.01).used());
     }
+}
+
+/// The largest and smallest vectors the filter accepts give finite outputs: a gravity vector of
+/// ‖g‖ ≈ 1e154 with a small roll axis made the tilt quaternion NaN (`4·n·(n + r)` overflowed).
+#[test]
+fn the_extremes_of_the_accepted_range_give_finite_outputs() {
+    let check = |accel: [f64; 3], mag: [f64; 3]| {
+        for preset in [Settings::paper(), Settings::default()] {
+            let mut f = Dlkf::new(preset).unwrap();
+            assert!(f.update_accel(accel).used(), "{accel:?}");
+            f.update_mag(mag);
+            let e = f.estimate().unwrap();
+            assert!(e.roll().is_finite() && e.pitch().is_finite(), "{accel:?}");
+            for q in [e.tilt_quaternion(), e.best_quaternion()] {
+                assert!(
+                    finite_quaternion(q) && (q.norm() - 1.0).abs() < 1e-12,
+                    "{accel:?} {q:?}"
+                );
+            }
+        }
+    };
+    check([1e154, 0.0, 0.1], [20.0, 5.0, 40.0]);
+    check([-1.3e154, 1e-3, 0.0], [1e154, 1e153, 1e152]);
+    check([1e-150, 0.0, 1e-160], [1e-150, 1e-151, 1e-152]);
+    // f32: the same construction near its own limits
+    let mut f = Dlkf::<f32>::new(Settings::paper()).unwrap();
+    assert!(f.update_accel([1e19, 0.0, 0.1]).used());
+    let q = f.estimate().unwrap().tilt_quaternion();
+    assert!(
+        finite_quaternion(q) && (q.norm() - 1.0).abs() < 1e-6,
+        "{q:?}"
+    );
 }
