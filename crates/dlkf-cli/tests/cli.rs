@@ -413,29 +413,42 @@ fn bench_json_has_every_configuration() {
 
 #[test]
 fn a_reader_that_stops_early_ends_the_filter_quietly() {
-    // as `dlkf filter … -o - | head -1`: far more output than a pipe buffers, and a reader that
-    // takes one line and closes its end
-    let dir = tempfile::tempdir().unwrap();
-    let input = write(dir.path(), "long.csv", &rest_rows(50_000));
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
-        .args(["filter", "--output", "-", "--input"])
-        .arg(&input)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut header = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut header)
-        .unwrap();
-    assert!(header.starts_with("t,qw"), "{header}");
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8(out.stderr).unwrap();
-    assert!(
-        out.status.success() && err.is_empty(),
-        "{:?}: {err}",
-        out.status
-    );
+    // `dlkf filter … -o -` on `text`, its output read by `reader`: the exit status and the
+    // standard error
+    let run = |text: &str, reader: &dyn Fn(std::process::ChildStdout)| {
+        let dir = tempfile::tempdir().unwrap();
+        let input = write(dir.path(), "long.csv", text);
+        let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+            .args(["filter", "--output", "-", "--input"])
+            .arg(&input)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        reader(child.stdout.take().unwrap());
+        let out = child.wait_with_output().unwrap();
+        (out.status, String::from_utf8(out.stderr).unwrap())
+    };
+    // as `| head -100`: far more output than a pipe buffers, a reader that takes 100 lines and
+    // closes its end, and a NaN row on line 5, so read before: its warning is still given
+    let text = rest_rows(50_000).replacen("0.03,0.001", "0.03,nan", 1);
+    let (status, err) = run(&text, &|out| {
+        let lines: Vec<String> = BufReader::new(out)
+            .lines()
+            .take(100)
+            .map(Result::unwrap)
+            .collect();
+        assert!(
+            lines[0].starts_with("t,qw") && lines.len() == 100,
+            "{lines:?}"
+        );
+    });
+    assert!(status.success(), "{status:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("skipped 1 rows with NaN"), "{err}");
+    // a reader gone at once (usually before the header is written)
+    let (status, err) = run(&rest_rows(50_000), &drop);
+    assert!(status.success() && err.is_empty(), "{status:?}: {err}");
 }
 
 #[test]

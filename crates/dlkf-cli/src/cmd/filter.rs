@@ -111,12 +111,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (csv, progress) = open_input(&args.input)?;
     let mut reader = ImuReader::new(csv, &options)?;
     let mut output = LineOutput::open(&args.output)?;
-    output.write_line(OUTPUT_HEADER.as_bytes())?;
+    let mut gone = reader_gone(output.write_line(OUTPUT_HEADER.as_bytes()))?;
     let mut line = String::with_capacity(256);
     let mut previous_t = None;
     let mut gyro_rejected = (0_u64, None);
     let mut numerical = (0_u64, None);
-    while let Some(raw) = reader.next_sample()? {
+    while !gone {
+        let Some(raw) = reader.next_sample()? else {
+            break;
+        };
         let sample = calibrate(raw, calibration.as_ref());
         let used = step(filter.as_mut(), &sample, previous_t);
         if let Some(reason) = used.gyro_rejected {
@@ -137,13 +140,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         previous_t = Some(sample.t);
         format_row(&mut line, sample.t, filter.estimate().as_ref(), used);
-        match output.write_line(line.as_bytes()) {
-            // the reader of standard output stopped early (e.g. `| head`), as `dlkf sim` allows
-            Err(e) if e.error.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
-            other => other?,
-        }
+        gone = reader_gone(output.write_line(line.as_bytes()))?;
     }
-    output.finish()?;
+    if !gone {
+        reader_gone(output.finish())?;
+    }
     if let Some(p) = progress {
         p.finish_and_clear();
     }
@@ -165,6 +166,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Whether a write to the output failed because the reader of standard output has gone (e.g.
+/// `| head`): an early end, not an error, as in `dlkf sim`. Other errors are returned.
+fn reader_gone(result: Result<(), dlkf_io::OutputError>) -> anyhow::Result<bool> {
+    match result {
+        Err(e) if e.error.kind() == std::io::ErrorKind::BrokenPipe => Ok(true),
+        other => Ok(other.map(|()| false)?),
+    }
 }
 
 /// The filter settings: defaults or the file, then the command-line overrides and calibration.
