@@ -108,6 +108,30 @@ pub enum InputErrorKind {
     ZeroQuaternion,
     /// A line longer than [`crate::table::MAX_LINE_BYTES`] (not a CSV log, e.g. `/dev/zero`).
     LineTooLong,
+    /// Corrupt gzip data that first decoded to text with an error, found when the rest of the
+    /// file was read ([`crate::CsvReader::diagnose`]).
+    CorruptGzip {
+        /// The decoder's error.
+        error: io::Error,
+        /// The error the decoded text showed first (its column and what was expected).
+        symptom: String,
+    },
+}
+
+impl InputError {
+    /// This error, found in decoded gzip text, as a symptom of the corruption `error` the
+    /// decoder reported later: same file and line, no column.
+    pub(crate) fn caused_by_gzip_corruption(self, error: io::Error) -> Self {
+        let symptom = match &self.column {
+            Some(c) => format!("column `{}`: {}", printable_name(c), self.kind),
+            None => self.kind.to_string(),
+        };
+        Self {
+            column: None,
+            kind: InputErrorKind::CorruptGzip { error, symptom },
+            ..self
+        }
+    }
 }
 
 impl fmt::Display for InputError {
@@ -117,8 +141,7 @@ impl fmt::Display for InputError {
             write!(f, ": line {l}")?;
         }
         if let Some(c) = &self.column {
-            let name: String = c.chars().flat_map(printable).collect();
-            write!(f, ": column `{name}`")?;
+            write!(f, ": column `{}`", printable_name(c))?;
         }
         write!(f, ": {}", self.kind)
     }
@@ -136,6 +159,11 @@ impl fmt::Display for InputErrorKind {
                 )
             }
             Read(e) => write!(f, "cannot read: {e}"),
+            CorruptGzip { error, symptom } => write!(
+                f,
+                "corrupt or truncated gzip data, expected a valid .gz stream ({error}), which first \
+                 showed here as: {symptom}"
+            ),
             Empty => write!(f, "empty file, expected a header line of column names"),
             NoRows => write!(
                 f,
@@ -160,8 +188,8 @@ impl fmt::Display for InputErrorKind {
                 f,
                 "expected {expected} fields as in the header (the last `{}`), found {found}: \
                  {} without a column",
-                last_column.chars().flat_map(printable).collect::<String>(),
-                found - expected
+                printable_name(last_column),
+                found.saturating_sub(*expected)
             ),
             Truncated { expected, found } => write!(
                 f,
@@ -250,6 +278,10 @@ pub fn shorten(field: &[u8]) -> String {
 
 /// `c`, or its escape (`\r`, `\u{1b}`) when it is a control character, so that a message
 /// quoting user data cannot move the cursor or colour the terminal.
+fn printable_name(name: &str) -> String {
+    name.chars().flat_map(printable).collect()
+}
+
 fn printable(c: char) -> impl Iterator<Item = char> {
     let escaped = c.is_control().then(|| c.escape_default());
     let plain = (!c.is_control()).then_some(c);

@@ -31,7 +31,8 @@ pub struct CsvReader {
     header: Vec<String>,
     line: u64,
     rows: u64,
-    /// The input is gzip, read from a file (see [`CsvReader::diagnose`]).
+    /// The input is gzip from a regular file, whose end can be read (see
+    /// [`CsvReader::diagnose`]).
     gzip_file: bool,
 }
 
@@ -48,11 +49,32 @@ impl CsvReader {
             column: None,
             kind: InputErrorKind::Open(e),
         })?;
-        Self::from_reader(&name, file)
+        let regular = file.metadata().is_ok_and(|m| m.is_file());
+        Self::with_source(&name, file, regular)
     }
 
     /// Reads from any byte source (gzip recognised by its magic bytes); `name` is used in messages.
+    /// Errors are not traced back to gzip corruption ([`Self::diagnose`]): the source may be a
+    /// stream without an end.
     pub fn from_reader(name: &str, input: impl Read + Send + 'static) -> Result<Self, InputError> {
+        Self::with_source(name, input, false)
+    }
+
+    /// Reads from `input`, which reads a regular file from its start (through a progress-bar
+    /// wrapper, say): as [`Self::from_reader`], with errors in gzip input traced back to
+    /// corruption ([`Self::diagnose`]).
+    pub fn from_file_reader(
+        name: &str,
+        input: impl Read + Send + 'static,
+    ) -> Result<Self, InputError> {
+        Self::with_source(name, input, true)
+    }
+
+    fn with_source(
+        name: &str,
+        input: impl Read + Send + 'static,
+        regular_file: bool,
+    ) -> Result<Self, InputError> {
         let mut raw = BufReader::with_capacity(BUFFER_BYTES, input);
         let gzip = match raw.fill_buf() {
             Ok(b) => b.starts_with(&[0x1f, 0x8b]),
@@ -74,7 +96,7 @@ impl CsvReader {
             header: Vec::new(),
             line: 0,
             rows: 0,
-            gzip_file: gzip && name != STDIN_NAME,
+            gzip_file: gzip && regular_file,
         };
         r.read_header().map_err(|e| r.diagnose(e))?;
         Ok(r)
@@ -119,7 +141,7 @@ impl CsvReader {
     }
 
     /// Calls `f` on every data line in turn, until the end of the input or the first error, which
-    /// is returned through [`Self::diagnose`].
+    /// is returned through [`Self::diagnose`] (and ends the reader's use).
     pub fn for_each_row(
         &mut self,
         mut f: impl FnMut(&Row<'_>) -> Result<(), InputError>,
@@ -139,19 +161,19 @@ impl CsvReader {
     /// `e`, an error found in this input, or the gzip corruption behind it. Gzip verifies its
     /// data only at the end of each member (checksum and length), so corrupt compressed data can
     /// decode to text that fails to parse before the decoder notices anything. For gzip input
-    /// from a file this reads the rest of the input and, when the decoder then reports corruption,
-    /// returns that (at `e`'s line, without a column) instead of `e`. Standard input is not read
-    /// further (a live writer could keep it open): there `e` is returned as it is.
+    /// from a regular file ([`Self::open`], [`Self::from_file_reader`]) this reads the rest of
+    /// the input and, when the decoder then reports corruption, returns
+    /// [`InputErrorKind::CorruptGzip`] at `e`'s line, with `e` as its symptom. Other input (a
+    /// pipe, standard input) is not read further: a live writer could keep it open.
+    ///
+    /// An error is final: the reader may have read to the end of its input, so it is not to be
+    /// used after one.
     pub fn diagnose(&mut self, e: InputError) -> InputError {
         if !self.gzip_file || matches!(e.kind, InputErrorKind::Read(_)) {
             return e;
         }
         match io::copy(&mut self.input, &mut io::sink()) {
-            Err(corrupt) => InputError {
-                column: None,
-                kind: InputErrorKind::Read(corrupt),
-                ..e
-            },
+            Err(corrupt) => e.caused_by_gzip_corruption(corrupt),
             Ok(_) => e,
         }
     }
@@ -440,8 +462,13 @@ mod tests {
         e.write_all(text).unwrap();
         let good = e.finish().unwrap();
         let at = good.windows(4).position(|w| w == b"1,2\n").unwrap();
-        let read = |data: Vec<u8>, name: &str| {
-            let mut r = CsvReader::from_reader(name, std::io::Cursor::new(data)).unwrap();
+        let read = |data: Vec<u8>, regular_file: bool| {
+            let data = std::io::Cursor::new(data);
+            let mut r = match regular_file {
+                true => CsvReader::from_file_reader("x.csv.gz", data),
+                false => CsvReader::from_reader("x.csv.gz", data),
+            }
+            .unwrap();
             let mut values = Vec::new();
             r.for_each_row(|row| {
                 values.push(row.required(1)?);
@@ -449,29 +476,27 @@ mod tests {
             })
             .map(|()| values)
         };
-        assert_eq!(
-            read(good.clone(), "x.csv.gz").unwrap(),
-            [1.0, 2.0, 3.0, 4.0]
-        );
+        assert_eq!(read(good.clone(), true).unwrap(), [1.0, 2.0, 3.0, 4.0]);
         let mut bad = good.clone();
         bad[at + 2] = b'x'; // line 3 now reads `1,x`
-        let e = read(bad.clone(), "x.csv.gz").unwrap_err().to_string();
+        let e = read(bad.clone(), true).unwrap_err().to_string();
         assert!(
-            e.starts_with("x.csv.gz: line 3: corrupt or truncated gzip data"),
+            e.starts_with("x.csv.gz: line 3: corrupt or truncated gzip data")
+                && e.ends_with(
+                    "which first showed here as: column `a`: expected a number, found `x`"
+                ),
             "{e}"
         );
-        // from standard input the text error stands (the rest is not read)
-        let e = read(bad, STDIN_NAME).unwrap_err().to_string();
+        // from a stream the text error stands (the rest is not read)
+        let e = read(bad, false).unwrap_err().to_string();
         assert_eq!(
             e,
-            "<stdin>: line 3: column `a`: expected a number, found `x`"
+            "x.csv.gz: line 3: column `a`: expected a number, found `x`"
         );
         // a text error in intact gzip data is reported as it is
         let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::none());
         e.write_all(b"t,a\n0,1\n1,x\n2,3\n").unwrap();
-        let e = read(e.finish().unwrap(), "x.csv.gz")
-            .unwrap_err()
-            .to_string();
+        let e = read(e.finish().unwrap(), true).unwrap_err().to_string();
         assert_eq!(
             e,
             "x.csv.gz: line 3: column `a`: expected a number, found `x`"

@@ -244,7 +244,11 @@ fn open_input(path: &Path) -> anyhow::Result<(CsvReader, Option<ProgressBar>)> {
         ProgressStyle::with_template("{bar:40} {percent:>3}% {bytes}/{total_bytes} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let csv = CsvReader::from_reader(&name, bar.wrap_read(file))?;
+    let csv = if file.metadata().is_ok_and(|m| m.is_file()) {
+        CsvReader::from_file_reader(&name, bar.wrap_read(file))?
+    } else {
+        CsvReader::from_reader(&name, bar.wrap_read(file))?
+    };
     Ok((csv, Some(bar)))
 }
 
