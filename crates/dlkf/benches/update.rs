@@ -1,11 +1,10 @@
 //! ns per update (with the quaternion output) of Method A (6D and 9D, default and paper
 //! settings) and Method B, in f32 and f64, on a simulated record of 10,000 samples held in
 //! memory. Run: `cargo bench -p dlkf --bench update`; divide the times by 10,000. The `clock`
-//! benchmarks, first and last, give the clock frequency during the run; `interleaved` times two
-//! filters updated side by side (what bounds the update: see docs/speed.md).
+//! benchmarks, first and last, give the clock frequency during the run.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use dlkf::{Dlkf, OrientationFilter, Real, Settings, Zhu, ZhuSettings};
+use dlkf::{Dlkf, Real, Settings, Zhu, ZhuSettings};
 use std::hint::black_box;
 
 mod common;
@@ -43,33 +42,6 @@ fn bench_type<T: Real>(c: &mut Criterion, name: &str) {
     group.finish();
 }
 
-/// Two paper-preset 9D filters (f64) updated side by side in one loop, on the record forwards and
-/// backwards: the time per pair of samples. Twice the time of one filter when the update is bound
-/// by the number of its instructions; less when chains of dependent operations leave the core
-/// room for the other filter's work.
-fn bench_interleaved(c: &mut Criterion) {
-    let data = record::<f64>();
-    let mut group = c.benchmark_group("interleaved_f64");
-    group.throughput(Throughput::Elements(N as u64));
-    group.bench_function(BenchmarkId::from_parameter("dual9d_paper_x2"), |b| {
-        b.iter(|| {
-            let new = || Dlkf::<f64>::new(Settings::paper()).expect("valid");
-            let (mut f, mut g) = (new(), new());
-            let d = black_box(&data);
-            let mut acc = 0.0;
-            for (x, y) in d.iter().zip(d.iter().rev()) {
-                f.update(x.0, x.1, Some(x.2), 0.01);
-                g.update(y.0, y.1, Some(y.2), 0.01);
-                for e in [f.estimate(), g.estimate()].into_iter().flatten() {
-                    acc += black_box(e.best_quaternion()).w;
-                }
-            }
-            acc
-        })
-    });
-    group.finish();
-}
-
 /// The clock during the run: 1,000 dependent 64-bit multiplications take 3,000 cycles on current
 /// x86-64 cores (3 cycles each), so `3000 / ns` is the frequency in GHz, which converts the other
 /// figures to cycles (a shared machine's clock varies between runs).
@@ -90,7 +62,6 @@ fn benches(c: &mut Criterion) {
     clock(c, "first");
     bench_type::<f64>(c, "f64");
     bench_type::<f32>(c, "f32");
-    bench_interleaved(c);
     clock(c, "last");
 }
 
