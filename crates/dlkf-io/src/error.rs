@@ -122,14 +122,19 @@ impl InputError {
     /// This error, found in decoded gzip text, as a symptom of the corruption `error` the
     /// decoder reported later: same file and line, no column.
     pub(crate) fn caused_by_gzip_corruption(self, error: io::Error) -> Self {
-        let symptom = match &self.column {
-            Some(c) => format!("column `{}`: {}", printable_name(c), self.kind),
-            None => self.kind.to_string(),
-        };
+        let symptom = self.what();
         Self {
             column: None,
             kind: InputErrorKind::CorruptGzip { error, symptom },
             ..self
+        }
+    }
+
+    /// The error without its file and line: the column, if any, and what was expected.
+    fn what(&self) -> String {
+        match &self.column {
+            Some(c) => format!("column `{}`: {}", printable_name(c), self.kind),
+            None => self.kind.to_string(),
         }
     }
 }
@@ -140,10 +145,7 @@ impl fmt::Display for InputError {
         if let Some(l) = self.line {
             write!(f, ": line {l}")?;
         }
-        if let Some(c) = &self.column {
-            write!(f, ": column `{}`", printable_name(c))?;
-        }
-        write!(f, ": {}", self.kind)
+        write!(f, ": {}", self.what())
     }
 }
 

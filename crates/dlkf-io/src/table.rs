@@ -49,8 +49,7 @@ impl CsvReader {
             column: None,
             kind: InputErrorKind::Open(e),
         })?;
-        let regular = file.metadata().is_ok_and(|m| m.is_file());
-        Self::with_source(&name, file, regular)
+        Self::from_file(&name, file, |f| f)
     }
 
     /// Reads from any byte source (gzip recognised by its magic bytes); `name` is used in messages.
@@ -60,14 +59,16 @@ impl CsvReader {
         Self::with_source(name, input, false)
     }
 
-    /// Reads from `input`, which reads a regular file from its start (through a progress-bar
-    /// wrapper, say): as [`Self::from_reader`], with errors in gzip input traced back to
-    /// corruption ([`Self::diagnose`]).
-    pub fn from_file_reader(
+    /// Reads the opened `file` through `wrap` (a progress-bar reader, say; `|f| f` for none): as
+    /// [`Self::from_reader`], and, when `file` is a regular file, with errors in gzip input traced
+    /// back to corruption ([`Self::diagnose`]).
+    pub fn from_file<R: Read + Send + 'static>(
         name: &str,
-        input: impl Read + Send + 'static,
+        file: File,
+        wrap: impl FnOnce(File) -> R,
     ) -> Result<Self, InputError> {
-        Self::with_source(name, input, true)
+        let regular = file.metadata().is_ok_and(|m| m.is_file());
+        Self::with_source(name, wrap(file), regular)
     }
 
     fn with_source(
@@ -161,7 +162,7 @@ impl CsvReader {
     /// `e`, an error found in this input, or the gzip corruption behind it. Gzip verifies its
     /// data only at the end of each member (checksum and length), so corrupt compressed data can
     /// decode to text that fails to parse before the decoder notices anything. For gzip input
-    /// from a regular file ([`Self::open`], [`Self::from_file_reader`]) this reads the rest of
+    /// from a regular file ([`Self::open`], [`Self::from_file`]) this reads the rest of
     /// the input and, when the decoder then reports corruption, returns
     /// [`InputErrorKind::CorruptGzip`] at `e`'s line, with `e` as its symptom. Other input (a
     /// pipe, standard input) is not read further: a live writer could keep it open.
@@ -464,11 +465,7 @@ mod tests {
         let at = good.windows(4).position(|w| w == b"1,2\n").unwrap();
         let read = |data: Vec<u8>, regular_file: bool| {
             let data = std::io::Cursor::new(data);
-            let mut r = match regular_file {
-                true => CsvReader::from_file_reader("x.csv.gz", data),
-                false => CsvReader::from_reader("x.csv.gz", data),
-            }
-            .unwrap();
+            let mut r = CsvReader::with_source("x.csv.gz", data, regular_file).unwrap();
             let mut values = Vec::new();
             r.for_each_row(|row| {
                 values.push(row.required(1)?);

@@ -131,11 +131,12 @@ pub(crate) fn zero_yaw_quaternion<T: Real>(g: &Vector3<T>) -> Quaternion<T> {
             && T::lit(4.0) * bound >= T::MIN_POSITIVE
             && (T::lit(16.0) * bound).is_finite()
     };
-    let (mut n2, mut r2) = (g.norm_squared(), g.y * g.y + g.z * g.z);
+    let squares = |g: &Vector3<T>| (g.norm_squared(), g.y * g.y + g.z * g.z);
+    let (mut n2, mut r2) = squares(g);
     let mut g = *g;
     if !in_range(n2, r2) {
         g = unit(&g);
-        (n2, r2) = (g.norm_squared(), g.y * g.y + g.z * g.z);
+        (n2, r2) = squares(&g);
     }
     let roll_defined = in_range(n2, r2);
     let (n, r) = (n2.sqrt(), r2.sqrt());

@@ -244,11 +244,7 @@ fn open_input(path: &Path) -> anyhow::Result<(CsvReader, Option<ProgressBar>)> {
         ProgressStyle::with_template("{bar:40} {percent:>3}% {bytes}/{total_bytes} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let csv = if file.metadata().is_ok_and(|m| m.is_file()) {
-        CsvReader::from_file_reader(&name, bar.wrap_read(file))?
-    } else {
-        CsvReader::from_reader(&name, bar.wrap_read(file))?
-    };
+    let csv = CsvReader::from_file(&name, file, |f| bar.wrap_read(f))?;
     Ok((csv, Some(bar)))
 }
 
