@@ -58,5 +58,10 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    // no plots: criterion's plotters backend panics where no system font is installed
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);

@@ -28,5 +28,10 @@ fn estimators(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, estimators);
+criterion_group! {
+    name = benches;
+    // no plots: criterion's plotters backend panics where no system font is installed
+    config = Criterion::default().without_plots();
+    targets = estimators
+}
 criterion_main!(benches);

@@ -58,5 +58,10 @@ fn benches(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(out_of_line, benches);
+criterion_group! {
+    name = out_of_line;
+    // no plots: criterion's plotters backend panics where no system font is installed
+    config = Criterion::default().without_plots();
+    targets = benches
+}
 criterion_main!(out_of_line);

@@ -65,5 +65,10 @@ fn benches(c: &mut Criterion) {
     clock(c, "last");
 }
 
-criterion_group!(update, benches);
+criterion_group! {
+    name = update;
+    // no plots: criterion's plotters backend panics where no system font is installed
+    config = Criterion::default().without_plots();
+    targets = benches
+}
 criterion_main!(update);
