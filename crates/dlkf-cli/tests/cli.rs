@@ -533,22 +533,20 @@ fn measurement_updates_that_fail_numerically_are_reported() {
         .args(["settings", "--print-paper"])
         .assert()
         .success();
-    let paper = String::from_utf8(a.get_output().stdout.clone()).unwrap();
-    assert!(paper.lines().any(|l| l.starts_with("accel_noise_std = ")));
-    // finite and positive, so valid, but its square overflows
-    let absurd: String = paper
-        .lines()
-        .map(|l| match l.starts_with("accel_noise_std = ") {
-            true => "accel_noise_std = 1e200\n".to_string(),
-            false => format!("{l}\n"),
-        })
-        .collect();
-    let settings = write(dir.path(), "absurd.toml", &absurd);
-    let input = write(dir.path(), "rest.csv", &rest_rows(10));
+    let paper = write(
+        dir.path(),
+        "paper.toml",
+        &String::from_utf8_lossy(&a.get_output().stdout),
+    );
+    // valid numbers, but a magnetometer reading of 1e150: the paper's vector model's covariance
+    // grows to ≈ 1e291 in one step, and the determinant of its innovation covariance overflows
+    let rows = rest_rows(10).replace(",20.0,0.1,45.0,", ",1e150,0.1,45.0,");
+    assert_eq!(rows.matches("1e150").count(), 10);
+    let input = write(dir.path(), "huge.csv", &rows);
     let out = dir.path().join("o.csv");
     let a = filter(&input, &out)
         .arg("--settings")
-        .arg(&settings)
+        .arg(&paper)
         .assert()
         .success();
     let err = stderr(&a);
@@ -556,20 +554,19 @@ fn measurement_updates_that_fail_numerically_are_reported() {
     assert!(
         err.contains("update of 9 row(s) failed numerically")
             && err.contains("(first: ")
-            && err.contains("rest.csv: line 3)"),
+            && err.contains("huge.csv: line 3)"),
         "{err}"
     );
-    // the rows are still written, with the accelerometer marked unused after the first
+    // the rows are still written, with the magnetometer marked unused after the first
     let text = std::fs::read_to_string(&out).unwrap();
-    let accel_used: Vec<&str> = text
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let column = header.iter().position(|c| *c == "mag_used").unwrap();
+    let mag_used: Vec<&str> = text
         .lines()
         .skip(1)
-        .map(|l| l.split(',').nth(8).unwrap())
+        .map(|l| l.split(',').nth(column).unwrap())
         .collect();
-    assert_eq!(
-        accel_used,
-        ["1", "0", "0", "0", "0", "0", "0", "0", "0", "0"]
-    );
+    assert_eq!(mag_used, ["1", "0", "0", "0", "0", "0", "0", "0", "0", "0"]);
 }
 
 #[test]

@@ -17,8 +17,8 @@ pub struct Used {
     pub gyro_rejected: Option<Rejection>,
     /// This row's accelerometer or magnetometer update failed numerically
     /// ([`Rejection::Numerical`]: it would have overflowed, or its innovation covariance could not
-    /// be inverted). Never expected with real data and sensible settings: a sign of settings or
-    /// values far out of range (a noise std of 1e200, say).
+    /// be inverted). Never expected with real data and valid settings: a sign of values far out
+    /// of range (a magnetometer reading of 1e150 units, say).
     pub numerical: bool,
 }
 
@@ -115,18 +115,18 @@ mod tests {
 
     #[test]
     fn numerical_failures_of_the_measurement_updates_are_flagged() {
-        // a noise std whose variance overflows: every correction fails numerically (the first
-        // accelerometer sample only initialises, so it is used)
-        let settings = Settings {
-            accel_noise_std: 1e200,
-            mag_noise_std: 1e200,
-            ..Settings::paper()
+        // a magnetometer reading 1e150 units: its variance grows to ≈ 1e291 in one gyro step,
+        // and the innovation covariance's determinant overflows, however it is scaled (the first
+        // sample only initialises, so it is used)
+        let huge = |t: f64| ImuSample {
+            mag: Some([1e150, 0.0, 0.0]),
+            ..sample(t, Some([0.0, 0.0, -9.81]))
         };
-        let mut f = Dlkf::new(settings).unwrap();
-        let first = step(&mut f, &sample(0.0, Some([0.0, 0.0, -9.81])), None);
-        assert!(first.accel && !first.numerical);
-        let later = step(&mut f, &sample(0.01, Some([0.0, 0.0, -9.81])), Some(0.0));
-        assert!(!later.accel && !later.mag && later.numerical, "{later:?}");
+        let mut f = Dlkf::new(Settings::paper()).unwrap();
+        let first = step(&mut f, &huge(0.0), None);
+        assert!(first.accel && first.mag && !first.numerical);
+        let later = step(&mut f, &huge(0.01), Some(0.0));
+        assert!(later.accel && !later.mag && later.numerical, "{later:?}");
         // sensible settings: never
         let mut g = Dlkf::new(Settings::paper()).unwrap();
         for k in 0..100 {

@@ -11,10 +11,13 @@ pub trait Real: nalgebra::RealField + Copy + Default + sealed::Sealed {
     fn to_f64(self) -> f64;
     /// The smallest positive normal value (`f32::MIN_POSITIVE`, `f64::MIN_POSITIVE`).
     const MIN_POSITIVE: Self;
+    /// The largest finite value (`f32::MAX`, `f64::MAX`).
+    const MAX: Self;
 }
 
 impl Real for f32 {
     const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
+    const MAX: Self = f32::MAX;
     fn lit(x: f64) -> Self {
         x as f32
     }
@@ -25,6 +28,7 @@ impl Real for f32 {
 
 impl Real for f64 {
     const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
+    const MAX: Self = f64::MAX;
     fn lit(x: f64) -> Self {
         x
     }

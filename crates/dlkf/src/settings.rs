@@ -464,11 +464,23 @@ impl<T: Real> Settings<T> {
         }
     }
 
-    /// Checks every field, returning the first one that is out of range.
+    /// Checks every field, returning the first one that is out of range. Standard deviations and
+    /// noise densities enter the filter squared, so their squares must be finite normal floats
+    /// (about 1.5e-154 to 1.3e154 in `f64`, 1.1e-19 to 1.8e19 in `f32`); within that, any unit
+    /// works (a magnetometer in tesla, nanotesla or counts).
     pub fn validate(&self) -> Result<(), SettingsError> {
         let positive = |x: T| x.is_finite() && x > T::zero();
         let non_negative = |x: T| x.is_finite() && x >= T::zero();
         let opt_positive = |x: Option<T>| x.is_none_or(positive);
+        // a standard deviation (or density) enters the filter as its square, which must be a
+        // finite normal float: ≈ 1.5e-154 … 1.3e154 in f64, 1.1e-19 … 1.8e19 in f32
+        let sigma = |x: T| positive(x) && x * x >= T::MIN_POSITIVE && (x * x).is_finite();
+        macro_rules! with_square {
+            ($what:literal) => {
+                concat!($what, " with a finite normal square (f64: 1.5e-154 … 1.3e154; f32: 1.1e-19 … 1.8e19)")
+            };
+        }
+        const SIGMA: &str = with_square!("finite and > 0,");
         let check = |ok: bool, field, requirement| {
             if ok {
                 Ok(())
@@ -478,31 +490,19 @@ impl<T: Real> Settings<T> {
         };
         check(positive(self.gravity), "gravity", "finite and > 0 (m/s²)")?;
         check(
-            self.gyro_noise_density.iter().all(|&d| positive(d)),
+            self.gyro_noise_density.iter().all(|&d| sigma(d)),
             "gyro_noise_density",
-            "finite and > 0 on every axis (rad/s/√Hz)",
+            with_square!("on every axis (rad/s/√Hz) finite and > 0,"),
         )?;
-        check(
-            positive(self.accel_noise_std),
-            "accel_noise_std",
-            "finite and > 0 (m/s²)",
-        )?;
-        check(
-            positive(self.mag_noise_std),
-            "mag_noise_std",
-            "finite and > 0",
-        )?;
+        check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA)?;
+        check(sigma(self.mag_noise_std), "mag_noise_std", SIGMA)?;
         check(self.declination.is_finite(), "declination", "finite (rad)")?;
         check(
-            positive(self.initial_gravity_std),
+            sigma(self.initial_gravity_std),
             "initial_gravity_std",
-            "finite and > 0",
+            SIGMA,
         )?;
-        check(
-            positive(self.initial_mag_std),
-            "initial_mag_std",
-            "finite and > 0",
-        )?;
+        check(sigma(self.initial_mag_std), "initial_mag_std", SIGMA)?;
         check(
             opt_positive(self.accel_lowpass_time),
             "accel_lowpass_time",
@@ -541,11 +541,7 @@ impl<T: Real> Settings<T> {
                 "accel_consistency.min_duration",
                 "finite and > 0 (s)",
             )?;
-            check(
-                positive(c.lowpass_std),
-                "accel_consistency.lowpass_std",
-                "finite and > 0 (m/s²)",
-            )?;
+            check(sigma(c.lowpass_std), "accel_consistency.lowpass_std", SIGMA)?;
             check(
                 non_negative(c.norm_gate_time),
                 "accel_consistency.norm_gate_time",
@@ -586,6 +582,12 @@ impl<T: Real> Settings<T> {
                 "rest_bias",
                 "all fields finite and > 0",
             )?;
+            let stds = [r.measurement_std, r.random_walk, r.initial_std];
+            check(
+                stds.into_iter().all(sigma),
+                "rest_bias",
+                with_square!("measurement_std, random_walk and initial_std"),
+            )?;
         }
         if let MagneticModel::Heading(h) = &self.magnetic_model {
             check(
@@ -594,9 +596,9 @@ impl<T: Real> Settings<T> {
                 "finite and ≥ 0",
             )?;
             check(
-                opt_positive(h.timing_uncertainty),
+                h.timing_uncertainty.is_none_or(sigma),
                 "magnetic_model.timing_uncertainty",
-                "finite and > 0",
+                SIGMA,
             )?;
             check(
                 opt_positive(h.innovation_gate),
@@ -651,6 +653,11 @@ impl<T: Real> Settings<T> {
                 all.into_iter().all(positive),
                 "startup",
                 "all fields finite and > 0",
+            )?;
+            check(
+                sigma(s.gravity_std) && sigma(s.heading_std),
+                "startup",
+                with_square!("gravity_std and heading_std"),
             )?;
         }
         Ok(())

@@ -158,21 +158,23 @@ impl<T: Real> VectorKf<T> {
     /// `x = x⁻ + K(z − x⁻)`. Because `P⁻` and `P⁻ + rI` commute, `K` is symmetric (only its
     /// upper triangle is computed) and the Joseph form `(I−K)P⁻(I−K)ᵀ + rKKᵀ` equals
     /// `(I−K)P⁻ = r·K` exactly, which is the posterior: symmetric positive definite by construction.
-    /// `K = P⁻·adj(S)/det S` is formed as the product with the adjugate, scaled last, so that the
-    /// product does not wait for the division (scaling `K` before it is used keeps every later
-    /// product in range: `P⁻·adj(S)` is of the order of `det S`). Returns `false` (state
-    /// unchanged) when `S = P⁻ + rI` cannot be inverted.
+    /// Returns `false` (state unchanged) when `S = P⁻ + rI` cannot be inverted.
+    ///
+    /// `K` does not depend on the unit of the measured vector, but `det S` grows with its cube:
+    /// with covariances below about 1e-11 or above 1e11 units² in `f32` (a magnetometer read in
+    /// tesla: a noise of 1e-7 T is a variance of 1e-14 T²) it leaves the float range, and [`gain`]
+    /// is taken again of `P⁻/r`, whose `K = (P⁻/r)(P⁻/r + I)⁻¹` is the same ([`scaled_gain`], out
+    /// of line: inlined, the retry made the paper preset's 9D update 18 % slower although the
+    /// usual units never take it).
     #[inline(always)]
     pub(crate) fn correct(&mut self, z: &Vector3<T>, r: T) -> bool {
-        let mut s = self.p;
-        for i in 0..3 {
-            s[(i, i)] += r; // S = P⁻ + rI
-        }
-        let (adjugate, det) = symmetric_adjugate(&s);
-        if !(det > T::zero() && det.is_finite()) {
-            return false; // an innovation covariance is positive definite
-        }
-        let k = symmetric_product(&self.p, &adjugate) * (T::one() / det);
+        let k = match gain(&self.p, r) {
+            Some(k) => k,
+            None => match scaled_gain(&self.p, r) {
+                Some(k) => k,
+                None => return false,
+            },
+        };
         let x = self.x + k * (z - self.x);
         let p = k * r;
         let next = Self { x, p };
@@ -209,6 +211,31 @@ fn symmetric_product<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
         |i: usize, j: usize| a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)];
     let (p01, p02, p12) = (e(0, 1), e(0, 2), e(1, 2));
     Matrix3::new(e(0, 0), p01, p02, p01, e(1, 1), p12, p02, p12, e(2, 2))
+}
+
+/// The Kalman gain `K = P(P + rI)⁻¹` for a covariance `p` and a measurement variance `r`, as
+/// `P·adj(S)·(1/det S)` with `S = P + rI`: the product with the adjugate does not wait for the
+/// division, and scaling `K` before it is used keeps every later product in range (`P·adj(S)`
+/// is of the order of `det S`). `None` unless `det S` lies where all of its terms are normal
+/// floats and its products stay finite (`MIN_POSITIVE/ε ≤ det S ≤ MAX·ε`): a positive definite
+/// `S` of usual size; see [`VectorKf::correct`] for the others.
+#[inline(always)]
+fn gain<T: Real>(p: &Matrix3<T>, r: T) -> Option<Matrix3<T>> {
+    let mut s = *p;
+    for i in 0..3 {
+        s[(i, i)] += r; // S = P + rI
+    }
+    let (adjugate, det) = symmetric_adjugate(&s);
+    let eps = T::default_epsilon();
+    let in_range = det >= T::MIN_POSITIVE / eps && det <= T::MAX * eps;
+    in_range.then(|| symmetric_product(p, &adjugate) * (T::one() / det))
+}
+
+/// [`gain`] of `P/r` and `1`: the same `K`, for a `det S` out of range.
+#[cold]
+#[inline(never)]
+fn scaled_gain<T: Real>(p: &Matrix3<T>, r: T) -> Option<Matrix3<T>> {
+    gain(&(p * (T::one() / r)), T::one())
 }
 
 /// The adjugate (the matrix of cofactors, 6 unique entries) and the determinant of a symmetric

@@ -478,6 +478,59 @@ fn invalid_settings_are_refused_with_the_field_name() {
         ..Settings::default()
     };
     assert_eq!(Dlkf::new(s).unwrap_err().field, "gyro_noise_density");
+    // a standard deviation enters as its square, which must be a finite normal float
+    for (std, ok) in [
+        (1e200, false),
+        (1e-160, false),
+        (1e150, true),
+        (1e-150, true),
+    ] {
+        let s = Settings::<f64> {
+            accel_noise_std: std,
+            ..Settings::default()
+        };
+        assert_eq!(Dlkf::new(s).is_ok(), ok, "accel_noise_std {std}");
+    }
+    for (std, ok) in [
+        (1e20_f32, false),
+        (1e-20, false),
+        (1e18, true),
+        (1e-18, true),
+    ] {
+        let s = Settings::<f32> {
+            mag_noise_std: std,
+            ..Settings::default()
+        };
+        let e = Dlkf::new(s).err().map(|e| e.field);
+        assert_eq!(
+            e,
+            (!ok).then_some("mag_noise_std"),
+            "f32 mag_noise_std {std}"
+        );
+    }
+    let s = Settings::<f64> {
+        startup: Some(dlkf::Startup {
+            gravity_std: 1e-155,
+            ..dlkf::Startup::default()
+        }),
+        ..Settings::default()
+    };
+    assert_eq!(Dlkf::new(s).unwrap_err().field, "startup");
+    // the largest valid noise std: the measurements are (correctly) given no weight, and
+    // nothing fails numerically
+    let s = Settings::<f64> {
+        accel_noise_std: 1e150,
+        ..Settings::paper()
+    };
+    let mut f = Dlkf::new(s).unwrap();
+    f.update_accel([0.0, 0.0, -9.81]);
+    for _ in 0..10 {
+        f.update_gyro([0.0; 3], 0.01);
+        let r = f.update_accel([0.5, 0.0, -9.81]);
+        assert_eq!(r.outcome, Outcome::Accepted);
+    }
+    let g = f.estimate().unwrap().gravity();
+    assert!(g[0].abs() < 1e-300 && g[1] == 0.0 && g[2] == 9.81, "{g:?}");
     let c = AccelConsistency::<f64>::default();
     for (bad, field) in [
         (
@@ -583,5 +636,63 @@ fn every_way_of_calling_the_filter_gives_the_same_state() {
                 "separate calls differ at sample {k}"
             );
         }
+    }
+}
+
+/// The paper's vector model on a rotating record with the magnetometer in the unit `scale` µT
+/// (1e-6: tesla) and a 0.05 µT noise: every sample is accepted and the heading is that of the
+/// same record in µT. The Kalman gain does not depend on the unit, but `det(P + rI)` grows with
+/// its cube and left the `f32` range in tesla (every sample was rejected as numerical).
+fn heading_in_unit<T: dlkf::Real>(scale: f64) -> Vec<f64> {
+    let settings = Settings {
+        mag_noise_std: T::lit(0.05 * scale),
+        initial_mag_std: T::lit(0.5 * scale),
+        ..Settings::paper()
+    };
+    let mut f = Dlkf::<T>::new(settings).unwrap();
+    let mut rng = Rng::new(8);
+    let mut truth = q_deg(10.0, -20.0, 30.0);
+    let mut headings = Vec::new();
+    for k in 0..3_000 {
+        let t = k as f64 * 0.01;
+        let omega = [0.3 * (0.5 * t).sin(), 0.2, -0.6 * (0.3 * t).cos()];
+        let w = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+        truth = truth * Quaternion::from_axis_angle(omega, w * 0.01);
+        let gyro = add(omega, rng.gauss3(2.157e-3));
+        let accel = add(accel_at_rest(&truth), rng.gauss3(0.02));
+        let mag = add(mag_reading(&truth), rng.gauss3(0.05)).map(|v| T::lit(v * scale));
+        let report = f.update(gyro.map(T::lit), accel.map(T::lit), Some(mag), T::lit(0.01));
+        let outcome = report.mag.unwrap().outcome;
+        assert!(
+            matches!(outcome, Outcome::Accepted | Outcome::Initialised),
+            "sample {k} in units of {scale} µT: {outcome:?}"
+        );
+        headings.push(
+            f.estimate()
+                .unwrap()
+                .heading()
+                .unwrap()
+                .to_f64()
+                .to_degrees(),
+        );
+    }
+    headings
+}
+
+#[test]
+fn the_magnetometer_unit_does_not_matter() {
+    let reference = heading_in_unit::<f64>(1.0);
+    let largest_difference = |headings: Vec<f64>| {
+        let d = headings.iter().zip(&reference);
+        d.map(|(a, b)| wrap_deg(a - b).abs()).fold(0.0, f64::max)
+    };
+    // f32: tesla, nanotesla, and counts of 1e-4 µT
+    for scale in [1e-6, 1e3, 1e4] {
+        let d = largest_difference(heading_in_unit::<f32>(scale));
+        assert!(d < 0.02, "f32, unit {scale} µT: heading differs by {d}°");
+    }
+    for scale in [1e-6, 1e-60, 1e60] {
+        let d = largest_difference(heading_in_unit::<f64>(scale));
+        assert!(d < 1e-9, "f64, unit {scale} µT: heading differs by {d}°");
     }
 }
