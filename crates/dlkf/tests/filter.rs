@@ -639,15 +639,20 @@ fn every_way_of_calling_the_filter_gives_the_same_state() {
     }
 }
 
-/// The paper's vector model on a rotating record with the magnetometer in the unit `scale` µT
-/// (1e-6: tesla) and a 0.05 µT noise: every sample is accepted and the heading is that of the
-/// same record in µT. The Kalman gain does not depend on the unit, but `det(P + rI)` grows with
-/// its cube and left the `f32` range in tesla (every sample was rejected as numerical).
-fn heading_in_unit<T: dlkf::Real>(scale: f64) -> Vec<f64> {
+/// The paper's or the default settings on a rotating record with the magnetometer in the unit `scale` µT (1e-6: tesla) and
+/// a 0.05 µT noise: every sample is accepted and the heading is that of the same record in µT.
+/// The Kalman gain does not depend on the unit, but `det(P + rI)` grows with its cube and left
+/// the `f32` range in tesla (the paper's vector model rejected every sample as numerical).
+fn heading_in_unit<T: dlkf::Real>(paper: bool, scale: f64) -> Vec<f64> {
+    let preset = if paper {
+        Settings::paper()
+    } else {
+        Settings::default()
+    };
     let settings = Settings {
         mag_noise_std: T::lit(0.05 * scale),
         initial_mag_std: T::lit(0.5 * scale),
-        ..Settings::paper()
+        ..preset
     };
     let mut f = Dlkf::<T>::new(settings).unwrap();
     let mut rng = Rng::new(8);
@@ -665,7 +670,8 @@ fn heading_in_unit<T: dlkf::Real>(scale: f64) -> Vec<f64> {
         let outcome = report.mag.unwrap().outcome;
         assert!(
             matches!(outcome, Outcome::Accepted | Outcome::Initialised),
-            "sample {k} in units of {scale} µT: {outcome:?}"
+            "sample {k} in units of {scale} µT: {outcome:?} with {:?}",
+            f.settings().magnetic_model
         );
         headings.push(
             f.estimate()
@@ -681,18 +687,27 @@ fn heading_in_unit<T: dlkf::Real>(scale: f64) -> Vec<f64> {
 
 #[test]
 fn the_magnetometer_unit_does_not_matter() {
-    let reference = heading_in_unit::<f64>(1.0);
-    let largest_difference = |headings: Vec<f64>| {
-        let d = headings.iter().zip(&reference);
-        d.map(|(a, b)| wrap_deg(a - b).abs()).fold(0.0, f64::max)
-    };
-    // f32: tesla, nanotesla, and counts of 1e-4 µT
-    for scale in [1e-6, 1e3, 1e4] {
-        let d = largest_difference(heading_in_unit::<f32>(scale));
-        assert!(d < 0.02, "f32, unit {scale} µT: heading differs by {d}°");
-    }
-    for scale in [1e-6, 1e-60, 1e60] {
-        let d = largest_difference(heading_in_unit::<f64>(scale));
-        assert!(d < 1e-9, "f64, unit {scale} µT: heading differs by {d}°");
+    for paper in [true, false] {
+        let reference = heading_in_unit::<f64>(paper, 1.0);
+        let largest_difference = |headings: Vec<f64>| {
+            let d = headings.iter().zip(&reference);
+            d.map(|(a, b)| wrap_deg(a - b).abs()).fold(0.0, f64::max)
+        };
+        // f32 in µT itself, tesla, nanotesla and counts of 1e-4 µT: measured 0.7e-4 … 1.1e-4°
+        // in every unit, f32's own rounding
+        for scale in [1.0, 1e-6, 1e3, 1e4] {
+            let d = largest_difference(heading_in_unit::<f32>(paper, scale));
+            assert!(
+                d < 1e-3,
+                "f32, unit {scale} µT, paper {paper}: heading differs by {d}°"
+            );
+        }
+        for scale in [1e-6, 1e-60, 1e60] {
+            let d = largest_difference(heading_in_unit::<f64>(paper, scale));
+            assert!(
+                d < 1e-9,
+                "f64, unit {scale} µT, paper {paper}: heading differs by {d}°"
+            );
+        }
     }
 }
