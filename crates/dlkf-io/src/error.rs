@@ -102,6 +102,8 @@ pub enum InputErrorKind {
     },
     /// The header contains a carriage return: lines end with `\r` alone (classic Mac OS).
     CarriageReturnLines,
+    /// A quote opened in the header is not closed.
+    UnterminatedQuote,
     /// Some but not all of the four quaternion fields are empty.
     PartialQuaternion,
     /// The four quaternion fields are all zero.
@@ -228,6 +230,10 @@ impl fmt::Display for InputErrorKind {
                 "empty, expected all four of qw,qx,qy,qz or none (no estimate at this row)"
             ),
             ZeroQuaternion => write!(f, "quaternion is zero, expected a unit quaternion"),
+            UnterminatedQuote => write!(
+                f,
+                "a quote in the header is not closed, expected each quoted name to end with `\"`"
+            ),
             CarriageReturnLines => write!(
                 f,
                 "lines end with a carriage return alone, expected `\\n` or `\\r\\n` line ends"

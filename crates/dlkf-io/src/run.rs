@@ -5,6 +5,7 @@ use dlkf::{OrientationFilter, Outcome, Rejection, Report};
 
 /// Which measurements one [`step`] used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[non_exhaustive]
 pub struct Used {
     /// The accelerometer sample initialised or corrected the gravity stage.
     pub accel: bool,

@@ -4,7 +4,8 @@
 //! The reader keeps one reusable line buffer, so memory does not grow with the file. Gzip input
 //! (recognised by its magic bytes, whatever the file name) is decompressed on the fly; the path
 //! `-` reads standard input, line by line as it arrives. Fields are trimmed of surrounding spaces;
-//! quoted fields are not supported in data lines (header names may be quoted). Empty lines are
+//! quoted fields are not supported in data lines; header names may be quoted (RFC 4180: a quoted
+//! name may hold commas, and `""` stands for a quote). Empty lines are
 //! skipped; `\r\n` line ends are accepted.
 
 use crate::error::{shorten, GzipMarker, InputError, InputErrorKind};
@@ -270,12 +271,31 @@ impl CsvReader {
         if text.contains('\r') {
             return Err(self.error(None, InputErrorKind::CarriageReturnLines));
         }
-        self.header = text
-            .split(',')
-            .map(|h| h.trim().trim_matches('"').trim().to_string())
-            .collect();
+        self.header = header_names(text)
+            .ok_or_else(|| self.error(None, InputErrorKind::UnterminatedQuote))?;
         Ok(())
     }
+}
+
+/// The column names of a header line: split at the commas outside double quotes, each name
+/// trimmed of spaces, unquoted (`"a, b"` is the name `a, b`; `""` inside quotes is one `"`) and
+/// trimmed again. `None` when a quote is not closed.
+fn header_names(text: &str) -> Option<Vec<String>> {
+    let (mut names, mut name, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                name.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => names.push(std::mem::take(&mut name).trim().to_string()),
+            c => name.push(c),
+        }
+    }
+    names.push(name.trim().to_string());
+    (!quoted).then_some(names)
 }
 
 fn read_error(file: &str, line: u64, e: io::Error) -> InputError {
@@ -420,6 +440,18 @@ mod tests {
             "last line without newline is fine"
         );
         assert!(r.next_row().unwrap().is_none());
+    }
+
+    #[test]
+    fn quoted_header_names_may_hold_commas_and_quotes() {
+        let r = reader(b" \"time, s\" ,gx,\"say \"\"hi\"\"\",\"\"\nA,1,2\n").unwrap();
+        assert_eq!(r.header(), ["time, s", "gx", "say \"hi\"", ""]);
+        let e = reader(b"t,\"gx,gy\n0,1,2\n").err().unwrap().to_string();
+        assert_eq!(
+            e,
+            "x.csv: line 1: a quote in the header is not closed, expected each quoted name \
+             to end with `\"`"
+        );
     }
 
     #[test]

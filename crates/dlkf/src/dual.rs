@@ -17,6 +17,7 @@ use nalgebra::{Matrix3, Vector3};
 
 /// Values derived once from [`Settings`] (VQF's "coefficients"): what the update equations use.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Coefficients<T> {
     /// Gyro white-noise power spectral density per axis, (rad/s)²/Hz: `density²` (`S` of Eq 18).
     pub gyro_psd: Vec3<T>,
