@@ -17,7 +17,10 @@ pub struct State<T> {
     pub bias: BiasState<T>,
     /// The rest detector.
     pub rest: RestState<T>,
-    /// Time since initialisation (sum of the accepted gyro time steps), s.
+    /// Time since initialisation (sum of the accepted gyro time steps), s. The filter uses it
+    /// only to end the start-up phase ([`crate::Startup::duration`]). In `f32` the sum stops
+    /// growing once a time step is less than half its rounding step, from about `dt·2²⁴` on
+    /// (4.7 h at 1 kHz, 47 h at 100 Hz): keep a clock of your own for long runs.
     pub time: T,
     /// The last accepted gyro sample as given (bias included), rad/s.
     pub last_gyro: Option<Vec3<T>>,
