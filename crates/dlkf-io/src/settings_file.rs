@@ -725,6 +725,8 @@ mod tests {
             ("frame = \"ned\"\ngravity = -inf\n", "s.toml: line 2: setting `gravity`: expected a finite number, found -inf"),
             ("gyro_noise_density = [1e-3, nan, 1e-3]\n", "s.toml: line 1: setting `gyro_noise_density`: expected a finite number, found [0.001, nan, 0.001]"),
             ("[rest_bias]\nfilter_time = 1.0\n[mag_gate]\nfilter_time = inf\n", "s.toml: line 4: setting `mag_gate.filter_time`: expected a finite number, found inf"),
+            // of two, the first in the file (not in alphabetical order) is named
+            ("mag_noise_std = nan\naccel_noise_std = inf\n", "s.toml: line 1: setting `mag_noise_std`: expected a finite number, found nan"),
         ] {
             let e = FilterSettings::parse(text, "s.toml").unwrap_err();
             assert_eq!(e.to_string(), message, "{text}");
