@@ -4,8 +4,8 @@
 //! The reader keeps one reusable line buffer, so memory does not grow with the file. Gzip input
 //! (recognised by its magic bytes, whatever the file name) is decompressed on the fly; the path
 //! `-` reads standard input, line by line as it arrives. Fields are trimmed of surrounding spaces;
-//! quoted fields are not supported in data lines; header names may be quoted (RFC 4180: a quoted
-//! name may hold commas, and `""` stands for a quote). Empty lines are
+//! quoted fields are not supported in data lines; header names may be quoted (RFC 4180: a name
+//! starting with a quote may hold commas, and `""` in it stands for a quote). Empty lines are
 //! skipped; `\r\n` line ends are accepted.
 
 use crate::error::{shorten, GzipMarker, InputError, InputErrorKind};
@@ -277,25 +277,49 @@ impl CsvReader {
     }
 }
 
-/// The column names of a header line: split at the commas outside double quotes, each name
-/// trimmed of spaces, unquoted (`"a, b"` is the name `a, b`; `""` inside quotes is one `"`) and
-/// trimmed again. `None` when a quote is not closed.
+/// The column names of a header line, split at commas (RFC 4180, leniently): each name is
+/// trimmed of spaces; a name that then starts with `"` is quoted up to its closing `"`, may hold
+/// commas, and reads `""` as one `"` (`"a, b"` is the name `a, b`); anywhere else a quote is an
+/// ordinary character (`dia (")` stays `dia (")`). `None` when a quote is not closed.
 fn header_names(text: &str) -> Option<Vec<String>> {
-    let (mut names, mut name, mut quoted) = (Vec::new(), String::new(), false);
-    let mut chars = text.chars().peekable();
-    while let Some(c) = chars.next() {
+    let mut names = Vec::new();
+    let mut rest = Some(text);
+    while let Some(text) = rest {
+        let (name, after) = header_name(text)?;
+        names.push(name);
+        rest = after;
+    }
+    Some(names)
+}
+
+/// The first name of a header line (see [`header_names`]) and the text after its comma, if any.
+fn header_name(text: &str) -> Option<(String, Option<&str>)> {
+    let Some(quoted) = text.trim_start().strip_prefix('"') else {
+        let (name, after) = up_to_comma(text);
+        return Some((name.trim().to_string(), after));
+    };
+    let mut name = String::new();
+    let mut chars = quoted.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
         match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                name.push('"');
-                chars.next();
+            '"' if chars.next_if(|&(_, c)| c == '"').is_some() => name.push('"'),
+            '"' => {
+                let (tail, after) = up_to_comma(&quoted[i + 1..]);
+                name.push_str(tail);
+                return Some((name.trim().to_string(), after));
             }
-            '"' => quoted = !quoted,
-            ',' if !quoted => names.push(std::mem::take(&mut name).trim().to_string()),
             c => name.push(c),
         }
     }
-    names.push(name.trim().to_string());
-    (!quoted).then_some(names)
+    None
+}
+
+/// `text` up to its first comma, and what follows the comma if there is one.
+fn up_to_comma(text: &str) -> (&str, Option<&str>) {
+    match text.split_once(',') {
+        Some((field, after)) => (field, Some(after)),
+        None => (text, None),
+    }
 }
 
 fn read_error(file: &str, line: u64, e: io::Error) -> InputError {
@@ -446,6 +470,12 @@ mod tests {
     fn quoted_header_names_may_hold_commas_and_quotes() {
         let r = reader(b" \"time, s\" ,gx,\"say \"\"hi\"\"\",\"\"\nA,1,2\n").unwrap();
         assert_eq!(r.header(), ["time, s", "gx", "say \"hi\"", ""]);
+        let r = reader(b"t,dia (\"),a\"b\"c, \"q\" x\n0,1,2,3\n").unwrap();
+        assert_eq!(
+            r.header(),
+            ["t", "dia (\")", "a\"b\"c", "q x"],
+            "a quote opens quoting only at the start of a name"
+        );
         let e = reader(b"t,\"gx,gy\n0,1,2\n").err().unwrap().to_string();
         assert_eq!(
             e,

@@ -480,7 +480,8 @@ impl<T: Real> Settings<T> {
                 concat!($what, " with a finite normal square (f64: 1.5e-154 … 1.3e154; f32: 1.1e-19 … 1.8e19)")
             };
         }
-        const SIGMA: &str = with_square!("finite and > 0,");
+        const SIGMA_ACCEL: &str = with_square!("finite and > 0 (m/s²),");
+        const SIGMA_MAG: &str = with_square!("finite and > 0 (magnetometer units),");
         let check = |ok: bool, field, requirement| {
             if ok {
                 Ok(())
@@ -494,15 +495,15 @@ impl<T: Real> Settings<T> {
             "gyro_noise_density",
             with_square!("on every axis (rad/s/√Hz) finite and > 0,"),
         )?;
-        check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA)?;
-        check(sigma(self.mag_noise_std), "mag_noise_std", SIGMA)?;
+        check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA_ACCEL)?;
+        check(sigma(self.mag_noise_std), "mag_noise_std", SIGMA_MAG)?;
         check(self.declination.is_finite(), "declination", "finite (rad)")?;
         check(
             sigma(self.initial_gravity_std),
             "initial_gravity_std",
-            SIGMA,
+            SIGMA_ACCEL,
         )?;
-        check(sigma(self.initial_mag_std), "initial_mag_std", SIGMA)?;
+        check(sigma(self.initial_mag_std), "initial_mag_std", SIGMA_MAG)?;
         check(
             opt_positive(self.accel_lowpass_time),
             "accel_lowpass_time",
@@ -541,7 +542,11 @@ impl<T: Real> Settings<T> {
                 "accel_consistency.min_duration",
                 "finite and > 0 (s)",
             )?;
-            check(sigma(c.lowpass_std), "accel_consistency.lowpass_std", SIGMA)?;
+            check(
+                sigma(c.lowpass_std),
+                "accel_consistency.lowpass_std",
+                SIGMA_ACCEL,
+            )?;
             check(
                 non_negative(c.norm_gate_time),
                 "accel_consistency.norm_gate_time",
@@ -598,7 +603,7 @@ impl<T: Real> Settings<T> {
             check(
                 h.timing_uncertainty.is_none_or(sigma),
                 "magnetic_model.timing_uncertainty",
-                SIGMA,
+                with_square!("finite and > 0 (gyro sample periods),"),
             )?;
             check(
                 opt_positive(h.innovation_gate),

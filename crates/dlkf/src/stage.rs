@@ -161,11 +161,12 @@ impl<T: Real> VectorKf<T> {
     /// Returns `false` (state unchanged) when `S = P⁻ + rI` cannot be inverted.
     ///
     /// `K` does not depend on the unit of the measured vector, but `det S` grows with its cube:
-    /// with covariances below about 1e-11 or above 1e11 units² in `f32` (a magnetometer read in
-    /// tesla: a noise of 1e-7 T is a variance of 1e-14 T²) it leaves the float range, and [`gain`]
-    /// is taken again of `P⁻/r`, whose `K = (P⁻/r)(P⁻/r + I)⁻¹` is the same ([`scaled_gain`], out
-    /// of line: inlined, the retry made the paper preset's 9D update 18 % slower although the
-    /// usual units never take it).
+    /// with variances outside about 5e-11 … 3e10 units² in `f32` (5e-98 … 3e97 in `f64`; a
+    /// magnetometer read in tesla: a noise of 1e-7 T is a variance of 1e-14 T²) it leaves the range
+    /// [`gain`] accepts, and the gain is taken again of `P⁻/r`, whose `K = (P⁻/r)(P⁻/r + I)⁻¹` is
+    /// the same ([`scaled_gain`], out of line: inlined, the retry made the paper preset's 9D
+    /// update 18 % slower on an Intel Xeon, with no clear difference on an AMD EPYC, although the
+    /// usual units never take it; docs/speed.md).
     #[inline(always)]
     pub(crate) fn correct(&mut self, z: &Vector3<T>, r: T) -> bool {
         let k = match gain(&self.p, r) {
@@ -216,9 +217,9 @@ fn symmetric_product<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
 /// The Kalman gain `K = P(P + rI)⁻¹` for a covariance `p` and a measurement variance `r`, as
 /// `P·adj(S)·(1/det S)` with `S = P + rI`: the product with the adjugate does not wait for the
 /// division, and scaling `K` before it is used keeps every later product in range (`P·adj(S)`
-/// is of the order of `det S`). `None` unless `det S` lies where all of its terms are normal
-/// floats and its products stay finite (`MIN_POSITIVE/ε ≤ det S ≤ MAX·ε`): a positive definite
-/// `S` of usual size; see [`VectorKf::correct`] for the others.
+/// is of the order of `det S`). `None` unless `MIN_POSITIVE/ε ≤ det S ≤ MAX·ε`, where `det S`
+/// keeps its relative precision (it is not subnormal) and `1/det S` and the products with it stay
+/// finite: a positive definite `S` of usual size; see [`VectorKf::correct`] for the others.
 #[inline(always)]
 fn gain<T: Real>(p: &Matrix3<T>, r: T) -> Option<Matrix3<T>> {
     let mut s = *p;

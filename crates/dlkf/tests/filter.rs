@@ -491,6 +491,15 @@ fn invalid_settings_are_refused_with_the_field_name() {
         };
         assert_eq!(Dlkf::new(s).is_ok(), ok, "accel_noise_std {std}");
     }
+    let s = Settings::<f64> {
+        accel_noise_std: 1e200,
+        ..Settings::default()
+    };
+    assert_eq!(
+        Dlkf::new(s).unwrap_err().to_string(),
+        "setting `accel_noise_std` must be finite and > 0 (m/s²), with a finite normal square \
+         (f64: 1.5e-154 … 1.3e154; f32: 1.1e-19 … 1.8e19)"
+    );
     for (std, ok) in [
         (1e20_f32, false),
         (1e-20, false),
@@ -639,8 +648,8 @@ fn every_way_of_calling_the_filter_gives_the_same_state() {
     }
 }
 
-/// The paper's or the default settings on a rotating record with the magnetometer in the unit `scale` µT (1e-6: tesla) and
-/// a 0.05 µT noise: every sample is accepted and the heading is that of the same record in µT.
+/// The paper's or the default settings on a rotating record with the magnetometer readings (and
+/// their 0.05 µT noise) multiplied by `scale` (1e-6: tesla, 1e3: nanotesla): every sample is accepted and the heading is that of the same record in µT.
 /// The Kalman gain does not depend on the unit, but `det(P + rI)` grows with its cube and left
 /// the `f32` range in tesla (the paper's vector model rejected every sample as numerical).
 fn heading_in_unit<T: dlkf::Real>(paper: bool, scale: f64) -> Vec<f64> {
@@ -670,7 +679,8 @@ fn heading_in_unit<T: dlkf::Real>(paper: bool, scale: f64) -> Vec<f64> {
         let outcome = report.mag.unwrap().outcome;
         assert!(
             matches!(outcome, Outcome::Accepted | Outcome::Initialised),
-            "sample {k} in units of {scale} µT: {outcome:?} with {:?}",
+            "sample {k}, readings × {scale} (unit {} µT): {outcome:?} with {:?}",
+            1.0 / scale,
             f.settings().magnetic_model
         );
         headings.push(
@@ -699,14 +709,14 @@ fn the_magnetometer_unit_does_not_matter() {
             let d = largest_difference(heading_in_unit::<f32>(paper, scale));
             assert!(
                 d < 1e-3,
-                "f32, unit {scale} µT, paper {paper}: heading differs by {d}°"
+                "f32, readings × {scale}, paper {paper}: heading differs by {d}°"
             );
         }
         for scale in [1e-6, 1e-60, 1e60] {
             let d = largest_difference(heading_in_unit::<f64>(paper, scale));
             assert!(
                 d < 1e-9,
-                "f64, unit {scale} µT, paper {paper}: heading differs by {d}°"
+                "f64, readings × {scale}, paper {paper}: heading differs by {d}°"
             );
         }
     }
