@@ -279,8 +279,10 @@ impl CsvReader {
 
 /// The column names of a header line, split at commas (RFC 4180, leniently): each name is
 /// trimmed of spaces; a name that then starts with `"` is quoted up to its closing `"`, may hold
-/// commas, and reads `""` as one `"` (`"a, b"` is the name `a, b`); anywhere else a quote is an
-/// ordinary character (`dia (")` stays `dia (")`). `None` when a quote is not closed.
+/// commas, and reads `""` as one `"` (`"a, b"` is the name `a, b`); the text after the closing
+/// quote up to the comma is appended and the name trimmed again (`" q " x` is `q  x`). Anywhere
+/// else a quote is an ordinary character (`dia (")` stays `dia (")`). `None` when a quote is not
+/// closed.
 fn header_names(text: &str) -> Option<Vec<String>> {
     let mut names = Vec::new();
     let mut rest = Some(text);
@@ -470,10 +472,10 @@ mod tests {
     fn quoted_header_names_may_hold_commas_and_quotes() {
         let r = reader(b" \"time, s\" ,gx,\"say \"\"hi\"\"\",\"\"\nA,1,2\n").unwrap();
         assert_eq!(r.header(), ["time, s", "gx", "say \"hi\"", ""]);
-        let r = reader(b"t,dia (\"),a\"b\"c, \"q\" x\n0,1,2,3\n").unwrap();
+        let r = reader(b"t,dia (\"),a\"b\"c, \"q\" x,\" r \" y\n0,1,2,3,4\n").unwrap();
         assert_eq!(
             r.header(),
-            ["t", "dia (\")", "a\"b\"c", "q x"],
+            ["t", "dia (\")", "a\"b\"c", "q x", "r  y"],
             "a quote opens quoting only at the start of a name"
         );
         let e = reader(b"t,\"gx,gy\n0,1,2\n").err().unwrap().to_string();

@@ -465,19 +465,24 @@ impl<T: Real> Settings<T> {
     }
 
     /// Checks every field, returning the first one that is out of range. Standard deviations and
-    /// noise densities enter the filter squared, so their squares must be finite normal floats
-    /// (about 1.5e-154 to 1.3e154 in `f64`, 1.1e-19 to 1.8e19 in `f32`); within that, any unit
-    /// works (a magnetometer in tesla, nanotesla or counts).
+    /// noise densities enter the filter squared, so they must lie within about 1.5e-154 …
+    /// 1.3e154 in `f64` (1.1e-19 … 1.8e19 in `f32`), where their squares are finite normal floats;
+    /// within that, any unit works (a magnetometer in tesla, nanotesla or counts).
     pub fn validate(&self) -> Result<(), SettingsError> {
         let positive = |x: T| x.is_finite() && x > T::zero();
         let non_negative = |x: T| x.is_finite() && x >= T::zero();
         let opt_positive = |x: Option<T>| x.is_none_or(positive);
         // a standard deviation (or density) enters the filter as its square, which must be a
-        // finite normal float: ≈ 1.5e-154 … 1.3e154 in f64, 1.1e-19 … 1.8e19 in f32
+        // finite normal float: the value within ≈ 1.5e-154 … 1.3e154 in f64, 1.1e-19 … 1.8e19
+        // in f32
         let sigma = |x: T| positive(x) && x * x >= T::MIN_POSITIVE && (x * x).is_finite();
         macro_rules! with_square {
             ($what:literal) => {
-                concat!($what, " with a finite normal square (f64: 1.5e-154 … 1.3e154; f32: 1.1e-19 … 1.8e19)")
+                concat!(
+                    $what,
+                    " within 1.5e-154 … 1.3e154 in f64, 1.1e-19 … 1.8e19 in f32 (its square a \
+                     finite normal float)"
+                )
             };
         }
         const SIGMA_ACCEL: &str = with_square!("finite and > 0 (m/s²),");
@@ -571,28 +576,48 @@ impl<T: Real> Settings<T> {
             )?;
         }
         if let Some(r) = &self.rest_bias {
-            let all = [
-                r.filter_time,
-                r.max_gyro_deviation,
-                r.max_accel_deviation,
-                r.max_rate,
-                r.min_duration,
-                r.measurement_std,
-                r.random_walk,
-                r.initial_std,
-                r.clip,
-            ];
-            check(
-                all.into_iter().all(positive),
-                "rest_bias",
-                "all fields finite and > 0",
-            )?;
-            let stds = [r.measurement_std, r.random_walk, r.initial_std];
-            check(
-                stds.into_iter().all(sigma),
-                "rest_bias",
-                with_square!("measurement_std, random_walk and initial_std"),
-            )?;
+            let sigma_rate = with_square!("finite and > 0 (rad/s),");
+            for (ok, field, requirement) in [
+                (
+                    positive(r.filter_time),
+                    "rest_bias.filter_time",
+                    "finite and > 0 (s)",
+                ),
+                (
+                    positive(r.max_gyro_deviation),
+                    "rest_bias.max_gyro_deviation",
+                    "finite and > 0 (rad/s)",
+                ),
+                (
+                    positive(r.max_accel_deviation),
+                    "rest_bias.max_accel_deviation",
+                    "finite and > 0 (m/s²)",
+                ),
+                (
+                    positive(r.max_rate),
+                    "rest_bias.max_rate",
+                    "finite and > 0 (rad/s)",
+                ),
+                (
+                    positive(r.min_duration),
+                    "rest_bias.min_duration",
+                    "finite and > 0 (s)",
+                ),
+                (
+                    sigma(r.measurement_std),
+                    "rest_bias.measurement_std",
+                    sigma_rate,
+                ),
+                (
+                    sigma(r.random_walk),
+                    "rest_bias.random_walk",
+                    with_square!("finite and > 0 (rad/s/√s),"),
+                ),
+                (sigma(r.initial_std), "rest_bias.initial_std", sigma_rate),
+                (positive(r.clip), "rest_bias.clip", "finite and > 0 (rad/s)"),
+            ] {
+                check(ok, field, requirement)?;
+            }
         }
         if let MagneticModel::Heading(h) = &self.magnetic_model {
             check(
@@ -653,17 +678,26 @@ impl<T: Real> Settings<T> {
             }
         }
         if let Some(s) = &self.startup {
-            let all = [s.duration, s.gravity_std, s.heading_std, s.fast_time];
-            check(
-                all.into_iter().all(positive),
-                "startup",
-                "all fields finite and > 0",
-            )?;
-            check(
-                sigma(s.gravity_std) && sigma(s.heading_std),
-                "startup",
-                with_square!("gravity_std and heading_std"),
-            )?;
+            for (ok, field, requirement) in [
+                (
+                    positive(s.duration),
+                    "startup.duration",
+                    "finite and > 0 (s)",
+                ),
+                (sigma(s.gravity_std), "startup.gravity_std", SIGMA_ACCEL),
+                (
+                    sigma(s.heading_std),
+                    "startup.heading_std",
+                    with_square!("finite and > 0 (rad),"),
+                ),
+                (
+                    positive(s.fast_time),
+                    "startup.fast_time",
+                    "finite and > 0 (s)",
+                ),
+            ] {
+                check(ok, field, requirement)?;
+            }
         }
         Ok(())
     }

@@ -161,8 +161,8 @@ impl<T: Real> VectorKf<T> {
     /// Returns `false` (state unchanged) when `S = P⁻ + rI` cannot be inverted.
     ///
     /// `K` does not depend on the unit of the measured vector, but `det S` grows with its cube:
-    /// with variances outside about 5e-11 … 3e10 units² in `f32` (5e-98 … 3e97 in `f64`; a
-    /// magnetometer read in tesla: a noise of 1e-7 T is a variance of 1e-14 T²) it leaves the range
+    /// with variances outside about 5e-11 … 3e10 units² in `f32` (a magnetometer read in tesla: a
+    /// noise of 1e-7 T is a variance of 1e-14 T²; 5e-98 … 3e97 in `f64`) it leaves the range
     /// [`gain`] accepts, and the gain is taken again of `P⁻/r`, whose `K = (P⁻/r)(P⁻/r + I)⁻¹` is
     /// the same ([`scaled_gain`], out of line: inlined, the retry made the paper preset's 9D
     /// update 18 % slower on an Intel Xeon, with no clear difference on an AMD EPYC, although the

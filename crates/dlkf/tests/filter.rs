@@ -497,8 +497,8 @@ fn invalid_settings_are_refused_with_the_field_name() {
     };
     assert_eq!(
         Dlkf::new(s).unwrap_err().to_string(),
-        "setting `accel_noise_std` must be finite and > 0 (m/s²), with a finite normal square \
-         (f64: 1.5e-154 … 1.3e154; f32: 1.1e-19 … 1.8e19)"
+        "setting `accel_noise_std` must be finite and > 0 (m/s²), within 1.5e-154 … 1.3e154 \
+         in f64, 1.1e-19 … 1.8e19 in f32 (its square a finite normal float)"
     );
     for (std, ok) in [
         (1e20_f32, false),
@@ -524,7 +524,19 @@ fn invalid_settings_are_refused_with_the_field_name() {
         }),
         ..Settings::default()
     };
-    assert_eq!(Dlkf::new(s).unwrap_err().field, "startup");
+    assert_eq!(Dlkf::new(s).unwrap_err().field, "startup.gravity_std");
+    let s = Settings::<f64> {
+        rest_bias: Some(dlkf::RestBias {
+            random_walk: 1e-160,
+            ..dlkf::RestBias::default()
+        }),
+        ..Settings::default()
+    };
+    assert_eq!(
+        Dlkf::new(s).unwrap_err().to_string(),
+        "setting `rest_bias.random_walk` must be finite and > 0 (rad/s/√s), within 1.5e-154 … \
+         1.3e154 in f64, 1.1e-19 … 1.8e19 in f32 (its square a finite normal float)"
+    );
     // the largest valid noise std: the measurements are (correctly) given no weight, and
     // nothing fails numerically
     let s = Settings::<f64> {
@@ -649,9 +661,10 @@ fn every_way_of_calling_the_filter_gives_the_same_state() {
 }
 
 /// The paper's or the default settings on a rotating record with the magnetometer readings (and
-/// their 0.05 µT noise) multiplied by `scale` (1e-6: tesla, 1e3: nanotesla): every sample is accepted and the heading is that of the same record in µT.
-/// The Kalman gain does not depend on the unit, but `det(P + rI)` grows with its cube and left
-/// the `f32` range in tesla (the paper's vector model rejected every sample as numerical).
+/// their 0.05 µT noise) multiplied by `scale` (1e-6: tesla, 1e3: nanotesla): every sample is
+/// accepted and the heading is that of the same record in µT. The Kalman gain does not depend on
+/// the unit, but `det(P + rI)` grows with its cube and left the `f32` range in tesla (the paper's
+/// vector model rejected every sample as numerical).
 fn heading_in_unit<T: dlkf::Real>(paper: bool, scale: f64) -> Vec<f64> {
     let preset = if paper {
         Settings::paper()
