@@ -29,7 +29,12 @@ fn main() -> ! {
     };
     loop {
         let s = read_sample();
-        filter.update([s[0], s[1], s[2]], [s[3], s[4], s[5]], Some([s[6], s[7], s[8]]), 0.01);
+        filter.update(
+            [s[0], s[1], s[2]],
+            [s[3], s[4], s[5]],
+            Some([s[6], s[7], s[8]]),
+            0.01,
+        );
         if let Some(e) = filter.estimate() {
             let q = e.best_quaternion();
             write_output([q.w, q.x, q.y, q.z]);

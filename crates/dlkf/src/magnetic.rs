@@ -47,9 +47,15 @@ pub(crate) struct PredictedField<T> {
     pub filtered: Vec3<T>,
 }
 
-/// The dip angle of field `m` below the horizontal plane of unit down vector `down`, rad.
+/// The dip angle of field `m` below the horizontal plane of unit down vector `down`, rad:
+/// `atan2(m·d, ‖m_h‖)` with `‖m_h‖² = ‖m‖² − (m·d)²`, which needs no clamp. (Not `asin`: `libm`'s
+/// `asinf` works in `f64` above 30°, in software on a Cortex-M4F, where `atan2f` stays in `f32`.)
 pub(crate) fn dip_angle<T: Real>(m: &Vector3<T>, down: &Vector3<T>) -> T {
-    (m.dot(down) / m.norm()).max(-T::one()).min(T::one()).asin()
+    let vertical = m.dot(down);
+    let horizontal = (m.norm_squared() - vertical * vertical)
+        .max(T::zero())
+        .sqrt();
+    vertical.atan2(horizontal)
 }
 
 /// The heading variance of a vector field estimate: `êᵀPê / ‖m_h‖²` (ê: east), rad².
