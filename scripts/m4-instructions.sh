@@ -6,7 +6,7 @@
 set -euo pipefail
 profile=${1:-release}
 cd "$(dirname "$0")/../crates/dlkf-embedded-check"
-cargo build -q --profile "$profile" --features qemu-count --bin count
+cargo build -q --locked --profile "$profile" --features qemu-count --bin count
 bin="${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/$profile/count"
 timeout 300 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -icount shift=0 \
-  -semihosting-config enable=on,target=native -kernel "$bin"
+  -semihosting-config enable=on,target=native -kernel "$bin" </dev/null

@@ -48,8 +48,9 @@ pub(crate) struct PredictedField<T> {
 }
 
 /// The dip angle of field `m` below the horizontal plane of unit down vector `down`, rad:
-/// `atan2(m·d, ‖m_h‖)` with `‖m_h‖² = ‖m‖² − (m·d)²`, which needs no clamp. (Not `asin`: `libm`'s
-/// `asinf` works in `f64` above 30°, in software on a Cortex-M4F, where `atan2f` stays in `f32`.)
+/// `atan2(m·d, ‖m_h‖)` with `‖m_h‖² = ‖m‖² − (m·d)²` (clamped at 0 against rounding). Not `asin`:
+/// `libm`'s `asinf` works in `f64` above 30°, in software on a Cortex-M4F, where `atan2f` stays
+/// in `f32` (docs/speed.md).
 pub(crate) fn dip_angle<T: Real>(m: &Vector3<T>, down: &Vector3<T>) -> T {
     let vertical = m.dot(down);
     let horizontal = (m.norm_squared() - vertical * vertical)
@@ -258,7 +259,7 @@ impl<T: Real> MagneticState<T> {
             None => *m,
         };
         let norm = z.norm();
-        // the dip (an asin) only when something uses it: the Eq 14 gate alone does not
+        // the dip (a root and an atan2) only when something uses it: the Eq 14 gate alone does not
         let dip = if g.uses_dip() {
             dip_angle(&z, &ctx.down())
         } else {
@@ -429,6 +430,30 @@ impl<T: Real> MagneticState<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dip_angles_known_by_hand() {
+        let down = Vector3::new(0.0, 0.0, 1.0);
+        let (c, s) = (60f64.to_radians().cos(), 60f64.to_radians().sin());
+        for (m, degrees) in [
+            (Vector3::new(48.0 * c, 0.0, 48.0 * s), 60.0), // 60° down, north
+            (Vector3::new(0.0, -3.0, -3.0), -45.0),        // 45° up, west
+            (Vector3::new(3.0, 4.0, 0.0), 0.0),            // horizontal
+            (Vector3::new(0.0, 0.0, -5.0), -90.0),         // straight up
+        ] {
+            let dip = dip_angle(&m, &down).to_degrees();
+            assert!((dip - degrees).abs() < 1e-12, "{m:?}: {dip}° ≠ {degrees}°");
+        }
+        // near the vertical in f32: 1 µT horizontal under 1,000 µT vertical, 90° − 0.0573°
+        let dip = dip_angle(
+            &Vector3::new(1.0f32, 0.0, 1e3),
+            &Vector3::new(0.0, 0.0, 1.0),
+        );
+        assert!(
+            (dip.to_degrees() - (90.0 - 0.057_295_7)).abs() < 2e-3,
+            "{dip}"
+        );
+    }
 
     #[test]
     fn a_raised_start_up_gain_keeps_the_heading_variance_honest() {

@@ -2,8 +2,8 @@
 //! (`scripts/m4-instructions.sh`): with `-icount shift=0` every instruction advances QEMU's
 //! virtual clock by 1 ns, and SysTick, clocked by the MPS2-AN386 board's 25 MHz system clock,
 //! ticks once per 40 instructions. Each case runs the filter over the same rotating 9D record and
-//! prints instructions per update; the first line checks the 40-to-1 ratio on a loop of known
-//! length. QEMU counts instructions, not cycles: on a real Cortex-M4F a VDIV.F32 or VSQRT.F32 takes
+//! prints instructions per update; the first line, a loop of known length, lets one check the
+//! 40-to-1 ratio by hand (1.0 M instructions at opt-level 3, 2.8 M at "s"). QEMU counts instructions, not cycles: on a real Cortex-M4F a VDIV.F32 or VSQRT.F32 takes
 //! 14 cycles and a load 2, so cycles are somewhat higher, but a call into software floating point
 //! is counted instruction by instruction, as it runs. The program also checks the filter's final
 //! roll, pitch (and in 9D heading) against the record's truth and exits with a failure status
@@ -54,15 +54,21 @@ fn ticks(f: impl FnOnce()) -> u32 {
     start.wrapping_sub(SYST::get_current()) & 0x00ff_ffff
 }
 
-/// The largest of the roll, pitch and (in 9D) heading errors of `e` against `truth`, rad.
+/// The largest of the roll, pitch and (in 9D) heading errors of `e` against `truth`, rad;
+/// infinite when one is not finite or the heading is missing in 9D.
 fn largest_error(e: &Estimate<f32>, truth: &Quaternion<f32>, mag: bool) -> f32 {
     let t = truth.to_euler();
     let wrap = |a: f32| libm::atan2f(libm::sinf(a), libm::cosf(a)).abs();
-    let tilt = wrap(e.roll() - t.roll).max(wrap(e.pitch() - t.pitch));
-    match (mag, e.heading()) {
-        (false, _) => tilt,
-        (true, Some(h)) => tilt.max(wrap(h - t.yaw)),
+    let heading = match (mag, e.heading()) {
+        (false, _) => 0.0,
+        (true, Some(h)) => wrap(h - t.yaw),
         (true, None) => f32::INFINITY,
+    };
+    let errors = [wrap(e.roll() - t.roll), wrap(e.pitch() - t.pitch), heading];
+    if errors.iter().all(|x| x.is_finite()) {
+        errors.into_iter().fold(0.0, f32::max)
+    } else {
+        f32::INFINITY
     }
 }
 
