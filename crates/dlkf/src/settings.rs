@@ -487,6 +487,7 @@ impl<T: Real> Settings<T> {
         }
         const SIGMA_ACCEL: &str = with_square!("finite and > 0 (m/s²),");
         const SIGMA_MAG: &str = with_square!("finite and > 0 (magnetometer units),");
+        const SIGMA_RATE: &str = with_square!("finite and > 0 (rad/s),");
         let check = |ok: bool, field, requirement| {
             if ok {
                 Ok(())
@@ -576,7 +577,6 @@ impl<T: Real> Settings<T> {
             )?;
         }
         if let Some(r) = &self.rest_bias {
-            let sigma_rate = with_square!("finite and > 0 (rad/s),");
             for (ok, field, requirement) in [
                 (
                     positive(r.filter_time),
@@ -606,14 +606,14 @@ impl<T: Real> Settings<T> {
                 (
                     sigma(r.measurement_std),
                     "rest_bias.measurement_std",
-                    sigma_rate,
+                    SIGMA_RATE,
                 ),
                 (
                     sigma(r.random_walk),
                     "rest_bias.random_walk",
                     with_square!("finite and > 0 (rad/s/√s),"),
                 ),
-                (sigma(r.initial_std), "rest_bias.initial_std", sigma_rate),
+                (sigma(r.initial_std), "rest_bias.initial_std", SIGMA_RATE),
                 (positive(r.clip), "rest_bias.clip", "finite and > 0 (rad/s)"),
             ] {
                 check(ok, field, requirement)?;

@@ -3,9 +3,10 @@
 //! virtual clock by 1 ns, and SysTick, clocked by the MPS2-AN386 board's 25 MHz system clock,
 //! ticks once per 40 instructions. Each case runs the filter over the same rotating 9D record and
 //! prints instructions per update; the first line, a loop of known length, lets one check the
-//! 40-to-1 ratio by hand (1.0 M instructions at opt-level 3, 2.8 M at "s"). QEMU counts instructions, not cycles: on a real Cortex-M4F a VDIV.F32 or VSQRT.F32 takes
-//! 14 cycles and a load 2, so cycles are somewhat higher, but a call into software floating point
-//! is counted instruction by instruction, as it runs. The program also checks the filter's final
+//! 40-to-1 ratio by hand (1.0 M instructions at opt-level 3, 2.8 M at "s"). QEMU counts
+//! instructions, not cycles: on a real Cortex-M4F a VDIV.F32 or VSQRT.F32 takes 14 cycles and a
+//! load 2, so cycles are somewhat higher, but a call into software floating point is counted
+//! instruction by instruction, as it runs. The program also checks the filter's final
 //! roll, pitch (and in 9D heading) against the record's truth and exits with a failure status
 //! when one is more than 1° off, so that CI runs the f32 filter on the target's instruction set.
 
