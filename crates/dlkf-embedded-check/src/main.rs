@@ -24,8 +24,11 @@ fn write_output(q: [f32; 4]) {
 #[entry]
 fn main() -> ! {
     use dlkf::{Dlkf, OrientationFilter, Settings};
+    // the default settings validate; were they refused, the program would idle here
     let Ok(mut filter) = Dlkf::<f32>::new(Settings::default()) else {
-        loop {}
+        loop {
+            core::hint::spin_loop();
+        }
     };
     loop {
         let s = read_sample();

@@ -1,6 +1,7 @@
 //! The filter's outputs, computed on demand from the two estimated vectors (paper Eq 12).
 
 use crate::frame::{horizontal_axes, zero_yaw_axes, zero_yaw_quaternion};
+use crate::real::max;
 use crate::vector::{from_na, unit, Mat3};
 use crate::{EulerAngles, NavigationFrame, Quaternion, Real, Vec3};
 use nalgebra::{Matrix3, Vector3};
@@ -122,7 +123,7 @@ impl<T: Real> Estimate<T> {
         let down = self.down();
         let p = &self.gravity_covariance;
         let across = p.trace() - (p * down).dot(&down);
-        across.max(T::zero()).sqrt() / self.gravity.norm()
+        max(across, T::zero()).sqrt() / self.gravity.norm()
     }
 
     /// One-sigma heading error, rad (the tilt uncertainty is not included): for the vector model
@@ -137,6 +138,6 @@ impl<T: Real> Estimate<T> {
             }
             FieldUncertainty::HeadingVariance(v) => v,
         };
-        Some(variance.max(T::zero()).sqrt())
+        Some(max(variance, T::zero()).sqrt())
     }
 }

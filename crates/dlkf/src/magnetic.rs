@@ -2,7 +2,7 @@
 //! magnetometer gate with its online reference.
 
 use crate::estimate::FieldUncertainty;
-use crate::real::all_finite;
+use crate::real::{all_finite, max, min};
 use crate::rest::{growing_memory_gain, lowpass_gain};
 use crate::stage::VectorKf;
 use crate::state::{FieldCandidate, FieldState, MagneticState};
@@ -53,9 +53,7 @@ pub(crate) struct PredictedField<T> {
 /// in `f32` (docs/speed.md).
 pub(crate) fn dip_angle<T: Real>(m: &Vector3<T>, down: &Vector3<T>) -> T {
     let vertical = m.dot(down);
-    let horizontal = (m.norm_squared() - vertical * vertical)
-        .max(T::zero())
-        .sqrt();
+    let horizontal = max(m.norm_squared() - vertical * vertical, T::zero()).sqrt();
     vertical.atan2(horizontal)
 }
 
@@ -199,7 +197,7 @@ impl<T: Real> MagneticState<T> {
                 }
                 FieldState::Heading {
                     vector: from_na(&m),
-                    heading_variance: variance.min(T::pi() * T::pi()),
+                    heading_variance: min(variance, T::pi() * T::pi()),
                 }
             }
         };
@@ -295,7 +293,7 @@ impl<T: Real> MagneticState<T> {
             self.accepted += T::one();
             let mut a = gain(ctx, tau, self.accepted);
             if let Some(fast) = ctx.startup_fast_time {
-                a = a.max(lowpass_gain(ctx.sample_dt, fast));
+                a = max(a, lowpass_gain(ctx.sample_dt, fast));
             }
             self.reference_norm += (norm - self.reference_norm) * a;
             self.reference_dip += (dip - self.reference_dip) * a;
@@ -406,7 +404,7 @@ impl<T: Real> MagneticState<T> {
                 let r_heading = r / horizontal_squared + timing * timing;
                 let mut k = *heading_variance / (*heading_variance + r_heading);
                 if let Some(fast) = ctx.startup_fast_time {
-                    k = k.max(lowpass_gain(ctx.sample_dt, fast));
+                    k = max(k, lowpass_gain(ctx.sample_dt, fast));
                 }
                 let v = to_na(*vector);
                 let (sin, cos) = sin_cos_about(&u, &v, m);

@@ -1,6 +1,7 @@
 //! Unit quaternions: Hamilton convention, scalar first, rotating body coordinates into
 //! navigation coordinates (`v_n = q ⊗ v_b ⊗ q*`).
 
+use crate::real::{max, min};
 use crate::vector::{from_na, mat_from_na, to_na, Mat3, Vec3};
 use crate::{EulerAngles, Real};
 use core::ops::Mul;
@@ -67,7 +68,7 @@ impl<T: Real> Quaternion<T> {
         };
         let (w_x, w_y, w_z) = (m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]);
         let (x_y, x_z, y_z) = (m[0][1] + m[1][0], m[0][2] + m[2][0], m[1][2] + m[2][1]);
-        let q = if trace > m00.max(m11).max(m22) {
+        let q = if trace > max(max(m00, m11), m22) {
             let (w, [x, y, z]) = largest(T::one() + trace, [w_x, w_y, w_z]);
             Self::new(w, x, y, z)
         } else if m00 >= m11 && m00 >= m22 {
@@ -136,7 +137,7 @@ impl<T: Real> Quaternion<T> {
     /// orientations.
     pub fn angle_to(&self, other: &Self) -> T {
         let e = *self * other.conjugate();
-        let w = (e.w.abs() / e.norm()).min(T::one());
+        let w = min(e.w.abs() / e.norm(), T::one());
         T::lit(2.0) * w.acos()
     }
 

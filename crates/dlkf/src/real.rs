@@ -18,6 +18,7 @@ pub trait Real: nalgebra::RealField + Copy + Default + sealed::Sealed {
 impl Real for f32 {
     const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
     const MAX: Self = f32::MAX;
+    #[inline(always)]
     fn lit(x: f64) -> Self {
         x as f32
     }
@@ -29,11 +30,34 @@ impl Real for f32 {
 impl Real for f64 {
     const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
     const MAX: Self = f64::MAX;
+    #[inline(always)]
     fn lit(x: f64) -> Self {
         x
     }
     fn to_f64(self) -> f64 {
         self
+    }
+}
+
+/// The smaller of `a` and `b`, by one comparison: `b` when `a` is NaN (like `f32::min`, for a
+/// `b` that is never NaN, which holds wherever the filter uses it). `f32::min` also drops a NaN
+/// `b`, which costs a call into `libm` on a Cortex-M4F (`fminf`, docs/speed.md).
+#[inline(always)]
+pub(crate) fn min<T: Real>(a: T, b: T) -> T {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The larger of `a` and `b`, by one comparison: `b` when `a` is NaN (see [`min`]).
+#[inline(always)]
+pub(crate) fn max<T: Real>(a: T, b: T) -> T {
+    if a > b {
+        a
+    } else {
+        b
     }
 }
 
@@ -90,5 +114,26 @@ pub(crate) fn checked_vector<T: Real>(
         Ok(v)
     } else {
         Err(crate::Rejection::ZeroNorm)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn min_and_max_by_one_comparison() {
+        assert_eq!(
+            (min(1.0, 2.0), min(2.0, 1.0), min(-0.5, -0.5)),
+            (1.0, 1.0, -0.5)
+        );
+        assert_eq!(
+            (max(1.0, 2.0), max(2.0, 1.0), max(3.0f32, 3.0)),
+            (2.0, 2.0, 3.0)
+        );
+        // a NaN first operand gives the second, as f32::min and f32::max do
+        assert_eq!((min(f64::NAN, 1.0), max(f32::NAN, -1.0)), (1.0, -1.0));
+        assert_eq!(min(f64::INFINITY, 1.0), 1.0);
+        assert_eq!(max(f64::NEG_INFINITY, 0.0), 0.0);
     }
 }

@@ -1,6 +1,7 @@
 //! Gyro bias estimation at rest (beyond the paper): a rest detector on gyro and accelerometer
 //! steadiness and a scalar-covariance Kalman filter on the bias.
 
+use crate::real::{max, min};
 use crate::state::{BiasState, RestState};
 use crate::vector::{from_na, to_na};
 use crate::{Real, RestBias};
@@ -8,7 +9,7 @@ use nalgebra::Vector3;
 
 /// The gain `dt/τ` of a first-order low-pass, at most 1.
 pub(crate) fn lowpass_gain<T: Real>(dt: T, tau: T) -> T {
-    (dt / tau).min(T::one())
+    min(dt / tau, T::one())
 }
 
 /// `max(a, 1/n)`: a low-pass gain `a` with the growing-memory floor of the `n`-th sample (the
@@ -74,7 +75,7 @@ impl<T: Real> BiasState<T> {
     /// prior on any sensor's bias).
     pub(crate) fn predict(&mut self, s: &RestBias<T>, dt: T) {
         let grown = self.variance + s.random_walk * s.random_walk * dt;
-        self.variance = grown.min(s.initial_std * s.initial_std);
+        self.variance = min(grown, s.initial_std * s.initial_std);
     }
 
     /// At rest the gyro measures the bias: `z = ω`, `R = measurement_std²`; the estimate is then
@@ -90,7 +91,7 @@ impl<T: Real> BiasState<T> {
         }
         let k = self.variance / innovation_variance;
         let b = b + (gyro - b) * k;
-        self.bias = from_na(&b.map(|v| v.max(-s.clip).min(s.clip)));
+        self.bias = from_na(&b.map(|v| min(max(v, -s.clip), s.clip)));
         self.variance *= T::one() - k;
     }
 }
