@@ -39,11 +39,32 @@ impl Real for f64 {
     }
 }
 
-/// The smaller of `a` and `b`, by one comparison: `b` when `a` is NaN (like `f32::min`, for a
-/// `b` that is never NaN, which holds wherever the filter uses it). `f32::min` also drops a NaN
-/// `b`, which costs a call into `libm` on a Cortex-M4F (`fminf`, docs/speed.md).
+/// The smaller of `a` and `b`; `b` when `a` is NaN, as with `f32::min`, for a `b` that is never
+/// NaN (which holds wherever the filter uses it). On 32-bit Arm one comparison ([`smaller`]):
+/// there `f32::min` is a call into `libm` (`fminf`; a Cortex-M4F has no minimum instruction).
+/// Elsewhere `T::min`: on x86-64 the comparison made the update 4–6 % slower (docs/speed.md).
 #[inline(always)]
 pub(crate) fn min<T: Real>(a: T, b: T) -> T {
+    if cfg!(target_arch = "arm") {
+        smaller(a, b)
+    } else {
+        a.min(b)
+    }
+}
+
+/// The larger of `a` and `b`; `b` when `a` is NaN (see [`min`]).
+#[inline(always)]
+pub(crate) fn max<T: Real>(a: T, b: T) -> T {
+    if cfg!(target_arch = "arm") {
+        larger(a, b)
+    } else {
+        a.max(b)
+    }
+}
+
+/// [`min`] by one comparison.
+#[inline(always)]
+fn smaller<T: Real>(a: T, b: T) -> T {
     if a < b {
         a
     } else {
@@ -51,9 +72,9 @@ pub(crate) fn min<T: Real>(a: T, b: T) -> T {
     }
 }
 
-/// The larger of `a` and `b`, by one comparison: `b` when `a` is NaN (see [`min`]).
+/// [`max`] by one comparison.
 #[inline(always)]
-pub(crate) fn max<T: Real>(a: T, b: T) -> T {
+fn larger<T: Real>(a: T, b: T) -> T {
     if a > b {
         a
     } else {
@@ -122,18 +143,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn min_and_max_by_one_comparison() {
-        assert_eq!(
-            (min(1.0, 2.0), min(2.0, 1.0), min(-0.5, -0.5)),
-            (1.0, 1.0, -0.5)
-        );
-        assert_eq!(
-            (max(1.0, 2.0), max(2.0, 1.0), max(3.0f32, 3.0)),
-            (2.0, 2.0, 3.0)
-        );
-        // a NaN first operand gives the second, as f32::min and f32::max do
-        assert_eq!((min(f64::NAN, 1.0), max(f32::NAN, -1.0)), (1.0, -1.0));
-        assert_eq!(min(f64::INFINITY, 1.0), 1.0);
-        assert_eq!(max(f64::NEG_INFINITY, 0.0), 0.0);
+    fn min_and_max_agree_with_the_float_methods() {
+        let values = [
+            -2.5,
+            -0.0,
+            0.0,
+            1.0,
+            3.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let same = |x: f64, y: f64| x == y || x.is_nan() && y.is_nan();
+        // every second operand is a number, as wherever the filter uses them
+        for a in values {
+            for b in values.into_iter().filter(|b| !b.is_nan()) {
+                for (by_comparison, method) in [
+                    (smaller(a, b), a.min(b)),
+                    (larger(a, b), a.max(b)),
+                    (min(a, b), a.min(b)),
+                    (max(a, b), a.max(b)),
+                ] {
+                    assert!(same(by_comparison, method), "{a} {b}");
+                }
+            }
+        }
+        assert_eq!((smaller(1.0f32, 2.0), larger(f32::NAN, -1.0)), (1.0, -1.0));
     }
 }

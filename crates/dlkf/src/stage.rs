@@ -146,7 +146,8 @@ impl<T: Real> VectorKf<T> {
         let q = process_noise(&self.x, psd, q_scale);
         let mut next = Self {
             x: phi * self.x,
-            p: symmetric_product(&(phi * self.p), phi) + q,
+            // ΦP as ΦPᵀ (P is symmetric)
+            p: symmetric_product(&product_transposed(phi, &self.p), phi) + q,
         };
         let cap = self.x.norm_squared();
         if next.p.trace() > cap {
@@ -205,12 +206,35 @@ impl<T: Real> VectorKf<T> {
     }
 }
 
+/// Entry `(i, j)` of `A·Bᵀ`: row `i` of `a` times row `j` of `b`.
+#[inline(always)]
+fn row_product<T: Real>(a: &Matrix3<T>, i: usize, b: &Matrix3<T>, j: usize) -> T {
+    a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)]
+}
+
+/// `A·Bᵀ`, written out entry by entry: at opt-level "s" nalgebra's generic product stays a loop
+/// (on a Cortex-M4 about 210 instructions per stage and sample, docs/speed.md).
+#[inline(always)]
+fn product_transposed<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let e = |i, j| row_product(a, i, b, j);
+    Matrix3::new(
+        e(0, 0),
+        e(0, 1),
+        e(0, 2),
+        e(1, 0),
+        e(1, 1),
+        e(1, 2),
+        e(2, 0),
+        e(2, 1),
+        e(2, 2),
+    )
+}
+
 /// `A·Bᵀ` when the product is known to be symmetric: its upper triangle, mirrored (half the
 /// work of a full product, and exactly symmetric).
 #[inline(always)]
 fn symmetric_product<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
-    let e =
-        |i: usize, j: usize| a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)];
+    let e = |i, j| row_product(a, i, b, j);
     let (p01, p02, p12) = (e(0, 1), e(0, 2), e(1, 2));
     Matrix3::new(e(0, 0), p01, p02, p01, e(1, 1), p12, p02, p12, e(2, 2))
 }

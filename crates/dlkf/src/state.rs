@@ -140,7 +140,7 @@ pub struct RestState<T> {
 }
 
 fn finite<T: Real>(v: &[T]) -> bool {
-    v.iter().fold(true, |all, x| all & x.is_finite())
+    v.iter().all(|x| x.is_finite())
 }
 
 fn non_negative<T: Real>(v: &[T]) -> bool {
