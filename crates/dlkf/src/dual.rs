@@ -8,7 +8,7 @@ use crate::real::{all_finite, checked_gyro, checked_vector};
 use crate::rest::{growing_memory_gain, lowpass_gain};
 use crate::stage::{transition, StageState, VectorKf};
 use crate::state::{BiasState, GravityState, MagneticState, RestState, State};
-use crate::vector::{cov_to_na, from_na, to_na};
+use crate::vector::{cov_to_na, from_na, product, to_na};
 use crate::{
     AccelConsistency, Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real,
     Rejection, Report, Settings, SettingsError, Vec3,
@@ -539,7 +539,7 @@ fn predict_gravity<T: Real>(
         .predicted(phi, psd, q_scale)?
         .state();
     let filtered = if lowpass {
-        from_na(&(phi * to_na(g.filtered)))
+        from_na(&product(phi, &to_na(g.filtered)))
     } else {
         g.filtered
     };

@@ -6,7 +6,7 @@ use crate::real::{all_finite, max, min};
 use crate::rest::{growing_memory_gain, lowpass_gain};
 use crate::stage::VectorKf;
 use crate::state::{FieldCandidate, FieldState, MagneticState};
-use crate::vector::{cov_to_na, from_na, to_na, unit, Vec3};
+use crate::vector::{cov_to_na, from_na, product, to_na, unit, Vec3};
 use crate::{FieldReference, MagGate, MagneticModel, Real, Rejection, Settings};
 use nalgebra::{Matrix3, Vector3};
 
@@ -182,7 +182,7 @@ impl<T: Real> MagneticState<T> {
                 },
                 model,
             ) => {
-                let m = phi * to_na(*vector);
+                let m = product(phi, &to_na(*vector));
                 let extra = match model {
                     MagneticModel::Heading(h) => h.process_noise * dt,
                     MagneticModel::Vector => T::zero(),
@@ -202,7 +202,7 @@ impl<T: Real> MagneticState<T> {
             }
         };
         let filtered = if settings.mag_gate.is_some_and(|g| g.filter_time.is_some()) {
-            from_na(&(phi * to_na(self.filtered)))
+            from_na(&product(phi, &to_na(self.filtered)))
         } else {
             self.filtered
         };

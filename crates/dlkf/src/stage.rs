@@ -2,7 +2,7 @@
 //! (paper Eqs 10–13 with `H = I`). The gravity stage and the magnetic stage are two of these.
 
 use crate::real::all_finite;
-use crate::vector::{cov_from_na, cov_to_na, from_na, mat_to_na, to_na, Mat3, Vec3};
+use crate::vector::{cov_from_na, cov_to_na, from_na, mat_to_na, product, to_na, Mat3, Vec3};
 use crate::Real;
 use nalgebra::{Matrix3, Vector3};
 
@@ -145,7 +145,7 @@ impl<T: Real> VectorKf<T> {
     pub(crate) fn predicted(&self, phi: &Matrix3<T>, psd: &Vector3<T>, q_scale: T) -> Option<Self> {
         let q = process_noise(&self.x, psd, q_scale);
         let mut next = Self {
-            x: phi * self.x,
+            x: product(phi, &self.x),
             // ΦP as ΦPᵀ (P is symmetric)
             p: symmetric_product(&product_transposed(phi, &self.p), phi) + q,
         };
@@ -178,7 +178,7 @@ impl<T: Real> VectorKf<T> {
                 None => return false,
             },
         };
-        let x = self.x + k * (z - self.x);
+        let x = self.x + product(&k, &(z - self.x));
         let p = k * r;
         let next = Self { x, p };
         if !next.is_finite() {
@@ -299,6 +299,18 @@ pub(crate) fn valid_stage_state<T: Real>(s: &StageState<T>) -> bool {
 mod tests {
     use super::*;
     use crate::vector::skew;
+
+    #[test]
+    fn written_out_products_match_nalgebra() {
+        let a = Matrix3::new(0.3, -1.2, 2.5, 4.0, 0.7, -0.1, -3.3, 1.9, 0.05);
+        let b = Matrix3::new(1.1, 0.2, -0.4, 0.2, 2.2, 0.6, -0.4, 0.6, 3.3);
+        let v = Vector3::new(-0.8, 1.5, 9.81);
+        assert_eq!(product_transposed(&a, &b), a * b.transpose());
+        // b is symmetric, so a·b·aᵀ is, and the symmetric product gives it
+        let abat = a * b * a.transpose();
+        assert!((symmetric_product(&(a * b), &a) - abat).norm() < 1e-12 * abat.norm());
+        assert_eq!(crate::vector::product(&a, &v), a * v);
+    }
 
     #[test]
     fn process_noise_matches_l_s_lt() {

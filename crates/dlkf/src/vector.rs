@@ -41,6 +41,14 @@ pub(crate) fn cov_from_na<T: Real>(m: &Matrix3<T>) -> Mat3<T> {
     (*m).into()
 }
 
+/// `m·v`, written out: at opt-level "s" nalgebra's generic product stays a loop (about 100
+/// instructions per product on a Cortex-M4, docs/speed.md).
+#[inline(always)]
+pub(crate) fn product<T: Real>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    let row = |i: usize| m[(i, 0)] * v.x + m[(i, 1)] * v.y + m[(i, 2)] * v.z;
+    Vector3::new(row(0), row(1), row(2))
+}
+
 /// `v / ‖v‖` with one division (nalgebra's `normalize` divides each component).
 pub(crate) fn unit<T: Real>(v: &Vector3<T>) -> Vector3<T> {
     v * (T::one() / v.norm())
