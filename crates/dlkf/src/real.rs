@@ -39,10 +39,11 @@ impl Real for f64 {
     }
 }
 
-/// The smaller of `a` and `b`; `b` when `a` is NaN, as with `f32::min`, for a `b` that is never
-/// NaN (which holds wherever the filter uses it). On 32-bit Arm one comparison ([`smaller`]):
+/// The smaller of `a` and `b`; `b` when `a` is NaN, as with `f32::min`, for a `b` that is not NaN
+/// (wherever the filter uses it, `b` is a number, or a NaN `b` leaves the result unused: in
+/// Shepperd's method the trace is then NaN too). On 32-bit Arm one comparison ([`smaller`]):
 /// there `f32::min` is a call into `libm` (`fminf`; a Cortex-M4F has no minimum instruction).
-/// Elsewhere `T::min`: on x86-64 the comparison made the update 4–6 % slower (docs/speed.md).
+/// Elsewhere `T::min`: on x86-64 the comparison made the update slower (docs/speed.md).
 #[inline(always)]
 pub(crate) fn min<T: Real>(a: T, b: T) -> T {
     if cfg!(target_arch = "arm") {

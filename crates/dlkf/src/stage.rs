@@ -2,7 +2,10 @@
 //! (paper Eqs 10–13 with `H = I`). The gravity stage and the magnetic stage are two of these.
 
 use crate::real::all_finite;
-use crate::vector::{cov_from_na, cov_to_na, from_na, mat_to_na, product, to_na, Mat3, Vec3};
+use crate::vector::{
+    cov_from_na, cov_to_na, from_na, mat_to_na, product, product_transposed, symmetric_product,
+    to_na, Mat3, Vec3,
+};
 use crate::Real;
 use nalgebra::{Matrix3, Vector3};
 
@@ -146,7 +149,8 @@ impl<T: Real> VectorKf<T> {
         let q = process_noise(&self.x, psd, q_scale);
         let mut next = Self {
             x: product(phi, &self.x),
-            // ΦP as ΦPᵀ (P is symmetric)
+            // ΦP as ΦPᵀ: P is exactly symmetric (a state restored by `set_state`, which allows an
+            // asymmetry of 1e-6, until its first prediction)
             p: symmetric_product(&product_transposed(phi, &self.p), phi) + q,
         };
         let cap = self.x.norm_squared();
@@ -204,39 +208,6 @@ impl<T: Real> VectorKf<T> {
             p[(2, 2)],
         ])
     }
-}
-
-/// Entry `(i, j)` of `A·Bᵀ`: row `i` of `a` times row `j` of `b`.
-#[inline(always)]
-fn row_product<T: Real>(a: &Matrix3<T>, i: usize, b: &Matrix3<T>, j: usize) -> T {
-    a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)]
-}
-
-/// `A·Bᵀ`, written out entry by entry: at opt-level "s" nalgebra's generic product stays a loop
-/// (on a Cortex-M4 about 210 instructions per stage and sample, docs/speed.md).
-#[inline(always)]
-fn product_transposed<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
-    let e = |i, j| row_product(a, i, b, j);
-    Matrix3::new(
-        e(0, 0),
-        e(0, 1),
-        e(0, 2),
-        e(1, 0),
-        e(1, 1),
-        e(1, 2),
-        e(2, 0),
-        e(2, 1),
-        e(2, 2),
-    )
-}
-
-/// `A·Bᵀ` when the product is known to be symmetric: its upper triangle, mirrored (half the
-/// work of a full product, and exactly symmetric).
-#[inline(always)]
-fn symmetric_product<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
-    let e = |i, j| row_product(a, i, b, j);
-    let (p01, p02, p12) = (e(0, 1), e(0, 2), e(1, 2));
-    Matrix3::new(e(0, 0), p01, p02, p01, e(1, 1), p12, p02, p12, e(2, 2))
 }
 
 /// The Kalman gain `K = P(P + rI)⁻¹` for a covariance `p` and a measurement variance `r`, as
@@ -299,18 +270,6 @@ pub(crate) fn valid_stage_state<T: Real>(s: &StageState<T>) -> bool {
 mod tests {
     use super::*;
     use crate::vector::skew;
-
-    #[test]
-    fn written_out_products_match_nalgebra() {
-        let a = Matrix3::new(0.3, -1.2, 2.5, 4.0, 0.7, -0.1, -3.3, 1.9, 0.05);
-        let b = Matrix3::new(1.1, 0.2, -0.4, 0.2, 2.2, 0.6, -0.4, 0.6, 3.3);
-        let v = Vector3::new(-0.8, 1.5, 9.81);
-        assert_eq!(product_transposed(&a, &b), a * b.transpose());
-        // b is symmetric, so a·b·aᵀ is, and the symmetric product gives it
-        let abat = a * b * a.transpose();
-        assert!((symmetric_product(&(a * b), &a) - abat).norm() < 1e-12 * abat.norm());
-        assert_eq!(crate::vector::product(&a, &v), a * v);
-    }
 
     #[test]
     fn process_noise_matches_l_s_lt() {

@@ -1,4 +1,5 @@
-//! Conversions between the public `[T; 3]` arrays and nalgebra's fixed-size types.
+//! Conversions between the public `[T; 3]` arrays and nalgebra's fixed-size types, and the
+//! small products of the hot path written out.
 
 use crate::Real;
 use nalgebra::{Matrix3, Vector3};
@@ -49,6 +50,39 @@ pub(crate) fn product<T: Real>(m: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
     Vector3::new(row(0), row(1), row(2))
 }
 
+/// Entry `(i, j)` of `A·Bᵀ`: row `i` of `a` times row `j` of `b`.
+#[inline(always)]
+fn row_product<T: Real>(a: &Matrix3<T>, i: usize, b: &Matrix3<T>, j: usize) -> T {
+    a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)]
+}
+
+/// `A·Bᵀ`, written out entry by entry: at opt-level "s" nalgebra's generic product stays a loop
+/// (on a Cortex-M4 about 210 instructions per stage and sample, docs/speed.md).
+#[inline(always)]
+pub(crate) fn product_transposed<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let e = |i, j| row_product(a, i, b, j);
+    Matrix3::new(
+        e(0, 0),
+        e(0, 1),
+        e(0, 2),
+        e(1, 0),
+        e(1, 1),
+        e(1, 2),
+        e(2, 0),
+        e(2, 1),
+        e(2, 2),
+    )
+}
+
+/// `A·Bᵀ` when the product is known to be symmetric: its upper triangle, mirrored (half the
+/// work of a full product, and exactly symmetric).
+#[inline(always)]
+pub(crate) fn symmetric_product<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let e = |i, j| row_product(a, i, b, j);
+    let (p01, p02, p12) = (e(0, 1), e(0, 2), e(1, 2));
+    Matrix3::new(e(0, 0), p01, p02, p01, e(1, 1), p12, p02, p12, e(2, 2))
+}
+
 /// `v / ‖v‖` with one division (nalgebra's `normalize` divides each component).
 pub(crate) fn unit<T: Real>(v: &Vector3<T>) -> Vector3<T> {
     v * (T::one() / v.norm())
@@ -85,4 +119,22 @@ pub(crate) fn inverse_sqrt<T: Real>(x: T) -> T {
 pub(crate) fn skew<T: Real>(v: &Vector3<T>) -> Matrix3<T> {
     let z = T::zero();
     Matrix3::new(z, -v.z, v.y, v.z, z, -v.x, -v.y, v.x, z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn written_out_products_match_nalgebra() {
+        let a = Matrix3::new(0.3, -1.2, 2.5, 4.0, 0.7, -0.1, -3.3, 1.9, 0.05);
+        let b = Matrix3::new(1.1, 0.2, -0.4, 0.2, 2.2, 0.6, -0.4, 0.6, 3.3);
+        let v = Vector3::new(-0.8, 1.5, 9.81);
+        // b is symmetric: a·bᵀ = a·b, and a·b·aᵀ is symmetric, which the symmetric product gives
+        assert_eq!(product_transposed(&a, &b), a * b.transpose());
+        assert_eq!(product_transposed(&a, &b), a * b);
+        let abat = a * b * a.transpose();
+        assert!((symmetric_product(&(a * b), &a) - abat).norm() < 1e-12 * abat.norm());
+        assert_eq!(product(&a, &v), a * v);
+    }
 }
