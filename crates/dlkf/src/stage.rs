@@ -55,30 +55,32 @@ fn rodrigues_coefficients<T: Real>(a2: T) -> (T, T) {
         let x = -a2;
         let x2 = x * x;
         let x4 = x2 * x2;
-        let series = |c: [T; 7]| {
-            let low = (c[0] + c[1] * x) + (c[2] + c[3] * x) * x2;
-            let high = (c[4] + c[5] * x) + c[6] * x2;
+        let series = |c: [f64; 7]| {
+            // each coefficient converted on its own: a `map` over the array stays a loop of
+            // run-time f64 → f32 conversions at opt-level "s" (soft-float on a Cortex-M4F,
+            // docs/speed.md)
+            let lit = |k: usize| T::lit(c[k]);
+            let low = (lit(0) + lit(1) * x) + (lit(2) + lit(3) * x) * x2;
+            let high = (lit(4) + lit(5) * x) + lit(6) * x2;
             low + high * x4
         };
-        // each coefficient converted on its own: a `map` over the array stays a loop of run-time
-        // f64 → f32 conversions at opt-level "s" (soft-float on a Cortex-M4F, docs/speed.md)
         let sinc = series([
-            T::lit(1.0),
-            T::lit(1.0 / 6.0),
-            T::lit(1.0 / 120.0),
-            T::lit(1.0 / 5040.0),
-            T::lit(1.0 / 362_880.0),
-            T::lit(1.0 / 39_916_800.0),
-            T::lit(1.0 / 6_227_020_800.0),
+            1.0,
+            1.0 / 6.0,
+            1.0 / 120.0,
+            1.0 / 5040.0,
+            1.0 / 362_880.0,
+            1.0 / 39_916_800.0,
+            1.0 / 6_227_020_800.0,
         ]);
         let cosc = series([
-            T::lit(1.0 / 2.0),
-            T::lit(1.0 / 24.0),
-            T::lit(1.0 / 720.0),
-            T::lit(1.0 / 40_320.0),
-            T::lit(1.0 / 3_628_800.0),
-            T::lit(1.0 / 479_001_600.0),
-            T::lit(1.0 / 87_178_291_200.0),
+            1.0 / 2.0,
+            1.0 / 24.0,
+            1.0 / 720.0,
+            1.0 / 40_320.0,
+            1.0 / 3_628_800.0,
+            1.0 / 479_001_600.0,
+            1.0 / 87_178_291_200.0,
         ]);
         return (sinc, cosc);
     }
