@@ -1,17 +1,26 @@
 //! ns per update (with the quaternion output) of Method A (6D and 9D, default and paper
 //! settings) and Method B, in f32 and f64, on a simulated record of 10,000 samples held in
-//! memory. Run: `cargo bench -p dlkf --bench update`; divide the times by 10,000. The `clock`
-//! benchmarks, first and last, give the clock frequency during the run.
+//! memory, and of the peer filters (VQF, Madgwick, Mahony, Fusion: `common/peers.rs`) on the same
+//! record in the same run. Run: `cargo bench -p dlkf --bench update`; divide the times by 10,000.
+//! The `clock` benchmarks, first and last, give the clock frequency during the run.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dlkf::{Dlkf, Real, Settings, Zhu, ZhuSettings};
 use std::hint::black_box;
 
 mod common;
+#[path = "common/peers.rs"]
+mod peers;
 
 use common::{record, run, N};
+use criterion::measurement::WallTime;
+use criterion::BenchmarkGroup;
 
-fn bench_type<T: Real>(c: &mut Criterion, name: &str) {
+fn bench_type<T: Real + peers::AhrsReal>(
+    c: &mut Criterion,
+    name: &str,
+    more_peers: impl FnOnce(&mut BenchmarkGroup<WallTime>, &[common::Sample<T>]),
+) {
     let data = record::<T>();
     let mut group = c.benchmark_group(format!("update_{name}"));
     group.throughput(Throughput::Elements(N as u64));
@@ -39,7 +48,42 @@ fn bench_type<T: Real>(c: &mut Criterion, name: &str) {
             black_box(run(&mut f, black_box(&data), true))
         })
     });
+    let flu = peers::to_flu(&data);
+    for (label, mag) in [("madgwick9d", true), ("madgwick6d", false)] {
+        bench_peer(&mut group, label, &flu, || peers::madgwick(mag));
+    }
+    for (label, mag) in [("mahony9d", true), ("mahony6d", false)] {
+        bench_peer(&mut group, label, &flu, || peers::mahony(mag));
+    }
+    more_peers(&mut group, &flu);
     group.finish();
+}
+
+/// Times a peer filter (made anew for each pass by `make`) over `data`.
+fn bench_peer<T: Real, S, F: FnMut(&S) -> [T; 4]>(
+    group: &mut BenchmarkGroup<WallTime>,
+    label: &str,
+    data: &[S],
+    make: impl Fn() -> F,
+) {
+    group.bench_function(BenchmarkId::from_parameter(label), |b| {
+        b.iter(|| black_box(peers::run_peer(black_box(data), make())))
+    });
+}
+
+/// VQF (f64 only: its f32 build is a feature of the crate).
+fn vqf(group: &mut BenchmarkGroup<WallTime>, flu: &[common::Sample<f64>]) {
+    for (label, mag) in [("vqf9d", true), ("vqf6d", false)] {
+        bench_peer(group, label, flu, || peers::vqf(mag));
+    }
+}
+
+/// x-io's Fusion (f32 only), in its units.
+fn fusion(group: &mut BenchmarkGroup<WallTime>, flu: &[common::Sample<f32>]) {
+    let data = peers::fusion_record(flu);
+    for (label, mag) in [("fusion9d", true), ("fusion6d", false)] {
+        bench_peer(group, label, &data, || peers::fusion(mag));
+    }
 }
 
 /// The clock during the run: 1,000 dependent 64-bit multiplications take 3,000 cycles on current
@@ -60,8 +104,8 @@ fn clock(c: &mut Criterion, when: &str) {
 
 fn benches(c: &mut Criterion) {
     clock(c, "first");
-    bench_type::<f64>(c, "f64");
-    bench_type::<f32>(c, "f32");
+    bench_type::<f64>(c, "f64", vqf);
+    bench_type::<f32>(c, "f32", fusion);
     clock(c, "last");
 }
 

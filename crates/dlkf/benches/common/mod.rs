@@ -6,8 +6,16 @@ use std::hint::black_box;
 /// Samples in the record.
 pub const N: usize = 10_000;
 
+/// One sample: (gyro rad/s, accelerometer m/s², magnetometer), body axes.
+pub type Sample<T> = ([T; 3], [T; 3], [T; 3]);
+
 /// A tumbling sensor at 100 Hz with small deterministic perturbations: (gyro, accel, mag).
-pub fn record<T: Real>() -> Vec<([T; 3], [T; 3], [T; 3])> {
+pub fn record<T: Real>() -> Vec<Sample<T>> {
+    tumble().into_iter().map(|(_, sample)| sample).collect()
+}
+
+/// [`record`] with the true orientation (body FRD → NED) after each sample.
+pub fn tumble<T: Real>() -> Vec<(Quaternion<f64>, Sample<T>)> {
     let mut q = Quaternion::<f64>::identity();
     let dt = 0.01;
     (0..N)
@@ -24,11 +32,12 @@ pub fn record<T: Real>() -> Vec<([T; 3], [T; 3], [T; 3])> {
             let m = q.conjugate().rotate([30.0, 0.0, 40.0]);
             let wiggle = 0.01 * ((k * 7919) % 13) as f64;
             let c = |v: [f64; 3], s: f64| [T::lit(v[0] + s), T::lit(v[1] - s), T::lit(v[2])];
-            (
+            let sample = (
                 c(w, 0.001 * wiggle),
                 c([-g[0], -g[1], -g[2]], wiggle),
                 c(m, 10.0 * wiggle),
-            )
+            );
+            (q, sample)
         })
         .collect()
 }
@@ -36,7 +45,7 @@ pub fn record<T: Real>() -> Vec<([T; 3], [T; 3], [T; 3])> {
 /// Runs `filter` over `data` (with the magnetometer when `mag`), using every estimate.
 pub fn run<T: Real, F: OrientationFilter<T> + ?Sized>(
     filter: &mut F,
-    data: &[([T; 3], [T; 3], [T; 3])],
+    data: &[Sample<T>],
     mag: bool,
 ) -> T {
     let dt = T::lit(0.01);

@@ -1,0 +1,121 @@
+//! The peer filters that the `update` bench times against dlkf on the same record in the same
+//! run (the ratios of the README's speed table), each behind one `step` closure: one sample in,
+//! its orientation quaternion (w first) out. They are the published Rust crates, used as their
+//! documentation shows, with their default parameters: VQF (`vqf-rs`, a port of VQF 2's C++
+//! with its motion bias estimation; f64 only, since its f32 build is a crate feature), Madgwick
+//! and Mahony (`ahrs`, nalgebra-generic), and x-io's Fusion (`imu-fusion`, f32 only, with its
+//! gyroscope offset correction). `tests/peers.rs` checks that each one tracks the record's tilt,
+//! so that the bench times working filters.
+//!
+//! All four take z-up body axes (FLU: the accelerometer reads +9.81 m/s² on z when level), where
+//! dlkf's record is in FRD; [`to_flu`] turns the record over (x, −y, −z) before any timing.
+
+// each bench or test that includes this file uses a part of it
+#![allow(dead_code)]
+
+use crate::common::Sample;
+use ahrs::Ahrs;
+use dlkf::Real;
+use imu_fusion::{Fusion, FusionAhrsSettings, FusionVector};
+use nalgebra_ahrs::{convert, RealField, UnitQuaternion, Vector3};
+use vqf_rs::VQF;
+
+/// The record's sampling interval, s.
+pub const DT: f64 = 0.01;
+
+/// The samples with their body axes turned from FRD to FLU (x, −y, −z).
+pub fn to_flu<T: Real>(data: &[Sample<T>]) -> Vec<Sample<T>> {
+    let flu = |v: [T; 3]| [v[0], -v[1], -v[2]];
+    data.iter()
+        .map(|(g, a, m)| (flu(*g), flu(*a), flu(*m)))
+        .collect()
+}
+
+/// Runs `step` over `data`, using every quaternion (as `common::run` does for dlkf).
+pub fn run_peer<T: Real, S>(data: &[S], mut step: impl FnMut(&S) -> [T; 4]) -> T {
+    let mut acc = T::zero();
+    for s in data {
+        let q = std::hint::black_box(step(s));
+        acc += q[0];
+    }
+    acc
+}
+
+/// VQF with its default parameters at the record's rate: 9D (`quat_9d`) or 6D (`quat_6d`).
+pub fn vqf(mag: bool) -> impl FnMut(&Sample<f64>) -> [f64; 4] {
+    let mut f = VQF::new(DT, None, None, None);
+    move |(g, a, m)| {
+        f.update(*g, *a, mag.then_some(*m));
+        let q = if mag { f.quat_9d() } else { f.quat_6d() };
+        [q.0, q.1, q.2, q.3]
+    }
+}
+
+fn vector<T: AhrsReal>(v: &[T; 3]) -> Vector3<T> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+/// The scalars the `ahrs` crate's filters take (its own nalgebra's `RealField`).
+pub trait AhrsReal: RealField + Copy {}
+impl<T: RealField + Copy> AhrsReal for T {}
+
+/// One `ahrs` filter step (9D when `mag`), then its quaternion (`quat`). A sample the filter
+/// refuses (a zero vector; none in the bench's record) leaves its quaternion as it was.
+fn ahrs_step<T: AhrsReal, F: Ahrs<T>>(
+    f: &mut F,
+    (g, a, m): &Sample<T>,
+    mag: bool,
+    quat: fn(&F) -> UnitQuaternion<T>,
+) -> [T; 4] {
+    // the result is the new quaternion or the reason of a refusal, which changes nothing
+    let _ = if mag {
+        f.update(&vector(g), &vector(a), &vector(m)).map(|_| ())
+    } else {
+        f.update_imu(&vector(g), &vector(a)).map(|_| ())
+    };
+    let q = quat(f);
+    [q.w, q.i, q.j, q.k]
+}
+
+/// Madgwick's filter with the `ahrs` crate's default gain (β = 0.1).
+pub fn madgwick<T: AhrsReal>(mag: bool) -> impl FnMut(&Sample<T>) -> [T; 4] {
+    let mut f = ahrs::Madgwick::new(convert(DT), convert(0.1));
+    move |s| ahrs_step(&mut f, s, mag, |f| f.quat)
+}
+
+/// Mahony's filter with the `ahrs` crate's default gains (kp = 0.5, ki = 0).
+pub fn mahony<T: AhrsReal>(mag: bool) -> impl FnMut(&Sample<T>) -> [T; 4] {
+    let mut f = ahrs::Mahony::new(convert(DT), convert(0.5), T::zero());
+    move |s| ahrs_step(&mut f, s, mag, |f| f.quat)
+}
+
+/// A sample in Fusion's units: (gyro °/s, accelerometer in g, magnetometer).
+pub type FusionSample = (FusionVector, FusionVector, FusionVector);
+
+/// FLU samples in Fusion's units (converted before any timing).
+pub fn fusion_record(flu: &[Sample<f32>]) -> Vec<FusionSample> {
+    let v = |x: [f32; 3], scale: f32| FusionVector::new(x[0] * scale, x[1] * scale, x[2] * scale);
+    flu.iter()
+        .map(|(g, a, m)| {
+            (
+                v(*g, 180.0 / core::f32::consts::PI),
+                v(*a, 1.0 / 9.80665),
+                v(*m, 1.0),
+            )
+        })
+        .collect()
+}
+
+/// x-io's Fusion (AHRS with its gyroscope offset correction) with its default settings.
+pub fn fusion(mag: bool) -> impl FnMut(&FusionSample) -> [f32; 4] {
+    let mut f = Fusion::new((1.0 / DT) as u32, FusionAhrsSettings::new());
+    move |(g, a, m)| {
+        if mag {
+            f.update_by_duration_seconds(*g, *a, *m, DT as f32);
+        } else {
+            f.update_no_mag_by_duration_seconds(*g, *a, DT as f32);
+        }
+        let q = f.quaternion();
+        [q.w, q.x, q.y, q.z]
+    }
+}
