@@ -59,6 +59,16 @@ fn bench_type<T: Real + peers::AhrsReal>(
     group.finish();
 }
 
+/// Runs `step` over `data`, using every quaternion (as `common::run` does for dlkf).
+fn run_peer<T: Real, S>(data: &[S], mut step: impl FnMut(&S) -> [T; 4]) -> T {
+    let mut acc = T::zero();
+    for s in data {
+        let q = black_box(step(s));
+        acc += q[0];
+    }
+    acc
+}
+
 /// Times a peer filter (made anew for each pass by `make`) over `data`.
 fn bench_peer<T: Real, S, F: FnMut(&S) -> [T; 4]>(
     group: &mut BenchmarkGroup<WallTime>,
@@ -67,7 +77,7 @@ fn bench_peer<T: Real, S, F: FnMut(&S) -> [T; 4]>(
     make: impl Fn() -> F,
 ) {
     group.bench_function(BenchmarkId::from_parameter(label), |b| {
-        b.iter(|| black_box(peers::run_peer(black_box(data), make())))
+        b.iter(|| black_box(run_peer(black_box(data), make())))
     });
 }
 

@@ -10,18 +10,12 @@
 //! All four take z-up body axes (FLU: the accelerometer reads +9.81 m/s² on z when level), where
 //! dlkf's record is in FRD; [`to_flu`] turns the record over (x, −y, −z) before any timing.
 
-// each bench or test that includes this file uses a part of it
-#![allow(dead_code)]
-
-use crate::common::Sample;
+use crate::common::{Sample, DT};
 use ahrs::Ahrs;
 use dlkf::Real;
 use imu_fusion::{Fusion, FusionAhrsSettings, FusionVector};
 use nalgebra_ahrs::{convert, RealField, UnitQuaternion, Vector3};
 use vqf_rs::VQF;
-
-/// The record's sampling interval, s.
-pub const DT: f64 = 0.01;
 
 /// The samples with their body axes turned from FRD to FLU (x, −y, −z).
 pub fn to_flu<T: Real>(data: &[Sample<T>]) -> Vec<Sample<T>> {
@@ -29,16 +23,6 @@ pub fn to_flu<T: Real>(data: &[Sample<T>]) -> Vec<Sample<T>> {
     data.iter()
         .map(|(g, a, m)| (flu(*g), flu(*a), flu(*m)))
         .collect()
-}
-
-/// Runs `step` over `data`, using every quaternion (as `common::run` does for dlkf).
-pub fn run_peer<T: Real, S>(data: &[S], mut step: impl FnMut(&S) -> [T; 4]) -> T {
-    let mut acc = T::zero();
-    for s in data {
-        let q = std::hint::black_box(step(s));
-        acc += q[0];
-    }
-    acc
 }
 
 /// VQF with its default parameters at the record's rate: 9D (`quat_9d`) or 6D (`quat_6d`).
@@ -108,7 +92,7 @@ pub fn fusion_record(flu: &[Sample<f32>]) -> Vec<FusionSample> {
 
 /// x-io's Fusion (AHRS with its gyroscope offset correction) with its default settings.
 pub fn fusion(mag: bool) -> impl FnMut(&FusionSample) -> [f32; 4] {
-    let mut f = Fusion::new((1.0 / DT) as u32, FusionAhrsSettings::new());
+    let mut f = Fusion::new((1.0 / DT).round() as u32, FusionAhrsSettings::new());
     move |(g, a, m)| {
         if mag {
             f.update_by_duration_seconds(*g, *a, *m, DT as f32);
