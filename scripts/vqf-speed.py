@@ -22,10 +22,19 @@ def rotate(q, v):
     return qmul(qmul(q, np.array([0.0, *v])), q * np.array([1, -1, -1, -1]))[1:]
 
 
+def flu(v):
+    """FRD body axes to FLU."""
+    return [v[0], -v[1], -v[2]]
+
+
+def perturbed(v, offset):
+    """The record's deterministic perturbation of a sample vector."""
+    return [v[0] + offset, v[1] - offset, v[2]]
+
+
 def record():
     q = np.array([1.0, 0.0, 0.0, 0.0])
     gyr, acc, mag = [], [], []
-    flu = lambda v: [v[0], -v[1], -v[2]]
     for k in range(N):
         t = k * DT
         w = np.array([1.5 * np.sin(0.7 * t), np.cos(0.4 * t), 0.5 + 0.3 * np.sin(0.2 * t)])
@@ -35,11 +44,10 @@ def record():
         q /= np.linalg.norm(q)
         inverse = q * np.array([1, -1, -1, -1])
         g, m = rotate(inverse, [0, 0, 9.80665]), rotate(inverse, [30, 0, 40])
-        s = 0.01 * ((k * 7919) % 13)
-        wiggle = lambda v, s: [v[0] + s, v[1] - s, v[2]]
-        gyr.append(flu(wiggle(w, 0.001 * s)))
-        acc.append(flu(wiggle(-g, s)))
-        mag.append(flu(wiggle(m, 10 * s)))
+        wiggle = 0.01 * ((k * 7919) % 13)
+        gyr.append(flu(perturbed(w, 0.001 * wiggle)))
+        acc.append(flu(perturbed(-g, wiggle)))
+        mag.append(flu(perturbed(m, 10 * wiggle)))
     return [np.ascontiguousarray(x) for x in (gyr, acc, mag)]
 
 
