@@ -6,13 +6,14 @@
 //! shipped in crates/dlkf-cli/data/broad; the 11-trial subset is read from ../shared/data/broad when
 //! present (skipped, saying so, when absent).
 
-use dlkf::{Dlkf, NavigationFrame, Settings};
-use dlkf_io::{evaluate, step, ImuReader, ImuReaderOptions, Orientations, Rmse};
+use dlkf::{Dlkf, NavigationFrame, Quaternion, Settings};
+use dlkf_io::{evaluate, step, ImuReader, ImuReaderOptions, ImuSample, Orientations, Rmse};
 use std::path::{Path, PathBuf};
 
 /// VQF 2.1 with its default parameters, per trial (total RMSE, degrees), from
 /// `python3 scripts/vqf-broad.py` (the `vqf` package from PyPI); its mean, 2.38 / 2.20 / 0.72,
-/// is the README figure of the BROAD subset.
+/// is the README figure of the BROAD subset. The Rust port `vqf-rs` gives the same figures
+/// ([`vqf_rs_gives_the_vqf_figures`]).
 const VQF_TOTAL: [(&str, f64); 11] = [
     ("01_undisturbed_slow_rotation_A", 1.99),
     ("04_undisturbed_slow_rotation_with_breaks_A", 1.07),
@@ -42,14 +43,35 @@ fn score(path: &Path) -> Rmse {
         ..Settings::default()
     };
     let mut filter = Dlkf::new(settings).expect("default settings are valid");
-    let mut reader = ImuReader::open(path, &ImuReaderOptions::default()).expect("readable trial");
-    let mut q = Vec::new();
     let mut previous_t = None;
-    while let Some(s) = reader.next_sample().expect("well-formed trial") {
-        step(&mut filter, &s, previous_t);
+    score_with(path, |s| {
+        step(&mut filter, s, previous_t);
         previous_t = Some(s.t);
         let e = dlkf::OrientationFilter::estimate(&filter).expect("initialised by the first row");
-        q.push(e.best_quaternion());
+        e.best_quaternion()
+    })
+}
+
+/// The trials' sampling interval, s (as `scripts/vqf-broad.py` gives it to VQF).
+const BROAD_DT: f64 = 1.0 / 285.714285714;
+
+/// VQF (`vqf-rs`, default parameters, 9D) on one trial, scored as [`score`] scores dlkf.
+fn score_vqf(path: &Path) -> Rmse {
+    let mut vqf = vqf_rs::VQF::new(BROAD_DT, None, None, None);
+    score_with(path, |s| {
+        vqf.update(s.gyro, s.accel.expect("BROAD rows have all sensors"), s.mag);
+        let q = vqf.quat_9d();
+        Quaternion::new(q.0, q.1, q.2, q.3)
+    })
+}
+
+/// Runs `filter` (one sample in, its orientation out) over a trial and scores it with the
+/// movement mask.
+fn score_with(path: &Path, mut filter: impl FnMut(&ImuSample) -> Quaternion<f64>) -> Rmse {
+    let mut reader = ImuReader::open(path, &ImuReaderOptions::default()).expect("readable trial");
+    let mut q = Vec::new();
+    while let Some(s) = reader.next_sample().expect("well-formed trial") {
+        q.push(filter(&s));
     }
     let estimate = Orientations {
         file: "estimate".into(),
@@ -59,6 +81,16 @@ fn score(path: &Path) -> Rmse {
     };
     let truth = Orientations::read(path, Some("movement")).expect("truth columns");
     evaluate(&estimate, &truth).expect("rows pair up").0
+}
+
+/// The shipped trials' folder.
+fn shipped() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../dlkf-cli/data/broad")
+}
+
+/// The 11-trial subset's folder (beside the repository, absent in a user's clone).
+fn subset() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad")
 }
 
 fn trials(dir: &Path) -> Vec<PathBuf> {
@@ -80,7 +112,7 @@ fn trial_name(p: &Path) -> String {
 
 #[test]
 fn shipped_trials_score_within_a_quarter_degree_of_vqf_or_better() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../dlkf-cli/data/broad");
+    let dir = shipped();
     let files = trials(&dir);
     assert_eq!(
         files.len(),
@@ -105,7 +137,7 @@ fn shipped_trials_score_within_a_quarter_degree_of_vqf_or_better() {
 
 #[test]
 fn the_broad_subset_meets_issue_8() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad");
+    let dir = subset();
     let files = trials(&dir);
     if files.is_empty() {
         eprintln!(
@@ -139,4 +171,31 @@ fn the_broad_subset_meets_issue_8() {
         mean.total <= 2.38 && mean.heading <= 2.20 && mean.inclination <= 0.80,
         "{mean:?}"
     );
+}
+
+#[test]
+fn vqf_rs_gives_the_vqf_figures() {
+    // the shipped trials always, the 11 when they are there: VQF_TOTAL is rounded to 0.01°
+    let mut files = trials(&shipped());
+    let all = trials(&subset());
+    if all.is_empty() {
+        eprintln!(
+            "the BROAD subset ({}) is not present: the shipped trials only",
+            subset().display()
+        );
+    }
+    files.extend(all);
+    for f in files {
+        let (name, r) = (trial_name(&f), score_vqf(&f));
+        let expected = vqf_total(&name);
+        eprintln!(
+            "{name}: VQF (vqf-rs) total {:.3}, VQF (C++) {expected:.2}",
+            r.total
+        );
+        assert!(
+            (r.total - expected).abs() <= 0.005 + 1e-9,
+            "{name}: {} against {expected}",
+            r.total
+        );
+    }
 }
