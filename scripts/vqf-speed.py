@@ -1,6 +1,6 @@
 # VQF 2.1's C++ batch update (the `vqf` package from PyPI: pip install vqf numpy) timed on the
 # record of dlkf's `update` bench (crates/dlkf/benches/common/mod.rs, `tumble`: the same
-# formula, turned into VQF's z-up FLU body axes as benches/common/peers.rs does), for the
+# formula, turned into VQF's z-up FLU body axes as crates/dlkf-peers' to_flu does), for the
 # README's speed table: best of 30 passes, 9D and 6D. It also prints the last quaternion of each,
 # which crates/dlkf/tests/peers.rs holds the Rust port `vqf-rs` to. Run pinned to the bench's core:
 #   taskset -c 1 python3 scripts/vqf-speed.py

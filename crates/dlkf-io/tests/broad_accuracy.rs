@@ -1,5 +1,7 @@
 //! Issue 8's acceptance test: `Settings::default()` on the BROAD recordings, scored exactly as
-//! `dlkf filter --frame enu` + `dlkf eval --mask movement` score it.
+//! `dlkf filter --frame enu` + `dlkf eval --mask movement` score it; and the peers (crates/dlkf-peers)
+//! on the same trials: VQF's published figures reproduced, Madgwick, Mahony and Fusion with their
+//! crates' defaults beaten.
 //!
 //! Data: D. Laidig, M. Caruso, A. Cereatti, T. Seel, "BROAD — A Benchmark for Robust Inertial
 //! Orientation Estimation", Data 6(7):72, 2021, doi:10.3390/data6070072, CC BY 4.0. Three trials are
@@ -57,12 +59,18 @@ const BROAD_DT: f64 = 1.0 / 285.714285714;
 
 /// VQF (`vqf-rs`, default parameters, 9D) on one trial, scored as [`score`] scores dlkf.
 fn score_vqf(path: &Path) -> Rmse {
-    let mut vqf = vqf_rs::VQF::new(BROAD_DT, None, None, None);
-    score_with(path, |s| {
-        vqf.update(s.gyro, s.accel.expect("BROAD rows have all sensors"), s.mag);
-        let q = vqf.quat_9d();
-        Quaternion::new(q.0, q.1, q.2, q.3)
-    })
+    let mut vqf = dlkf_peers::vqf(BROAD_DT, true);
+    score_with(path, |s| quaternion(vqf(&peer_sample(s))))
+}
+
+/// The peers' form of a BROAD sample (whose rows all have every sensor).
+fn peer_sample(s: &ImuSample) -> dlkf_peers::Sample<f64> {
+    let missing = [f64::NAN; 3];
+    (s.gyro, s.accel.unwrap_or(missing), s.mag.unwrap_or(missing))
+}
+
+fn quaternion(q: [f64; 4]) -> Quaternion<f64> {
+    Quaternion::new(q[0], q[1], q[2], q[3])
 }
 
 /// Runs `filter` (one sample in, its orientation out) over a trial and scores it with the
@@ -196,6 +204,88 @@ fn vqf_rs_gives_the_vqf_figures() {
             (r.total - expected).abs() <= 0.005 + 1e-9,
             "{name}: {} against {expected}",
             r.total
+        );
+    }
+}
+
+/// Madgwick, Mahony (f64) and Fusion (f32) with their crates' defaults, 9D, on one trial; their
+/// frame (NWU) turned into BROAD's ENU (a quarter turn about the vertical).
+fn score_peers(path: &Path) -> [(&'static str, Rmse); 3] {
+    let to_enu = |q: [f64; 4]| {
+        Quaternion::from_axis_angle([0.0, 0.0, 1.0], core::f64::consts::FRAC_PI_2) * quaternion(q)
+    };
+    let mut madgwick = dlkf_peers::madgwick::<f64>(BROAD_DT, true);
+    let mut mahony = dlkf_peers::mahony::<f64>(BROAD_DT, true);
+    let mut fusion = dlkf_peers::fusion(BROAD_DT, true);
+    let as_f32 = |v: [f64; 3]| v.map(|x| x as f32);
+    [
+        (
+            "Madgwick",
+            score_with(path, |s| to_enu(madgwick(&peer_sample(s)))),
+        ),
+        (
+            "Mahony",
+            score_with(path, |s| to_enu(mahony(&peer_sample(s)))),
+        ),
+        (
+            "Fusion",
+            score_with(path, |s| {
+                let (g, a, m) = peer_sample(s);
+                let f = dlkf_peers::fusion_samples(&[(as_f32(g), as_f32(a), as_f32(m))])[0];
+                to_enu(fusion(&f).map(f64::from))
+            }),
+        ),
+    ]
+}
+
+#[test]
+fn the_default_beats_the_peers_crates_on_broad() {
+    // the 11 trials when present, else the shipped three; the peers with their crates' defaults
+    let mut files = trials(&subset());
+    if files.is_empty() {
+        eprintln!(
+            "the BROAD subset ({}) is not present: the shipped trials only",
+            subset().display()
+        );
+        files = trials(&shipped());
+    }
+    let mut scores: Vec<(&str, Vec<Rmse>)> = ["dlkf default", "Madgwick", "Mahony", "Fusion"]
+        .into_iter()
+        .map(|name| (name, Vec::new()))
+        .collect();
+    for f in &files {
+        let name = trial_name(f);
+        let [m, h, x] = score_peers(f);
+        for (i, (peer, r)) in [("dlkf default", score(f)), m, h, x]
+            .into_iter()
+            .enumerate()
+        {
+            eprintln!(
+                "{name}: {peer} {:.2} / {:.2} / {:.2}",
+                r.total, r.heading, r.inclination
+            );
+            scores[i].1.push(r);
+        }
+    }
+    let means: Vec<(&str, Rmse)> = scores
+        .iter()
+        .map(|(peer, r)| (*peer, Rmse::mean(r).expect("trials")))
+        .collect();
+    for (peer, m) in &means {
+        eprintln!(
+            "mean of {}: {peer} {:.2} / {:.2} / {:.2}",
+            files.len(),
+            m.total,
+            m.heading,
+            m.inclination
+        );
+    }
+    let dlkf = means[0].1.total;
+    for (peer, m) in &means[1..] {
+        assert!(
+            dlkf < m.total,
+            "dlkf {dlkf:.2}° against {peer} {:.2}°",
+            m.total
         );
     }
 }

@@ -1,6 +1,6 @@
 //! ns per update (with the quaternion output) of Method A (6D and 9D, default and paper
 //! settings) and Method B, in f32 and f64, on a simulated record of 10,000 samples held in
-//! memory, and of the peer filters (VQF, Madgwick, Mahony, Fusion: `common/peers.rs`) on the same
+//! memory, and of the peer filters (VQF, Madgwick, Mahony, Fusion: crates/dlkf-peers) on the same
 //! record in the same run. Run: `cargo bench -p dlkf --bench update`; divide the times by 10,000.
 //! The `clock` benchmarks, first and last, give the clock frequency during the run.
 
@@ -9,12 +9,11 @@ use dlkf::{Dlkf, Real, Settings, Zhu, ZhuSettings};
 use std::hint::black_box;
 
 mod common;
-#[path = "common/peers.rs"]
-mod peers;
 
-use common::{record, run, N};
+use common::{record, run, DT, N};
 use criterion::measurement::WallTime;
 use criterion::BenchmarkGroup;
+use dlkf_peers as peers;
 
 fn bench_type<T: Real + peers::AhrsReal>(
     c: &mut Criterion,
@@ -50,10 +49,10 @@ fn bench_type<T: Real + peers::AhrsReal>(
     });
     let flu = peers::to_flu(&data);
     for (label, mag) in [("madgwick9d", true), ("madgwick6d", false)] {
-        bench_peer(&mut group, label, &flu, || peers::madgwick(mag));
+        bench_peer(&mut group, label, &flu, || peers::madgwick(DT, mag));
     }
     for (label, mag) in [("mahony9d", true), ("mahony6d", false)] {
-        bench_peer(&mut group, label, &flu, || peers::mahony(mag));
+        bench_peer(&mut group, label, &flu, || peers::mahony(DT, mag));
     }
     more_peers(&mut group, &flu);
     group.finish();
@@ -84,15 +83,15 @@ fn bench_peer<T: Real, S, F: FnMut(&S) -> [T; 4]>(
 /// VQF (f64 only: its f32 build is a feature of the crate).
 fn vqf(group: &mut BenchmarkGroup<WallTime>, flu: &[common::Sample<f64>]) {
     for (label, mag) in [("vqf9d", true), ("vqf6d", false)] {
-        bench_peer(group, label, flu, || peers::vqf(mag));
+        bench_peer(group, label, flu, || peers::vqf(DT, mag));
     }
 }
 
 /// x-io's Fusion (f32 only), in its units.
 fn fusion(group: &mut BenchmarkGroup<WallTime>, flu: &[common::Sample<f32>]) {
-    let data = peers::fusion_record(flu);
+    let data = peers::fusion_samples(flu);
     for (label, mag) in [("fusion9d", true), ("fusion6d", false)] {
-        bench_peer(group, label, &data, || peers::fusion(mag));
+        bench_peer(group, label, &data, || peers::fusion(DT, mag));
     }
 }
 

@@ -1,4 +1,4 @@
-//! The peer filters that the `update` bench times (benches/common/peers.rs) track the bench's
+//! The peer filters that the `update` bench times (crates/dlkf-peers) track the bench's
 //! record, so that the README's speed ratios compare working filters fed in their conventions.
 //! After the first 10 s, each one's tilt stays within 3° of the truth, and in 9D its whole
 //! orientation keeps within 10° of one fixed rotation from the truth (their navigation frames are
@@ -15,11 +15,10 @@
 #[allow(dead_code)]
 #[path = "../benches/common/mod.rs"]
 mod common;
-#[path = "../benches/common/peers.rs"]
-mod peers;
 
 use common::{Sample, DT, FIELD};
 use dlkf::{Dlkf, OrientationFilter, Quaternion, Real, Settings};
+use dlkf_peers as peers;
 
 /// Samples of the first 10 s that the bounds leave to convergence.
 const SETTLE: usize = 1_000;
@@ -131,7 +130,7 @@ fn same<T>(data: Vec<Sample<T>>) -> Vec<Sample<T>> {
 #[test]
 fn vqf_tracks_the_record() {
     for mag in [true, false] {
-        check("VQF", mag, same, || peers::vqf(mag));
+        check("VQF", mag, same, || peers::vqf(DT, mag));
     }
 }
 
@@ -161,7 +160,7 @@ fn vqf_rs_gives_vqf_cpp_quaternions() {
         ),
     ];
     for (mag, expected) in cpp {
-        let mut step = peers::vqf(mag);
+        let mut step = peers::vqf(DT, mag);
         let last = flu::<f64>(FIELD).iter().fold([0.0; 4], |_, s| step(s));
         let error = (0..4)
             .map(|i| (last[i] - expected[i]).abs())
@@ -174,18 +173,22 @@ fn vqf_rs_gives_vqf_cpp_quaternions() {
 #[test]
 fn madgwick_and_mahony_track_the_record() {
     for mag in [true, false] {
-        check("Madgwick f64", mag, same::<f64>, || peers::madgwick(mag));
-        check("Madgwick f32", mag, same::<f32>, || peers::madgwick(mag));
-        check("Mahony f64", mag, same::<f64>, || peers::mahony(mag));
-        check("Mahony f32", mag, same::<f32>, || peers::mahony(mag));
+        check("Madgwick f64", mag, same::<f64>, || {
+            peers::madgwick(DT, mag)
+        });
+        check("Madgwick f32", mag, same::<f32>, || {
+            peers::madgwick(DT, mag)
+        });
+        check("Mahony f64", mag, same::<f64>, || peers::mahony(DT, mag));
+        check("Mahony f32", mag, same::<f32>, || peers::mahony(DT, mag));
     }
 }
 
 #[test]
 fn fusion_tracks_the_record() {
     for mag in [true, false] {
-        let convert = |data: Vec<Sample<f32>>| peers::fusion_record(&data);
-        check("Fusion", mag, convert, || peers::fusion(mag));
+        let convert = |data: Vec<Sample<f32>>| peers::fusion_samples(&data);
+        check("Fusion", mag, convert, || peers::fusion(DT, mag));
     }
 }
 
@@ -221,7 +224,7 @@ fn dlkf_tracks_the_record_within_the_same_bounds() {
 fn the_bounds_catch_an_axis_fed_with_the_wrong_sign() {
     // all three sensors left in FRD: upside down for a z-up filter
     let frd: Vec<Sample<f64>> = common::record();
-    let e = run(&frd, FIELD, peers::vqf(true));
+    let e = run(&frd, FIELD, peers::vqf(DT, true));
     assert!(e.tilt > 20.0, "tilt {}°", e.tilt);
     // the magnetometer alone left in FRD: the heading reference moves with the tilt
     let wrong_mag: Vec<_> = flu::<f64>(FIELD)
@@ -229,7 +232,7 @@ fn the_bounds_catch_an_axis_fed_with_the_wrong_sign() {
         .zip(&frd)
         .map(|((g, a, _), (_, _, m))| (g, a, *m))
         .collect();
-    let e = run(&wrong_mag, FIELD, peers::vqf(true));
+    let e = run(&wrong_mag, FIELD, peers::vqf(DT, true));
     assert!(
         e.tilt < 3.0 && e.drift > 20.0,
         "tilt {}°, drift {}°",

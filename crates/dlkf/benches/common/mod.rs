@@ -12,7 +12,8 @@ pub const DT: f64 = 0.01;
 /// The Earth's field of the record in NED, µT.
 pub const FIELD: [f64; 3] = [30.0, 0.0, 40.0];
 
-/// One sample: (gyro rad/s, accelerometer m/s², magnetometer µT), body axes.
+/// One sample: (gyro rad/s, accelerometer m/s², magnetometer µT), body axes (the same tuple as
+/// `dlkf_peers::Sample`; this file is also built without that crate, by scripts/ab.sh).
 pub type Sample<T> = ([T; 3], [T; 3], [T; 3]);
 
 /// A tumbling sensor at 100 Hz with small deterministic perturbations: (gyro, accel, mag).
