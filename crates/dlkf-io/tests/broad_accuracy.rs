@@ -101,6 +101,19 @@ fn subset() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad")
 }
 
+/// The 11 trials when present, else (saying so) the shipped three.
+fn subset_or_shipped() -> Vec<PathBuf> {
+    let files = trials(&subset());
+    if !files.is_empty() {
+        return files;
+    }
+    eprintln!(
+        "the BROAD subset ({}) is not present: the shipped trials only",
+        subset().display()
+    );
+    trials(&shipped())
+}
+
 fn trials(dir: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
@@ -183,17 +196,8 @@ fn the_broad_subset_meets_issue_8() {
 
 #[test]
 fn vqf_rs_gives_the_vqf_figures() {
-    // the shipped trials always, the 11 when they are there: VQF_TOTAL is rounded to 0.01°
-    let mut files = trials(&shipped());
-    let all = trials(&subset());
-    if all.is_empty() {
-        eprintln!(
-            "the BROAD subset ({}) is not present: the shipped trials only",
-            subset().display()
-        );
-    }
-    files.extend(all);
-    for f in files {
+    // VQF_TOTAL is rounded to 0.01°
+    for f in subset_or_shipped() {
         let (name, r) = (trial_name(&f), score_vqf(&f));
         let expected = vqf_total(&name);
         eprintln!(
@@ -211,9 +215,8 @@ fn vqf_rs_gives_the_vqf_figures() {
 /// Madgwick, Mahony (f64) and Fusion (f32) with their crates' defaults, 9D, on one trial; their
 /// frame (NWU) turned into BROAD's ENU (a quarter turn about the vertical).
 fn score_peers(path: &Path) -> [(&'static str, Rmse); 3] {
-    let to_enu = |q: [f64; 4]| {
-        Quaternion::from_axis_angle([0.0, 0.0, 1.0], core::f64::consts::FRAC_PI_2) * quaternion(q)
-    };
+    let nwu_to_enu = Quaternion::from_axis_angle([0.0, 0.0, 1.0], core::f64::consts::FRAC_PI_2);
+    let to_enu = |q: [f64; 4]| nwu_to_enu * quaternion(q);
     let mut madgwick = dlkf_peers::madgwick::<f64>(BROAD_DT, true);
     let mut mahony = dlkf_peers::mahony::<f64>(BROAD_DT, true);
     let mut fusion = dlkf_peers::fusion(BROAD_DT, true);
@@ -231,7 +234,7 @@ fn score_peers(path: &Path) -> [(&'static str, Rmse); 3] {
             "Fusion",
             score_with(path, |s| {
                 let (g, a, m) = peer_sample(s);
-                let f = dlkf_peers::fusion_samples(&[(as_f32(g), as_f32(a), as_f32(m))])[0];
+                let f = dlkf_peers::fusion_sample(&(as_f32(g), as_f32(a), as_f32(m)));
                 to_enu(fusion(&f).map(f64::from))
             }),
         ),
@@ -240,36 +243,30 @@ fn score_peers(path: &Path) -> [(&'static str, Rmse); 3] {
 
 #[test]
 fn the_default_beats_the_peers_crates_on_broad() {
-    // the 11 trials when present, else the shipped three; the peers with their crates' defaults
-    let mut files = trials(&subset());
-    if files.is_empty() {
-        eprintln!(
-            "the BROAD subset ({}) is not present: the shipped trials only",
-            subset().display()
-        );
-        files = trials(&shipped());
-    }
-    let mut scores: Vec<(&str, Vec<Rmse>)> = ["dlkf default", "Madgwick", "Mahony", "Fusion"]
-        .into_iter()
-        .map(|name| (name, Vec::new()))
-        .collect();
-    for f in &files {
-        let name = trial_name(f);
-        let [m, h, x] = score_peers(f);
-        for (i, (peer, r)) in [("dlkf default", score(f)), m, h, x]
-            .into_iter()
-            .enumerate()
-        {
-            eprintln!(
-                "{name}: {peer} {:.2} / {:.2} / {:.2}",
-                r.total, r.heading, r.inclination
-            );
-            scores[i].1.push(r);
-        }
-    }
-    let means: Vec<(&str, Rmse)> = scores
+    // the peers with their crates' defaults
+    let files = subset_or_shipped();
+    let per_trial: Vec<[(&str, Rmse); 4]> = files
         .iter()
-        .map(|(peer, r)| (*peer, Rmse::mean(r).expect("trials")))
+        .map(|f| {
+            let [m, h, x] = score_peers(f);
+            let scores = [("dlkf default", score(f)), m, h, x];
+            for (peer, r) in &scores {
+                eprintln!(
+                    "{}: {peer} {:.2} / {:.2} / {:.2}",
+                    trial_name(f),
+                    r.total,
+                    r.heading,
+                    r.inclination
+                );
+            }
+            scores
+        })
+        .collect();
+    let means: Vec<(&str, Rmse)> = (0..4)
+        .map(|i| {
+            let r: Vec<Rmse> = per_trial.iter().map(|t| t[i].1).collect();
+            (per_trial[0][i].0, Rmse::mean(&r).expect("trials"))
+        })
         .collect();
     for (peer, m) in &means {
         eprintln!(

@@ -81,18 +81,19 @@ pub fn mahony<T: AhrsReal>(dt: f64, mag: bool) -> impl FnMut(&Sample<T>) -> [T; 
 /// A sample in Fusion's units: (gyro °/s, accelerometer in g, magnetometer).
 pub type FusionSample = (FusionVector, FusionVector, FusionVector);
 
+/// An FLU sample in Fusion's units.
+pub fn fusion_sample((g, a, m): &Sample<f32>) -> FusionSample {
+    let v = |x: [f32; 3], scale: f32| FusionVector::new(x[0] * scale, x[1] * scale, x[2] * scale);
+    (
+        v(*g, 180.0 / core::f32::consts::PI),
+        v(*a, 1.0 / 9.80665),
+        v(*m, 1.0),
+    )
+}
+
 /// FLU samples in Fusion's units (converted before any timing).
 pub fn fusion_samples(flu: &[Sample<f32>]) -> Vec<FusionSample> {
-    let v = |x: [f32; 3], scale: f32| FusionVector::new(x[0] * scale, x[1] * scale, x[2] * scale);
-    flu.iter()
-        .map(|(g, a, m)| {
-            (
-                v(*g, 180.0 / core::f32::consts::PI),
-                v(*a, 1.0 / 9.80665),
-                v(*m, 1.0),
-            )
-        })
-        .collect()
+    flu.iter().map(fusion_sample).collect()
 }
 
 /// x-io's Fusion (AHRS with its gyroscope offset correction) with its default settings, for
