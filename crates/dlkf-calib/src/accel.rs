@@ -36,7 +36,7 @@ pub struct AccelSettings {
 impl Default for AccelSettings {
     fn default() -> Self {
         Self {
-            gravity: 9.80665,
+            gravity: dlkf::STANDARD_GRAVITY,
             model: AccelModel::Auto,
             detector: StaticDetector::default(),
             max_condition: 100.0,

@@ -126,6 +126,17 @@ pub enum CalibError {
         /// The detector's statistic and thresholds, in words.
         detector: String,
     },
+    /// A static pose's mean reading is zero, so it has no direction (e.g. an accelerometer
+    /// that reads all zeros).
+    #[error("{sensor}: static pose {pose} (0-based) has a zero mean {reading}, expected a reading with a direction")]
+    ZeroReading {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// 0-based index of the first such pose.
+        pose: usize,
+        /// Which reading: "specific force" or "magnetic field".
+        reading: &'static str,
+    },
     /// A setting is out of range.
     #[error("invalid setting: {0}")]
     InvalidSettings(&'static str),

@@ -291,6 +291,18 @@ pub(crate) fn align(
             needed: settings.alignment_min_poses,
         });
     }
+    for (pose, (f, m)) in poses.iter().enumerate() {
+        let zero = [(f, "specific force"), (m, "magnetic field")]
+            .into_iter()
+            .find(|(v, _)| v.norm() == 0.0);
+        if let Some((_, reading)) = zero {
+            return Err(CalibError::ZeroReading {
+                sensor,
+                pose,
+                reading,
+            });
+        }
+    }
     let unit: Vec<(Vector3<f64>, Vector3<f64>)> = poses
         .iter()
         .map(|(f, m)| (-f.normalize(), m.normalize()))
@@ -417,6 +429,33 @@ mod tests {
         assert!(
             matches!(few, CalibError::TooFew { needed: 10, .. }),
             "{few}"
+        );
+    }
+
+    /// A pose whose accelerometer (or magnetometer) reads zero is named, not a NaN condition.
+    #[test]
+    fn a_zero_reading_names_its_pose() {
+        let mut p = poses(&rotations(12, true), &Rotation3::identity());
+        p[3].0 = Vector3::zeros();
+        let err = align(&p, &MagSettings::default()).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "magnetometer-to-accelerometer alignment: static pose 3 (0-based) has a zero mean \
+             specific force, expected a reading with a direction"
+        );
+        p[3].0 = Vector3::new(0.0, 0.0, -9.8);
+        p[5].1 = Vector3::zeros();
+        let err = align(&p, &MagSettings::default()).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                CalibError::ZeroReading {
+                    pose: 5,
+                    reading: "magnetic field",
+                    ..
+                }
+            ),
+            "{err}"
         );
     }
 }

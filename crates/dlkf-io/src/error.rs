@@ -100,8 +100,18 @@ pub enum InputErrorKind {
         /// The field as written (shortened).
         found: String,
     },
+    /// A finite number that is infinite once converted to SI units (e.g. `2e307` g).
+    ConversionOverflow {
+        /// The field as written (shortened).
+        found: String,
+    },
     /// The header contains a carriage return: lines end with `\r` alone (classic Mac OS).
     CarriageReturnLines,
+    /// The header names more columns than [`crate::table::MAX_COLUMNS`].
+    TooManyColumns {
+        /// The most columns a header may name.
+        max: usize,
+    },
     /// A quote opened in the header is not closed.
     UnterminatedQuote,
     /// Some but not all of the four quaternion fields are empty.
@@ -205,6 +215,10 @@ impl fmt::Display for InputErrorKind {
             OutOfRange { found } => {
                 write!(f, "expected a magnitude below 1e150, found `{found}`")
             }
+            ConversionOverflow { found } => write!(
+                f,
+                "expected a number that stays finite in rad/s or m/s², found `{found}`"
+            ),
             DuplicateTimestamp { t } => write!(
                 f,
                 "duplicate timestamp {} s, expected a value greater than the previous line's",
@@ -230,6 +244,9 @@ impl fmt::Display for InputErrorKind {
                 "empty, expected all four of qw,qx,qy,qz or none (no estimate at this row)"
             ),
             ZeroQuaternion => write!(f, "quaternion is zero, expected a unit quaternion"),
+            TooManyColumns { max } => {
+                write!(f, "expected a header of at most {max} columns, found more")
+            }
             UnterminatedQuote => write!(
                 f,
                 "a quote in the header is not closed, expected each quoted name to end with `\"`"

@@ -13,7 +13,7 @@
 //! mask = 1 when a mask is given); over several files, the plain mean of the per-file RMSEs.
 //! Estimate and truth must be expressed in the same navigation frame.
 
-use crate::error::{InputError, InputErrorKind};
+use crate::error::{shorten, InputError, InputErrorKind};
 use crate::table::{CsvReader, Row};
 use dlkf::Quaternion;
 use std::f64::consts::PI;
@@ -175,7 +175,7 @@ impl RmseAccumulator {
 }
 
 /// An orientation time series read from a CSV file with columns `qw,qx,qy,qz` and optionally
-/// `t` and a mask column. Empty quaternion fields are read as NaN (no estimate at that row).
+/// `t` (finite and strictly increasing) and a mask column. Empty quaternion fields are read as NaN (no estimate at that row).
 #[derive(Clone, Debug, Default)]
 pub struct Orientations {
     /// The file name, for messages.
@@ -209,7 +209,7 @@ impl Orientations {
         csv.for_each_row(|row| {
             out.q.push(quaternion(row, &qi)?);
             if let (Some(i), Some(t)) = (ti, out.t.as_mut()) {
-                t.push(row.required(i)?);
+                t.push(timestamp(row, i, t.last().copied())?);
             }
             if let (Some(i), Some(m)) = (mi, out.mask.as_mut()) {
                 m.push(row.number(i)?.unwrap_or(f64::NAN));
@@ -224,6 +224,20 @@ impl Orientations {
         let q = &self.q[i];
         [q.w, q.x, q.y, q.z].iter().all(|v| v.is_finite()) && q.norm() > 0.0
     }
+}
+
+/// The timestamp in column `i` of a row: finite, and later than the previous row's `previous`
+/// (rows are joined on time by walking both files in order, [`pair_rows`]).
+fn timestamp(row: &Row<'_>, i: usize, previous: Option<f64>) -> Result<f64, InputError> {
+    let t = row.required(i)?;
+    if !t.is_finite() {
+        let found = shorten(row.text(i));
+        return Err(row.error(i, InputErrorKind::NonFinite { found }));
+    }
+    if let Some(previous) = previous {
+        row.check_later(i, previous, t)?;
+    }
+    Ok(t)
 }
 
 /// The quaternion of a row: all four fields empty is "no estimate" (NaN); some but not all
@@ -264,6 +278,13 @@ pub enum EvalError {
         truth: String,
         /// Truth row count.
         truth_rows: usize,
+    },
+    /// A time series to be joined on time has timestamps that are not finite and strictly
+    /// increasing ([`Orientations::read`] refuses such a file; this is for series built in code).
+    #[error("{file}: expected finite, strictly increasing timestamps to join on time")]
+    UnsortedTimes {
+        /// The series' file name.
+        file: String,
     },
     /// No row pair survived the filtering (mask, NaN truth, time matching).
     #[error("{estimate} against {truth}: no samples to evaluate (expected rows with finite truth{mask})")]
@@ -313,6 +334,13 @@ pub fn pair_rows(
             truth_rows: truth.q.len(),
         });
     };
+    for (series, t) in [(est, te), (truth, tg)] {
+        if !t.windows(2).all(|w| w[0] < w[1]) || !t.iter().all(|x| x.is_finite()) {
+            return Err(EvalError::UnsortedTimes {
+                file: series.file.clone(),
+            });
+        }
+    }
     let mut pairs = Vec::with_capacity(te.len().min(tg.len()));
     let (mut i, mut j) = (0, 0);
     while i < te.len() && j < tg.len() {
@@ -506,6 +534,41 @@ mod tests {
             e.ends_with("line 3: column `qw`: quaternion is zero, expected a unit quaternion"),
             "{e}"
         );
+        // rows are joined on time in order: a step back, a repeat or a NaN time is an error
+        for (t, expected) in [
+            (
+                "0.2\n0.1",
+                "line 3: column `t`: timestamp 0.1 s goes backwards",
+            ),
+            ("0.2\n0.2", "line 3: column `t`: duplicate timestamp 0.2 s"),
+            (
+                "0.1\nnan",
+                "line 3: column `t`: expected a finite number, found `nan`",
+            ),
+        ] {
+            let text = format!(
+                "t,qw,qx,qy,qz\n{}\n",
+                t.replace('\n', ",1,0,0,0\n") + ",1,0,0,0"
+            );
+            let e = read(&text).unwrap_err();
+            assert!(e.contains(expected), "{e}");
+        }
+    }
+
+    #[test]
+    fn joining_on_time_refuses_unsorted_series_built_in_code() {
+        let id = Quaternion::identity();
+        let unsorted = series(Some(vec![0.2, 0.1, 0.3]), vec![id; 3], None);
+        let truth = series(Some(vec![0.1, 0.2, 0.3, 0.4]), vec![id; 4], None);
+        assert!(matches!(
+            evaluate(&unsorted, &truth),
+            Err(EvalError::UnsortedTimes { .. })
+        ));
+        let nan = series(Some(vec![0.1, f64::NAN, 0.3]), vec![id; 3], None);
+        assert!(matches!(
+            evaluate(&truth, &nan),
+            Err(EvalError::UnsortedTimes { .. })
+        ));
     }
 
     #[test]

@@ -3,12 +3,10 @@
 
 use crate::error::{shorten, InputError, InputErrorKind};
 use crate::table::{CsvReader, Row};
+use dlkf::STANDARD_GRAVITY;
 use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
-
-/// Standard gravity, m/s² (the conversion factor of `--accel-unit g`).
-pub const STANDARD_GRAVITY: f64 = 9.80665;
 
 /// The unit of the gyroscope columns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -273,22 +271,23 @@ impl ImuReader {
             let Some(row) = self.csv.next_row()? else {
                 return Ok(None);
             };
-            let parsed = parse_sample(&row, &self.idx, self.mag_idx.as_ref())?;
+            let scales = [self.gyro_scale, self.accel_scale];
+            let parsed = parse_sample(&row, &self.idx, self.mag_idx.as_ref(), scales)?;
             let sample = match parsed {
                 Parsed::Sample(s) => s,
                 Parsed::NonFinite(col) if self.strict => {
                     let found = shorten(row.text(col));
-                    return Err(row.error(col, InputErrorKind::NonFinite { found }));
+                    let kind = if row.number(col)?.is_some_and(f64::is_finite) {
+                        InputErrorKind::ConversionOverflow { found }
+                    } else {
+                        InputErrorKind::NonFinite { found }
+                    };
+                    return Err(row.error(col, kind));
                 }
                 Parsed::NonFinite(_) => {
                     self.skipped += 1;
                     continue;
                 }
-            };
-            let sample = ImuSample {
-                gyro: sample.gyro.map(|g| g * self.gyro_scale),
-                accel: sample.accel.map(|a| a.map(|v| v * self.accel_scale)),
-                ..sample
             };
             if let Some(prev) = self.last_t {
                 row.check_later(self.idx[0], prev, sample.t)?;
@@ -312,17 +311,24 @@ enum Parsed {
     NonFinite(usize),
 }
 
+/// The row's sample with the gyro and accelerometer multiplied by `scales` (to rad/s and m/s²),
+/// or the first column whose value is not finite once converted.
 fn parse_sample(
     row: &Row<'_>,
     idx: &[usize; 7],
     mag_idx: Option<&[usize; 3]>,
+    [gyro_scale, accel_scale]: [f64; 2],
 ) -> Result<Parsed, InputError> {
     let mut v = [0.0; 4];
     for (slot, &i) in v.iter_mut().zip(&idx[..4]) {
         *slot = row.required(i)?;
     }
+    for g in &mut v[1..] {
+        *g *= gyro_scale;
+    }
     let accel_idx = [idx[4], idx[5], idx[6]];
-    let accel = parse_triple(row, &accel_idx, InputErrorKind::PartialAccelerometer)?;
+    let accel = parse_triple(row, &accel_idx, InputErrorKind::PartialAccelerometer)?
+        .map(|a| a.map(|x| x * accel_scale));
     let mag = match mag_idx {
         Some(m) => parse_triple(row, m, InputErrorKind::PartialMagnetometer)?,
         None => None,
@@ -512,6 +518,32 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "imu.csv: line 3: column `gx`: expected a finite number, found `nan`"
+        );
+    }
+
+    #[test]
+    fn values_that_overflow_in_si_units_are_skipped_or_rejected_in_strict_mode() {
+        // 2e307 g is finite as written but infinite in m/s²; 1e308 °/s stays finite in rad/s
+        let text = "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,2e307\n1,1e308,0,0,0,0,1\n";
+        let units = ImuReaderOptions {
+            gyro_unit: GyroUnit::DegPerSecond,
+            accel_unit: AccelUnit::StandardGravity,
+            ..Default::default()
+        };
+        let csv = CsvReader::from_reader("imu.csv", text.as_bytes()).unwrap();
+        let mut r = ImuReader::new(csv, &units).unwrap();
+        let s: Vec<ImuSample> = r.by_ref().map(|s| s.unwrap()).collect();
+        assert_eq!((s.len(), s[0].t, r.skipped()), (1, 1.0, 1));
+        assert!(s[0].gyro[0].is_finite());
+        let strict = ImuReaderOptions {
+            strict: true,
+            ..units
+        };
+        let e = read(text, &strict).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "imu.csv: line 2: column `az`: expected a number that stays finite in rad/s or m/s², \
+             found `2e307`"
         );
     }
 

@@ -17,9 +17,7 @@ pub use eval::{
     evaluate, pair_rows, sample_errors, EvalError, Join, Orientations, Rmse, RmseAccumulator,
     SampleErrors,
 };
-pub use imu::{
-    AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample, STANDARD_GRAVITY,
-};
+pub use imu::{AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample};
 pub use output::{
     check_not_input, remove_temporary_files, write_file, AtomicFile, LineOutput, OutputError,
     TempPath,

@@ -379,7 +379,11 @@ fn syntax(file: &str, text: &str, e: &toml::de::Error) -> SettingsFileError {
         .map(|s| {
             let before = &text[..s.start.min(text.len())];
             let line = before.matches('\n').count() + 1;
-            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            // in characters, as an editor counts them (the span is in bytes)
+            let col = before[before.rfind('\n').map_or(0, |i| i + 1)..]
+                .chars()
+                .count()
+                + 1;
             format!("line {line}: column {col}: ")
         })
         .unwrap_or_default();
@@ -692,7 +696,16 @@ mod tests {
         );
         assert!(!msg.contains('\n'), "{msg}");
         let e = FilterSettings::parse("a = = 1\n", "s.toml").unwrap_err();
-        assert!(e.to_string().starts_with("s.toml: line 1: column "), "{e}");
+        assert!(
+            e.to_string().starts_with("s.toml: line 1: column 5: "),
+            "{e}"
+        );
+        // columns count characters, not bytes (`σ` and `°` are two bytes each)
+        let e = FilterSettings::parse("# σ\n\"°\" = = 1\n", "s.toml").unwrap_err();
+        assert!(
+            e.to_string().starts_with("s.toml: line 2: column 7: "),
+            "{e}"
+        );
     }
 
     #[test]

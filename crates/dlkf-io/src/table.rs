@@ -23,6 +23,10 @@ const BUFFER_BYTES: usize = 1 << 16;
 /// The longest line accepted, bytes (64 MiB: far beyond any log line, small enough to hold).
 pub const MAX_LINE_BYTES: u64 = 64 << 20;
 
+/// The most columns a header may name (a header with more is an error, so that the per-line
+/// field index stays small whatever the input).
+pub const MAX_COLUMNS: usize = 10_000;
+
 /// A streaming CSV table reader (see the module documentation for the accepted format).
 pub struct CsvReader {
     file: String,
@@ -194,8 +198,8 @@ impl CsvReader {
             }
         };
         self.rows += 1;
-        split_fields(&self.buf, &mut self.fields);
-        let (expected, found) = (self.header.len(), self.fields.len());
+        let expected = self.header.len();
+        let found = split_fields(&self.buf, &mut self.fields, expected + 1);
         if found > expected {
             let last_column = self.header[expected - 1].clone();
             let kind = InputErrorKind::ExtraFields {
@@ -271,8 +275,7 @@ impl CsvReader {
         if text.contains('\r') {
             return Err(self.error(None, InputErrorKind::CarriageReturnLines));
         }
-        self.header = header_names(text)
-            .ok_or_else(|| self.error(None, InputErrorKind::UnterminatedQuote))?;
+        self.header = header_names(text).map_err(|kind| self.error(None, kind))?;
         Ok(())
     }
 }
@@ -281,17 +284,20 @@ impl CsvReader {
 /// trimmed of spaces; a name that then starts with `"` is quoted up to its closing `"`, may hold
 /// commas, and reads `""` as one `"` (`"a, b"` is the name `a, b`); the text after the closing
 /// quote up to the comma is appended and the name trimmed again (`" q " x` is `q  x`). Anywhere
-/// else a quote is an ordinary character (`dia (")` stays `dia (")`). `None` when a quote is not
-/// closed.
-fn header_names(text: &str) -> Option<Vec<String>> {
+/// else a quote is an ordinary character (`dia (")` stays `dia (")`). An error when a quote is
+/// not closed or there are more than [`MAX_COLUMNS`] names.
+fn header_names(text: &str) -> Result<Vec<String>, InputErrorKind> {
     let mut names = Vec::new();
     let mut rest = Some(text);
     while let Some(text) = rest {
-        let (name, after) = header_name(text)?;
+        if names.len() == MAX_COLUMNS {
+            return Err(InputErrorKind::TooManyColumns { max: MAX_COLUMNS });
+        }
+        let (name, after) = header_name(text).ok_or(InputErrorKind::UnterminatedQuote)?;
         names.push(name);
         rest = after;
     }
-    Some(names)
+    Ok(names)
 }
 
 /// The first name of a header line (see [`header_names`]) and the text after its comma, if any.
@@ -333,15 +339,22 @@ fn read_error(file: &str, line: u64, e: io::Error) -> InputError {
     }
 }
 
-/// Records the `(start, end)` byte range of every comma-separated field of `line`.
-fn split_fields(line: &[u8], fields: &mut Vec<(usize, usize)>) {
+/// Records the `(start, end)` byte range of the comma-separated fields of `line`, at most
+/// `limit` of them, and returns how many fields the line has.
+fn split_fields(line: &[u8], fields: &mut Vec<(usize, usize)>, limit: usize) -> usize {
     fields.clear();
     let mut start = 0;
-    for i in memchr::memchr_iter(b',', line) {
+    let mut commas = memchr::memchr_iter(b',', line);
+    for i in commas.by_ref() {
         fields.push((start, i));
         start = i + 1;
+        if fields.len() == limit {
+            // the rest is only counted: an error line of many fields takes no memory
+            return limit + commas.count() + 1;
+        }
     }
     fields.push((start, line.len()));
+    fields.len()
 }
 
 /// Marks every decoder error as gzip corruption (see [`InputErrorKind::Read`]).
@@ -574,6 +587,35 @@ mod tests {
             e.to_string(),
             "zero: line 2: line longer than 64 MiB, expected the lines of a CSV log"
         );
+    }
+
+    #[test]
+    fn many_columns_or_fields_are_errors_not_unbounded_memory() {
+        let owned = |text: String| CsvReader::from_reader("x.csv", io::Cursor::new(text));
+        let header = |n: usize| vec!["c"; n].join(",") + "\n0\n";
+        let e = owned(header(MAX_COLUMNS + 1)).err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "x.csv: line 1: expected a header of at most 10000 columns, found more"
+        );
+        let widest = owned(header(MAX_COLUMNS)).unwrap();
+        assert_eq!(widest.header().len(), MAX_COLUMNS);
+        // a data line of a million fields: counted, not indexed
+        let line = format!("t,a\n{}\n", ",".repeat(999_999));
+        let mut r = owned(line).unwrap();
+        let e = r.next_row().err().unwrap();
+        assert!(
+            matches!(
+                e.kind,
+                InputErrorKind::ExtraFields {
+                    expected: 2,
+                    found: 1_000_000,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(r.fields.capacity() < 100, "{}", r.fields.capacity());
     }
 
     #[test]

@@ -108,9 +108,10 @@ pub fn allan_deviation(
         None => octave_lengths(x.len()),
     };
     let longest = lengths.iter().copied().max().unwrap_or(1);
-    if lengths.is_empty() || 2 * longest > x.len() {
+    let needed = longest.max(1).saturating_mul(2);
+    if lengths.is_empty() || needed > x.len() {
         return Err(NoiseError::TooFewSamples {
-            needed: 2 * longest.max(1),
+            needed,
             got: x.len(),
         });
     }
@@ -172,6 +173,17 @@ mod tests {
             allan_deviation(&x, 1.0, &s, &mut |_| {}),
             Err(NoiseError::TooFewSamples {
                 needed: 12,
+                got: 10
+            })
+        ));
+        let huge = AllanSettings {
+            cluster_lengths: Some(vec![usize::MAX / 2 + 1]),
+            ..Default::default()
+        };
+        assert!(matches!(
+            allan_deviation(&x, 1.0, &huge, &mut |_| {}),
+            Err(NoiseError::TooFewSamples {
+                needed: usize::MAX,
                 got: 10
             })
         ));

@@ -7,7 +7,7 @@ use crate::process::{Term, TermKind};
 ///
 /// Parsed from strings such as `"wn+gm+gm+gm"`, `"ar1"` or `"wn + rw"`: terms joined by `+`,
 /// each one of `wn`, `qn`, `rw`, `dr` (each at most once, since two of them would not be
-/// identifiable) or `ar1`/`gm` (any number).
+/// identifiable) or `ar1`/`gm` (any number up to [`ModelSpec::MAX_PARAMETERS`] parameters in all).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ModelSpec {
     /// The terms in order of appearance.
@@ -15,6 +15,10 @@ pub struct ModelSpec {
 }
 
 impl ModelSpec {
+    /// The most parameters a model may have: a fit needs at least as many wavelet scales, and a
+    /// record of `N` samples has `⌊log₂ N⌋` (40 for a year at 35 kHz).
+    pub const MAX_PARAMETERS: usize = 40;
+
     /// Parses a model string; see the type documentation.
     pub fn parse(model: &str) -> Result<Self> {
         let invalid = |reason: String| NoiseError::InvalidModel {
@@ -34,12 +38,30 @@ impl ModelSpec {
             }
             kinds.push(kind);
         }
-        Ok(Self { kinds })
+        let spec = Self { kinds };
+        if spec.parameter_count() > Self::MAX_PARAMETERS {
+            return Err(invalid(format!(
+                "{} parameters, at most {} are supported",
+                spec.parameter_count(),
+                Self::MAX_PARAMETERS
+            )));
+        }
+        Ok(spec)
     }
 
     /// Total number of parameters.
     pub fn parameter_count(&self) -> usize {
         self.kinds.iter().map(|k| k.parameter_count()).sum()
+    }
+
+    /// The fewest samples a record needs for a fit of this model: `2^p` for `p` parameters
+    /// (one wavelet scale per parameter; saturating at `usize::MAX` for a model built in code
+    /// beyond [`ModelSpec::MAX_PARAMETERS`]).
+    pub fn samples_needed(&self) -> usize {
+        u32::try_from(self.parameter_count())
+            .ok()
+            .and_then(|p| 1_usize.checked_shl(p))
+            .unwrap_or(usize::MAX)
     }
 
     /// Canonical model string, e.g. `wn+ar1+ar1`.
@@ -112,6 +134,20 @@ mod tests {
         ));
         assert!(ModelSpec::parse("wn+wn").is_err());
         assert!(ModelSpec::parse("").is_err());
+    }
+
+    #[test]
+    fn models_beyond_the_parameter_limit_are_rejected_and_samples_needed_saturates() {
+        let gm = |n: usize| vec!["gm"; n].join("+");
+        let twenty = ModelSpec::parse(&gm(20)).unwrap(); // 40 parameters
+        assert_eq!(twenty.samples_needed(), 1 << 40);
+        let e = ModelSpec::parse(&gm(21)).unwrap_err().to_string();
+        assert!(e.contains("42 parameters, at most 40"), "{e}");
+        let built = ModelSpec {
+            kinds: vec![TermKind::Ar1; 40],
+        };
+        assert_eq!(built.samples_needed(), usize::MAX);
+        assert_eq!(ModelSpec::parse("wn+rw").unwrap().samples_needed(), 4);
     }
 
     #[test]

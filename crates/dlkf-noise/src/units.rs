@@ -142,6 +142,8 @@ mod tests {
         assert!(
             (rad_per_s2_to_deg_per_h2(1.0) / rad_per_s_to_deg_per_h(1.0) - 3600.0).abs() < 1e-9
         );
-        assert!(rad_per_s_sqrt_s_to_deg_per_h_sqrt_h(1.0) > 0.0);
+        // by hand: 1 rad/s/√s = 57.2958° · 3600/h · 60/√h; 1 rad/√s = 57.2958° · 60/√h
+        assert!((rad_per_s_sqrt_s_to_deg_per_h_sqrt_h(1.0) - 12_375_888.37).abs() < 0.01);
+        assert!((rad_per_sqrt_s_to_deg_per_sqrt_h(1.0) - 3_437.746_8).abs() < 1e-4);
     }
 }

@@ -195,7 +195,7 @@ fn goodness_of_fit_separates_models_1_and_3() {
     let m3 = fit(&model, "gm+gm+gm", 42);
     let (p1, p3) = (m1.p_value.unwrap(), m3.p_value.unwrap());
     eprintln!(
-        "wn: chi2 {} dof {} p {p1}; gm+gm+gm: chi2 {} dof {} p {p3}",
+        "wn: chi2 {:?} dof {} p {p1}; gm+gm+gm: chi2 {:?} dof {} p {p3}",
         m1.chi_square, m1.dof, m3.chi_square, m3.dof
     );
     assert!(p1 < 1e-3, "{p1}");

@@ -7,15 +7,13 @@
 //! from a seed with ChaCha8, either as a whole series ([`ErrorModel::series`]) or sample by sample
 //! ([`ErrorModel::generator`]); both give the same numbers.
 
+use dlkf::STANDARD_GRAVITY;
 use rand::RngExt;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{LN_10, PI};
-
-/// Standard gravity g₀ = 9.80665 m/s², used to convert µg and g to m/s².
-pub const STANDARD_GRAVITY: f64 = 9.80665;
 
 /// Degrees to radians.
 const DEG: f64 = PI / 180.0;
@@ -147,6 +145,7 @@ impl ErrorTerm {
         let phi = (-1.0 / (correlation_time_s * sample_rate_hz)).exp();
         Self::Ar1 {
             phi,
+            // of the rounded φ that the generator runs, so that its stationary variance is σ_GM²
             innovation_variance: sigma * sigma * (1.0 - phi * phi),
         }
     }

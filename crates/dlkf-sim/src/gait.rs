@@ -1,7 +1,7 @@
 //! A foot-mounted pedestrian: stance phases (foot at rest) and swing phases (the foot pitches
 //! toe-down then toe-up, travels one stride, lifts and turns), compiled into motion segments.
 
-use crate::motion::{Segment, Track, Wave};
+use crate::motion::{MotionError, Segment, Track, Wave};
 use serde::{Deserialize, Serialize};
 
 /// A walk: legs of strides, each stride = stance then swing.
@@ -87,8 +87,24 @@ fn hold(duration: f64) -> Segment {
 }
 
 impl GaitSpec {
-    /// The attitude (degrees) and position (m, NED) tracks of this walk.
-    pub fn tracks(&self) -> (Track, Track) {
+    /// The most strides a walk may have in all its legs (two motion segments each): about 26
+    /// hours of walking with the default stance and swing, far beyond any test record, and a
+    /// bound on the memory the compiled motion takes (tens of MB).
+    pub const MAX_STRIDES: u64 = 100_000;
+
+    /// The attitude (degrees) and position (m, NED) tracks of this walk, or an error when its
+    /// legs have more than [`Self::MAX_STRIDES`] strides in all.
+    pub fn tracks(&self) -> Result<(Track, Track), MotionError> {
+        if self.strides() > Self::MAX_STRIDES {
+            return Err(MotionError::Invalid {
+                context: "gait".into(),
+                message: format!(
+                    "{} strides in all; at most {} are supported",
+                    self.strides(),
+                    Self::MAX_STRIDES
+                ),
+            });
+        }
         let mut attitude = vec![hold(self.rest_before_s)];
         let mut position = vec![hold(self.rest_before_s)];
         let mut heading = self.heading_deg;
@@ -124,7 +140,7 @@ impl GaitSpec {
         }
         attitude.push(hold(self.rest_after_s));
         position.push(hold(self.rest_after_s));
-        (
+        Ok((
             Track::Segments {
                 start: [0.0, 0.0, self.heading_deg],
                 segments: attitude,
@@ -133,12 +149,17 @@ impl GaitSpec {
                 start: [0.0; 3],
                 segments: position,
             },
-        )
+        ))
+    }
+
+    /// The number of strides in all legs.
+    pub fn strides(&self) -> u64 {
+        self.legs.iter().map(|l| u64::from(l.strides)).sum()
     }
 
     /// Total duration, s.
     pub fn duration_s(&self) -> f64 {
-        let strides: u32 = self.legs.iter().map(|l| l.strides).sum();
-        self.rest_before_s + self.rest_after_s + f64::from(strides) * (self.stance_s + self.swing_s)
+        let strides = self.strides() as f64;
+        self.rest_before_s + self.rest_after_s + strides * (self.stance_s + self.swing_s)
     }
 }

@@ -78,7 +78,7 @@ impl MotionSpec {
                 lever_arm_m,
             } => compile(attitude_deg, position_m, *lever_arm_m),
             Self::Gait { gait } => {
-                let (a, p) = gait.tracks();
+                let (a, p) = gait.tracks()?;
                 compile(&a, &p, gait.lever_arm_m)
             }
         }
@@ -127,7 +127,7 @@ pub struct Scenario {
 }
 
 fn standard_gravity() -> f64 {
-    crate::error_models::STANDARD_GRAVITY
+    dlkf::STANDARD_GRAVITY
 }
 
 /// The built-in scenarios: (name, TOML text).
@@ -218,6 +218,11 @@ impl Scenario {
 
     /// Checks every parameter.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.checked_motion().map(|_| ())
+    }
+
+    /// Checks every parameter and returns the compiled motion.
+    pub(crate) fn checked_motion(&self) -> Result<CompiledMotion, ScenarioError> {
         let fs = self.sample_rate_hz;
         if !(fs.is_finite() && fs > 0.0) {
             return Err(ScenarioError::Invalid(
@@ -243,7 +248,7 @@ impl Scenario {
         self.gyro.model(fs)?;
         self.accel.model(fs / self.accel_decimation()? as f64)?;
         self.mag.model(self.mag.rate_hz.unwrap_or(fs))?;
-        Ok(())
+        Ok(motion)
     }
 
     /// The number of rows of the record.
@@ -251,7 +256,7 @@ impl Scenario {
         self.rows_for(&self.motion.compile()?)
     }
 
-    fn rows_for(&self, motion: &CompiledMotion) -> Result<usize, ScenarioError> {
+    pub(crate) fn rows_for(&self, motion: &CompiledMotion) -> Result<usize, ScenarioError> {
         let from_duration = |d: f64| -> Result<usize, ScenarioError> {
             let n = (d * self.sample_rate_hz).round();
             if d.is_finite() && d > 0.0 && (1.0..1e12).contains(&n) {

@@ -1,9 +1,8 @@
 //! Sensor models: scale factor, misalignment, hard/soft iron, per-axis stochastic errors,
 //! quantisation and saturation, with parameters in datasheet units (see `docs/simulation.md`).
 
-use crate::error_models::{
-    ErrorGenerator, ErrorModel, ErrorModelError, ErrorTerm, Table1Model, STANDARD_GRAVITY,
-};
+use crate::error_models::{ErrorGenerator, ErrorModel, ErrorModelError, ErrorTerm, Table1Model};
+use dlkf::STANDARD_GRAVITY;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 

@@ -67,9 +67,9 @@ pub struct Simulation {
 impl Scenario {
     /// Starts simulating this scenario with random seed `seed` (same seed ⇒ same numbers).
     pub fn simulate(&self, seed: u64) -> Result<Simulation, ScenarioError> {
-        self.validate()?;
+        let motion = self.checked_motion()?;
+        let rows = self.rows_for(&motion)?;
         let fs = self.sample_rate_hz;
-        let motion = self.motion.compile()?;
         let model = |m: SensorModel, stream| {
             let g = m.generators(seed, stream);
             (m, g)
@@ -92,7 +92,7 @@ impl Scenario {
             magnetic: self.magnetic.clone(),
             gravity: Vector3::new(0.0, 0.0, self.gravity_m_s2),
             ts: 1.0 / fs,
-            rows: self.rows()?,
+            rows,
             index: 0,
             gyro: model(self.gyro.model(fs)?, GYRO_STREAM),
             accel: {

@@ -301,6 +301,30 @@ fn stairs_climb_three_floors_through_six_corners() {
 }
 
 #[test]
+fn a_walk_beyond_the_stride_limit_is_an_error_not_an_allocation() {
+    let text = "name = \"w\"\nsample_rate_hz = 100.0\nduration_s = 1.0\n[motion]\n\
+                type = \"gait\"\n[motion.gait]\nlegs = [{ strides = 1 }, { strides = 1 }]\n";
+    let walk = |strides: u32| {
+        let mut scenario = Scenario::from_toml_str(text).expect("parses");
+        if let dlkf_sim::MotionSpec::Gait { gait } = &mut scenario.motion {
+            gait.legs.iter_mut().for_each(|l| l.strides = strides);
+        }
+        scenario
+    };
+    let limit = dlkf_sim::GaitSpec::MAX_STRIDES as u32;
+    assert!(walk(limit / 2).validate().is_ok());
+    // two legs of 4e9 strides: more than u32 in all, which the stride count must not wrap
+    for strides in [limit / 2 + 1, 4_000_000_000] {
+        let scenario = walk(strides);
+        let err = scenario.validate().expect_err("too many strides");
+        assert!(err.to_string().contains("strides in all"), "{err}");
+        assert!(scenario.simulate(1).is_err());
+        let toml = toml::to_string(&scenario).expect("serialises");
+        assert!(Scenario::from_toml_str(&toml).is_err());
+    }
+}
+
+#[test]
 fn same_seed_same_bytes() {
     let scenario = Scenario::builtin("turntable-dynamic").expect("parses");
     let csv = |seed| {

@@ -82,7 +82,7 @@ pub use report::{Outcome, Rejection, Report, UpdateReport};
 pub use settings::{
     AccelAdaptation, AccelConsistency, AccelInnovationGate, FieldReference, GyroSample,
     HeadingModel, MagGate, MagneticModel, ProcessNoiseModel, RestBias, Settings, SettingsError,
-    Startup,
+    Startup, STANDARD_GRAVITY,
 };
 pub use stage::StageState;
 pub use state::{

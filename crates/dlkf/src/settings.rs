@@ -221,6 +221,10 @@ pub struct Startup<T> {
     pub fast_time: T,
 }
 
+/// Standard gravity `g₀` = 9.80665 m/s² (the default [`Settings::gravity`], and the `g` of
+/// accelerometer units in g and mg).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
 /// Every tunable parameter of the dual-linear Kalman filter (Method A).
 ///
 /// [`Settings::default`] is the recommended configuration; [`Settings::paper`] is the filter as
@@ -442,7 +446,7 @@ impl<T: Real> Settings<T> {
     pub fn paper() -> Self {
         Self {
             frame: NavigationFrame::Ned,
-            gravity: T::lit(9.80665),
+            gravity: T::lit(STANDARD_GRAVITY),
             gyro_noise_density: [T::lit(2.157e-4); 3],
             process_noise: ProcessNoiseModel::Discretised,
             gyro_sample: GyroSample::Current,

@@ -59,7 +59,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
     pub model: ModelArg,
     /// Local gravity magnitude, m/s² (accel).
-    #[arg(long, default_value_t = 9.80665)]
+    #[arg(long, default_value_t = dlkf::STANDARD_GRAVITY)]
     pub gravity: f64,
     /// Static detector: sliding window length, s.
     #[arg(long, default_value_t = StaticDetector::default().window_s)]
@@ -471,7 +471,7 @@ mod tests {
             output,
             plot,
             model: ModelArg::Auto,
-            gravity: 9.80665,
+            gravity: dlkf::STANDARD_GRAVITY,
             static_window: d.window_s,
             static_gyro_std: d.gyro_std_max,
             static_accel_std: d.accel_std_max,

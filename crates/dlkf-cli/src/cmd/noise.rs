@@ -97,13 +97,10 @@ pub fn run(args: Args) -> Result<()> {
         times,
     } = read_with_spinner(&args.input, args.columns.as_deref(), args.json)?;
     let rate = sample_rate(args.rate, times.as_deref(), &args.input)?;
-    let smallest = 1_usize
-        << models
-            .iter()
-            .map(ModelSpec::parameter_count)
-            .max()
-            .unwrap_or(1)
-            .max(2);
+    let smallest = models
+        .iter()
+        .map(ModelSpec::samples_needed)
+        .fold(4, usize::max);
     if data[0].len() < smallest {
         bail!(
             "{}: {} samples, expected at least {smallest} for the requested models (and far more for a useful analysis)",
@@ -423,10 +420,11 @@ fn print_tables(results: &[ColumnResult], rate: f64) {
         print_readout(&c.readout, gyro);
         for (spec, fit) in &c.fits {
             out!(
-                "Model {}: objective {:.4e}, χ² {:.2} on {} dof{}",
+                "Model {}: objective {:.4e}, χ² {} on {} dof{}",
                 spec.to_model_string(),
                 fit.objective,
-                fit.chi_square,
+                fit.chi_square
+                    .map_or("undefined".into(), |x| format!("{x:.2}")),
                 fit.dof,
                 fit.p_value
                     .map(|p| format!(" (p = {p:.3})"))

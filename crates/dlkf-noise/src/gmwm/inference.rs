@@ -68,7 +68,7 @@ pub(crate) fn parameter_covariance(
     psi_kept.iter().all(|x| x.is_finite()).then_some(psi)
 }
 
-/// `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)`, or `None` if V is singular.
+/// `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)`, or `None` if V is singular or the statistic is not finite.
 pub(crate) fn chi_square_statistic(
     empirical: &[f64],
     fitted: &[f64],
@@ -79,5 +79,5 @@ pub(crate) fn chi_square_statistic(
         empirical.iter().zip(fitted).map(|(e, f)| e - f),
     );
     let vi = v.clone().try_inverse()?;
-    Some((r.transpose() * vi * &r)[(0, 0)])
+    Some((r.transpose() * vi * &r)[(0, 0)]).filter(|x| x.is_finite())
 }

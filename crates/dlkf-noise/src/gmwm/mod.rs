@@ -100,11 +100,12 @@ pub struct GmwmFit {
     pub parameters: Vec<ParameterEstimate>,
     /// Minimised weighted objective `(ν̂ − ν)ᵀ Ω (ν̂ − ν)`.
     pub objective: f64,
-    /// Goodness-of-fit statistic `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)`.
-    pub chi_square: f64,
+    /// Goodness-of-fit statistic `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)`; `None` when the wavelet variance's
+    /// covariance `V` at the fit cannot be inverted.
+    pub chi_square: Option<f64>,
     /// Its degrees of freedom, scales − parameters (may be ≤ 0: then no p-value).
     pub dof: i64,
-    /// `P(χ²_dof > chi_square)`, `None` when `dof <= 0`.
+    /// `P(χ²_dof > chi_square)`; `None` when `dof <= 0` or there is no `chi_square`.
     pub p_value: Option<f64>,
     /// Fitted wavelet variance `ν_j(θ̂)` at the scales of the input.
     pub fitted: Vec<f64>,
@@ -130,7 +131,7 @@ pub fn fit(
     let p = spec.parameter_count();
     if wv.len() < p {
         return Err(NoiseError::TooFewSamples {
-            needed: 1 << p,
+            needed: spec.samples_needed(),
             got: wv.samples,
         });
     }
@@ -228,7 +229,7 @@ fn summarise(
     let v = covariance::gaussian_covariance(&model, &wv.tau, wv.samples);
     let psi = inference::parameter_covariance(&nu, &u, mask, omega, &v);
     let theta = natural(&u, mask);
-    let chi_square = inference::chi_square_statistic(&wv.variance, &fitted, &v).unwrap_or(f64::NAN);
+    let chi_square = inference::chi_square_statistic(&wv.variance, &fitted, &v);
     let dof = wv.len() as i64 - theta.len() as i64;
     let mut parameters = Vec::with_capacity(theta.len());
     let mut k = 0;
@@ -255,7 +256,7 @@ fn summarise(
         objective,
         chi_square,
         dof,
-        p_value: chi_square_sf(chi_square, dof as f64),
+        p_value: chi_square.and_then(|x| chi_square_sf(x, dof as f64)),
         fitted,
     }
 }
