@@ -23,7 +23,7 @@ pub enum AccelModel {
 /// Settings of the accelerometer fit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AccelSettings {
-    /// Local gravity magnitude, m/s². Default 9.80665.
+    /// Local gravity magnitude, m/s² (1e-6 … 1e6: any unit of acceleration). Default 9.80665.
     pub gravity: f64,
     /// The model. Default [`AccelModel::Auto`].
     pub model: AccelModel,
@@ -48,8 +48,10 @@ impl AccelSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), CalibError> {
         self.detector.validate()?;
-        if !(self.gravity.is_finite() && self.gravity > 0.0) {
-            return Err(CalibError::InvalidSettings("gravity must be positive"));
+        if !(1e-6..=1e6).contains(&self.gravity) {
+            return Err(CalibError::InvalidSettings(
+                "gravity must lie between 1e-6 and 1e6 m/s²",
+            ));
         }
         if !(self.max_condition >= 1.0) {
             return Err(CalibError::InvalidSettings(

@@ -55,6 +55,13 @@ pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFi
         let ss: f64 = values.iter().map(|v| (v[k] - bias[k]).powi(2)).sum();
         (ss / (n.max(2) - 1) as f64).sqrt()
     });
+    // a real gyro is never exactly constant over seconds: a stuck or saturated axis
+    if let Some(axis) = (0..3).find(|&k| values.iter().all(|v| v[k] == values[0][k])) {
+        return Err(CalibError::Constant {
+            sensor: Sensor::Gyro,
+            axis,
+        });
+    }
     let batch_len = settings.detector.window_len(samples);
     let batches: Vec<Vec3<f64>> = segments
         .iter()

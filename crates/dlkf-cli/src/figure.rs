@@ -99,7 +99,7 @@ impl Axis {
     /// A linear axis with automatic range.
     pub fn new(label: &str) -> Self {
         Self {
-            label: label.to_string(),
+            label: printable(label),
             scale: Scale::Linear,
             range: None,
         }
@@ -117,9 +117,14 @@ impl Axis {
         self
     }
 
-    /// Accepts a value for drawing on this axis.
+    /// Accepts a value for drawing on this axis: on a linear one finite and within ±1e300, on a
+    /// log one within 1e±100 (`plotters`' tick search does not end on an axis of infinite width,
+    /// nor on a log axis of 300 decades). Others are left out like NaN (a gap in a line).
     fn accepts(&self, v: f64) -> bool {
-        v.is_finite() && (self.scale == Scale::Linear || v > 0.0)
+        match self.scale {
+            Scale::Linear => v.abs() <= 1e300,
+            Scale::Log10 => (1e-100..=1e100).contains(&v),
+        }
     }
 
     /// The axis range: the fixed one, or the data extent with a margin.
@@ -137,6 +142,11 @@ impl Axis {
             Scale::Log10 => pad_log(lo, hi),
         }
     }
+}
+
+/// `text` without control characters, which an SVG (XML) file may not hold.
+fn printable(text: &str) -> String {
+    text.chars().filter(|c| !c.is_control()).collect()
 }
 
 fn pad_linear(lo: f64, hi: f64) -> (f64, f64) {
@@ -157,7 +167,11 @@ fn pad_log(lo: f64, hi: f64) -> (f64, f64) {
     }
     let (a, b) = (lo.log10(), hi.log10());
     let m = if b - a < 1e-9 { 0.5 } else { 0.05 * (b - a) };
-    (10f64.powf(a - m), 10f64.powf(b + m))
+    // within the decades `Axis::accepts` draws
+    (
+        10f64.powf((a - m).max(-100.0)),
+        10f64.powf((b + m).min(100.0)),
+    )
 }
 
 /// How a series is drawn.
@@ -181,7 +195,7 @@ pub struct Series {
 impl Series {
     fn new(name: &str, x: &[f64], kind: Kind) -> Self {
         Self {
-            name: name.to_string(),
+            name: printable(name),
             x: x.to_vec(),
             kind,
             colour: None,
@@ -294,7 +308,7 @@ impl Panel {
 
     /// Sets a caption above the panel.
     pub fn title(mut self, title: &str) -> Self {
-        self.title = Some(title.to_string());
+        self.title = Some(printable(title));
         self
     }
 
@@ -351,7 +365,7 @@ impl Figure {
     /// An empty figure with a title.
     pub fn new(title: &str) -> Self {
         Self {
-            title: title.to_string(),
+            title: printable(title),
             panels: Vec::new(),
             width: DEFAULT_WIDTH,
             panel_height: DEFAULT_PANEL_HEIGHT,
@@ -374,6 +388,12 @@ impl Figure {
     /// Writes the figure as PNG or SVG according to the extension of `path` (case-insensitive),
     /// via a temporary file in the same directory renamed on success.
     pub fn save(&self, path: &Path) -> anyhow::Result<()> {
+        Ok(self.render(path)?.persist()?)
+    }
+
+    /// The figure drawn into a temporary file for `path` (see [`Figure::save`]), to be persisted
+    /// by the caller once every output of the command is ready.
+    pub fn render(&self, path: &Path) -> anyhow::Result<dlkf_io::TempPath> {
         let format = FigureFormat::of(path)?;
         if self.panels.is_empty() {
             bail!("{}: figure has no panels", path.display());
@@ -394,8 +414,7 @@ impl Figure {
                 self.draw(&root)?;
             }
         }
-        temp.persist()?;
-        Ok(())
+        Ok(temp)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> anyhow::Result<()> {
@@ -679,6 +698,32 @@ mod tests {
         assert!(FigureFormat::of(Path::new("png")).is_err());
         assert!(Figure::new("x").save(&dir.path().join("f.png")).is_err());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn huge_values_and_control_characters_still_make_a_figure() {
+        // an axis of width 1.7e308, or of 1e±300 on a log scale, made plotters loop for ever
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("huge.svg");
+        let x = [0.0, 1.7e308, -1e308, 1.0];
+        Figure::new("title with \u{1} a control character")
+            .panel(
+                Panel::new(Axis::new("t\u{7} (s)"), Axis::new("y"))
+                    .title("\u{0}")
+                    .series(Series::line("a\u{1b}", &x, &[1.0, 2.0, 3.0, 4.0]))
+                    .series(Series::line("b", &[1.0, 2.0], &[1e308, -1e308]))
+                    .series(Series::line("c", &[1.0, 2.0], &[1e300, -1e300])),
+            )
+            .panel(
+                Panel::new(Axis::new("x").log10(), Axis::new("y").log10())
+                    .series(Series::points("p", &[1e-100, 1e100], &[1e-100, 1e100]))
+                    .series(Series::points("q", &[1e-300, 1e300], &[1e-300, 1e300])),
+            )
+            .save(&p)
+            .unwrap();
+        let svg = std::fs::read_to_string(&p).unwrap();
+        assert!(svg.contains("<svg"));
+        assert!(!svg.chars().any(|c| c.is_control() && !"\t\n\r".contains(c)));
     }
 
     #[test]

@@ -1,10 +1,14 @@
 //! `dlkf`: orientation from low-cost MEMS sensors with the dual-linear Kalman filter.
 
-/// `println!` that ignores a closed standard output (`dlkf eval … | head` must not panic).
+/// `println!` that does not panic when standard output fails: the first error is kept and
+/// reported when the command ends ([`stdout_status`]), so `dlkf eval … > /dev/full` fails and
+/// `dlkf eval … | head` ends quietly.
 macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        let _ = writeln!(std::io::stdout(), $($arg)*);
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            crate::stdout_failed(e);
+        }
     }};
 }
 
@@ -12,7 +16,38 @@ mod cmd;
 mod figure;
 
 use clap::{Parser, Subcommand};
+use std::io::{ErrorKind, Write as _};
 use std::process::ExitCode;
+use std::sync::Mutex;
+
+/// The first error of an [`out!`] write.
+static STDOUT_ERROR: Mutex<Option<std::io::Error>> = Mutex::new(None);
+
+/// Keeps the first error writing standard output.
+fn stdout_failed(e: std::io::Error) {
+    if let Ok(mut first) = STDOUT_ERROR.lock() {
+        first.get_or_insert(e);
+    }
+}
+
+/// After a command: the error writing standard output, if any (flushing it first), except a
+/// reader that stopped early (a broken pipe, as with `| head`), which is not an error.
+fn stdout_status() -> Result<(), std::io::Error> {
+    let flushed = std::io::stdout().flush();
+    let kept = STDOUT_ERROR.lock().ok().and_then(|mut e| e.take());
+    match kept.map_or(flushed, Err) {
+        Err(e) if e.kind() == ErrorKind::BrokenPipe => Ok(()),
+        other => other,
+    }
+}
+
+/// Whether a command's error is a reader that stopped early (see [`stdout_status`]).
+fn broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == ErrorKind::BrokenPipe)
+    })
+}
 
 /// Orientation (roll, pitch, heading) from gyroscope, accelerometer and magnetometer logs with the
 /// dual-linear Kalman filter (Zhang et al., Sensors 2016).
@@ -62,8 +97,13 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             // --help, --version: clap's text as it is
-            let _ = e.print();
-            return ExitCode::SUCCESS;
+            return match e.print().and_then(|()| std::io::stdout().flush()) {
+                Err(e) if e.kind() != ErrorKind::BrokenPipe => {
+                    eprintln!("dlkf: error: writing standard output: {e}");
+                    ExitCode::FAILURE
+                }
+                _ => ExitCode::SUCCESS,
+            };
         }
     };
     let result = match cli.command {
@@ -77,8 +117,16 @@ fn main() -> ExitCode {
         Command::Calib(a) => cmd::calib::run(a),
         Command::Bench(a) => cmd::bench::run(a),
     };
+    let result = result.and_then(|()| {
+        stdout_status().map_err(|e| anyhow::Error::new(e).context("writing standard output"))
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) if e.is::<cmd::usage::Usage>() => {
+            eprintln!("dlkf: error: {e} (see --help)");
+            ExitCode::from(2)
+        }
         Err(e) => {
             eprintln!("dlkf: error: {e:#}");
             ExitCode::FAILURE

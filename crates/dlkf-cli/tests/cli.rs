@@ -587,6 +587,165 @@ fn command_line_errors_are_one_line() {
 }
 
 #[test]
+fn values_out_of_range_and_conflicting_options_are_usage_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(20));
+    let est = dir.path().join("est.csv");
+    let cases: [&[&OsStr]; 6] = [
+        &["--declination".as_ref(), "nan".as_ref()],
+        &["--declination".as_ref(), "1e308".as_ref()],
+        &[
+            "eval".as_ref(),
+            "--estimate".as_ref(),
+            input.as_os_str(),
+            "--estimate".as_ref(),
+            input.as_os_str(),
+            "--truth".as_ref(),
+            input.as_os_str(),
+        ],
+        &[
+            "noise".as_ref(),
+            "--input".as_ref(),
+            input.as_os_str(),
+            "--rate".as_ref(),
+            "0".as_ref(),
+        ],
+        &[
+            "calib".as_ref(),
+            "gyro".as_ref(),
+            "--input".as_ref(),
+            input.as_os_str(),
+            "--model".as_ref(),
+            "ellipsoid".as_ref(),
+        ],
+        &[
+            "calib".as_ref(),
+            "gyro".as_ref(),
+            "--input".as_ref(),
+            input.as_os_str(),
+            "--output".as_ref(),
+            "-".as_ref(),
+        ],
+    ];
+    for args in cases {
+        let mut c = if args[0] == "--declination" {
+            filter(&input, &est)
+        } else {
+            dlkf()
+        };
+        let a = c.args(args).assert().failure().code(2);
+        let err = stderr(&a);
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.trim_end().ends_with("(see --help)"), "{args:?}: {err}");
+    }
+    assert_eq!(entries(dir.path()), vec!["rest.csv".to_string()]);
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_standard_output_is_an_error_and_a_closed_reader_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(20));
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+        .args(["eval", "--json", "--estimate"])
+        .arg(&input)
+        .arg("--truth")
+        .arg(&input)
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "dlkf: error: writing standard output: No space left on device (os error 28)"
+    );
+    // `| head` that has already gone: not an error
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+        .args(["settings", "--print-default"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn sim_never_writes_over_its_scenario_and_refuses_non_finite_readings() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("s.toml");
+    let text = "name = \"x\"\nsample_rate_hz = 100\nduration_s = 1\n[motion]\ntype = \"tracks\"\n\
+                [motion.attitude_deg]\ntype = \"functions\"\n\
+                x = [{ type = \"sine\", amplitude = 1e308, frequency_hz = 1e308 }]\n";
+    std::fs::write(&scenario, text).unwrap();
+    let a = dlkf()
+        .args(["sim", "--scenario"])
+        .arg(&scenario)
+        .arg("-o")
+        .arg(&scenario)
+        .assert()
+        .failure();
+    assert!(stderr(&a).contains("is the input file"), "{}", stderr(&a));
+    assert_eq!(std::fs::read_to_string(&scenario).unwrap(), text);
+    let out = dir.path().join("out.csv");
+    let a = dlkf()
+        .args(["sim", "--scenario"])
+        .arg(&scenario)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .failure();
+    let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("row 2 (t = 0 s)") && err.contains("is not finite"),
+        "{err}"
+    );
+    assert_eq!(entries(dir.path()), vec!["s.toml".to_string()]);
+}
+
+#[test]
+fn noise_leaves_no_plot_when_its_settings_cannot_be_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("t,gx\n");
+    for k in 0..4096 {
+        // a deterministic, noise-like sequence (no generator needed)
+        text.push_str(&format!(
+            "{},{}\n",
+            k as f64 * 0.01,
+            ((k * 7919) % 211) as f64 * 1e-4
+        ));
+    }
+    let input = write(dir.path(), "static.csv", &text);
+    let plot = dir.path().join("a.svg");
+    let a = dlkf()
+        .args(["noise", "--model", "wn", "--input"])
+        .arg(&input)
+        .arg("--plot")
+        .arg(&plot)
+        .arg("--settings-out")
+        .arg(dir.path().join("no-such-dir").join("n.toml"))
+        .assert()
+        .failure();
+    assert!(stderr(&a).contains("cannot write output"), "{}", stderr(&a));
+    assert_eq!(entries(dir.path()), vec!["static.csv".to_string()]);
+}
+
+#[test]
 fn missing_column() {
     let msg = filter_fails("m.csv", b"t,gx,gy,ax,ay,az\n0,0,0,0,0,-9.8\n", &[]);
     assert!(msg.contains("m.csv: line 1: column `gz`: missing"), "{msg}");

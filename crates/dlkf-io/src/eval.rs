@@ -251,7 +251,15 @@ fn quaternion(row: &Row<'_>, qi: &[usize; 4]) -> Result<Quaternion<f64>, InputEr
             None => empty = empty.or(Some(i)),
         }
     }
-    let q = Quaternion::new(v[0], v[1], v[2], v[3]);
+    // scaled by its largest component, so that a finite quaternion of any size has a finite
+    // norm (components of 1e160 would overflow it and read as a 180° error)
+    let largest = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let scale = if largest.is_finite() && largest > 0.0 {
+        largest
+    } else {
+        1.0
+    };
+    let q = Quaternion::new(v[0] / scale, v[1] / scale, v[2] / scale, v[3] / scale);
     match empty {
         Some(i) if v.iter().any(|x| !x.is_nan()) => {
             Err(row.error(i, InputErrorKind::PartialQuaternion))
@@ -527,6 +535,12 @@ mod tests {
         };
         let ok = read("t,qw,qx,qy,qz\n0,,,,\n0.01,1,0,0,0\n").unwrap();
         assert!(!ok.finite(0) && ok.finite(1));
+        // a quaternion of any finite size is its direction: 1e160 components do not overflow
+        let big = read("t,qw,qx,qy,qz\n0,1e160,1e160,0,0\n").unwrap();
+        let e = sample_errors(&big.q[0], &about([1.0, 0.0, 0.0], 90.0));
+        assert!(e.total.abs() < 1e-12, "{}", e.total);
+        let tiny = read("t,qw,qx,qy,qz\n0,1e-320,0,0,0\n").unwrap();
+        assert!(tiny.finite(0) && (tiny.q[0].norm() - 1.0).abs() < 1e-15);
         let e = read("t,qw,qx,qy,qz\n0,,0,0,0\n").unwrap_err();
         assert!(e.ends_with("line 2: column `qw`: empty, expected all four of qw,qx,qy,qz or none (no estimate at this row)"), "{e}");
         let e = read("t,qw,qx,qy,qz\n0,1,0,0,0\n0.01,0,0,0,0\n").unwrap_err();

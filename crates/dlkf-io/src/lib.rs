@@ -19,8 +19,8 @@ pub use eval::{
 };
 pub use imu::{AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample};
 pub use output::{
-    check_not_input, remove_temporary_files, write_file, AtomicFile, LineOutput, OutputError,
-    TempPath,
+    check_not_input, remove_temporary_files, staged_file, write_file, AtomicFile, LineOutput,
+    OutputError, TempPath,
 };
 pub use run::{step, Used};
 pub use settings_file::{

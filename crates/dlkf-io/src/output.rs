@@ -106,9 +106,14 @@ impl Drop for TempPath {
 /// The file to replace for `destination`: the path itself when nothing is there yet, the final
 /// target of a symbolic link (so the link is kept and its target replaced), and an error for what
 /// must not be replaced by a new file: a directory, something other than a regular file (a
-/// device such as `/dev/null`, a pipe, a socket) or a read-only file.
+/// device such as `/dev/null`, a pipe, a socket), a read-only file, or `-` (standard output
+/// elsewhere: not a file named `-`).
 fn replaceable(destination: &Path) -> Result<PathBuf, OutputError> {
     let refuse = |why: &str| Err(OutputError::new(destination, io::Error::other(why)));
+    if destination.as_os_str() == "-" {
+        // commands that can write to standard output handle `-` before they get here
+        return refuse("standard output is not offered for this output, expected a file name");
+    }
     match fs::metadata(destination) {
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(dangling_target(destination)),
         Err(e) => Err(OutputError::new(destination, e)),
@@ -169,20 +174,28 @@ fn create_temp(destination: &Path, target: &Path) -> Result<(PathBuf, File), Out
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    // the temporary name adds about 30 bytes: the stem is shortened so that a destination name
+    // near the usual limit of 255 bytes still has a temporary one
     let stem = destination
         .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
+        .map(|s| prefix(&s.to_string_lossy(), 160))
         .unwrap_or_else(|| "output".into());
     let ext = destination
         .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
+        .map(|e| format!(".{}", prefix(&e.to_string_lossy(), 32)))
         .unwrap_or_default();
+    // a file replaced keeps its permissions (a private file stays private)
+    let permissions = fs::metadata(target).ok().map(|m| m.permissions());
     loop {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let name = format!(".{stem}.tmp-{}-{n}{ext}", std::process::id());
         let temp = dir.join(name);
         match OpenOptions::new().write(true).create_new(true).open(&temp) {
             Ok(f) => {
+                if let Some(Err(e)) = permissions.as_ref().map(|p| f.set_permissions(p.clone())) {
+                    let _ = fs::remove_file(&temp);
+                    return Err(OutputError::new(destination, e));
+                }
                 pending().push(temp.clone());
                 return Ok((temp, f));
             }
@@ -190,6 +203,15 @@ fn create_temp(destination: &Path, target: &Path) -> Result<(PathBuf, File), Out
             Err(e) => return Err(OutputError::new(destination, e)),
         }
     }
+}
+
+/// The longest start of `s` of at most `bytes` bytes that ends on a character boundary.
+fn prefix(s: &str, bytes: usize) -> String {
+    let mut end = s.len().min(bytes);
+    while !s.is_char_boundary(end) {
+        end -= 1;
+    }
+    s[..end].to_string()
 }
 
 /// A buffered file writer that appears under its destination name only after
@@ -254,10 +276,16 @@ impl Write for AtomicFile {
 /// Writes `bytes` as the whole content of `destination` through an [`AtomicFile`]: complete or
 /// not at all.
 pub fn write_file(destination: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    staged_file(destination, bytes)?.commit()
+}
+
+/// An [`AtomicFile`] holding `bytes`, not yet committed: a command with several outputs stages
+/// them all before it commits any, so that one that cannot be written leaves none behind.
+pub fn staged_file(destination: &Path, bytes: &[u8]) -> Result<AtomicFile, OutputError> {
     let mut f = AtomicFile::create(destination)?;
     f.write_all(bytes)
         .map_err(|e| OutputError::new(destination, e))?;
-    f.commit()
+    Ok(f)
 }
 
 /// Where line-oriented output goes: an [`AtomicFile`], or standard output flushed after every
@@ -387,6 +415,7 @@ mod tests {
         let mut refused = vec![
             (dir.path().to_path_buf(), "is a directory"),
             (read_only.clone(), "read-only"),
+            (PathBuf::from("-"), "standard output is not offered"),
         ];
         if cfg!(unix) && fs::metadata("/dev/null").is_ok_and(|m| !m.is_file()) {
             // a device: refused before any temporary file is created in /dev
@@ -421,6 +450,24 @@ mod tests {
         fs::write(&other, "x").unwrap();
         assert!(check_not_input(&other, &input).is_ok());
         assert!(check_not_input(Path::new("-"), &input).is_ok());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_replaced_file_keeps_its_permissions_and_long_names_work() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let private = dir.path().join("private.csv");
+        fs::write(&private, "old").unwrap();
+        fs::set_permissions(&private, fs::Permissions::from_mode(0o600)).unwrap();
+        write_file(&private, b"new").unwrap();
+        let mode = fs::metadata(&private).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600);
+        // a 254-byte name (the limit is 255): its temporary name must fit too
+        let long = dir.path().join(format!("{}é.csv", "a".repeat(248)));
+        write_file(&long, b"x").unwrap();
+        assert_eq!(fs::read(&long).unwrap(), b"x");
+        assert_eq!(prefix("aé", 2), "a");
     }
 
     #[test]

@@ -32,6 +32,8 @@ pub enum CalibrationError {
     SingularMatrix,
     /// The field magnitude is zero or negative.
     FieldNorm,
+    /// The dip angle lies outside ±90° (±π/2 rad).
+    DipAngle,
 }
 
 impl core::error::Error for CalibrationError {}
@@ -42,6 +44,7 @@ impl core::fmt::Display for CalibrationError {
             Self::NonFinite => write!(f, "calibration has a non-finite entry"),
             Self::SingularMatrix => write!(f, "calibration matrix is singular"),
             Self::FieldNorm => write!(f, "calibration field_norm must be > 0"),
+            Self::DipAngle => write!(f, "calibration dip must lie within ±π/2 rad (±90°)"),
         }
     }
 }
@@ -71,12 +74,18 @@ impl<T: Real> Calibration<T> {
     }
 
     /// Checks that every entry is finite and that the matrix is invertible
-    /// (`|det M|` above `1e-6 · ‖M‖³`, Frobenius norm).
+    /// (`|det M|` above `1e-6 · ‖M‖³`, Frobenius norm; both of `M` scaled by its largest entry,
+    /// so that the test holds for any finite size of the entries).
     pub fn validate(&self) -> Result<(), CalibrationError> {
         let m = mat_to_na(&self.matrix);
         if !(m.iter().all(|x| x.is_finite()) && self.offset.iter().all(|x| x.is_finite())) {
             return Err(CalibrationError::NonFinite);
         }
+        let largest = m.amax();
+        if largest == T::zero() {
+            return Err(CalibrationError::SingularMatrix);
+        }
+        let m = m / largest;
         let scale = m.norm();
         let invertible = m.determinant().abs() > T::lit(1e-6) * scale * scale * scale;
         if !invertible {
@@ -121,8 +130,57 @@ impl<T: Real> ImuCalibration<T> {
             Err(CalibrationError::NonFinite)
         } else if self.field_norm.is_some_and(|n| n <= T::zero()) {
             Err(CalibrationError::FieldNorm)
+        } else if self.dip.is_some_and(|d| d.abs() > T::frac_pi_2()) {
+            Err(CalibrationError::DipAngle)
         } else {
             Ok(())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_matrix(matrix: Mat3<f64>) -> Calibration<f64> {
+        Calibration {
+            matrix,
+            offset: [0.0; 3],
+        }
+    }
+
+    #[test]
+    fn invertibility_does_not_depend_on_the_size_of_the_entries() {
+        for s in [1e-300, 1e-3, 1.0, 1e298] {
+            let diagonal = with_matrix([[s, 0.0, 0.0], [0.0, 2.0 * s, 0.0], [0.0, 0.0, s]]);
+            assert_eq!(diagonal.validate(), Ok(()), "scale {s}");
+            let rank_two = with_matrix([[s, s, 0.0], [s, s, 0.0], [0.0, 0.0, s]]);
+            assert_eq!(rank_two.validate(), Err(CalibrationError::SingularMatrix));
+        }
+        assert_eq!(
+            with_matrix([[0.0; 3]; 3]).validate(),
+            Err(CalibrationError::SingularMatrix)
+        );
+        let nan = Calibration {
+            offset: [f64::NAN, 0.0, 0.0],
+            ..Calibration::identity()
+        };
+        assert_eq!(nan.validate(), Err(CalibrationError::NonFinite));
+    }
+
+    #[test]
+    fn dip_and_field_norm_are_checked_on_their_own() {
+        let dip = |d: f64| ImuCalibration {
+            dip: Some(d),
+            ..ImuCalibration::default()
+        };
+        assert_eq!(dip(1.2).validate(), Ok(()));
+        assert_eq!(dip(-1.57).validate(), Ok(()));
+        assert_eq!(dip(7.0).validate(), Err(CalibrationError::DipAngle));
+        let norm = ImuCalibration::<f64> {
+            field_norm: Some(0.0),
+            ..ImuCalibration::default()
+        };
+        assert_eq!(norm.validate(), Err(CalibrationError::FieldNorm));
     }
 }

@@ -59,33 +59,38 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
     pub model: ModelArg,
     /// Local gravity magnitude, m/s² (accel).
-    #[arg(long, default_value_t = dlkf::STANDARD_GRAVITY)]
+    #[arg(long, default_value_t = dlkf::STANDARD_GRAVITY, value_parser = super::usage::positive)]
     pub gravity: f64,
     /// Static detector: sliding window length, s.
-    #[arg(long, default_value_t = StaticDetector::default().window_s)]
+    #[arg(long, default_value_t = StaticDetector::default().window_s, value_parser = super::usage::positive)]
     pub static_window: f64,
     /// Static detector: largest per-axis gyro standard deviation in a window, rad/s.
-    #[arg(long, default_value_t = StaticDetector::default().gyro_std_max)]
+    #[arg(long, default_value_t = StaticDetector::default().gyro_std_max, value_parser = super::usage::positive)]
     pub static_gyro_std: f64,
     /// Static detector: largest per-axis accelerometer standard deviation in a window, m/s².
-    #[arg(long, default_value_t = StaticDetector::default().accel_std_max)]
+    #[arg(long, default_value_t = StaticDetector::default().accel_std_max, value_parser = super::usage::positive)]
     pub static_accel_std: f64,
     /// Static detector: largest per-axis magnetometer standard deviation in a window, µT
     /// (default: magnetometer not used by the detector).
-    #[arg(long)]
+    #[arg(long, value_parser = super::usage::positive)]
     pub static_mag_std: Option<f64>,
     /// Static detector: shortest static segment kept, s.
-    #[arg(long, default_value_t = StaticDetector::default().min_duration_s)]
+    #[arg(long, default_value_t = StaticDetector::default().min_duration_s, value_parser = super::usage::positive)]
     pub static_min_duration: f64,
 }
 
 /// Runs `dlkf calib`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    for output in args.output.iter().chain(&args.plot) {
-        dlkf_io::check_not_input(output, &args.input)?;
+    for (flag, output) in [("--output", &args.output), ("--plot", &args.plot)] {
+        if let Some(output) = output {
+            super::usage::file_only(flag, output)?;
+            dlkf_io::check_not_input(output, &args.input)?;
+        }
     }
     if args.output.is_some() && args.output == args.plot {
-        anyhow::bail!("--output and --plot name the same file, expected two different files");
+        return Err(super::usage::usage(
+            "--output and --plot name the same file, expected two different files",
+        ));
     }
     if let Some(plot) = &args.plot {
         crate::figure::FigureFormat::of(plot)?;
@@ -116,12 +121,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             sensor(args.target)
         )
     })?;
-    if let Some(path) = &args.plot {
-        figure.save(path)?;
+    // both outputs are made before either is moved into place
+    let plot = args.plot.as_deref().map(|p| figure.render(p)).transpose()?;
+    let calibration = args
+        .output
+        .as_deref()
+        .map(|p| calibration_file(p, &file::merge(existing, section)))
+        .transpose()?;
+    if let Some(plot) = plot {
+        let path = plot.destination().to_path_buf();
+        plot.persist()?;
         out!("plot written to {}", path.display());
     }
-    if let Some(path) = &args.output {
-        write_calibration(path, &file::merge(existing, section))?;
+    if let Some(calibration) = calibration {
+        let path = calibration.destination().to_path_buf();
+        calibration.commit()?;
         out!("calibration written to {}", path.display());
     }
     Ok(())
@@ -148,7 +162,11 @@ fn choose(target: Target, model: ModelArg) -> anyhow::Result<Choice> {
         Target::Mag => Choice::Mag(mag_model(model)?),
         Target::Accel => Choice::Accel(accel_model(model)?),
         Target::Gyro if model == ModelArg::Auto => Choice::Gyro,
-        Target::Gyro => anyhow::bail!("--model does not apply to the gyroscope (bias only)"),
+        Target::Gyro => {
+            return Err(super::usage::usage(
+                "--model does not apply to the gyroscope (bias only)",
+            ))
+        }
     })
 }
 
@@ -211,10 +229,12 @@ fn mag_model(m: ModelArg) -> anyhow::Result<MagModel> {
         ModelArg::Auto => MagModel::Auto,
         ModelArg::Ellipsoid => MagModel::Ellipsoid,
         ModelArg::Sphere => MagModel::Sphere,
-        other => anyhow::bail!(
-            "--model {} is for the accelerometer; mag takes auto, ellipsoid or sphere",
-            model_name(other)
-        ),
+        other => {
+            return Err(super::usage::usage(format!(
+                "--model {} is for the accelerometer; mag takes auto, ellipsoid or sphere",
+                model_name(other)
+            )))
+        }
     })
 }
 
@@ -223,10 +243,12 @@ fn accel_model(m: ModelArg) -> anyhow::Result<AccelModel> {
         ModelArg::Auto => AccelModel::Auto,
         ModelArg::Full => AccelModel::Full,
         ModelArg::Diagonal => AccelModel::Diagonal,
-        other => anyhow::bail!(
-            "--model {} is for the magnetometer; accel takes auto, full or diagonal",
-            model_name(other)
-        ),
+        other => {
+            return Err(super::usage::usage(format!(
+                "--model {} is for the magnetometer; accel takes auto, full or diagonal",
+                model_name(other)
+            )))
+        }
     })
 }
 
@@ -264,9 +286,10 @@ fn read_calibration(path: &Path) -> anyhow::Result<ImuCalibration<f64>> {
     Ok(dlkf_io::load_calibration(path)?)
 }
 
-fn write_calibration(path: &Path, cal: &ImuCalibration<f64>) -> anyhow::Result<()> {
+/// The calibration file's text, staged for `path`.
+fn calibration_file(path: &Path, cal: &ImuCalibration<f64>) -> anyhow::Result<dlkf_io::AtomicFile> {
     let text = file::to_toml(cal).context("cannot serialise the calibration")?;
-    Ok(dlkf_io::write_file(path, text.as_bytes())?)
+    Ok(dlkf_io::staged_file(path, text.as_bytes())?)
 }
 
 fn print_calibration(c: &Calibration<f64>, unit: &str) {

@@ -1,6 +1,5 @@
 //! `dlkf eval`: RMSE of orientation estimates against ground truth, per file and mean.
 
-use anyhow::ensure;
 use dlkf_io::{evaluate, Join, Orientations, Rmse};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -74,12 +73,13 @@ struct Summary {
 
 /// Runs `dlkf eval`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    ensure!(
-        args.estimate.len() == args.truth.len(),
-        "expected one --truth per --estimate, found {} --estimate and {} --truth",
-        args.estimate.len(),
-        args.truth.len()
-    );
+    if args.estimate.len() != args.truth.len() {
+        return Err(super::usage::usage(format!(
+            "expected one --truth per --estimate, found {} --estimate and {} --truth",
+            args.estimate.len(),
+            args.truth.len()
+        )));
+    }
     let mut per_file = Vec::new();
     let mut rmses = Vec::new();
     for (est_path, truth_path) in args.estimate.iter().zip(&args.truth) {

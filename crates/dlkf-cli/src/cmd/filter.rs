@@ -73,7 +73,7 @@ pub struct Args {
     pub accel_unit: AccelUnit,
     /// Magnetic declination, degrees, positive east (overrides the settings file): gives true
     /// instead of magnetic heading.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::usage::degrees)]
     pub declination: Option<f64>,
     /// Column names when they differ from t,gx,...,mz: e.g. `gx=gyro_x,gy=gyro_y,gz=gyro_z`.
     #[arg(long)]

@@ -9,3 +9,4 @@ pub mod plot;
 pub mod reproduce;
 pub mod settings;
 pub mod sim;
+pub mod usage;

@@ -38,7 +38,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     pub columns: Option<Vec<String>>,
     /// Sample rate, Hz [default: 1/median(Δt) of the `t` column].
-    #[arg(long)]
+    #[arg(long, value_parser = super::usage::positive)]
     pub rate: Option<f64>,
     /// GMWM model, terms wn, qn, rw, dr, gm/ar1 joined by `+`, e.g. "wn+gm+gm+gm"; repeat the
     /// option to compare models [default: the paper's "wn", "gm", "gm+gm+gm"].
@@ -81,11 +81,19 @@ struct ColumnResult {
 
 /// Runs `dlkf noise`.
 pub fn run(args: Args) -> Result<()> {
-    for output in args.plot.iter().chain(&args.settings_out) {
-        dlkf_io::check_not_input(output, &args.input)?;
+    for (flag, output) in [
+        ("--plot", &args.plot),
+        ("--settings-out", &args.settings_out),
+    ] {
+        if let Some(output) = output {
+            super::usage::file_only(flag, output)?;
+            dlkf_io::check_not_input(output, &args.input)?;
+        }
     }
     if args.plot.is_some() && args.plot == args.settings_out {
-        bail!("--plot and --settings-out name the same file, expected two different files");
+        return Err(super::usage::usage(
+            "--plot and --settings-out name the same file, expected two different files",
+        ));
     }
     if let Some(plot) = &args.plot {
         crate::figure::FigureFormat::of(plot)?;
@@ -123,11 +131,22 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         print_tables(&results, rate);
     }
-    if let Some(path) = &args.plot {
-        plot(&results, rate, path)?;
+    // both outputs are made before either is moved into place
+    let plot = args
+        .plot
+        .as_deref()
+        .map(|path| plot(&results, rate, path))
+        .transpose()?;
+    let settings = args
+        .settings_out
+        .as_deref()
+        .map(|path| settings_file(&results, rate, path))
+        .transpose()?;
+    if let Some(plot) = plot {
+        plot.persist()?;
     }
-    if let Some(path) = &args.settings_out {
-        write_settings(&results, rate, path)?;
+    if let Some(settings) = settings {
+        settings.commit()?;
     }
     Ok(())
 }
@@ -139,7 +158,7 @@ fn parse_models(given: &[String]) -> Result<Vec<ModelSpec>> {
         given.iter().map(String::as_str).collect()
     };
     list.iter()
-        .map(|m| ModelSpec::parse(m).with_context(|| "--model".to_string()))
+        .map(|m| ModelSpec::parse(m).map_err(|e| super::usage::usage(format!("--model: {e}"))))
         .collect()
 }
 
@@ -241,10 +260,7 @@ fn finite(row: &dlkf_io::table::Row<'_>, i: usize) -> Result<f64, InputError> {
 /// The sample rate: `--rate`, else 1/median(Δt) of the `t` column.
 fn sample_rate(given: Option<f64>, times: Option<&[f64]>, path: &Path) -> Result<f64> {
     if let Some(r) = given {
-        if !(r > 0.0 && r.is_finite()) {
-            bail!("--rate: {r} Hz, expected a positive finite sample rate");
-        }
-        return Ok(r);
+        return Ok(r); // positive and finite (clap's value parser)
     }
     let Some(t) = times else {
         bail!(
@@ -515,7 +531,8 @@ fn to_json(results: &[ColumnResult], rate: f64) -> Value {
 }
 
 /// Two panels per column: wavelet variance (empirical, band, fitted models) and Allan deviation.
-fn plot(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()> {
+/// The figure of the analyses, drawn into a temporary file for `path`.
+fn plot(results: &[ColumnResult], rate: f64, path: &Path) -> Result<dlkf_io::TempPath> {
     let mut fig =
         Figure::new("Haar wavelet variance with GMWM fits, and Allan deviation (95% intervals)");
     for c in results {
@@ -555,7 +572,7 @@ fn plot(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()> {
         ));
         fig = fig.panel(wv_panel).panel(adev_panel);
     }
-    fig.save(path)
+    fig.render(path)
         .with_context(|| format!("writing {}", path.display()))
 }
 
@@ -592,7 +609,8 @@ fn mean_std(results: &[ColumnResult], names: &[&str], rate: f64) -> Result<Optio
     Ok((!stds.is_empty()).then(|| stds.iter().sum::<f64>() / stds.len() as f64))
 }
 
-fn write_settings(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()> {
+/// The filter settings derived from the analyses, staged for `path`.
+fn settings_file(results: &[ColumnResult], rate: f64, path: &Path) -> Result<dlkf_io::AtomicFile> {
     let mut s = dlkf::Settings::<f64>::default();
     for (axis, name) in ["gx", "gy", "gz"].iter().enumerate() {
         if let Some(c) = results.iter().find(|c| c.name == *name) {
@@ -621,7 +639,7 @@ fn write_settings(results: &[ColumnResult], rate: f64, path: &Path) -> Result<()
             ..Default::default()
         })
     );
-    Ok(dlkf_io::write_file(path, text.as_bytes())?)
+    Ok(dlkf_io::staged_file(path, text.as_bytes())?)
 }
 
 #[cfg(test)]
@@ -640,7 +658,6 @@ mod tests {
         let r = sample_rate(None, Some(&t), Path::new("x.csv")).unwrap();
         assert!((r - 100.0).abs() < 1e-9);
         assert!(sample_rate(None, None, Path::new("x.csv")).is_err());
-        assert!(sample_rate(Some(0.0), None, Path::new("x.csv")).is_err());
         assert!(sample_rate(None, Some(&[1.0, 1.0, 1.0]), Path::new("x.csv")).is_err());
     }
 

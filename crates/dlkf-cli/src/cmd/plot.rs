@@ -35,6 +35,7 @@ pub struct Args {
 
 /// Runs `dlkf plot`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::usage::file_only("--output", &args.output)?;
     crate::figure::FigureFormat::of(&args.output)?;
     for input in std::iter::once(&args.estimate).chain(&args.truth) {
         dlkf_io::check_not_input(&args.output, input)?;

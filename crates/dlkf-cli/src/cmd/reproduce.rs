@@ -89,7 +89,7 @@ impl Report {
         name: &str,
         caption: &str,
     ) -> Result<()> {
-        figure.save(&ctx.out.join(name))?;
+        ctx.files.figure(figure.render(&ctx.files.path(name))?);
         self.md
             .push_str(&format!("\n![{caption}]({name})\n\n*{caption}*\n\n"));
         self.figures.push(name.to_string());
@@ -100,8 +100,6 @@ impl Report {
 /// Runs `dlkf reproduce`.
 pub fn run(args: Args) -> Result<()> {
     let started = Instant::now();
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("{}: cannot create directory", args.out.display()))?;
     let data = broad::locate(args.data.as_deref(), args.quick)?;
     let bar = ProgressBar::new(7).with_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {elapsed} {msg}")
@@ -137,10 +135,11 @@ pub fn run(args: Args) -> Result<()> {
     broad::section(&ctx, &mut report, &data)?;
     ctx.bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
-    write_outputs(&ctx, report, elapsed)?;
+    let written = ctx.out.join("report.md");
+    write_outputs(ctx, report, elapsed)?;
     eprintln!(
         "dlkf reproduce: wrote {} in {elapsed:.1} s",
-        ctx.out.join("report.md").display()
+        written.display()
     );
     Ok(())
 }
@@ -171,17 +170,16 @@ fn preamble(ctx: &Ctx, elapsed: f64) -> String {
 }
 
 /// Writes report.md and summary.json (each via a temporary file).
-fn write_outputs(ctx: &Ctx, mut report: Report, elapsed: f64) -> Result<()> {
-    let md = preamble(ctx, elapsed) + &report.md;
-    dlkf_io::write_file(&ctx.out.join("report.md"), md.as_bytes())?;
+/// Stages the report and its summary, then moves every file of the run into place.
+fn write_outputs(ctx: Ctx, mut report: Report, elapsed: f64) -> Result<()> {
+    let md = preamble(&ctx, elapsed) + &report.md;
+    ctx.files.write("report.md", &md)?;
     let s = &mut report.summary;
     s.insert("quick".into(), ctx.quick.into());
     s.insert("seed".into(), ctx.seed.into());
     s.insert("elapsed_s".into(), elapsed.into());
     s.insert("figures".into(), report.figures.clone().into());
     let json = serde_json::to_string_pretty(&report.summary)?;
-    Ok(dlkf_io::write_file(
-        &ctx.out.join("summary.json"),
-        json.as_bytes(),
-    )?)
+    ctx.files.write("summary.json", &json)?;
+    ctx.files.commit()
 }

@@ -40,6 +40,9 @@ pub fn run(args: Args) -> Result<()> {
     }
     let name = args.scenario.as_deref().unwrap_or_default();
     let (text, origin) = scenario_text(name)?;
+    if builtin_toml(name).is_none() && args.output != "-" && !args.print {
+        dlkf_io::check_not_input(Path::new(&args.output), Path::new(name))?;
+    }
     if args.print {
         out!("{}", text.trim_end_matches('\n'));
         return Ok(());
@@ -53,6 +56,14 @@ pub fn run(args: Args) -> Result<()> {
     let write = |out: &mut dyn Write| -> std::io::Result<()> {
         write_csv_header(out)?;
         for (k, sample) in simulation.enumerate() {
+            finite(&sample).map_err(|what| {
+                std::io::Error::other(format!(
+                    "{origin}: row {} (t = {} s): the {what} is not finite, expected finite \
+                     readings (are the motion's amplitudes or rates beyond what a sensor can see?)",
+                    k + 2,
+                    sample.t
+                ))
+            })?;
             write_csv_row(out, &sample)?;
             if let Some(bar) = bar.as_ref().filter(|_| k % PROGRESS_STEP == 0) {
                 bar.set_position(k as u64);
@@ -74,6 +85,22 @@ pub fn run(args: Args) -> Result<()> {
         bar.finish_and_clear();
     }
     Ok(())
+}
+
+/// `Err(what)` naming the first part of a simulated row that is NaN or infinite.
+fn finite(s: &dlkf_sim::Sample) -> Result<(), &'static str> {
+    let q = &s.truth;
+    let parts: [(&[f64], &'static str); 5] = [
+        (&[s.t], "timestamp"),
+        (&s.gyro, "gyro reading"),
+        (s.accel.as_ref().map_or(&[], |a| a), "accelerometer reading"),
+        (s.mag.as_ref().map_or(&[], |m| m), "magnetometer reading"),
+        (&[q.w, q.x, q.y, q.z], "true orientation"),
+    ];
+    match parts.iter().find(|(v, _)| !v.iter().all(|x| x.is_finite())) {
+        Some((_, what)) => Err(what),
+        None => Ok(()),
+    }
 }
 
 fn list() -> Result<()> {
@@ -102,7 +129,8 @@ fn scenario_text(name: &str) -> Result<(String, String)> {
     Ok((text, path.display().to_string()))
 }
 
-/// One line: `origin:line:column: message` for parse errors, `origin: message` otherwise.
+/// One line: `origin: line N: column M: message` for parse errors (as for every other input
+/// file), `origin: message` otherwise.
 fn describe(origin: &str, e: ScenarioError) -> anyhow::Error {
     match e {
         ScenarioError::Parse {
@@ -110,7 +138,7 @@ fn describe(origin: &str, e: ScenarioError) -> anyhow::Error {
             column,
             message,
         } => {
-            anyhow::anyhow!("{origin}:{line}:{column}: {message}")
+            anyhow::anyhow!("{origin}: line {line}: column {column}: {message}")
         }
         other => anyhow::anyhow!("{origin}: {other}"),
     }
@@ -193,7 +221,7 @@ mod tests {
             .expect_err("bad type")
             .to_string();
         assert!(
-            err.starts_with(&format!("{}:", file.display())) && err.contains(":7:"),
+            err.starts_with(&format!("{}: line 7: column ", file.display())),
             "{err}"
         );
         let err = run(args("no-such-scenario", 1, &out))

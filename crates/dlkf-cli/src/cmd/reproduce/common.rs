@@ -12,6 +12,7 @@ use dlkf_io::{
     ZhuOptions,
 };
 use dlkf_sim::Scenario;
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
 /// A record in memory: sensor samples, ground truth and an optional evaluation mask.
@@ -221,30 +222,75 @@ pub fn in_frame(mut s: Settings<f64>, frame: NavigationFrame) -> Settings<f64> {
     s
 }
 
-/// Where the rerun files go and how they are named in the report.
+/// Where the output files go and how they are named in the report. Every file is staged (a
+/// temporary file next to its destination) and moved into place only by [`Files::commit`], when
+/// the whole report is ready; if the command fails first, none of them replaces an earlier
+/// report's file, and the directories it created are removed again.
 pub struct Files {
     out: PathBuf,
+    /// Directories this run created (removed on failure when still empty), deepest last.
+    created: Vec<PathBuf>,
+    staged: RefCell<Vec<Staged>>,
+}
+
+/// An output written to its temporary file.
+enum Staged {
+    File(dlkf_io::AtomicFile),
+    Figure(dlkf_io::TempPath),
 }
 
 impl Files {
-    /// Creates `out/settings` and `out/scenarios`.
+    /// Creates `out`, `out/settings` and `out/scenarios` where missing.
     pub fn new(out: &Path) -> Result<Self> {
-        for sub in ["settings", "scenarios"] {
-            let d = out.join(sub);
-            std::fs::create_dir_all(&d)
-                .with_context(|| format!("{}: cannot create directory", d.display()))?;
+        let mut created = Vec::new();
+        for d in [
+            out.to_path_buf(),
+            out.join("settings"),
+            out.join("scenarios"),
+        ] {
+            if !d.is_dir() {
+                std::fs::create_dir_all(&d)
+                    .with_context(|| format!("{}: cannot create directory", d.display()))?;
+                created.push(d);
+            }
         }
         Ok(Self {
             out: out.to_path_buf(),
+            created,
+            staged: RefCell::new(Vec::new()),
         })
     }
 
-    /// Writes `text` to `out/rel` atomically.
-    pub fn write(&self, rel: &str, text: &str) -> Result<()> {
-        Ok(dlkf_io::write_file(&self.out.join(rel), text.as_bytes())?)
+    /// The path of `rel` in the output directory.
+    pub fn path(&self, rel: &str) -> PathBuf {
+        self.out.join(rel)
     }
 
-    /// Writes a settings file (Method A settings, and the Method B options) that
+    /// Stages `text` as `out/rel`.
+    pub fn write(&self, rel: &str, text: &str) -> Result<()> {
+        let file = dlkf_io::staged_file(&self.path(rel), text.as_bytes())?;
+        self.staged.borrow_mut().push(Staged::File(file));
+        Ok(())
+    }
+
+    /// Stages a figure drawn into its temporary file ([`crate::figure::Figure::render`]).
+    pub fn figure(&self, figure: dlkf_io::TempPath) {
+        self.staged.borrow_mut().push(Staged::Figure(figure));
+    }
+
+    /// Moves every staged file into place (and keeps the directories).
+    pub fn commit(mut self) -> Result<()> {
+        self.created.clear();
+        for staged in self.staged.take() {
+            match staged {
+                Staged::File(f) => f.commit()?,
+                Staged::Figure(f) => f.persist()?,
+            }
+        }
+        Ok(())
+    }
+
+    /// Stages a settings file (Method A settings, and the Method B options) that
     /// `dlkf filter --settings` reads back into exactly these values; returns its path relative
     /// to the report.
     pub fn settings(&self, name: &str, settings: Settings<f64>, zhu: ZhuOptions) -> Result<String> {
@@ -263,7 +309,7 @@ impl Files {
         Ok(rel)
     }
 
-    /// Writes a scenario file that `dlkf sim --scenario` reads back into exactly this scenario;
+    /// Stages a scenario file that `dlkf sim --scenario` reads back into exactly this scenario;
     /// returns its path relative to the report.
     pub fn scenario(&self, scenario: &Scenario) -> Result<String> {
         let rel = format!("scenarios/{}.toml", scenario.name);
@@ -276,6 +322,17 @@ impl Files {
         );
         self.write(&rel, &text)?;
         Ok(rel)
+    }
+}
+
+impl Drop for Files {
+    /// After a failure: the staged files are dropped (their temporary files removed), then the
+    /// directories this run created, if nothing else is in them.
+    fn drop(&mut self) {
+        self.staged.get_mut().clear();
+        for d in self.created.iter().rev() {
+            let _ = std::fs::remove_dir(d); // fails, as it should, when not empty
+        }
     }
 }
 
