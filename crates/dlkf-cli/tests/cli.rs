@@ -746,6 +746,50 @@ fn noise_leaves_no_plot_when_its_settings_cannot_be_written() {
 }
 
 #[test]
+fn a_filter_that_never_starts_or_never_has_a_heading_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let zero_accel = rest_rows(10)
+        .replace(",-9.80665,", ",0,")
+        .replace("0.01,-0.02,0,", "0,0,0,");
+    let input = write(dir.path(), "zero.csv", &zero_accel);
+    let a = filter(&input, &out).assert().success();
+    assert!(
+        stderr(&a).contains("no row has an estimate"),
+        "{}",
+        stderr(&a)
+    );
+    let zero_mag = rest_rows(10).replace(",20.0,0.1,45.0,", ",0,0,0,");
+    let input = write(dir.path(), "nomag.csv", &zero_mag);
+    let a = filter(&input, &out).assert().success();
+    assert!(
+        stderr(&a).contains("no row has a heading"),
+        "{}",
+        stderr(&a)
+    );
+    let a = filter(&input, &out).arg("--no-mag").assert().success();
+    assert!(stderr(&a).is_empty(), "{}", stderr(&a));
+}
+
+#[test]
+fn a_gz_output_is_compressed_and_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(200));
+    let out = dir.path().join("est.csv.gz");
+    filter(&input, &out).assert().success();
+    assert_eq!(&std::fs::read(&out).unwrap()[..2], &[0x1f, 0x8b]);
+    let a = dlkf()
+        .args(["eval", "--json", "--estimate"])
+        .arg(&out)
+        .arg("--truth")
+        .arg(&input)
+        .assert()
+        .success();
+    let json = String::from_utf8(a.get_output().stdout.clone()).unwrap();
+    assert!(json.contains("\"files\":1,\"samples\":200,"), "{json}");
+}
+
+#[test]
 fn missing_column() {
     let msg = filter_fails("m.csv", b"t,gx,gy,ax,ay,az\n0,0,0,0,0,-9.8\n", &[]);
     assert!(msg.contains("m.csv: line 1: column `gz`: missing"), "{msg}");

@@ -216,10 +216,53 @@ fn prefix(s: &str, bytes: usize) -> String {
 
 /// A buffered file writer that appears under its destination name only after
 /// [`AtomicFile::commit`]; dropped uncommitted (an error, a panic), it removes its temporary file.
+/// A destination whose name ends in `.gz` (any case) is written gzip-compressed, as the readers
+/// recognise it.
 #[derive(Debug)]
 pub struct AtomicFile {
-    writer: BufWriter<File>,
+    writer: Sink,
     temp: TempPath,
+}
+
+/// The bytes' way into the temporary file.
+#[derive(Debug)]
+enum Sink {
+    Plain(BufWriter<File>),
+    Gzip(Box<flate2::write::GzEncoder<BufWriter<File>>>),
+}
+
+impl Sink {
+    fn of(destination: &Path, file: File) -> Self {
+        let buffered = BufWriter::with_capacity(1 << 16, file);
+        let gzip = destination
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+        if gzip {
+            Self::Gzip(Box::new(flate2::write::GzEncoder::new(
+                buffered,
+                flate2::Compression::default(),
+            )))
+        } else {
+            Self::Plain(buffered)
+        }
+    }
+
+    fn writer(&mut self) -> &mut dyn Write {
+        match self {
+            Self::Plain(w) => w,
+            Self::Gzip(w) => w,
+        }
+    }
+
+    /// Ends the stream (gzip's trailer), flushes and syncs the file.
+    fn finish(self) -> io::Result<()> {
+        let mut file = match self {
+            Self::Plain(w) => w,
+            Self::Gzip(w) => (*w).finish()?,
+        };
+        file.flush()?;
+        file.get_ref().sync_all()
+    }
 }
 
 impl AtomicFile {
@@ -230,7 +273,7 @@ impl AtomicFile {
         let target = replaceable(destination)?;
         let (temp, file) = create_temp(destination, &target)?;
         Ok(Self {
-            writer: BufWriter::with_capacity(1 << 16, file),
+            writer: Sink::of(destination, file),
             temp: TempPath {
                 destination: destination.to_path_buf(),
                 target,
@@ -245,31 +288,27 @@ impl AtomicFile {
         self.temp.destination()
     }
 
-    /// Flushes, syncs and renames the file into place.
-    pub fn commit(mut self) -> Result<(), OutputError> {
-        let dest = self.temp.destination.clone();
-        self.writer
-            .flush()
-            .map_err(|e| OutputError::new(&dest, e))?;
-        self.writer
-            .get_ref()
-            .sync_all()
-            .map_err(|e| OutputError::new(&dest, e))?;
-        self.temp.persist()
+    /// Flushes (ending a gzip stream), syncs and renames the file into place.
+    pub fn commit(self) -> Result<(), OutputError> {
+        let Self { writer, temp } = self;
+        writer
+            .finish()
+            .map_err(|e| OutputError::new(&temp.destination, e))?;
+        temp.persist()
     }
 }
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.writer.write(buf)
+        self.writer.writer().write(buf)
     }
 
     fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
-        self.writer.write_all(buf)
+        self.writer.writer().write_all(buf)
     }
 
     fn flush(&mut self) -> io::Result<()> {
-        self.writer.flush()
+        self.writer.writer().flush()
     }
 }
 
@@ -468,6 +507,25 @@ mod tests {
         write_file(&long, b"x").unwrap();
         assert_eq!(fs::read(&long).unwrap(), b"x");
         assert_eq!(prefix("aé", 2), "a");
+    }
+
+    #[test]
+    fn a_gz_destination_is_written_compressed() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = "t,qw\n0,1\n".repeat(1000);
+        for name in ["o.csv.gz", "o.CSV.GZ"] {
+            let p = dir.path().join(name);
+            write_file(&p, text.as_bytes()).unwrap();
+            let bytes = fs::read(&p).unwrap();
+            assert_eq!(&bytes[..2], &[0x1f, 0x8b], "{name}");
+            assert!(bytes.len() < text.len() / 10);
+            let mut back = String::new();
+            io::Read::read_to_string(&mut flate2::read::GzDecoder::new(&bytes[..]), &mut back)
+                .unwrap();
+            assert_eq!(back, text);
+        }
+        write_file(&dir.path().join("o.csv"), b"plain").unwrap();
+        assert_eq!(fs::read(dir.path().join("o.csv")).unwrap(), b"plain");
     }
 
     #[test]

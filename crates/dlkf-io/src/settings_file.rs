@@ -348,10 +348,8 @@ pub fn settings_toml(settings: &FilterSettings) -> String {
 /// Reads, parses and validates an IMU calibration file (`dlkf::ImuCalibration<f64>` as TOML).
 pub fn load_calibration(path: &Path) -> Result<ImuCalibration<f64>, SettingsFileError> {
     let (text, file) = read(path)?;
-    let table = parse_toml(&text, &file)?;
-    let cal: ImuCalibration<f64> = Value::Table(table)
-        .try_into()
-        .map_err(|e| syntax(&file, &text, &e))?;
+    // from the text, not a parsed table, so that an error has its line and column
+    let cal: ImuCalibration<f64> = toml::from_str(&text).map_err(|e| syntax(&file, &text, &e))?;
     cal.validate()
         .map_err(|error| SettingsFileError::Calibration {
             file: file.clone(),
@@ -808,6 +806,13 @@ mod tests {
                 "unknown field `ofset`",
             ),
             ("field_norm = -50.0\n", "calibration field_norm must be > 0"),
+            ("dip = 7\n", "calibration dip must lie within ±π/2 rad"),
+            // the error's line: the misspelt key, the short array
+            (
+                "[gyro]\nmatrix = [[1.0,0,0],[0,1,0],[0,0,1]]\nofset = [0.5, 0, 0]\n",
+                "line 3: ",
+            ),
+            ("[gyro]\noffset = [0.5, 0]\n", "line 2: "),
         ] {
             std::fs::write(&p, text).unwrap();
             let e = load_calibration(&p).unwrap_err().to_string();

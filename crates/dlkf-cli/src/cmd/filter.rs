@@ -116,6 +116,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut previous_t = None;
     let mut gyro_rejected = (0_u64, None);
     let mut numerical = (0_u64, None);
+    let (mut rows, mut estimated, mut headed) = (0_u64, 0_u64, 0_u64);
     while !gone {
         let Some(raw) = reader.next_sample()? else {
             break;
@@ -139,7 +140,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .get_or_insert_with(|| format!("{}: line {}", reader.file(), reader.line()));
         }
         previous_t = Some(sample.t);
-        format_row(&mut line, sample.t, filter.estimate().as_ref(), used);
+        let estimate = filter.estimate();
+        rows += 1;
+        estimated += u64::from(estimate.is_some());
+        headed += u64::from(estimate.as_ref().is_some_and(|e| e.heading().is_some()));
+        format_row(&mut line, sample.t, estimate.as_ref(), used);
         gone = reader_gone(output.write_line(line.as_bytes()))?;
     }
     if !gone {
@@ -158,6 +163,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let (n, Some(first)) = gyro_rejected {
         eprintln!(
             "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
+        );
+    }
+    if rows > 0 && estimated == 0 {
+        eprintln!(
+            "dlkf: warning: {}: no row has an estimate: the filter never started, expected at least one accelerometer sample with a finite, non-zero reading",
+            reader.file()
+        );
+    } else if estimated > 0
+        && headed == 0
+        && reader.has_magnetometer()
+        && settings.settings.magnetic_stage
+    {
+        eprintln!(
+            "dlkf: warning: {}: no row has a heading: the magnetometer was never used, expected finite, non-zero readings (or --no-mag)",
+            reader.file()
         );
     }
     if let (n, Some(first)) = numerical {

@@ -120,7 +120,8 @@ pub fn run(args: Args) -> Result<()> {
     let mut results = Vec::new();
     for (i, (name, x)) in names.iter().zip(data.iter_mut()).enumerate() {
         let mut report = |f: f64| bar.set_position(((i as f64 + f) * 1000.0) as u64);
-        results.push(analyse(name, x, rate, &models, args.seed, &mut report)?);
+        let result = analyse(name, x, rate, &models, args.seed, &mut report);
+        results.push(result.with_context(|| args.input.display().to_string())?);
     }
     bar.finish_and_clear();
     if args.json {
