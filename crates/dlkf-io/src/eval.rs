@@ -294,6 +294,14 @@ pub enum EvalError {
         /// The series' file name.
         file: String,
     },
+    /// Joined on time, the two files have no timestamp in common (within [`TIME_TOLERANCE`]).
+    #[error("{estimate} against {truth}: no timestamps in common (within 1e-6 s), expected the estimate's `t` to be the truth's (e.g. `dlkf filter` run on the truth's own file)")]
+    NoCommonTimes {
+        /// Estimate file name.
+        estimate: String,
+        /// Truth file name.
+        truth: String,
+    },
     /// No row pair survived the filtering (mask, NaN truth, time matching).
     #[error("{estimate} against {truth}: no samples to evaluate (expected rows with finite truth{mask})")]
     NoSamples {
@@ -370,6 +378,12 @@ pub fn pair_rows(
 /// the truth was read with a mask, mask exactly 1.
 pub fn evaluate(est: &Orientations, truth: &Orientations) -> Result<(Rmse, Join), EvalError> {
     let (pairs, join) = pair_rows(est, truth)?;
+    if pairs.is_empty() && join == Join::Time {
+        return Err(EvalError::NoCommonTimes {
+            estimate: est.file.clone(),
+            truth: truth.file.clone(),
+        });
+    }
     let mut acc = RmseAccumulator::default();
     for (i, j) in pairs {
         let masked_in = truth.mask.as_ref().is_none_or(|m| m[j] == 1.0);
@@ -610,7 +624,7 @@ mod tests {
         let two = series(Some(vec![0.1, 0.3]), vec![id, id], None);
         assert!(matches!(
             evaluate(&shifted, &two),
-            Err(EvalError::NoSamples { .. })
+            Err(EvalError::NoCommonTimes { .. })
         ));
         assert_eq!(evaluate(&est, &two).unwrap().1, Join::RowOrder);
     }

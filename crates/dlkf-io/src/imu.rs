@@ -77,7 +77,9 @@ pub const IMU_COLUMNS: [&str; 10] = ["t", "gx", "gy", "gz", "ax", "ay", "az", "m
 
 /// Which header name holds each logical column (default: the logical name itself).
 ///
-/// Parsed from `logical=header` pairs separated by commas, e.g. `gx=gyro_x,gy=gyro_y`.
+/// Parsed from `logical=header` pairs separated by commas, e.g. `gx=gyro_x,gy=gyro_y`; a pair
+/// whose header name holds a comma or a quote is quoted whole, as in a CSV header:
+/// `"t=time, s"` (a quote inside is written `""`).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ColumnMap {
     names: [String; 10],
@@ -110,7 +112,11 @@ impl FromStr for ColumnMap {
     fn from_str(spec: &str) -> Result<Self, String> {
         let mut map = Self::default();
         let mut given = [false; IMU_COLUMNS.len()];
-        for pair in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        // split as a header line is: a pair quoted whole may hold commas (`"t=time, s"`)
+        let pairs = crate::table::header_names(spec).map_err(|_| {
+            format!("`{spec}`: a quote is not closed, expected `\"logical=header\"`")
+        })?;
+        for pair in pairs.iter().map(|p| p.trim()).filter(|p| !p.is_empty()) {
             let (logical, header) = pair
                 .split_once('=')
                 .ok_or_else(|| format!("`{pair}`: expected logical=header, e.g. gx=gyro_x"))?;
@@ -149,7 +155,14 @@ impl fmt::Display for ColumnMap {
         let pairs: Vec<String> = IMU_COLUMNS
             .iter()
             .zip(&self.names)
-            .map(|(l, h)| format!("{l}={h}"))
+            .map(|(l, h)| {
+                let pair = format!("{l}={h}");
+                if pair.contains([',', '"']) {
+                    format!("\"{}\"", pair.replace('"', "\"\""))
+                } else {
+                    pair
+                }
+            })
             .collect();
         f.write_str(&pairs.join(","))
     }
@@ -456,6 +469,14 @@ mod tests {
         // swapping two columns is fine
         assert!("gx=gy,gy=gx".parse::<ColumnMap>().is_ok());
         assert!("gx=".parse::<ColumnMap>().is_err());
+        // a header name with a comma or a quote: the pair quoted whole, as in a CSV header
+        let quoted: ColumnMap = r#""t=time, s",gx=wx,"gy=dia ("")""#.parse().unwrap();
+        assert_eq!(
+            (quoted.header_name("t"), quoted.header_name("gy")),
+            ("time, s", "dia (\")")
+        );
+        assert_eq!(quoted.to_string().parse::<ColumnMap>().unwrap(), quoted);
+        assert!(r#""t=time, s"#.parse::<ColumnMap>().is_err());
     }
 
     #[test]

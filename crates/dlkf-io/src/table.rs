@@ -286,7 +286,7 @@ impl CsvReader {
 /// quote up to the comma is appended and the name trimmed again (`" q " x` is `q  x`). Anywhere
 /// else a quote is an ordinary character (`dia (")` stays `dia (")`). An error when a quote is
 /// not closed or there are more than [`MAX_COLUMNS`] names.
-fn header_names(text: &str) -> Result<Vec<String>, InputErrorKind> {
+pub(crate) fn header_names(text: &str) -> Result<Vec<String>, InputErrorKind> {
     let mut names = Vec::new();
     let mut rest = Some(text);
     while let Some(text) = rest {
