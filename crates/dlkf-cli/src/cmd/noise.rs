@@ -634,7 +634,8 @@ fn settings_file(results: &[ColumnResult], rate: f64, path: &Path) -> Result<dlk
     s.validate()
         .map_err(|e| anyhow::anyhow!("derived filter settings are invalid: {e}"))?;
     let text = format!(
-        "# Filter settings from `dlkf noise` (white-noise part of the static record at {rate} Hz).\n{}",
+        "# Filter settings from `dlkf noise` (white-noise part of the static record at {} Hz).\n{}",
+        dlkf_io::Shortest((rate * 1e6).round() / 1e6),
         dlkf_io::settings_toml(&dlkf_io::FilterSettings {
             settings: s,
             ..Default::default()

@@ -26,10 +26,10 @@ pub struct Args {
     #[arg(long, short, default_value = "-")]
     pub output: String,
     /// List the built-in scenarios and exit.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["scenario", "seed", "output"])]
     pub list: bool,
     /// Print the scenario's TOML (to copy and edit) instead of simulating.
-    #[arg(long, conflicts_with = "list")]
+    #[arg(long, conflicts_with_all = ["list", "seed", "output"])]
     pub print: bool,
 }
 
