@@ -126,15 +126,6 @@ pub enum CalibError {
         /// The detector's statistic and thresholds, in words.
         detector: String,
     },
-    /// An axis reads the same value in every static sample: a stuck or saturated sensor (real
-    /// sensor noise is never exactly constant).
-    #[error("{sensor}: axis {axis} (0 = x) reads the same value in every static sample, expected sensor noise (a stuck or saturated sensor?)")]
-    Constant {
-        /// The sensor being calibrated.
-        sensor: Sensor,
-        /// The axis, 0 = x.
-        axis: usize,
-    },
     /// A static pose's mean reading is zero, so it has no direction (e.g. an accelerometer
     /// that reads all zeros).
     #[error("{sensor}: static pose {pose} (0-based) has a zero mean {reading}, expected a reading with a direction")]

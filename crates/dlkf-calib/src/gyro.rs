@@ -37,6 +37,9 @@ pub struct GyroFit {
     pub segments: Vec<Segment>,
     /// Total number of static samples used.
     pub static_samples: usize,
+    /// The axes whose reading did not change in any static sample: a quantisation step coarser
+    /// than the noise (then the bias is known to one step only), or a stuck or saturated sensor.
+    pub constant_axes: [bool; 3],
 }
 
 /// Estimates the gyro bias from the static segments of `samples`.
@@ -55,13 +58,7 @@ pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFi
         let ss: f64 = values.iter().map(|v| (v[k] - bias[k]).powi(2)).sum();
         (ss / (n.max(2) - 1) as f64).sqrt()
     });
-    // a real gyro is never exactly constant over seconds: a stuck or saturated axis
-    if let Some(axis) = (0..3).find(|&k| values.iter().all(|v| v[k] == values[0][k])) {
-        return Err(CalibError::Constant {
-            sensor: Sensor::Gyro,
-            axis,
-        });
-    }
+    let constant_axes = core::array::from_fn(|k| values.iter().all(|v| v[k] == values[0][k]));
     let batch_len = settings.detector.window_len(samples);
     let batches: Vec<Vec3<f64>> = segments
         .iter()
@@ -84,5 +81,6 @@ pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFi
         noise_std,
         segments,
         static_samples: n,
+        constant_axes,
     })
 }

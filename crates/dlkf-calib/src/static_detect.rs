@@ -111,11 +111,6 @@ impl StaticDetector {
     ) -> Result<Vec<Segment>, CalibError> {
         self.validate()?;
         check_timestamps(samples)?;
-        if self.window_s < 3.0 * median_dt(samples) {
-            return Err(CalibError::InvalidSettings(
-                "the detector window must span at least 3 samples of the recording",
-            ));
-        }
         let w = self.window_len(samples);
         let min_len = ((self.min_duration_s / median_dt(samples)).round() as usize).max(1);
         let mut still = vec![false; samples.len()];

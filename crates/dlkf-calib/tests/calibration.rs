@@ -283,18 +283,18 @@ fn degenerate_inputs_are_typed_errors() {
         fit_mag(&still, None, &mag),
         Err(CalibError::Identical { .. })
     ));
-    // one pose: one of the six axis directions for the accelerometer; a gyro that never moves
-    // is stuck or saturated
+    // one pose: one of the six axis directions for the accelerometer; a gyro that never changes
+    // is flagged (a coarse quantisation, or a stuck or saturated sensor)
     let one_pose = fit_accel(&still, &AccelSettings::default()).unwrap_err();
     assert!(
         matches!(one_pose, CalibError::InsufficientCoverage { coverage, .. } if coverage == 1.0 / 6.0),
         "{one_pose:?}"
     );
-    assert!(matches!(
-        fit_gyro(&still, &GyroSettings::default()),
-        Err(CalibError::Constant { axis: 0, .. })
-    ));
-    // settings beyond their range: a gravity whose square overflows, a window under 3 samples
+    let constant = fit_gyro(&still, &GyroSettings::default()).unwrap();
+    assert_eq!(constant.constant_axes, [true; 3]);
+    let noisy = fit_gyro(&samples, &GyroSettings::default()).unwrap();
+    assert_eq!(noisy.constant_axes, [false; 3]);
+    // a gravity beyond its range (its square would overflow)
     let huge_gravity = AccelSettings {
         gravity: 1e300,
         ..AccelSettings::default()
@@ -303,14 +303,6 @@ fn degenerate_inputs_are_typed_errors() {
         fit_accel(&samples, &huge_gravity),
         Err(CalibError::InvalidSettings(_))
     ));
-    let short_window = GyroSettings {
-        detector: StaticDetector {
-            window_s: 0.02,
-            ..StaticDetector::default()
-        },
-    };
-    let e = fit_gyro(&samples, &short_window).unwrap_err();
-    assert!(e.to_string().contains("at least 3 samples"), "{e}");
     samples[77].mag = Some([f64::NAN, 0.0, 0.0]);
     samples[78].accel[1] = f64::INFINITY;
     samples[79].gyro[2] = f64::NAN;

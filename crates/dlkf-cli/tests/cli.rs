@@ -712,7 +712,8 @@ fn sim_never_writes_over_its_scenario_and_refuses_non_finite_readings() {
     let err = stderr(&a);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.contains("row 2 (t = 0 s)") && err.contains("is not finite"),
+        err.starts_with(&format!("dlkf: error: {}: the ", scenario.display()))
+            && err.contains("of row 1 (t = 0 s) is not finite"),
         "{err}"
     );
     assert_eq!(entries(dir.path()), vec!["s.toml".to_string()]);
@@ -787,6 +788,27 @@ fn a_gz_output_is_compressed_and_reads_back() {
         .success();
     let json = String::from_utf8(a.get_output().stdout.clone()).unwrap();
     assert!(json.contains("\"files\":1,\"samples\":200,"), "{json}");
+}
+
+#[test]
+fn a_failed_reproduce_leaves_no_directory_it_created() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data/broad/07_undisturbed_fast_rotation_B.csv.gz");
+    let bytes = std::fs::read(shipped).unwrap();
+    std::fs::write(data.join("07_cut.csv.gz"), &bytes[..bytes.len() / 2]).unwrap();
+    let out = dir.path().join("new").join("sub");
+    let a = dlkf()
+        .args(["reproduce", "--quick", "--out"])
+        .arg(&out)
+        .arg("--data")
+        .arg(&data)
+        .assert()
+        .failure();
+    assert!(stderr(&a).contains("07_cut.csv.gz"), "{}", stderr(&a));
+    assert_eq!(entries(dir.path()), vec!["data".to_string()]);
 }
 
 #[test]

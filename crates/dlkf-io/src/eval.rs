@@ -13,7 +13,7 @@
 //! mask = 1 when a mask is given); over several files, the plain mean of the per-file RMSEs.
 //! Estimate and truth must be expressed in the same navigation frame.
 
-use crate::error::{shorten, InputError, InputErrorKind};
+use crate::error::{InputError, InputErrorKind};
 use crate::table::{CsvReader, Row};
 use dlkf::Quaternion;
 use std::f64::consts::PI;
@@ -175,7 +175,7 @@ impl RmseAccumulator {
 }
 
 /// An orientation time series read from a CSV file with columns `qw,qx,qy,qz` and optionally
-/// `t` (finite and strictly increasing) and a mask column. Empty quaternion fields are read as NaN (no estimate at that row).
+/// `t` and a mask column. Empty quaternion fields are read as NaN (no estimate at that row).
 #[derive(Clone, Debug, Default)]
 pub struct Orientations {
     /// The file name, for messages.
@@ -209,7 +209,7 @@ impl Orientations {
         csv.for_each_row(|row| {
             out.q.push(quaternion(row, &qi)?);
             if let (Some(i), Some(t)) = (ti, out.t.as_mut()) {
-                t.push(timestamp(row, i, t.last().copied())?);
+                t.push(row.required(i)?);
             }
             if let (Some(i), Some(m)) = (mi, out.mask.as_mut()) {
                 m.push(row.number(i)?.unwrap_or(f64::NAN));
@@ -224,20 +224,6 @@ impl Orientations {
         let q = &self.q[i];
         [q.w, q.x, q.y, q.z].iter().all(|v| v.is_finite()) && q.norm() > 0.0
     }
-}
-
-/// The timestamp in column `i` of a row: finite, and later than the previous row's `previous`
-/// (rows are joined on time by walking both files in order, [`pair_rows`]).
-fn timestamp(row: &Row<'_>, i: usize, previous: Option<f64>) -> Result<f64, InputError> {
-    let t = row.required(i)?;
-    if !t.is_finite() {
-        let found = shorten(row.text(i));
-        return Err(row.error(i, InputErrorKind::NonFinite { found }));
-    }
-    if let Some(previous) = previous {
-        row.check_later(i, previous, t)?;
-    }
-    Ok(t)
 }
 
 /// The quaternion of a row: all four fields empty is "no estimate" (NaN); some but not all
@@ -287,12 +273,16 @@ pub enum EvalError {
         /// Truth row count.
         truth_rows: usize,
     },
-    /// A time series to be joined on time has timestamps that are not finite and strictly
-    /// increasing ([`Orientations::read`] refuses such a file; this is for series built in code).
-    #[error("{file}: expected finite, strictly increasing timestamps to join on time")]
+    /// A series to be joined on time has a timestamp that is not finite or not later than the
+    /// previous one (the rows are joined by walking both files in time order).
+    #[error("{file}: data row {row}: timestamp {t} s, expected finite timestamps that increase strictly, to join the files on time")]
     UnsortedTimes {
         /// The series' file name.
         file: String,
+        /// The 1-based data row (after the header) of the first such timestamp.
+        row: usize,
+        /// That timestamp, s.
+        t: f64,
     },
     /// Joined on time, the two files have no timestamp in common (within [`TIME_TOLERANCE`]).
     #[error("{estimate} against {truth}: no timestamps in common (within 1e-6 s), expected the estimate's `t` to be the truth's (e.g. `dlkf filter` run on the truth's own file)")]
@@ -351,9 +341,12 @@ pub fn pair_rows(
         });
     };
     for (series, t) in [(est, te), (truth, tg)] {
-        if !t.windows(2).all(|w| w[0] < w[1]) || !t.iter().all(|x| x.is_finite()) {
+        let bad = (0..t.len()).find(|&i| !t[i].is_finite() || i > 0 && t[i] <= t[i - 1]);
+        if let Some(i) = bad {
             return Err(EvalError::UnsortedTimes {
                 file: series.file.clone(),
+                row: i + 1,
+                t: t[i],
             });
         }
     }
@@ -562,29 +555,12 @@ mod tests {
             e.ends_with("line 3: column `qw`: quaternion is zero, expected a unit quaternion"),
             "{e}"
         );
-        // rows are joined on time in order: a step back, a repeat or a NaN time is an error
-        for (t, expected) in [
-            (
-                "0.2\n0.1",
-                "line 3: column `t`: timestamp 0.1 s goes backwards",
-            ),
-            ("0.2\n0.2", "line 3: column `t`: duplicate timestamp 0.2 s"),
-            (
-                "0.1\nnan",
-                "line 3: column `t`: expected a finite number, found `nan`",
-            ),
-        ] {
-            let text = format!(
-                "t,qw,qx,qy,qz\n{}\n",
-                t.replace('\n', ",1,0,0,0\n") + ",1,0,0,0"
-            );
-            let e = read(&text).unwrap_err();
-            assert!(e.contains(expected), "{e}");
-        }
+        // a repeated time is read (it matters only when the files are joined on time)
+        assert!(read("t,qw,qx,qy,qz\n0,1,0,0,0\n0,1,0,0,0\n").is_ok());
     }
 
     #[test]
-    fn joining_on_time_refuses_unsorted_series_built_in_code() {
+    fn joining_on_time_refuses_unsorted_times_and_row_order_does_not_need_them() {
         let id = Quaternion::identity();
         let unsorted = series(Some(vec![0.2, 0.1, 0.3]), vec![id; 3], None);
         let truth = series(Some(vec![0.1, 0.2, 0.3, 0.4]), vec![id; 4], None);
@@ -593,10 +569,12 @@ mod tests {
             Err(EvalError::UnsortedTimes { .. })
         ));
         let nan = series(Some(vec![0.1, f64::NAN, 0.3]), vec![id; 3], None);
-        assert!(matches!(
-            evaluate(&truth, &nan),
-            Err(EvalError::UnsortedTimes { .. })
-        ));
+        let e = evaluate(&truth, &nan).unwrap_err();
+        assert!(matches!(e, EvalError::UnsortedTimes { row: 2, .. }), "{e}");
+        // equal lengths, one file without times: joined by row order, the times are not used
+        let repeated = series(Some(vec![0.1, 0.1, 0.2]), vec![id; 3], None);
+        let untimed = series(None, vec![id; 3], None);
+        assert_eq!(evaluate(&untimed, &repeated).unwrap().1, Join::RowOrder);
     }
 
     #[test]

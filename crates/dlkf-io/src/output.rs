@@ -184,7 +184,8 @@ fn create_temp(destination: &Path, target: &Path) -> Result<(PathBuf, File), Out
         .extension()
         .map(|e| format!(".{}", prefix(&e.to_string_lossy(), 32)))
         .unwrap_or_default();
-    // a file replaced keeps its permissions (a private file stays private)
+    // a file replaced keeps its permissions (a private file stays private), where the file
+    // system allows
     let permissions = fs::metadata(target).ok().map(|m| m.permissions());
     loop {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
@@ -192,9 +193,9 @@ fn create_temp(destination: &Path, target: &Path) -> Result<(PathBuf, File), Out
         let temp = dir.join(name);
         match OpenOptions::new().write(true).create_new(true).open(&temp) {
             Ok(f) => {
-                if let Some(Err(e)) = permissions.as_ref().map(|p| f.set_permissions(p.clone())) {
-                    let _ = fs::remove_file(&temp);
-                    return Err(OutputError::new(destination, e));
+                if let Some(p) = &permissions {
+                    // best effort: some file systems (FAT, some network mounts) refuse it
+                    let _ = f.set_permissions(p.clone());
                 }
                 pending().push(temp.clone());
                 return Ok((temp, f));
@@ -216,8 +217,8 @@ fn prefix(s: &str, bytes: usize) -> String {
 
 /// A buffered file writer that appears under its destination name only after
 /// [`AtomicFile::commit`]; dropped uncommitted (an error, a panic), it removes its temporary file.
-/// A destination whose name ends in `.gz` (any case) is written gzip-compressed, as the readers
-/// recognise it.
+/// A CSV output ([`AtomicFile::create_csv`]) whose name ends in `.gz` (any case) is written
+/// gzip-compressed, as the CSV reader recognises it.
 #[derive(Debug)]
 pub struct AtomicFile {
     writer: Sink,
@@ -232,11 +233,8 @@ enum Sink {
 }
 
 impl Sink {
-    fn of(destination: &Path, file: File) -> Self {
+    fn of(file: File, gzip: bool) -> Self {
         let buffered = BufWriter::with_capacity(1 << 16, file);
-        let gzip = destination
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
         if gzip {
             Self::Gzip(Box::new(flate2::write::GzEncoder::new(
                 buffered,
@@ -270,10 +268,22 @@ impl AtomicFile {
     /// followed (its target is replaced); a directory, a device, a pipe, a socket or a read-only
     /// file is refused.
     pub fn create(destination: &Path) -> Result<Self, OutputError> {
+        Self::with_compression(destination, false)
+    }
+
+    /// [`AtomicFile::create`] for a CSV table: gzip-compressed when the name ends in `.gz`.
+    pub fn create_csv(destination: &Path) -> Result<Self, OutputError> {
+        let gzip = destination
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+        Self::with_compression(destination, gzip)
+    }
+
+    fn with_compression(destination: &Path, gzip: bool) -> Result<Self, OutputError> {
         let target = replaceable(destination)?;
         let (temp, file) = create_temp(destination, &target)?;
         Ok(Self {
-            writer: Sink::of(destination, file),
+            writer: Sink::of(file, gzip),
             temp: TempPath {
                 destination: destination.to_path_buf(),
                 target,
@@ -343,7 +353,7 @@ impl LineOutput {
         if path.as_os_str() == "-" {
             Ok(Self::Stdout(io::stdout()))
         } else {
-            AtomicFile::create(path).map(Self::File)
+            AtomicFile::create_csv(path).map(Self::File)
         }
     }
 
@@ -510,12 +520,14 @@ mod tests {
     }
 
     #[test]
-    fn a_gz_destination_is_written_compressed() {
+    fn a_gz_csv_is_written_compressed_and_any_other_file_plain() {
         let dir = tempfile::tempdir().unwrap();
         let text = "t,qw\n0,1\n".repeat(1000);
         for name in ["o.csv.gz", "o.CSV.GZ"] {
             let p = dir.path().join(name);
-            write_file(&p, text.as_bytes()).unwrap();
+            let mut f = AtomicFile::create_csv(&p).unwrap();
+            f.write_all(text.as_bytes()).unwrap();
+            f.commit().unwrap();
             let bytes = fs::read(&p).unwrap();
             assert_eq!(&bytes[..2], &[0x1f, 0x8b], "{name}");
             assert!(bytes.len() < text.len() / 10);
@@ -524,8 +536,9 @@ mod tests {
                 .unwrap();
             assert_eq!(back, text);
         }
-        write_file(&dir.path().join("o.csv"), b"plain").unwrap();
-        assert_eq!(fs::read(dir.path().join("o.csv")).unwrap(), b"plain");
+        // a settings file named .gz is not a CSV table: written as it is
+        write_file(&dir.path().join("cal.toml.gz"), b"plain").unwrap();
+        assert_eq!(fs::read(dir.path().join("cal.toml.gz")).unwrap(), b"plain");
     }
 
     #[test]

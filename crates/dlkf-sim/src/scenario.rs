@@ -174,10 +174,8 @@ pub fn builtin_toml(name: &str) -> Option<&'static str> {
 }
 
 impl Scenario {
-    /// Parses and validates a scenario from TOML text (a leading UTF-8 byte-order mark, which
-    /// some editors write, is ignored, as in settings files).
+    /// Parses and validates a scenario from TOML text.
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let scenario: Self = toml::from_str(text).map_err(|e| {
             let (line, column) = e.span().map_or((0, 0), |s| line_column(text, s.start));
             ScenarioError::Parse {

@@ -454,8 +454,6 @@ fn parse_errors_name_line_and_column() {
         Err(ScenarioError::Parse { line, column, .. }) => assert_eq!((line, column), (9, 15)),
         other => panic!("expected a parse error, got {other:?}"),
     }
-    let with_bom = format!("\u{feff}{}", text.replace("\"fast\"", "500.0"));
-    assert!(Scenario::from_toml_str(&with_bom).is_ok());
     let bad = text.replace("\"fast\"", "-1.0");
     assert!(matches!(
         Scenario::from_toml_str(&bad),

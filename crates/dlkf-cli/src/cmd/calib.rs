@@ -59,7 +59,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
     pub model: ModelArg,
     /// Local gravity magnitude, m/s² (accel).
-    #[arg(long, default_value_t = dlkf::STANDARD_GRAVITY, value_parser = super::usage::positive)]
+    #[arg(long, default_value_t = dlkf::STANDARD_GRAVITY, value_parser = super::usage::gravity)]
     pub gravity: f64,
     /// Static detector: sliding window length, s.
     #[arg(long, default_value_t = StaticDetector::default().window_s, value_parser = super::usage::positive)]
@@ -221,6 +221,15 @@ fn calibrate_gyro(
 ) -> Result<(Section, Figure), dlkf_calib::CalibError> {
     let fit = dlkf_calib::fit_gyro(samples, &GyroSettings { detector })?;
     print_gyro(&fit);
+    for (axis, _) in ["x", "y", "z"]
+        .iter()
+        .zip(fit.constant_axes)
+        .filter(|(_, c)| *c)
+    {
+        eprintln!(
+            "dlkf: warning: gyro axis {axis} reads the same value in every static sample: a quantisation step coarser than the noise (the bias is then known to one step), or a stuck or saturated sensor"
+        );
+    }
     Ok((Section::Gyro(fit.calibration), gyro_figure(samples, &fit)))
 }
 

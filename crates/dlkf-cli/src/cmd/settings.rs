@@ -1,6 +1,7 @@
 //! `dlkf settings`: print the commented default settings file or the paper's settings, or check a
 //! settings file.
 
+use anyhow::Context;
 use dlkf_io::{default_settings_toml, settings_toml, FilterSettings};
 use std::io::Write;
 use std::path::PathBuf;
@@ -36,7 +37,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         default_settings_toml()
     };
     let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())?;
-    out.flush()?;
-    Ok(())
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .context("writing standard output")
 }

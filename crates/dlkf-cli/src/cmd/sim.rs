@@ -53,17 +53,21 @@ pub fn run(args: Args) -> Result<()> {
         .map_err(|e| describe(&origin, e))?;
     let rows = simulation.total_rows();
     let bar = (args.output != "-" && rows >= PROGRESS_MIN_ROWS).then(|| progress_bar(rows));
+    // the scenario's fault, not the output's: kept here and reported as such
+    let bad_sample = std::cell::RefCell::new(None);
     let write = |out: &mut dyn Write| -> std::io::Result<()> {
         write_csv_header(out)?;
         for (k, sample) in simulation.enumerate() {
-            finite(&sample).map_err(|what| {
-                std::io::Error::other(format!(
-                    "{origin}: row {} (t = {} s): the {what} is not finite, expected finite \
+            if let Err(what) = finite(&sample) {
+                let message = format!(
+                    "{origin}: the {what} of row {} (t = {} s) is not finite, expected finite \
                      readings (are the motion's amplitudes or rates beyond what a sensor can see?)",
-                    k + 2,
+                    k + 1,
                     sample.t
-                ))
-            })?;
+                );
+                *bad_sample.borrow_mut() = Some(message);
+                return Err(std::io::Error::other("non-finite simulated sample"));
+            }
             write_csv_row(out, &sample)?;
             if let Some(bar) = bar.as_ref().filter(|_| k % PROGRESS_STEP == 0) {
                 bar.set_position(k as u64);
@@ -71,16 +75,20 @@ pub fn run(args: Args) -> Result<()> {
         }
         out.flush()
     };
-    if args.output == "-" {
+    let written = if args.output == "-" {
         let stdout = std::io::stdout();
         match write(&mut BufWriter::new(stdout.lock())) {
             // The reader stopped early (e.g. `| head`): not an error.
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
-            other => other.context("writing to standard output")?,
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+            other => other.context("writing to standard output"),
         }
     } else {
-        write_atomically(Path::new(&args.output), write)?;
+        write_atomically(Path::new(&args.output), write)
+    };
+    if let Some(message) = bad_sample.take() {
+        bail!(message);
     }
+    written?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
@@ -159,7 +167,7 @@ fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
-    let mut out = dlkf_io::AtomicFile::create(path)?;
+    let mut out = dlkf_io::AtomicFile::create_csv(path)?;
     write(&mut out).with_context(|| format!("{}: cannot write output", path.display()))?;
     Ok(out.commit()?)
 }

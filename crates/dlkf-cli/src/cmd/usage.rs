@@ -37,6 +37,17 @@ pub fn positive(text: &str) -> Result<f64, String> {
     }
 }
 
+/// clap value parser: a gravity magnitude, m/s², within the 1e-6 … 1e6 that the accelerometer
+/// calibration accepts.
+pub fn gravity(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if (1e-6..=1e6).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "expected a gravity in m/s² within 1e-6 … 1e6, found `{text}`"
+        )),
+    }
+}
+
 /// clap value parser: an angle in degrees within ±180.
 pub fn degrees(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
@@ -56,6 +67,10 @@ mod tests {
         assert_eq!(positive("2.5"), Ok(2.5));
         for bad in ["0", "-1", "nan", "inf", "x", "1e400"] {
             assert!(positive(bad).is_err(), "{bad}");
+        }
+        assert_eq!(gravity("9.81"), Ok(9.81));
+        for bad in ["0", "1e7", "nan"] {
+            assert!(gravity(bad).is_err(), "{bad}");
         }
         assert_eq!(degrees("-12.5"), Ok(-12.5));
         for bad in ["181", "nan", "-inf", "1e308", "east"] {

@@ -240,19 +240,25 @@ enum Staged {
 }
 
 impl Files {
-    /// Creates `out`, `out/settings` and `out/scenarios` where missing.
+    /// Creates `out` (with its missing parents), `out/settings` and `out/scenarios`.
     pub fn new(out: &Path) -> Result<Self> {
-        let mut created = Vec::new();
-        for d in [
+        // the missing ancestors of `out`, outermost first, then `out` and its two folders
+        let mut created: Vec<PathBuf> = out
+            .ancestors()
+            .skip(1)
+            .take_while(|d| !d.as_os_str().is_empty() && !d.exists())
+            .map(Path::to_path_buf)
+            .collect();
+        created.reverse();
+        created.extend([
             out.to_path_buf(),
             out.join("settings"),
             out.join("scenarios"),
-        ] {
-            if !d.is_dir() {
-                std::fs::create_dir_all(&d)
-                    .with_context(|| format!("{}: cannot create directory", d.display()))?;
-                created.push(d);
-            }
+        ]);
+        created.retain(|d| !d.is_dir());
+        for d in &created {
+            std::fs::create_dir_all(d)
+                .with_context(|| format!("{}: cannot create directory", d.display()))?;
         }
         Ok(Self {
             out: out.to_path_buf(),
