@@ -31,30 +31,37 @@ pub fn file_only(flag: &str, path: &std::path::Path) -> anyhow::Result<()> {
 
 /// clap value parser: a positive finite number.
 pub fn positive(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("expected a positive finite number, found `{text}`")),
-    }
+    number(
+        text,
+        |v| v.is_finite() && v > 0.0,
+        "a positive finite number",
+    )
 }
 
 /// clap value parser: a gravity magnitude, m/s², within the 1e-6 … 1e6 that the accelerometer
 /// calibration accepts.
 pub fn gravity(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(v) if (1e-6..=1e6).contains(&v) => Ok(v),
-        _ => Err(format!(
-            "expected a gravity in m/s² within 1e-6 … 1e6, found `{text}`"
-        )),
-    }
+    number(
+        text,
+        |v| (1e-6..=1e6).contains(&v),
+        "a gravity in m/s² within 1e-6 … 1e6",
+    )
 }
 
 /// clap value parser: an angle in degrees within ±180.
 pub fn degrees(text: &str) -> Result<f64, String> {
+    number(
+        text,
+        |v| v.abs() <= 180.0,
+        "an angle in degrees within ±180",
+    )
+}
+
+/// `text` as a number for which `accepted` holds, or an error saying what was `expected`.
+fn number(text: &str, accepted: impl Fn(f64) -> bool, expected: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
-        Ok(v) if v.abs() <= 180.0 => Ok(v),
-        _ => Err(format!(
-            "expected an angle in degrees within ±180, found `{text}`"
-        )),
+        Ok(v) if accepted(v) => Ok(v),
+        _ => Err(format!("expected {expected}, found `{text}`")),
     }
 }
 
