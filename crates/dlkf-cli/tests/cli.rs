@@ -591,7 +591,14 @@ fn values_out_of_range_and_conflicting_options_are_usage_errors() {
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "rest.csv", &rest_rows(20));
     let est = dir.path().join("est.csv");
-    let cases: [&[&OsStr]; 6] = [
+    let cases: [&[&OsStr]; 7] = [
+        &[
+            "eval".as_ref(),
+            "--estimate".as_ref(),
+            "-".as_ref(),
+            "--truth".as_ref(),
+            "-".as_ref(),
+        ],
         &["--declination".as_ref(), "nan".as_ref()],
         &["--declination".as_ref(), "1e308".as_ref()],
         &[

@@ -80,6 +80,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.truth.len()
         )));
     }
+    let stdin = args.estimate.iter().chain(&args.truth);
+    if stdin.filter(|p| p.as_os_str() == "-").count() > 1 {
+        return Err(super::usage::usage(
+            "`-` (standard input) names more than one file, expected it for at most one",
+        ));
+    }
     let mut per_file = Vec::new();
     let mut rmses = Vec::new();
     for (est_path, truth_path) in args.estimate.iter().zip(&args.truth) {
