@@ -300,11 +300,18 @@ impl AtomicFile {
 
     /// Flushes (ending a gzip stream), syncs and renames the file into place.
     pub fn commit(self) -> Result<(), OutputError> {
+        self.finish()?.persist()
+    }
+
+    /// Flushes (ending a gzip stream) and syncs the file, and returns its temporary path, still
+    /// to be moved into place: a command with several outputs finishes them all before it
+    /// persists any, so that one that cannot be written leaves none behind.
+    pub fn finish(self) -> Result<TempPath, OutputError> {
         let Self { writer, temp } = self;
         writer
             .finish()
             .map_err(|e| OutputError::new(&temp.destination, e))?;
-        temp.persist()
+        Ok(temp)
     }
 }
 
@@ -325,16 +332,16 @@ impl Write for AtomicFile {
 /// Writes `bytes` as the whole content of `destination` through an [`AtomicFile`]: complete or
 /// not at all.
 pub fn write_file(destination: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    staged_file(destination, bytes)?.commit()
+    staged_file(destination, bytes)?.persist()
 }
 
-/// An [`AtomicFile`] holding `bytes`, not yet committed: a command with several outputs stages
-/// them all before it commits any, so that one that cannot be written leaves none behind.
-pub fn staged_file(destination: &Path, bytes: &[u8]) -> Result<AtomicFile, OutputError> {
+/// `bytes` written to a temporary file for `destination`, not yet moved into place (see
+/// [`AtomicFile::finish`]).
+pub fn staged_file(destination: &Path, bytes: &[u8]) -> Result<TempPath, OutputError> {
     let mut f = AtomicFile::create(destination)?;
     f.write_all(bytes)
         .map_err(|e| OutputError::new(destination, e))?;
-    Ok(f)
+    f.finish()
 }
 
 /// Where line-oriented output goes: an [`AtomicFile`], or standard output flushed after every

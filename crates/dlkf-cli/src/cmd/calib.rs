@@ -128,15 +128,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .as_deref()
         .map(|p| calibration_file(p, &file::merge(existing, section)))
         .transpose()?;
-    if let Some(plot) = plot {
-        let path = plot.destination().to_path_buf();
-        plot.persist()?;
-        out!("plot written to {}", path.display());
-    }
-    if let Some(calibration) = calibration {
-        let path = calibration.destination().to_path_buf();
-        calibration.commit()?;
-        out!("calibration written to {}", path.display());
+    for (what, staged) in [("plot", plot), ("calibration", calibration)] {
+        if let Some(staged) = staged {
+            let path = staged.destination().to_path_buf();
+            staged.persist()?;
+            out!("{what} written to {}", path.display());
+        }
     }
     Ok(())
 }
@@ -296,7 +293,7 @@ fn read_calibration(path: &Path) -> anyhow::Result<ImuCalibration<f64>> {
 }
 
 /// The calibration file's text, staged for `path`.
-fn calibration_file(path: &Path, cal: &ImuCalibration<f64>) -> anyhow::Result<dlkf_io::AtomicFile> {
+fn calibration_file(path: &Path, cal: &ImuCalibration<f64>) -> anyhow::Result<dlkf_io::TempPath> {
     let text = file::to_toml(cal).context("cannot serialise the calibration")?;
     Ok(dlkf_io::staged_file(path, text.as_bytes())?)
 }

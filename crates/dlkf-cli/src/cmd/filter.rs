@@ -116,7 +116,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut previous_t = None;
     let mut gyro_rejected = (0_u64, None);
     let mut numerical = (0_u64, None);
-    let (mut rows, mut estimated, mut headed) = (0_u64, 0_u64, 0_u64);
+    let (mut estimated, mut headed) = (0_u64, 0_u64);
     while !gone {
         let Some(raw) = reader.next_sample()? else {
             break;
@@ -141,7 +141,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         previous_t = Some(sample.t);
         let estimate = filter.estimate();
-        rows += 1;
         estimated += u64::from(estimate.is_some());
         headed += u64::from(estimate.as_ref().is_some_and(|e| e.heading().is_some()));
         format_row(&mut line, sample.t, estimate.as_ref(), used);
@@ -165,7 +164,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
         );
     }
-    if rows > 0 && estimated == 0 {
+    if previous_t.is_some() && estimated == 0 {
         eprintln!(
             "dlkf: warning: {}: no row has an estimate: the filter never started, expected at least one accelerometer sample with a finite, non-zero reading",
             reader.file()

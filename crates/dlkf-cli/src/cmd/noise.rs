@@ -143,11 +143,8 @@ pub fn run(args: Args) -> Result<()> {
         .as_deref()
         .map(|path| settings_file(&results, rate, path))
         .transpose()?;
-    if let Some(plot) = plot {
-        plot.persist()?;
-    }
-    if let Some(settings) = settings {
-        settings.commit()?;
+    for staged in [plot, settings].into_iter().flatten() {
+        staged.persist()?;
     }
     Ok(())
 }
@@ -611,7 +608,7 @@ fn mean_std(results: &[ColumnResult], names: &[&str], rate: f64) -> Result<Optio
 }
 
 /// The filter settings derived from the analyses, staged for `path`.
-fn settings_file(results: &[ColumnResult], rate: f64, path: &Path) -> Result<dlkf_io::AtomicFile> {
+fn settings_file(results: &[ColumnResult], rate: f64, path: &Path) -> Result<dlkf_io::TempPath> {
     let mut s = dlkf::Settings::<f64>::default();
     for (axis, name) in ["gx", "gy", "gz"].iter().enumerate() {
         if let Some(c) = results.iter().find(|c| c.name == *name) {

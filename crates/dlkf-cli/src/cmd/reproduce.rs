@@ -89,7 +89,7 @@ impl Report {
         name: &str,
         caption: &str,
     ) -> Result<()> {
-        ctx.files.figure(figure.render(&ctx.files.path(name))?);
+        ctx.files.stage(figure.render(&ctx.files.path(name))?);
         self.md
             .push_str(&format!("\n![{caption}]({name})\n\n*{caption}*\n\n"));
         self.figures.push(name.to_string());
@@ -169,7 +169,6 @@ fn preamble(ctx: &Ctx, elapsed: f64) -> String {
     )
 }
 
-/// Writes report.md and summary.json (each via a temporary file).
 /// Stages the report and its summary, then moves every file of the run into place.
 fn write_outputs(ctx: Ctx, mut report: Report, elapsed: f64) -> Result<()> {
     let md = preamble(&ctx, elapsed) + &report.md;

@@ -40,7 +40,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     let name = args.scenario.as_deref().unwrap_or_default();
     let (text, origin) = scenario_text(name)?;
-    if builtin_toml(name).is_none() && args.output != "-" && !args.print {
+    if builtin_toml(name).is_none() {
+        // `-` is never the input; with --print there is no output (clap refuses --output)
         dlkf_io::check_not_input(Path::new(&args.output), Path::new(name))?;
     }
     if args.print {

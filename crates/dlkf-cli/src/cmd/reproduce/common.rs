@@ -230,13 +230,8 @@ pub struct Files {
     out: PathBuf,
     /// Directories this run created (removed on failure when still empty), deepest last.
     created: Vec<PathBuf>,
-    staged: RefCell<Vec<Staged>>,
-}
-
-/// An output written to its temporary file.
-enum Staged {
-    File(dlkf_io::AtomicFile),
-    Figure(dlkf_io::TempPath),
+    /// The outputs written to their temporary files, to be moved into place.
+    staged: RefCell<Vec<dlkf_io::TempPath>>,
 }
 
 impl Files {
@@ -274,24 +269,21 @@ impl Files {
 
     /// Stages `text` as `out/rel`.
     pub fn write(&self, rel: &str, text: &str) -> Result<()> {
-        let file = dlkf_io::staged_file(&self.path(rel), text.as_bytes())?;
-        self.staged.borrow_mut().push(Staged::File(file));
+        self.stage(dlkf_io::staged_file(&self.path(rel), text.as_bytes())?);
         Ok(())
     }
 
-    /// Stages a figure drawn into its temporary file ([`crate::figure::Figure::render`]).
-    pub fn figure(&self, figure: dlkf_io::TempPath) {
-        self.staged.borrow_mut().push(Staged::Figure(figure));
+    /// Stages an output written to its temporary file (a figure:
+    /// [`crate::figure::Figure::render`]).
+    pub fn stage(&self, output: dlkf_io::TempPath) {
+        self.staged.borrow_mut().push(output);
     }
 
     /// Moves every staged file into place (and keeps the directories).
     pub fn commit(mut self) -> Result<()> {
         self.created.clear();
         for staged in self.staged.take() {
-            match staged {
-                Staged::File(f) => f.commit()?,
-                Staged::Figure(f) => f.persist()?,
-            }
+            staged.persist()?;
         }
         Ok(())
     }
