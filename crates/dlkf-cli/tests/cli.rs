@@ -1068,3 +1068,120 @@ fn calibration_file_is_applied_and_a_singular_one_refused() {
     );
     assert!(!dir.path().join("o2.csv").exists());
 }
+
+/// A level sensor at rest for `rest` rows, then rolling at 0.5 rad/s for `rolling` rows, at
+/// 100 Hz (FRD body, NED), with the gyro scaled by `gyro_scale` and the accelerometer by
+/// `accel_scale` (a unit mistake), and a gyro bias of 0.01 rad/s on x (before the scaling).
+fn rest_then_rolling(rest: usize, rolling: usize, gyro_scale: f64, accel_scale: f64) -> String {
+    let mut s = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..rest + rolling {
+        let (rate, roll) = if k < rest {
+            (0.0, 0.0)
+        } else {
+            (0.5, 0.5 * (k - rest) as f64 * 0.01)
+        };
+        let g = 9.80665 * accel_scale;
+        s.push_str(&format!(
+            "{},{},0,0,0,{},{}\n",
+            k as f64 * 0.01,
+            (rate + 0.01) * gyro_scale,
+            -g * roll.sin(),
+            -g * roll.cos()
+        ));
+    }
+    s
+}
+
+/// An accelerometer in g read as m/s² is an error naming the unit option, with no output; a
+/// gyro in °/s read as rad/s a warning naming it; both are silent in the right units.
+#[test]
+fn unit_mistakes_are_found_by_filter() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let in_g = write(
+        dir.path(),
+        "g.csv",
+        &rest_then_rolling(0, 800, 1.0, 1.0 / 9.80665),
+    );
+    let a = filter(&in_g, &out).assert().failure();
+    let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("g.csv: the accelerometer's readings have a mean magnitude of 1.0000 m/s²")
+            && err.trim_end().ends_with("readings in g? (--accel-unit g)"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let a = filter(&in_g, &out)
+        .args(["--accel-unit", "g"])
+        .assert()
+        .success();
+    assert!(stderr(&a).is_empty(), "{}", stderr(&a));
+
+    let degrees = 180.0 / std::f64::consts::PI;
+    let in_deg = write(
+        dir.path(),
+        "deg.csv",
+        &rest_then_rolling(0, 800, degrees, 1.0),
+    );
+    let a = filter(&in_deg, &out).assert().success();
+    let err = stderr(&a);
+    assert!(
+        err.starts_with("dlkf: warning: ") && err.contains("(--gyro-unit deg/s)"),
+        "{err}"
+    );
+    let a = filter(&in_deg, &out)
+        .args(["--gyro-unit", "deg/s"])
+        .assert()
+        .success();
+    assert!(stderr(&a).is_empty(), "{}", stderr(&a));
+}
+
+/// calib reads the units filter reads: the accelerometer's calibration refuses readings in g
+/// read as m/s², and the gyro's bias is found from readings in °/s with `--gyro-unit deg/s`
+/// (and warned about without).
+#[test]
+fn unit_mistakes_are_found_by_calib() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cal.toml");
+    let in_g = write(
+        dir.path(),
+        "g.csv",
+        &rest_then_rolling(800, 0, 1.0, 1.0 / 9.80665),
+    );
+    let a = dlkf()
+        .args(["calib", "accel", "--input"])
+        .arg(&in_g)
+        .arg("--output")
+        .arg(&out)
+        .assert()
+        .failure();
+    let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("(--accel-unit g)"), "{err}");
+    assert!(!out.exists());
+
+    let degrees = 180.0 / std::f64::consts::PI;
+    let in_deg = write(
+        dir.path(),
+        "deg.csv",
+        &rest_then_rolling(400, 800, degrees, 1.0),
+    );
+    let a = dlkf()
+        .args(["calib", "gyro", "--input"])
+        .arg(&in_deg)
+        .assert()
+        .success();
+    assert!(stderr(&a).contains("(--gyro-unit deg/s)"), "{}", stderr(&a));
+    let a = dlkf()
+        .args(["calib", "gyro", "--gyro-unit", "deg/s", "--input"])
+        .arg(&in_deg)
+        .arg("--output")
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(!stderr(&a).contains("gyro-unit"), "{}", stderr(&a));
+    let cal: toml::Value = toml::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let bias = cal["gyro"]["offset"][0].as_float().unwrap();
+    assert!((bias - 0.01).abs() < 1e-9, "{cal}");
+}

@@ -11,6 +11,7 @@ pub mod run;
 pub mod settings_file;
 pub mod shortest;
 pub mod table;
+pub mod units_check;
 
 pub use error::{InputError, InputErrorKind};
 pub use eval::{
@@ -29,3 +30,4 @@ pub use settings_file::{
 };
 pub use shortest::Shortest;
 pub use table::{CsvReader, Row};
+pub use units_check::{Reading, UnitCheck, UnitProblem};

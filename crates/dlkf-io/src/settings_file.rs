@@ -64,7 +64,7 @@ pub enum SettingsFileError {
         /// The file name.
         file: String,
         /// What is wrong.
-        error: dlkf::CalibrationError,
+        error: dlkf::ImuCalibrationError,
     },
 }
 
@@ -796,7 +796,8 @@ mod tests {
         .unwrap();
         let e = load_calibration(&p).unwrap_err();
         assert!(
-            e.to_string().ends_with("calibration matrix is singular"),
+            e.to_string()
+                .ends_with("calibration [mag] matrix is singular, expected an invertible one"),
             "{e}"
         );
         for (text, expected) in [
@@ -807,6 +808,16 @@ mod tests {
             ),
             ("field_norm = -50.0\n", "calibration field_norm must be > 0"),
             ("dip = 7\n", "calibration dip must lie within ±π/2 rad"),
+            // a non-finite entry is named (TOML has `nan` and `inf`)
+            (
+                "[accel]\nmatrix = [[1.0,0,0],[0,1,inf],[0,0,1]]\noffset = [0.0,0,0]\n",
+                "c.toml: calibration [accel] matrix[1][2] is not finite, expected a number",
+            ),
+            (
+                "[gyro]\nmatrix = [[1.0,0,0],[0,1,0],[0,0,1]]\noffset = [0.0,nan,0]\n",
+                "calibration [gyro] offset[1] is not finite",
+            ),
+            ("field_norm = inf\n", "calibration field_norm is not finite"),
             // the error's line: the misspelt key, the short array
             (
                 "[gyro]\nmatrix = [[1.0,0,0],[0,1,0],[0,0,1]]\nofset = [0.5, 0, 0]\n",

@@ -26,8 +26,8 @@ pub struct Calibration<T> {
 /// Why a calibration was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CalibrationError {
-    /// A matrix or offset entry is NaN or infinite.
-    NonFinite,
+    /// This entry is NaN or infinite.
+    NonFinite(Entry),
     /// The matrix is singular (or nearly so) and would destroy information.
     SingularMatrix,
     /// The field magnitude is zero or negative.
@@ -36,16 +36,83 @@ pub enum CalibrationError {
     DipAngle,
 }
 
+/// One entry of a calibration, named in its errors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Entry {
+    /// `matrix[row][column]` (0-based).
+    Matrix {
+        /// Row, 0…2.
+        row: usize,
+        /// Column, 0…2.
+        column: usize,
+    },
+    /// `offset[axis]` (0-based: x, y, z).
+    Offset {
+        /// Axis, 0…2.
+        axis: usize,
+    },
+    /// [`ImuCalibration::field_norm`].
+    FieldNorm,
+    /// [`ImuCalibration::dip`].
+    Dip,
+}
+
+impl core::fmt::Display for Entry {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Matrix { row, column } => write!(f, "matrix[{row}][{column}]"),
+            Self::Offset { axis } => write!(f, "offset[{axis}]"),
+            Self::FieldNorm => f.write_str("field_norm"),
+            Self::Dip => f.write_str("dip"),
+        }
+    }
+}
+
 impl core::error::Error for CalibrationError {}
 
 impl core::fmt::Display for CalibrationError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            Self::NonFinite => write!(f, "calibration has a non-finite entry"),
-            Self::SingularMatrix => write!(f, "calibration matrix is singular"),
-            Self::FieldNorm => write!(f, "calibration field_norm must be > 0"),
-            Self::DipAngle => write!(f, "calibration dip must lie within ±π/2 rad (±90°)"),
+            Self::NonFinite(entry) => write!(f, "{entry} is not finite, expected a number"),
+            Self::SingularMatrix => write!(f, "matrix is singular, expected an invertible one"),
+            Self::FieldNorm => write!(f, "field_norm must be > 0"),
+            Self::DipAngle => write!(f, "dip must lie within ±π/2 rad (±90°)"),
         }
+    }
+}
+
+/// A section of an [`ImuCalibration`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    /// `gyro`.
+    Gyro,
+    /// `accel`.
+    Accel,
+    /// `mag`.
+    Mag,
+}
+
+/// Why an [`ImuCalibration`] was refused: the section (`None` for the reference values
+/// `field_norm` and `dip`) and the reason.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ImuCalibrationError {
+    /// The section with the refused entry; `None` for `field_norm` and `dip`.
+    pub section: Option<Section>,
+    /// The reason.
+    pub error: CalibrationError,
+}
+
+impl core::error::Error for ImuCalibrationError {}
+
+impl core::fmt::Display for ImuCalibrationError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let section = match self.section {
+            Some(Section::Gyro) => "[gyro] ",
+            Some(Section::Accel) => "[accel] ",
+            Some(Section::Mag) => "[mag] ",
+            None => "",
+        };
+        write!(f, "calibration {section}{}", self.error)
     }
 }
 
@@ -77,10 +144,10 @@ impl<T: Real> Calibration<T> {
     /// (`|det M|` above `1e-6 · ‖M‖³`, Frobenius norm; both of `M` scaled by its largest entry,
     /// so that the test holds for any finite size of the entries).
     pub fn validate(&self) -> Result<(), CalibrationError> {
-        let m = mat_to_na(&self.matrix);
-        if !(m.iter().all(|x| x.is_finite()) && self.offset.iter().all(|x| x.is_finite())) {
-            return Err(CalibrationError::NonFinite);
+        if let Some(entry) = self.non_finite_entry() {
+            return Err(CalibrationError::NonFinite(entry));
         }
+        let m = mat_to_na(&self.matrix);
         let largest = m.amax();
         if largest == T::zero() {
             return Err(CalibrationError::SingularMatrix);
@@ -92,6 +159,18 @@ impl<T: Real> Calibration<T> {
             return Err(CalibrationError::SingularMatrix);
         }
         Ok(())
+    }
+
+    /// The first entry (matrix row by row, then offset) that is not finite.
+    fn non_finite_entry(&self) -> Option<Entry> {
+        let matrix = (0..3).flat_map(|row| (0..3).map(move |column| (row, column)));
+        let in_matrix = matrix
+            .filter(|&(row, column)| !self.matrix[row][column].is_finite())
+            .map(|(row, column)| Entry::Matrix { row, column });
+        let in_offset = (0..3)
+            .filter(|&axis| !self.offset[axis].is_finite())
+            .map(|axis| Entry::Offset { axis });
+        in_matrix.chain(in_offset).next()
     }
 
     /// Applies the correction to one raw sample: `matrix · (raw − offset)`.
@@ -121,14 +200,36 @@ pub struct ImuCalibration<T> {
 
 impl<T: Real> ImuCalibration<T> {
     /// Checks every sensor correction and the reference values.
-    pub fn validate(&self) -> Result<(), CalibrationError> {
-        for c in [&self.gyro, &self.accel, &self.mag].into_iter().flatten() {
-            c.validate()?;
+    pub fn validate(&self) -> Result<(), ImuCalibrationError> {
+        let sections = [
+            (Section::Gyro, &self.gyro),
+            (Section::Accel, &self.accel),
+            (Section::Mag, &self.mag),
+        ];
+        for (section, c) in sections {
+            if let Some(c) = c {
+                c.validate().map_err(|error| ImuCalibrationError {
+                    section: Some(section),
+                    error,
+                })?;
+            }
         }
-        let ok = |v: Option<T>| v.is_none_or(|x| x.is_finite());
-        if !(ok(self.field_norm) && ok(self.dip)) {
-            Err(CalibrationError::NonFinite)
-        } else if self.field_norm.is_some_and(|n| n <= T::zero()) {
+        self.validate_reference()
+            .map_err(|error| ImuCalibrationError {
+                section: None,
+                error,
+            })
+    }
+
+    /// Checks `field_norm` and `dip`.
+    fn validate_reference(&self) -> Result<(), CalibrationError> {
+        let finite = |v: Option<T>, entry| match v {
+            Some(x) if !x.is_finite() => Err(CalibrationError::NonFinite(entry)),
+            _ => Ok(()),
+        };
+        finite(self.field_norm, Entry::FieldNorm)?;
+        finite(self.dip, Entry::Dip)?;
+        if self.field_norm.is_some_and(|n| n <= T::zero()) {
             Err(CalibrationError::FieldNorm)
         } else if self.dip.is_some_and(|d| d.abs() > T::frac_pi_2()) {
             Err(CalibrationError::DipAngle)
@@ -165,7 +266,29 @@ mod tests {
             offset: [f64::NAN, 0.0, 0.0],
             ..Calibration::identity()
         };
-        assert_eq!(nan.validate(), Err(CalibrationError::NonFinite));
+        assert_eq!(
+            nan.validate(),
+            Err(CalibrationError::NonFinite(Entry::Offset { axis: 0 }))
+        );
+        let mut inf = Calibration::<f64>::identity();
+        inf.matrix[1][2] = f64::INFINITY;
+        inf.offset[2] = f64::NAN;
+        let error = inf.validate().unwrap_err();
+        assert_eq!(
+            error,
+            CalibrationError::NonFinite(Entry::Matrix { row: 1, column: 2 })
+        );
+        let imu = ImuCalibration {
+            mag: Some(inf),
+            ..ImuCalibration::default()
+        };
+        assert_eq!(
+            imu.validate(),
+            Err(ImuCalibrationError {
+                section: Some(Section::Mag),
+                error
+            })
+        );
     }
 
     #[test]
@@ -176,11 +299,25 @@ mod tests {
         };
         assert_eq!(dip(1.2).validate(), Ok(()));
         assert_eq!(dip(-1.57).validate(), Ok(()));
-        assert_eq!(dip(7.0).validate(), Err(CalibrationError::DipAngle));
-        let norm = ImuCalibration::<f64> {
-            field_norm: Some(0.0),
+        let reference = |error| {
+            Err(ImuCalibrationError {
+                section: None,
+                error,
+            })
+        };
+        assert_eq!(dip(7.0).validate(), reference(CalibrationError::DipAngle));
+        assert_eq!(
+            dip(f64::NAN).validate(),
+            reference(CalibrationError::NonFinite(Entry::Dip))
+        );
+        let norm = |n: f64| ImuCalibration::<f64> {
+            field_norm: Some(n),
             ..ImuCalibration::default()
         };
-        assert_eq!(norm.validate(), Err(CalibrationError::FieldNorm));
+        assert_eq!(norm(0.0).validate(), reference(CalibrationError::FieldNorm));
+        assert_eq!(
+            norm(f64::INFINITY).validate(),
+            reference(CalibrationError::NonFinite(Entry::FieldNorm))
+        );
     }
 }

@@ -70,7 +70,9 @@ mod state;
 mod vector;
 mod zhu;
 
-pub use calibration::{Calibration, CalibrationError, ImuCalibration};
+pub use calibration::{
+    Calibration, CalibrationError, Entry, ImuCalibration, ImuCalibrationError, Section,
+};
 pub use dual::{Coefficients, Dlkf, StateError};
 pub use estimate::Estimate;
 pub use euler::EulerAngles;

@@ -12,6 +12,9 @@ use dlkf_calib::{
 };
 use std::path::{Path, PathBuf};
 
+/// The magnetometer's unit as printed: the input's, whatever it is (µT by convention).
+const MAG_UNIT: &str = "(input unit)";
+
 /// Which sensor to calibrate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Target {
@@ -45,9 +48,13 @@ pub struct Args {
     /// The sensor to calibrate.
     #[arg(value_enum)]
     pub target: Target,
-    /// CSV recording with header t,gx,gy,gz,ax,ay,az,mx,my,mz (s, rad/s, m/s², µT).
+    /// CSV recording with header t,gx,gy,gz,ax,ay,az[,mx,my,mz] (s, rad/s, m/s², magnetometer
+    /// units: µT by convention, the unit the calibration is then in).
     #[arg(long)]
     pub input: PathBuf,
+    /// Units and column names of the input.
+    #[command(flatten)]
+    pub input_columns: super::imu_input::ImuColumns,
     /// Calibration file to write; an existing file is merged (its other sections are kept) and,
     /// for `mag`, its accelerometer section corrects the static poses of the alignment.
     #[arg(long)]
@@ -58,7 +65,8 @@ pub struct Args {
     /// Model to fit.
     #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
     pub model: ModelArg,
-    /// Local gravity magnitude, m/s² (accel).
+    /// Local gravity magnitude, m/s²: the accelerometer's poses are fitted to it, and every
+    /// target checks the accelerometer's unit against it.
     #[arg(long, default_value_t = dlkf::STANDARD_GRAVITY, value_parser = super::usage::gravity)]
     pub gravity: f64,
     /// Static detector: sliding window length, s.
@@ -70,8 +78,8 @@ pub struct Args {
     /// Static detector: largest per-axis accelerometer standard deviation in a window, m/s².
     #[arg(long, default_value_t = StaticDetector::default().accel_std_max, value_parser = super::usage::positive)]
     pub static_accel_std: f64,
-    /// Static detector: largest per-axis magnetometer standard deviation in a window, µT
-    /// (default: magnetometer not used by the detector).
+    /// Static detector: largest per-axis magnetometer standard deviation in a window, in the
+    /// input's magnetometer unit (default: magnetometer not used by the detector).
     #[arg(long, value_parser = super::usage::positive)]
     pub static_mag_std: Option<f64>,
     /// Static detector: shortest static segment kept, s.
@@ -96,7 +104,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::figure::FigureFormat::of(plot)?;
     }
     let choice = choose(args.target, args.model)?;
-    let samples = read_samples(&args.input)?;
+    let options = args.input_columns.reader_options(false, true);
+    let samples = read_samples(&args.input, &options)?;
+    check_units(&args.input, &samples, args.gravity, &choice)?;
     let existing = match &args.output {
         Some(p) if p.exists() => read_calibration(p)?,
         _ => ImuCalibration::default(),
@@ -184,7 +194,13 @@ fn calibrate_mag(
     let fit = dlkf_calib::fit_mag(samples, accel, &settings)?;
     print_mag(&fit);
     let raw: Vec<Vec3<f64>> = samples.iter().filter_map(|s| s.mag).collect();
-    let fig = sphere_figure("Magnetometer", "µT", &raw, &fit.calibration, fit.field_norm);
+    let fig = sphere_figure(
+        "Magnetometer",
+        MAG_UNIT,
+        &raw,
+        &fit.calibration,
+        fit.field_norm,
+    );
     let section = Section::Mag {
         calibration: fit.calibration,
         field_norm: fit.field_norm,
@@ -263,13 +279,43 @@ fn model_name(m: ModelArg) -> String {
     format!("{m:?}").to_lowercase()
 }
 
+/// The recording's units checked (dlkf_io::UnitCheck): an accelerometer far from gravity is an
+/// error for the accelerometer's calibration (its poses would be fitted to the wrong sphere)
+/// and a warning otherwise; a gyro that does not turn the readings is a warning.
+fn check_units(
+    input: &Path,
+    samples: &[ImuSample],
+    gravity: f64,
+    choice: &Choice,
+) -> anyhow::Result<()> {
+    let mut check = dlkf_io::UnitCheck::new(gravity);
+    for s in samples {
+        check.add(&dlkf_io::ImuSample {
+            t: s.t,
+            gyro: s.gyro,
+            accel: Some(s.accel),
+            mag: s.mag,
+        });
+    }
+    let file = input.display().to_string();
+    match check.problem() {
+        Some(p @ dlkf_io::UnitProblem::AccelMagnitude { .. })
+            if matches!(choice, Choice::Accel(_)) =>
+        {
+            anyhow::bail!("{file}: {p}")
+        }
+        Some(p) => super::imu_input::warn(&file, &p),
+        None => {}
+    }
+    Ok(())
+}
+
 /// Reads the whole recording (strict: a NaN is an error with its line and column).
-fn read_samples(path: &Path) -> anyhow::Result<Vec<ImuSample>> {
-    let options = dlkf_io::ImuReaderOptions {
-        strict: true,
-        ..Default::default()
-    };
-    let mut reader = dlkf_io::ImuReader::open(path, &options)?;
+fn read_samples(
+    path: &Path,
+    options: &dlkf_io::ImuReaderOptions,
+) -> anyhow::Result<Vec<ImuSample>> {
+    let mut reader = dlkf_io::ImuReader::open(path, options)?;
     let mut out = Vec::new();
     // a slower accelerometer: rows between its readings hold the last one; rows before the first
     // reading are skipped
@@ -330,8 +376,8 @@ fn print_mag(fit: &MagFit) {
         );
     }
     out!("magnetometer model: {:?}", fit.model);
-    print_calibration(&fit.calibration, "µT");
-    out!("field magnitude ‖h‖ = {:.4} µT", fit.field_norm);
+    print_calibration(&fit.calibration, MAG_UNIT);
+    out!("field magnitude ‖h‖ = {:.4} {MAG_UNIT}", fit.field_norm);
     match &fit.alignment {
         Alignment::Aligned { dip, dip_residual_std, poses, condition, .. } => out!(
             "aligned to the accelerometer from {poses} static poses: dip {:.3}° (scatter {:.3}°), condition {:.1}",
@@ -341,7 +387,7 @@ fn print_mag(fit: &MagFit) {
             eprintln!("dlkf: warning: magnetometer not aligned to the accelerometer, no dip: {why}")
         }
     }
-    print_quality(&fit.quality, "µT", "72 equal-area cells");
+    print_quality(&fit.quality, MAG_UNIT, "72 equal-area cells");
 }
 
 fn print_accel(fit: &AccelFit) {
@@ -497,6 +543,7 @@ mod tests {
         Args {
             target,
             input: input.to_path_buf(),
+            input_columns: Default::default(),
             output,
             plot,
             model: ModelArg::Auto,

@@ -7,8 +7,7 @@
 use anyhow::Context;
 use dlkf::{Dlkf, Estimate, ImuCalibration, NavigationFrame, OrientationFilter, Zhu};
 use dlkf_io::{
-    load_calibration, step, AccelUnit, ColumnMap, CsvReader, FilterSettings, GyroUnit, ImuReader,
-    ImuReaderOptions, ImuSample, LineOutput, Used,
+    load_calibration, step, CsvReader, FilterSettings, ImuReader, ImuSample, LineOutput, Used,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
@@ -65,19 +64,13 @@ pub struct Args {
     /// Ignore the magnetometer: roll and pitch only, no heading.
     #[arg(long)]
     pub no_mag: bool,
-    /// Unit of the gyro columns: rad/s or deg/s.
-    #[arg(long, default_value = "rad/s")]
-    pub gyro_unit: GyroUnit,
-    /// Unit of the accelerometer columns: m/s2 or g.
-    #[arg(long, default_value = "m/s2")]
-    pub accel_unit: AccelUnit,
+    /// Units and column names of the input.
+    #[command(flatten)]
+    pub input_columns: super::imu_input::ImuColumns,
     /// Magnetic declination, degrees, positive east (overrides the settings file): gives true
     /// instead of magnetic heading.
     #[arg(long, allow_hyphen_values = true, value_parser = super::usage::degrees)]
     pub declination: Option<f64>,
-    /// Column names when they differ from t,gx,...,mz: e.g. `gx=gyro_x,gy=gyro_y,gz=gyro_z`.
-    #[arg(long)]
-    pub columns: Option<ColumnMap>,
     /// Sensor calibration (TOML, as written by `dlkf calib`), applied before filtering; its field
     /// norm and dip become the magnetometer gate's reference.
     #[arg(long)]
@@ -101,13 +94,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let calibration = args.calib.as_deref().map(load_calibration).transpose()?;
     let settings = settings(&args, calibration.as_ref())?;
     let mut filter = new_filter(args.method, &settings)?;
-    let options = ImuReaderOptions {
-        columns: args.columns.clone().unwrap_or_default(),
-        gyro_unit: args.gyro_unit,
-        accel_unit: args.accel_unit,
-        ignore_magnetometer: args.no_mag,
-        strict: args.strict,
-    };
+    let options = args.input_columns.reader_options(args.no_mag, args.strict);
     let (csv, progress) = open_input(&args.input)?;
     let mut reader = ImuReader::new(csv, &options)?;
     let mut output = LineOutput::open(&args.output)?;
@@ -117,11 +104,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut gyro_rejected = (0_u64, None);
     let mut numerical = (0_u64, None);
     let (mut estimated, mut headed) = (0_u64, 0_u64);
+    let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity);
     while !gone {
         let Some(raw) = reader.next_sample()? else {
             break;
         };
         let sample = calibrate(raw, calibration.as_ref());
+        units.add(&sample);
         let used = step(filter.as_mut(), &sample, previous_t);
         if let Some(reason) = used.gyro_rejected {
             if args.strict || gyro_rejected.1.is_none() {
@@ -145,6 +134,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         headed += u64::from(estimate.as_ref().is_some_and(|e| e.heading().is_some()));
         format_row(&mut line, sample.t, estimate.as_ref(), used);
         gone = reader_gone(output.write_line(line.as_bytes()))?;
+    }
+    let unit_problem = units.problem();
+    if let Some(p @ dlkf_io::UnitProblem::AccelMagnitude { .. }) = unit_problem {
+        // before the output is moved into place: an orientation from such readings is wrong
+        anyhow::bail!("{}: {p}", reader.file());
     }
     if !gone {
         reader_gone(output.finish())?;
@@ -178,6 +172,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "dlkf: warning: {}: no row has a heading: the magnetometer was never used, expected finite, non-zero readings (or --no-mag)",
             reader.file()
         );
+    }
+    if let Some(p) = unit_problem {
+        super::imu_input::warn(reader.file(), &p);
     }
     if let (n, Some(first)) = numerical {
         eprintln!(

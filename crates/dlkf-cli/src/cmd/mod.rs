@@ -4,6 +4,7 @@ pub mod bench;
 pub mod calib;
 pub mod eval;
 pub mod filter;
+pub mod imu_input;
 pub mod noise;
 pub mod plot;
 pub mod reproduce;

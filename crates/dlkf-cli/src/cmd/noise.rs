@@ -6,11 +6,13 @@
 //! empirical and fitted wavelet variance and the Allan deviation (log–log, with interval bands),
 //! writes JSON, and writes filter settings (TOML) for `dlkf filter --settings`.
 //!
-//! Units are those of the CSV columns; the degree conversions assume gyro columns in rad/s.
+//! Units are those of the CSV columns, except that `--gyro-unit deg/s` and `--accel-unit g`
+//! convert the standard gyro and accelerometer columns to rad/s and m/s² first; the degree
+//! conversions assume gyro columns in rad/s.
 
 use anyhow::{bail, Context, Result};
 use dlkf_io::table::CsvReader;
-use dlkf_io::{InputError, InputErrorKind};
+use dlkf_io::{AccelUnit, GyroUnit, InputError, InputErrorKind};
 use dlkf_noise::gmwm::{self, GmwmFit, GmwmSettings};
 use dlkf_noise::units::{self, PhysicalTerm};
 use dlkf_noise::{
@@ -23,6 +25,10 @@ use std::path::{Path, PathBuf};
 
 use crate::figure::{Axis, Figure, Panel, Series};
 
+/// The gyro's and the accelerometer's standard columns, which `--gyro-unit` and `--accel-unit`
+/// convert (and `--settings-out` reads).
+const GYRO_COLUMNS: [&str; 3] = ["gx", "gy", "gz"];
+const ACCEL_COLUMNS: [&str; 3] = ["ax", "ay", "az"];
 /// Columns analysed by default (those present in the file).
 const DEFAULT_COLUMNS: [&str; 9] = ["gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz"];
 /// Default models: the paper's Models 1–3 (white noise, one GM, three GMs).
@@ -37,6 +43,12 @@ pub struct Args {
     /// Columns to analyse, comma separated [default: those of gx,gy,gz,ax,ay,az,mx,my,mz present].
     #[arg(long, value_delimiter = ',')]
     pub columns: Option<Vec<String>>,
+    /// Unit of the gyro columns gx, gy, gz: rad/s or deg/s (converted to rad/s).
+    #[arg(long, default_value = "rad/s")]
+    pub gyro_unit: GyroUnit,
+    /// Unit of the accelerometer columns ax, ay, az: m/s2 or g (converted to m/s²).
+    #[arg(long, default_value = "m/s2")]
+    pub accel_unit: AccelUnit,
     /// Sample rate, Hz [default: 1/median(Δt) of the `t` column].
     #[arg(long, value_parser = super::usage::positive)]
     pub rate: Option<f64>,
@@ -104,6 +116,8 @@ pub fn run(args: Args) -> Result<()> {
         mut data,
         times,
     } = read_with_spinner(&args.input, args.columns.as_deref(), args.json)?;
+    convert_units(&names, &mut data, args.gyro_unit, args.accel_unit);
+    check_accel_unit(&names, &data, &args)?;
     let rate = sample_rate(args.rate, times.as_deref(), &args.input)?;
     let smallest = models
         .iter()
@@ -146,6 +160,49 @@ pub fn run(args: Args) -> Result<()> {
     for staged in [plot, settings].into_iter().flatten() {
         staged.persist()?;
     }
+    Ok(())
+}
+
+/// The standard gyro and accelerometer columns, converted to rad/s and m/s² in place.
+fn convert_units(names: &[String], data: &mut [Vec<f64>], gyro: GyroUnit, accel: AccelUnit) {
+    for (name, column) in names.iter().zip(data) {
+        let factor = if GYRO_COLUMNS.contains(&name.as_str()) {
+            gyro.to_rad_per_second()
+        } else if ACCEL_COLUMNS.contains(&name.as_str()) {
+            accel.to_metre_per_second_squared()
+        } else {
+            continue;
+        };
+        column.iter_mut().for_each(|v| *v *= factor);
+    }
+}
+
+/// A static record's mean specific force is gravity: with `ax, ay, az` analysed, a mean far
+/// from it is a unit mistake (dlkf_io::UnitProblem), an error when `--settings-out` would write
+/// the accelerometer's noise in the wrong unit and a warning otherwise.
+fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<()> {
+    let mean = |name: &str| {
+        let k = names.iter().position(|n| n == name)?;
+        Some(data[k].iter().sum::<f64>() / data[k].len() as f64)
+    };
+    let (Some(x), Some(y), Some(z)) = (mean("ax"), mean("ay"), mean("az")) else {
+        return Ok(());
+    };
+    let mut check = dlkf_io::UnitCheck::new(dlkf::STANDARD_GRAVITY);
+    check.add(&dlkf_io::ImuSample {
+        t: 0.0,
+        gyro: [0.0; 3],
+        accel: Some([x, y, z]),
+        mag: None,
+    });
+    let Some(problem) = check.problem() else {
+        return Ok(());
+    };
+    let file = args.input.display().to_string();
+    if args.settings_out.is_some() {
+        bail!("{file}: {problem} (at rest)");
+    }
+    super::imu_input::warn(&file, &problem);
     Ok(())
 }
 
@@ -610,19 +667,19 @@ fn mean_std(results: &[ColumnResult], names: &[&str], rate: f64) -> Result<Optio
 /// The filter settings derived from the analyses, staged for `path`.
 fn settings_file(results: &[ColumnResult], rate: f64, path: &Path) -> Result<dlkf_io::TempPath> {
     let mut s = dlkf::Settings::<f64>::default();
-    for (axis, name) in ["gx", "gy", "gz"].iter().enumerate() {
+    for (axis, name) in GYRO_COLUMNS.iter().enumerate() {
         if let Some(c) = results.iter().find(|c| c.name == *name) {
             s.gyro_noise_density[axis] = units::white_density(white_variance(c, rate)?, rate);
         }
     }
     // the gyro's per-sample white noise is also the rest-bias filter's measurement noise
     if let (Some(v), Some(r)) = (
-        mean_std(results, &["gx", "gy", "gz"], rate)?,
+        mean_std(results, &GYRO_COLUMNS, rate)?,
         s.rest_bias.as_mut(),
     ) {
         r.measurement_std = v;
     }
-    if let Some(v) = mean_std(results, &["ax", "ay", "az"], rate)? {
+    if let Some(v) = mean_std(results, &ACCEL_COLUMNS, rate)? {
         s.accel_noise_std = v;
     }
     if let Some(v) = mean_std(results, &["mx", "my", "mz"], rate)? {
@@ -731,6 +788,8 @@ mod tests {
         run(Args {
             input,
             columns: None,
+            gyro_unit: GyroUnit::RadPerSecond,
+            accel_unit: AccelUnit::MetrePerSecondSquared,
             rate: None,
             model: vec!["wn".into()],
             plot: None,
@@ -762,5 +821,53 @@ mod tests {
             "{}",
             s.accel_noise_std
         );
+    }
+
+    /// A static accelerometer in g: `--settings-out` refuses it unless `--accel-unit g`, which
+    /// writes its noise in m/s².
+    #[test]
+    fn an_accelerometer_in_g_needs_its_unit() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = String::from("t,ax,ay,az\n");
+        let mut state = 7_u64;
+        let mut e = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            0.002 * ((state >> 11) as f64 / 9007199254740992.0 - 0.5) * 12f64.sqrt()
+        };
+        for k in 0..20_000 {
+            let t = f64::from(k) * 0.01;
+            text.push_str(&format!("{t},{},{},{}\n", e(), e(), e() - 1.0));
+        }
+        let input = write(&dir, "static.csv", &text);
+        let out = dir.path().join("settings.toml");
+        let args = |accel_unit| Args {
+            input: input.clone(),
+            columns: None,
+            gyro_unit: GyroUnit::RadPerSecond,
+            accel_unit,
+            rate: None,
+            model: vec!["wn".into()],
+            plot: None,
+            settings_out: Some(out.clone()),
+            json: true,
+            seed: 0,
+        };
+        let msg = run(args(AccelUnit::MetrePerSecondSquared))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("static.csv") && msg.contains("(--accel-unit g)"),
+            "{msg}"
+        );
+        assert!(!out.exists());
+        run(args(AccelUnit::StandardGravity)).unwrap();
+        let std = dlkf_io::FilterSettings::load(&out)
+            .unwrap()
+            .settings
+            .accel_noise_std;
+        let expected = 0.002 * dlkf::STANDARD_GRAVITY;
+        assert!((std / expected - 1.0).abs() < 0.05, "{std} vs {expected}");
     }
 }

@@ -1,0 +1,36 @@
+//! The options that say how to read an IMU recording's columns, shared by `dlkf filter` and
+//! `dlkf calib`, and the unit check both run on what they read.
+
+use dlkf_io::{AccelUnit, ColumnMap, GyroUnit, ImuReaderOptions, UnitProblem};
+
+/// Units and column names of an IMU recording.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ImuColumns {
+    /// Unit of the gyro columns: rad/s or deg/s.
+    #[arg(long, default_value = "rad/s")]
+    pub gyro_unit: GyroUnit,
+    /// Unit of the accelerometer columns: m/s2 or g.
+    #[arg(long, default_value = "m/s2")]
+    pub accel_unit: AccelUnit,
+    /// Column names when they differ from t,gx,...,mz: e.g. `gx=gyro_x,gy=gyro_y,gz=gyro_z`.
+    #[arg(long)]
+    pub columns: Option<ColumnMap>,
+}
+
+impl ImuColumns {
+    /// The reader options for these columns.
+    pub fn reader_options(&self, ignore_magnetometer: bool, strict: bool) -> ImuReaderOptions {
+        ImuReaderOptions {
+            columns: self.columns.clone().unwrap_or_default(),
+            gyro_unit: self.gyro_unit,
+            accel_unit: self.accel_unit,
+            ignore_magnetometer,
+            strict,
+        }
+    }
+}
+
+/// Prints the warning line for a unit problem of `file` (dlkf_io::UnitCheck).
+pub fn warn(file: &str, problem: &UnitProblem) {
+    eprintln!("dlkf: warning: {file}: {problem}");
+}
