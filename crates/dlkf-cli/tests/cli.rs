@@ -1185,3 +1185,35 @@ fn unit_mistakes_are_found_by_calib() {
     let bias = cal["gyro"]["offset"][0].as_float().unwrap();
     assert!((bias - 0.01).abs() < 1e-9, "{cal}");
 }
+
+/// Rows of the estimate without a quaternion where the truth has one are left out of the RMSE
+/// with a warning that counts them (a filter that stopped half-way must not look better).
+#[test]
+fn eval_warns_about_rows_without_an_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let truth = write(
+        dir.path(),
+        "truth.csv",
+        "t,qw,qx,qy,qz\n0,1,0,0,0\n1,1,0,0,0\n2,1,0,0,0\n",
+    );
+    let est = write(
+        dir.path(),
+        "est.csv",
+        "t,qw,qx,qy,qz\n0,1,0,0,0\n1,,,,\n2,nan,0,0,0\n",
+    );
+    let a = dlkf()
+        .args(["eval", "--json", "--estimate"])
+        .arg(&est)
+        .arg("--truth")
+        .arg(&truth)
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert!(
+        err.trim_end().ends_with("est.csv: 2 of the 3 rows with a truth have no estimate (an empty or NaN quaternion) and are left out of its RMSE"),
+        "{err}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&a.get_output().stdout).unwrap();
+    assert_eq!(json["per_file"][0]["unestimated"], 2);
+    assert_eq!(json["samples"], 1);
+}

@@ -82,6 +82,9 @@ pub fn sample_errors(estimate: &Quaternion<f64>, truth: &Quaternion<f64>) -> Sam
 pub struct Rmse {
     /// Evaluated samples (for a mean over files: their sum).
     pub samples: u64,
+    /// Rows left out because the estimate has none (an empty or NaN quaternion) where the truth
+    /// has one (and the mask is 1): not in `samples`; for a mean over files, their sum.
+    pub unestimated: u64,
     /// Roll RMSE, degrees.
     pub roll: f64,
     /// Pitch RMSE, degrees.
@@ -100,6 +103,7 @@ impl Rmse {
     fn from_array(samples: u64, v: [f64; 6]) -> Self {
         Self {
             samples,
+            unestimated: 0,
             roll: v[0],
             pitch: v[1],
             yaw: v[2],
@@ -133,7 +137,10 @@ impl Rmse {
             }
         }
         let samples = per_file.iter().map(|r| r.samples).sum();
-        Some(Rmse::from_array(samples, sum.map(|s| s / n)))
+        Some(Rmse {
+            unestimated: per_file.iter().map(|r| r.unestimated).sum(),
+            ..Rmse::from_array(samples, sum.map(|s| s / n))
+        })
     }
 }
 
@@ -378,10 +385,15 @@ pub fn evaluate(est: &Orientations, truth: &Orientations) -> Result<(Rmse, Join)
         });
     }
     let mut acc = RmseAccumulator::default();
+    let mut unestimated = 0;
     for (i, j) in pairs {
         let masked_in = truth.mask.as_ref().is_none_or(|m| m[j] == 1.0);
-        if masked_in && truth.finite(j) && est.finite(i) {
-            acc.add(&sample_errors(&est.q[i], &truth.q[j]));
+        if masked_in && truth.finite(j) {
+            if est.finite(i) {
+                acc.add(&sample_errors(&est.q[i], &truth.q[j]));
+            } else {
+                unestimated += 1;
+            }
         }
     }
     if acc.samples == 0 {
@@ -395,7 +407,13 @@ pub fn evaluate(est: &Orientations, truth: &Orientations) -> Result<(Rmse, Join)
             },
         });
     }
-    Ok((acc.finish(), join))
+    Ok((
+        Rmse {
+            unestimated,
+            ..acc.finish()
+        },
+        join,
+    ))
 }
 
 #[cfg(test)]
@@ -527,9 +545,16 @@ mod tests {
         let truth = series(None, vec![id, id, id, nan], Some(vec![1.0, 0.0, 1.0, 1.0]));
         let (r, join) = evaluate(&est, &truth).unwrap();
         assert_eq!(join, Join::RowOrder);
-        assert_eq!(r.samples, 2);
+        assert_eq!((r.samples, r.unestimated), (2, 0));
         assert!((r.total - 10f64.sqrt()).abs() < 1e-9, "{}", r.total);
         assert!((r.roll - 10f64.sqrt()).abs() < 1e-9);
+        // an estimate missing where the truth is valid and masked in is counted, not used
+        let mut gap = est.clone();
+        gap.q[2] = nan;
+        let (r, _) = evaluate(&gap, &truth).unwrap();
+        assert_eq!((r.samples, r.unestimated), (1, 1));
+        assert!((r.total - 2.0).abs() < 1e-9, "{}", r.total);
+        assert_eq!(Rmse::mean(&[r, r]).unwrap().unestimated, 2);
     }
 
     #[test]

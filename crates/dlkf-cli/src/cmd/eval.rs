@@ -60,6 +60,8 @@ struct FileResult {
     truth: String,
     join: &'static str,
     samples: u64,
+    /// Rows with a truth but no estimate, left out (`Rmse::unestimated`).
+    unestimated: u64,
     rmse_deg: RmseDeg,
 }
 
@@ -92,6 +94,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let est = Orientations::read(est_path, None)?;
         let truth = Orientations::read(truth_path, args.mask.as_deref())?;
         let (rmse, join) = evaluate(&est, &truth)?;
+        if rmse.unestimated > 0 {
+            eprintln!(
+                "dlkf: warning: {}: {} of the {} rows with a truth have no estimate (an empty or NaN quaternion) and are left out of its RMSE",
+                est.file,
+                rmse.unestimated,
+                rmse.unestimated + rmse.samples
+            );
+        }
         per_file.push(FileResult {
             estimate: est.file.clone(),
             truth: truth.file.clone(),
@@ -100,6 +110,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 Join::Time => "time",
             },
             samples: rmse.samples,
+            unestimated: rmse.unestimated,
             rmse_deg: (&rmse).into(),
         });
         rmses.push(rmse);
