@@ -797,7 +797,7 @@ mod tests {
         let e = load_calibration(&p).unwrap_err();
         assert!(
             e.to_string()
-                .ends_with("calibration [mag] matrix is singular, expected an invertible one"),
+                .ends_with("[mag] calibration matrix is singular, expected an invertible one"),
             "{e}"
         );
         for (text, expected) in [
@@ -811,11 +811,11 @@ mod tests {
             // a non-finite entry is named (TOML has `nan` and `inf`)
             (
                 "[accel]\nmatrix = [[1.0,0,0],[0,1,inf],[0,0,1]]\noffset = [0.0,0,0]\n",
-                "c.toml: calibration [accel] matrix[1][2] is not finite, expected a number",
+                "c.toml: [accel] calibration matrix[1][2] is not finite, expected a number",
             ),
             (
                 "[gyro]\nmatrix = [[1.0,0,0],[0,1,0],[0,0,1]]\noffset = [0.0,nan,0]\n",
-                "calibration [gyro] offset[1] is not finite",
+                "[gyro] calibration offset[1] is not finite",
             ),
             ("field_norm = inf\n", "calibration field_norm is not finite"),
             // the error's line: the misspelt key, the short array

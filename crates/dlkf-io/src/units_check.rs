@@ -4,9 +4,10 @@
 //! orientation. docs/cli.md ("Units") explains the two checks:
 //!
 //! - **Accelerometer.** On the Earth, over a recording whose velocity at its end is not far from
-//!   the one at its start, the mean specific force is about `g` in magnitude, so the mean of the
-//!   readings' norms is at least about `g` (and above `3g` only on a vibrating machine that no
-//!   orientation filter could follow). A mean below `g/3` or above `3g` is a unit mistake.
+//!   the one at its start, the mean specific force is about `g` in magnitude, so the readings'
+//!   norms are mostly near `g` (above `3g` only on a vibrating machine that no orientation filter
+//!   could follow). Most of them (more than half) below `g/3` or above `3g` is a unit mistake; a
+//!   glitch or an impact is not.
 //! - **Gyro and time.** Gravity is fixed in the navigation frame. Rotated by the orientation
 //!   that the gyro integrates from the start of a window of [`WINDOW`] accelerometer samples,
 //!   every reading of the window whose norm is close to `g` (a moment of small linear
@@ -15,7 +16,9 @@
 //!   as seconds) or with the gyro's axes turning the other way, the rotated readings scatter as
 //!   soon as the sensor tilts, and the coherence drops. The check integrates every
 //!   [`Reading`] side by side and flags the recording when the readings as given are incoherent
-//!   and another reading is clearly less so. A recording that does not tilt (a turn about the vertical
+//!   and another reading is clearly less so, unless the readings not rotated at all are as
+//!   coherent as that reading: then the sensor did not tilt, every reading is coherent but a gyro
+//!   bias integrated over the windows is not, which says nothing of the units. A recording that does not tilt (a turn about the vertical
 //!   only, or a static one) is coherent under every reading and shows nothing.
 
 use crate::ImuSample;
@@ -32,6 +35,12 @@ pub const WINDOW: u32 = 512;
 const NEAR_GRAVITY: f64 = 0.15;
 /// The smallest and largest plausible ratio of the accelerometer's mean norm to gravity.
 const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
+/// A recording whose readings, not rotated at all, are as coherent (within [`TIE`]) as under
+/// the best other reading did not tilt enough to tell a unit mistake from a gyro bias
+/// integrated over the windows (a static record's bias of a few °/s): it is not flagged.
+/// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
+/// (the row is left out), and bounding it keeps the integration finite.
+const MAX_TURN: f64 = 1e6;
 /// Coherence below which the readings as given are called incoherent: on the recordings of
 /// `tests/units_check.rs` (BROAD's eleven trials and the simulator's scenarios, in their right
 /// units) it is at least 0.93.
@@ -93,7 +102,7 @@ impl Reading {
 /// A unit mistake that the recording shows.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum UnitProblem {
-    /// The accelerometer's mean norm is far from gravity.
+    /// Most of the accelerometer's readings are far from gravity (beyond `g/3 … 3g`).
     AccelMagnitude {
         /// Mean norm of the readings, in the unit the reader was told (m/s²).
         mean_norm: f64,
@@ -198,9 +207,15 @@ pub struct UnitCheck {
     window: [Integration; 5],
     window_norm_sum: f64,
     window_count: u32,
-    /// `Σ |Σ R·f|` over the completed windows, per reading, and `Σ Σ |f|` over them.
+    /// `Σ f` over the current window (the readings not rotated).
+    window_sum: [f64; 3],
+    /// `Σ |Σ R·f|` over the completed windows, per reading, and `Σ |Σ f|` (not rotated) and
+    /// `Σ Σ |f|` over them.
     coherent_sum: [f64; 5],
+    unrotated_sum: f64,
     norm_sum_of_windows: f64,
+    /// Readings whose norm lies within `g/3 … 3g`.
+    plausible_count: u64,
     previous_t: Option<f64>,
 }
 
@@ -214,8 +229,11 @@ impl UnitCheck {
             window: [Integration::START; 5],
             window_norm_sum: 0.0,
             window_count: 0,
+            window_sum: [0.0; 3],
             coherent_sum: [0.0; 5],
+            unrotated_sum: 0.0,
             norm_sum_of_windows: 0.0,
+            plausible_count: 0,
             previous_t: None,
         }
     }
@@ -227,8 +245,8 @@ impl UnitCheck {
     pub fn add(&mut self, s: &ImuSample) {
         let dt = self.previous_t.map_or(0.0, |p| s.t - p);
         let v = s.gyro.map(|w| w * dt);
-        if !v.iter().all(|x| x.is_finite()) {
-            return; // the row is left out: the next one's time step spans it
+        if !v.iter().all(|x| x.abs() <= MAX_TURN) {
+            return; // not finite, or a glitch: the row is left out, the next one's step spans it
         }
         self.previous_t = Some(s.t);
         for (integration, reading) in self.window.iter_mut().zip(Reading::ALL) {
@@ -241,9 +259,15 @@ impl UnitCheck {
         }
         self.norm_sum += norm;
         self.norm_count += 1;
+        let ratio = norm / self.gravity;
+        self.plausible_count +=
+            u64::from((1.0 / PLAUSIBLE_NORM_RATIO..=PLAUSIBLE_NORM_RATIO).contains(&ratio));
         self.window_count += 1;
         if (norm - self.gravity).abs() <= NEAR_GRAVITY * self.gravity {
             self.window_norm_sum += norm;
+            for (sum, v) in self.window_sum.iter_mut().zip(f) {
+                *sum += v;
+            }
             for integration in &mut self.window {
                 integration.add(f);
             }
@@ -253,14 +277,20 @@ impl UnitCheck {
         }
     }
 
-    /// Adds the current window to the coherence sums and starts the next one.
+    /// Adds the current window to the coherence sums (when its integrations are finite) and
+    /// starts the next one.
     fn close_window(&mut self) {
-        for (sum, integration) in self.coherent_sum.iter_mut().zip(&self.window) {
-            let [x, y, z] = integration.rotated_sum;
-            *sum += (x * x + y * y + z * z).sqrt();
+        let length = |[x, y, z]: [f64; 3]| (x * x + y * y + z * z).sqrt();
+        let lengths = self.window.map(|i| length(i.rotated_sum));
+        if lengths.iter().all(|l| l.is_finite()) {
+            for (sum, l) in self.coherent_sum.iter_mut().zip(lengths) {
+                *sum += l;
+            }
+            self.unrotated_sum += length(self.window_sum);
+            self.norm_sum_of_windows += self.window_norm_sum;
         }
-        self.norm_sum_of_windows += self.window_norm_sum;
         self.window = [Integration::START; 5];
+        self.window_sum = [0.0; 3];
         self.window_norm_sum = 0.0;
         self.window_count = 0;
     }
@@ -283,15 +313,17 @@ impl UnitCheck {
     /// no motion, and a wrong accelerometer unit is a mistake whatever the gyro shows).
     pub fn problem(&self) -> Option<UnitProblem> {
         if let Some(mean_norm) = self.accel_mean_norm() {
-            let gravity = self.gravity;
-            let ratio = mean_norm / gravity;
-            if !(1.0 / PLAUSIBLE_NORM_RATIO..=PLAUSIBLE_NORM_RATIO).contains(&ratio) {
+            // most readings outside g/3…3g, not their mean: one glitch of 1e9 is no unit
+            if 2 * self.plausible_count < self.norm_count {
+                let gravity = self.gravity;
                 return Some(UnitProblem::AccelMagnitude { mean_norm, gravity });
             }
         }
         let coherence = self.coherence()?;
         let best = coherence[1..].iter().copied().fold(0.0, f64::max);
-        (coherence[0] < INCOHERENT && best >= coherence[0] + MARGIN)
+        let unrotated = self.unrotated_sum / self.norm_sum_of_windows;
+        let tilted = unrotated < best - TIE;
+        (tilted && coherence[0] < INCOHERENT && best >= coherence[0] + MARGIN)
             .then_some(UnitProblem::Gyro { coherence })
     }
 }

@@ -1,8 +1,8 @@
 //! `UnitCheck` on real and simulated recordings: in their right units it never finds a problem
-//! (the coherence as given stays above 0.9, clear of the 0.85 it flags), and it finds the
-//! accelerometer read in the wrong unit on every recording, the gyro in °/s read as rad/s on
-//! every recording that tilts between moments of small linear acceleration, and the gyro's axes
-//! reversed on the recordings listed (those that tilt back and forth slowly).
+//! (the coherence as given stays above 0.93, clear of the 0.85 it flags), and it finds the
+//! accelerometer read in the wrong unit on every recording, and the gyro in °/s read as rad/s
+//! and the gyro's axes reversed exactly on the recordings listed (those that tilt enough between
+//! moments of small linear acceleration; docs/cli.md, "Units").
 //!
 //! Data: D. Laidig, M. Caruso, A. Cereatti, T. Seel, "BROAD — A Benchmark for Robust Inertial
 //! Orientation Estimation", Data 6(7):72, 2021, doi:10.3390/data6070072, CC BY 4.0. The three
@@ -50,13 +50,11 @@ impl Checks {
     }
 
     /// Asserts what the module promises for a recording called `name`; `tilts`: whether the
-    /// °/s mistake is found (docs/cli.md, "Units", gives the lists), `reverses`: whether the
-    /// reversed axes are.
+    /// °/s mistake is found, `reverses`: whether the reversed axes are (docs/cli.md, "Units").
     fn assert(&self, name: &str, tilts: bool, reverses: bool) {
         assert_eq!(self.right.problem(), None, "{name}");
-        if let Some(c) = self.right.coherence() {
-            assert!(c[0] > 0.9, "{name}: coherence as given {c:?}");
-        }
+        let c = self.right.coherence().expect("a complete window");
+        assert!(c[0] > 0.93, "{name}: coherence as given {c:?}");
         let accel = self.accel_in_g.problem();
         assert!(
             matches!(accel, Some(UnitProblem::AccelMagnitude { .. })),
@@ -65,6 +63,7 @@ impl Checks {
         let text = accel.map(|p| p.to_string()).unwrap_or_default();
         assert!(text.contains("--accel-unit g"), "{name}: {text}");
         let found = self.gyro_in_degrees.problem();
+        assert_eq!(found.is_some(), tilts, "{name}: {found:?}");
         if tilts {
             let Some(UnitProblem::Gyro { coherence }) = found else {
                 panic!("{name}: °/s read as rad/s not found: {found:?}");
@@ -97,10 +96,9 @@ fn check_trials(files: &[PathBuf]) {
         while let Some(s) = reader.next_sample().unwrap() {
             checks.add(&s);
         }
-        let reverses = ["01_", "04_", "24_", "33_"]
-            .iter()
-            .any(|p| name.starts_with(p));
-        checks.assert(&name, true, reverses);
+        let among = |list: &[&str]| list.iter().any(|p| name.starts_with(p));
+        let tilts = among(&["01_", "04_", "07_", "21_", "24_", "29_", "33_"]);
+        checks.assert(&name, tilts, among(&["01_", "04_", "24_", "33_"]));
     }
 }
 
@@ -139,10 +137,16 @@ fn simulated_scenarios() {
                 mag: s.mag,
             });
         }
-        // walking tilts the foot only in its swing, at several g; the static record does not
-        // tilt
-        let tilts = !["pedestrian-walk", "static"].contains(&name);
-        checks.assert(name, tilts, name == "paper-sinusoidal-pitch");
+        let tilts = [
+            "magnetic-disturbance",
+            "paper-sinusoidal-pitch",
+            "turntable-dynamic",
+        ];
+        checks.assert(
+            name,
+            tilts.contains(&name),
+            name == "paper-sinusoidal-pitch",
+        );
     }
 }
 
@@ -227,6 +231,57 @@ fn each_mistake_is_named() {
         let text = problem.unwrap().to_string();
         assert!(text.contains(advice), "{reading:?}: {text}");
     }
+}
+
+/// A static sensor with a large gyro bias (3 °/s at 10 Hz, 25 °/s at 100 Hz: within the
+/// zero-rate spread of cheap MEMS gyros) shows nothing: it does not tilt.
+#[test]
+fn a_static_gyro_bias_is_no_unit_mistake() {
+    for (rate, bias) in [(10.0, 3.0_f64), (100.0, 25.0)] {
+        let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
+        for k in 0..20_000 {
+            check.add(&ImuSample {
+                t: f64::from(k) / rate,
+                gyro: [bias.to_radians(), -bias.to_radians(), 0.0],
+                accel: Some([0.01, -0.02, -dlkf::STANDARD_GRAVITY]),
+                mag: None,
+            });
+        }
+        assert!(
+            check.coherence().unwrap()[0] < 0.85,
+            "{rate} Hz: the bias integrated"
+        );
+        assert_eq!(check.problem(), None, "{rate} Hz");
+    }
+}
+
+/// One glitch (an accelerometer reading of 1e9 m/s², a gyro reading of 1e200 rad/s) neither
+/// flags the accelerometer nor switches the gyro check off.
+#[test]
+fn a_glitch_is_no_unit_mistake() {
+    let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
+    for (k, s) in tumbling().iter().enumerate() {
+        let glitch = match k {
+            100 => ImuSample {
+                accel: Some([1e9, 0.0, 0.0]),
+                ..*s
+            },
+            200 => ImuSample {
+                gyro: [1e200, 0.0, 0.0],
+                ..*s
+            },
+            _ => *s,
+        };
+        check.add(&ImuSample {
+            gyro: glitch.gyro.map(f64::to_degrees),
+            ..glitch
+        });
+    }
+    assert!(
+        matches!(check.problem(), Some(UnitProblem::Gyro { .. })),
+        "{:?}",
+        check.problem()
+    );
 }
 
 /// Too short a recording (less than one window) shows nothing of the gyro; NaN and zero

@@ -27,7 +27,7 @@ pub struct Calibration<T> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CalibrationError {
     /// This entry is NaN or infinite.
-    NonFinite(Entry),
+    NonFinite(CalibrationEntry),
     /// The matrix is singular (or nearly so) and would destroy information.
     SingularMatrix,
     /// The field magnitude is zero or negative.
@@ -38,7 +38,7 @@ pub enum CalibrationError {
 
 /// One entry of a calibration, named in its errors.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Entry {
+pub enum CalibrationEntry {
     /// `matrix[row][column]` (0-based).
     Matrix {
         /// Row, 0…2.
@@ -57,7 +57,7 @@ pub enum Entry {
     Dip,
 }
 
-impl core::fmt::Display for Entry {
+impl core::fmt::Display for CalibrationEntry {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::Matrix { row, column } => write!(f, "matrix[{row}][{column}]"),
@@ -73,17 +73,24 @@ impl core::error::Error for CalibrationError {}
 impl core::fmt::Display for CalibrationError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            Self::NonFinite(entry) => write!(f, "{entry} is not finite, expected a number"),
-            Self::SingularMatrix => write!(f, "matrix is singular, expected an invertible one"),
-            Self::FieldNorm => write!(f, "field_norm must be > 0"),
-            Self::DipAngle => write!(f, "dip must lie within ±π/2 rad (±90°)"),
+            Self::NonFinite(entry) => {
+                write!(f, "calibration {entry} is not finite, expected a number")
+            }
+            Self::SingularMatrix => {
+                write!(
+                    f,
+                    "calibration matrix is singular, expected an invertible one"
+                )
+            }
+            Self::FieldNorm => write!(f, "calibration field_norm must be > 0"),
+            Self::DipAngle => write!(f, "calibration dip must lie within ±π/2 rad (±90°)"),
         }
     }
 }
 
 /// A section of an [`ImuCalibration`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Section {
+pub enum CalibrationSection {
     /// `gyro`.
     Gyro,
     /// `accel`.
@@ -97,7 +104,7 @@ pub enum Section {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ImuCalibrationError {
     /// The section with the refused entry; `None` for `field_norm` and `dip`.
-    pub section: Option<Section>,
+    pub section: Option<CalibrationSection>,
     /// The reason.
     pub error: CalibrationError,
 }
@@ -107,12 +114,12 @@ impl core::error::Error for ImuCalibrationError {}
 impl core::fmt::Display for ImuCalibrationError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let section = match self.section {
-            Some(Section::Gyro) => "[gyro] ",
-            Some(Section::Accel) => "[accel] ",
-            Some(Section::Mag) => "[mag] ",
+            Some(CalibrationSection::Gyro) => "[gyro] ",
+            Some(CalibrationSection::Accel) => "[accel] ",
+            Some(CalibrationSection::Mag) => "[mag] ",
             None => "",
         };
-        write!(f, "calibration {section}{}", self.error)
+        write!(f, "{section}{}", self.error)
     }
 }
 
@@ -162,14 +169,14 @@ impl<T: Real> Calibration<T> {
     }
 
     /// The first entry (matrix row by row, then offset) that is not finite.
-    fn non_finite_entry(&self) -> Option<Entry> {
+    fn non_finite_entry(&self) -> Option<CalibrationEntry> {
         let matrix = (0..3).flat_map(|row| (0..3).map(move |column| (row, column)));
         let in_matrix = matrix
             .filter(|&(row, column)| !self.matrix[row][column].is_finite())
-            .map(|(row, column)| Entry::Matrix { row, column });
+            .map(|(row, column)| CalibrationEntry::Matrix { row, column });
         let in_offset = (0..3)
             .filter(|&axis| !self.offset[axis].is_finite())
-            .map(|axis| Entry::Offset { axis });
+            .map(|axis| CalibrationEntry::Offset { axis });
         in_matrix.chain(in_offset).next()
     }
 
@@ -202,9 +209,9 @@ impl<T: Real> ImuCalibration<T> {
     /// Checks every sensor correction and the reference values.
     pub fn validate(&self) -> Result<(), ImuCalibrationError> {
         let sections = [
-            (Section::Gyro, &self.gyro),
-            (Section::Accel, &self.accel),
-            (Section::Mag, &self.mag),
+            (CalibrationSection::Gyro, &self.gyro),
+            (CalibrationSection::Accel, &self.accel),
+            (CalibrationSection::Mag, &self.mag),
         ];
         for (section, c) in sections {
             if let Some(c) = c {
@@ -227,8 +234,8 @@ impl<T: Real> ImuCalibration<T> {
             Some(x) if !x.is_finite() => Err(CalibrationError::NonFinite(entry)),
             _ => Ok(()),
         };
-        finite(self.field_norm, Entry::FieldNorm)?;
-        finite(self.dip, Entry::Dip)?;
+        finite(self.field_norm, CalibrationEntry::FieldNorm)?;
+        finite(self.dip, CalibrationEntry::Dip)?;
         if self.field_norm.is_some_and(|n| n <= T::zero()) {
             Err(CalibrationError::FieldNorm)
         } else if self.dip.is_some_and(|d| d.abs() > T::frac_pi_2()) {
@@ -268,7 +275,9 @@ mod tests {
         };
         assert_eq!(
             nan.validate(),
-            Err(CalibrationError::NonFinite(Entry::Offset { axis: 0 }))
+            Err(CalibrationError::NonFinite(CalibrationEntry::Offset {
+                axis: 0
+            }))
         );
         let mut inf = Calibration::<f64>::identity();
         inf.matrix[1][2] = f64::INFINITY;
@@ -276,7 +285,7 @@ mod tests {
         let error = inf.validate().unwrap_err();
         assert_eq!(
             error,
-            CalibrationError::NonFinite(Entry::Matrix { row: 1, column: 2 })
+            CalibrationError::NonFinite(CalibrationEntry::Matrix { row: 1, column: 2 })
         );
         let imu = ImuCalibration {
             mag: Some(inf),
@@ -285,7 +294,7 @@ mod tests {
         assert_eq!(
             imu.validate(),
             Err(ImuCalibrationError {
-                section: Some(Section::Mag),
+                section: Some(CalibrationSection::Mag),
                 error
             })
         );
@@ -308,7 +317,7 @@ mod tests {
         assert_eq!(dip(7.0).validate(), reference(CalibrationError::DipAngle));
         assert_eq!(
             dip(f64::NAN).validate(),
-            reference(CalibrationError::NonFinite(Entry::Dip))
+            reference(CalibrationError::NonFinite(CalibrationEntry::Dip))
         );
         let norm = |n: f64| ImuCalibration::<f64> {
             field_norm: Some(n),
@@ -317,7 +326,7 @@ mod tests {
         assert_eq!(norm(0.0).validate(), reference(CalibrationError::FieldNorm));
         assert_eq!(
             norm(f64::INFINITY).validate(),
-            reference(CalibrationError::NonFinite(Entry::FieldNorm))
+            reference(CalibrationError::NonFinite(CalibrationEntry::FieldNorm))
         );
     }
 }

@@ -71,7 +71,8 @@ mod vector;
 mod zhu;
 
 pub use calibration::{
-    Calibration, CalibrationError, Entry, ImuCalibration, ImuCalibrationError, Section,
+    Calibration, CalibrationEntry, CalibrationError, CalibrationSection, ImuCalibration,
+    ImuCalibrationError,
 };
 pub use dual::{Coefficients, Dlkf, StateError};
 pub use estimate::Estimate;

@@ -199,8 +199,10 @@ fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<
         return Ok(());
     };
     let file = args.input.display().to_string();
+    // the mean reading of a static record, whose magnitude is the problem's "mean magnitude"
+    let file = format!("{file} (its mean reading)");
     if args.settings_out.is_some() {
-        bail!("{file}: {problem} (at rest)");
+        bail!("{file}: {problem}");
     }
     super::imu_input::warn(&file, &problem);
     Ok(())
