@@ -8,6 +8,9 @@
 //! shipped in crates/dlkf-cli/data/broad; the 11-trial subset is read from ../shared/data/broad when
 //! present (skipped, saying so, when absent).
 
+mod common;
+
+use common::{shipped, subset, trials};
 use dlkf::{Dlkf, NavigationFrame, Quaternion, Settings};
 use dlkf_io::{evaluate, step, ImuReader, ImuReaderOptions, ImuSample, Orientations, Rmse};
 use std::path::{Path, PathBuf};
@@ -91,16 +94,6 @@ fn score_with(path: &Path, mut filter: impl FnMut(&ImuSample) -> Quaternion<f64>
     evaluate(&estimate, &truth).expect("rows pair up").0
 }
 
-/// The shipped trials' folder.
-fn shipped() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../dlkf-cli/data/broad")
-}
-
-/// The 11-trial subset's folder (beside the repository, absent in a user's clone).
-fn subset() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad")
-}
-
 /// The 11 trials when present, else (saying so) the shipped three.
 fn subset_or_shipped() -> Vec<PathBuf> {
     let files = trials(&subset());
@@ -112,15 +105,6 @@ fn subset_or_shipped() -> Vec<PathBuf> {
         subset().display()
     );
     trials(&shipped())
-}
-
-fn trials(dir: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
-    files.retain(|p| p.to_string_lossy().ends_with(".csv.gz"));
-    files.sort();
-    files
 }
 
 fn trial_name(p: &Path) -> String {

@@ -9,9 +9,11 @@
 //! trials shipped in crates/dlkf-cli/data/broad always; the 11-trial subset from
 //! ../shared/data/broad when present (skipped, saying so, when absent).
 
+mod common;
+
 use dlkf::Quaternion;
 use dlkf_io::{ImuReader, ImuReaderOptions, ImuSample, Reading, UnitCheck, UnitProblem};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The mistakes tried on every recording: the gyro in °/s (scaled by 180/π), the
 /// accelerometer in g (scaled by 1/g) and the gyro's axes reversed.
@@ -79,15 +81,6 @@ impl Checks {
     }
 }
 
-fn broad(dir: &Path) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
-    files.retain(|p| p.to_string_lossy().ends_with(".csv.gz"));
-    files.sort();
-    files
-}
-
 fn check_trials(files: &[PathBuf]) {
     for path in files {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
@@ -104,16 +97,16 @@ fn check_trials(files: &[PathBuf]) {
 
 #[test]
 fn shipped_broad_trials() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../dlkf-cli/data/broad");
-    let files = broad(&dir);
+    let dir = common::shipped();
+    let files = common::trials(&dir);
     assert_eq!(files.len(), 3, "{}", dir.display());
     check_trials(&files);
 }
 
 #[test]
 fn broad_subset_when_present() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad");
-    let files = broad(&dir);
+    let dir = common::subset();
+    let files = common::trials(&dir);
     if files.is_empty() {
         eprintln!(
             "the BROAD subset ({}) is not present: skipped",

@@ -710,6 +710,17 @@ mod tests {
         p
     }
 
+    /// Uniform white noise of zero mean and unit variance from a linear congruential generator.
+    fn unit_noise(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / 9007199254740992.0 - 0.5) * 12f64.sqrt()
+        }
+    }
+
     #[test]
     fn rate_defaults_to_the_median_time_step() {
         let t = [0.0, 0.01, 0.02, 0.05, 0.06];
@@ -770,13 +781,7 @@ mod tests {
         // dlkf::Settings with the white-noise density / std of the record.
         let dir = tempfile::tempdir().unwrap();
         let mut text = String::from("t,gx,ax\n");
-        let mut state = 1_u64;
-        let mut uniform = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / 9007199254740992.0 - 0.5) * 12f64.sqrt()
-        };
+        let mut uniform = unit_noise(1);
         for k in 0..20_000 {
             text.push_str(&format!(
                 "{},{},{}\n",
@@ -831,13 +836,8 @@ mod tests {
     fn an_accelerometer_in_g_needs_its_unit() {
         let dir = tempfile::tempdir().unwrap();
         let mut text = String::from("t,ax,ay,az\n");
-        let mut state = 7_u64;
-        let mut e = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            0.002 * ((state >> 11) as f64 / 9007199254740992.0 - 0.5) * 12f64.sqrt()
-        };
+        let mut noise = unit_noise(7);
+        let mut e = || 0.002 * noise();
         for k in 0..20_000 {
             let t = f64::from(k) * 0.01;
             text.push_str(&format!("{t},{},{},{}\n", e(), e(), e() - 1.0));
