@@ -51,10 +51,14 @@ pub enum SettingsFileError {
         key: String,
     },
     /// A setting outside its valid range.
-    #[error("{file}: {error}")]
+    #[error("{file}: {location}setting `{key}` must be {}", error.requirement)]
     Invalid {
         /// The file name.
         file: String,
+        /// `line N: ` of the line that sets it, when known.
+        location: String,
+        /// The setting as written in the file (a dotted path: `zhu.forgetting_factor`).
+        key: String,
         /// Which field and what it must satisfy.
         error: SettingsError,
     },
@@ -117,9 +121,13 @@ impl FilterSettings {
         let mut table = parse_toml(text, file)?;
         check_finite(&table, "", file, text)?;
         let zhu = match table.remove("zhu") {
-            Some(v) => v
-                .try_into()
-                .map_err(|e| setting_error(file, text, "zhu", &e))?,
+            Some(v) => v.clone().try_into().map_err(|e| {
+                let (key, e) = failing_setting("zhu", &v, &e, &|path, value| {
+                    let inner = path.strip_prefix("zhu.").unwrap_or(path);
+                    nested(inner, value).try_into::<ZhuOptions>().err()
+                });
+                setting_error(file, text, &key, &e)
+            })?,
             None => ZhuOptions::default(),
         };
         let defaults = Table::try_from(Settings::<f64>::default()).expect("settings serialise");
@@ -135,10 +143,18 @@ impl FilterSettings {
             })?;
         check_round_trip(&table, &settings, file, text)?;
         let out = Self { settings, zhu };
-        out.validate().map_err(|error| SettingsFileError::Invalid {
+        let invalid = |error: SettingsError, key: String| SettingsFileError::Invalid {
             file: file.to_string(),
+            location: line_of(text, &key).map_or(String::new(), |l| format!("line {l}: ")),
+            key,
             error,
-        })?;
+        };
+        // the shared settings first, so that an error of Method B's own is one of `[zhu]`
+        out.settings
+            .validate()
+            .map_err(|e| invalid(e, e.field.to_string()))?;
+        out.validate()
+            .map_err(|e| invalid(e, format!("zhu.{}", e.field)))?;
         Ok(out)
     }
 
@@ -149,15 +165,46 @@ impl FilterSettings {
     }
 }
 
-/// Deserialises each top-level setting on its own, so a type error names its setting and line.
+/// Deserialises each setting on its own (inside a table too: [`failing_setting`]), so a type
+/// error names its setting and line.
 fn check_types(table: &Table, file: &str, text: &str) -> Result<(), SettingsFileError> {
+    let error = |path: &str, value: Value| nested(path, value).try_into::<Settings<f64>>().err();
     for (k, v) in table {
-        let mut one = Table::new();
-        one.insert(k.clone(), v.clone());
-        let r: Result<Settings<f64>, _> = Value::Table(one).try_into();
-        r.map_err(|e| setting_error(file, text, k, &e))?;
+        if let Some(e) = error(k, v.clone()) {
+            let (key, e) = failing_setting(k, v, &e, &error);
+            return Err(setting_error(file, text, &key, &e));
+        }
     }
     Ok(())
+}
+
+/// The innermost setting (a dotted path) inside `value`, the value of `path`, whose own value
+/// fails to deserialise (`error` of a path and a value), with its error; `path` and its error
+/// `e` when no single entry of a table fails alone (an error of their combination).
+fn failing_setting(
+    path: &str,
+    value: &Value,
+    e: &toml::de::Error,
+    error: &dyn Fn(&str, Value) -> Option<toml::de::Error>,
+) -> (String, toml::de::Error) {
+    if let Value::Table(t) = value {
+        for (k, v) in t {
+            let inner = format!("{path}.{k}");
+            if let Some(e) = error(&inner, v.clone()) {
+                return failing_setting(&inner, v, &e, error);
+            }
+        }
+    }
+    (path.to_string(), e.clone())
+}
+
+/// A table holding `value` at the dotted `path`.
+fn nested(path: &str, value: Value) -> Value {
+    path.rsplit('.').fold(value, |inner, key| {
+        let mut t = Table::new();
+        t.insert(key.to_string(), inner);
+        Value::Table(t)
+    })
 }
 
 /// A type error in setting `key`, located at the line that sets it (`key = …` or `[key…]`).
@@ -673,13 +720,37 @@ mod tests {
         let e = FilterSettings::parse("[zhu]\nlambda = 1\n", "s.toml").unwrap_err();
         assert!(
             e.to_string()
-                .starts_with("s.toml: line 1: setting `zhu`: unknown field `lambda`"),
+                .starts_with("s.toml: line 2: setting `zhu.lambda`: unknown field `lambda`"),
             "{e}"
         );
+        // inside a table, the key and its line (was the table's header and name)
+        for (text, expected) in [
+            (
+                "gravity = 9.8\n\n[zhu]\nforgetting_factor = 0.99\n\ntransition = \"bogus\"\n",
+                "s.toml: line 6: setting `zhu.transition`: unknown variant `bogus`",
+            ),
+            (
+                "[mag_gate]\nnorm_threshold = \"wide\"\n",
+                "s.toml: line 2: setting `mag_gate.norm_threshold`: invalid type: string \"wide\"",
+            ),
+        ] {
+            let e = FilterSettings::parse(text, "s.toml")
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(expected), "{text}: {e}");
+        }
         let e = FilterSettings::parse("gravity = -1.0\n", "s.toml").unwrap_err();
         assert_eq!(
             e.to_string(),
-            "s.toml: setting `gravity` must be finite and > 0 (m/s²)"
+            "s.toml: line 1: setting `gravity` must be finite and > 0 (m/s²)"
+        );
+        let e = FilterSettings::parse(
+            "frame = \"ned\"\n[zhu]\nforgetting_factor = 1.5\n",
+            "s.toml",
+        );
+        assert_eq!(
+            e.unwrap_err().to_string(),
+            "s.toml: line 3: setting `zhu.forgetting_factor` must be in (0, 1]"
         );
         let e = FilterSettings::parse("gravity = false\n", "s.toml").unwrap_err();
         assert!(
