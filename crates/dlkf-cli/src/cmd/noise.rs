@@ -179,26 +179,39 @@ fn convert_units(names: &[String], data: &mut [Vec<f64>], gyro: GyroUnit, accel:
 
 /// A static record's mean specific force is gravity: with `ax, ay, az` analysed, a mean far
 /// from it is a unit mistake (dlkf_io::UnitProblem), an error when `--settings-out` would write
-/// the accelerometer's noise in the wrong unit and a warning otherwise.
+/// the accelerometer's noise in the wrong unit and a warning otherwise. With only some of the
+/// three, only a mean beyond 3g shows (the missing axes may hold the rest of g), and
+/// `--settings-out` warns that the unit was not checked.
 fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<()> {
     let mean = |name: &str| {
         let k = names.iter().position(|n| n == name)?;
         Some(data[k].iter().sum::<f64>() / data[k].len() as f64)
     };
-    let (Some(x), Some(y), Some(z)) = (mean("ax"), mean("ay"), mean("az")) else {
+    let axes = ACCEL_COLUMNS.map(mean);
+    let present = axes.iter().flatten().count();
+    if present == 0 {
         return Ok(());
-    };
+    }
     let mut check = dlkf_io::UnitCheck::new(dlkf::STANDARD_GRAVITY);
     check.add(&dlkf_io::ImuSample {
         t: 0.0,
         gyro: [0.0; 3],
-        accel: Some([x, y, z]),
+        accel: Some(axes.map(|a| a.unwrap_or(0.0))),
         mag: None,
     });
-    let Some(problem) = check.problem() else {
+    let file = args.input.display().to_string();
+    let shows = |p: &dlkf_io::UnitProblem| match *p {
+        dlkf_io::UnitProblem::AccelMagnitude { mean_norm, gravity } => {
+            present == 3 || mean_norm > gravity
+        }
+        dlkf_io::UnitProblem::Gyro { .. } => false,
+    };
+    let Some(problem) = check.problem().filter(shows) else {
+        if present < 3 && args.settings_out.is_some() {
+            eprintln!("dlkf: warning: {file}: the accelerometer's unit was not checked (it needs ax, ay and az): --settings-out writes its noise in m/s² as read (--accel-unit)");
+        }
         return Ok(());
     };
-    let file = args.input.display().to_string();
     // the mean reading of a static record, whose magnitude is the problem's "mean magnitude"
     let file = format!("{file} (its mean reading)");
     if args.settings_out.is_some() {
@@ -871,5 +884,28 @@ mod tests {
             .accel_noise_std;
         let expected = 0.002 * dlkf::STANDARD_GRAVITY;
         assert!((std / expected - 1.0).abs() < 0.05, "{std} vs {expected}");
+        // az alone: readings of 1 (in g) cannot be told from a horizontal axis's, but m/s²
+        // read as g (96 "m/s²") lie beyond 3g on any axis
+        let az_only = |input: &PathBuf, accel_unit| Args {
+            input: input.clone(),
+            columns: Some(vec!["az".into()]),
+            ..args(accel_unit)
+        };
+        std::fs::remove_file(&out).unwrap();
+        run(az_only(&input, AccelUnit::MetrePerSecondSquared)).unwrap();
+        assert!(out.exists());
+        let mut m_s2 = String::from("t,az\n");
+        for k in 0..20_000 {
+            m_s2.push_str(&format!(
+                "{},{}\n",
+                f64::from(k) * 0.01,
+                9.8 + 0.02 * noise()
+            ));
+        }
+        let m_s2 = write(&dir, "m_s2.csv", &m_s2);
+        let msg = run(az_only(&m_s2, AccelUnit::StandardGravity))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("(--accel-unit m/s2)"), "{msg}");
     }
 }
