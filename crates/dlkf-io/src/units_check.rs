@@ -38,6 +38,11 @@ const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
 /// A recording whose readings, not rotated at all, are as coherent (within [`TIE`]) as under
 /// the best other reading did not tilt enough to tell a unit mistake from a gyro bias
 /// integrated over the windows (a static record's bias of a few °/s): it is not flagged.
+/// Every `STRIDE`-th accelerometer sample enters the gyro check; the gyro's turns in between are
+/// summed (to first order, exact enough for the turns of a few rows) and integrated once, which
+/// keeps the check's cost in `dlkf filter` at about 2 % of the command's instructions (callgrind,
+/// the `magnetic-disturbance` record: 8.3 million of 386 million).
+const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.
 const MAX_TURN: f64 = 1e6;
@@ -217,6 +222,8 @@ pub struct UnitCheck {
     /// Readings whose norm lies within `g/3 … 3g`.
     plausible_count: u64,
     previous_t: Option<f64>,
+    /// The gyro's turn since the integrations' last step, rad, body axes (summed over rows).
+    pending_turn: [f64; 3],
 }
 
 impl UnitCheck {
@@ -235,6 +242,7 @@ impl UnitCheck {
             norm_sum_of_windows: 0.0,
             plausible_count: 0,
             previous_t: None,
+            pending_turn: [0.0; 3],
         }
     }
 
@@ -249,8 +257,8 @@ impl UnitCheck {
             return; // not finite, or a glitch: the row is left out, the next one's step spans it
         }
         self.previous_t = Some(s.t);
-        for (integration, reading) in self.window.iter_mut().zip(Reading::ALL) {
-            integration.turn(v.map(|x| x * reading.scale()));
+        for (p, x) in self.pending_turn.iter_mut().zip(v) {
+            *p += x;
         }
         let Some(f) = s.accel else { return };
         let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
@@ -263,6 +271,25 @@ impl UnitCheck {
         self.plausible_count +=
             u64::from((1.0 / PLAUSIBLE_NORM_RATIO..=PLAUSIBLE_NORM_RATIO).contains(&ratio));
         self.window_count += 1;
+        if self.norm_count % STRIDE == 0 {
+            self.integrate(f, norm);
+        }
+        if self.window_count == WINDOW {
+            self.close_window();
+        }
+    }
+
+    /// Turns every integration by the pending turn and, when `f` (of norm `norm`) is near
+    /// gravity, adds it to the window's sums.
+    fn integrate(&mut self, f: [f64; 3], norm: f64) {
+        let turn = core::mem::take(&mut self.pending_turn);
+        if !turn.iter().all(|x| x.abs() <= MAX_TURN) {
+            // a sum of glitches: this window's integrations are spoilt, it is dropped
+            self.window_norm_sum = f64::NAN;
+        }
+        for (integration, reading) in self.window.iter_mut().zip(Reading::ALL) {
+            integration.turn(turn.map(|x| x * reading.scale()));
+        }
         if (norm - self.gravity).abs() <= NEAR_GRAVITY * self.gravity {
             self.window_norm_sum += norm;
             for (sum, v) in self.window_sum.iter_mut().zip(f) {
@@ -272,9 +299,6 @@ impl UnitCheck {
                 integration.add(f);
             }
         }
-        if self.window_count == WINDOW {
-            self.close_window();
-        }
     }
 
     /// Adds the current window to the coherence sums (when its integrations are finite) and
@@ -282,7 +306,7 @@ impl UnitCheck {
     fn close_window(&mut self) {
         let length = |[x, y, z]: [f64; 3]| (x * x + y * y + z * z).sqrt();
         let lengths = self.window.map(|i| length(i.rotated_sum));
-        if lengths.iter().all(|l| l.is_finite()) {
+        if lengths.iter().all(|l| l.is_finite()) && self.window_norm_sum.is_finite() {
             for (sum, l) in self.coherent_sum.iter_mut().zip(lengths) {
                 *sum += l;
             }

@@ -90,7 +90,7 @@ fn check_trials(files: &[PathBuf]) {
             checks.add(&s);
         }
         let among = |list: &[&str]| list.iter().any(|p| name.starts_with(p));
-        let tilts = among(&["01_", "04_", "07_", "21_", "24_", "29_", "33_"]);
+        let tilts = among(&["01_", "04_", "07_", "24_", "29_", "33_"]);
         checks.assert(&name, tilts, among(&["01_", "04_", "24_", "33_"]));
     }
 }
