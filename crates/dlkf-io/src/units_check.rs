@@ -12,14 +12,14 @@
 //!   that the gyro integrates from the start of a window of [`WINDOW`] accelerometer samples,
 //!   every reading of the window whose norm is close to `g` (a moment of small linear
 //!   acceleration) points the same way: the mean of these rotated readings is nearly as long as
-//!   the mean of their norms (a *coherence* near 1). Integrated with a wrong scale (°/s read as rad/s, milliseconds read
-//!   as seconds) or with the gyro's axes turning the other way, the rotated readings scatter as
-//!   soon as the sensor tilts, and the coherence drops. The check integrates every
-//!   [`Reading`] side by side and flags the recording when the readings as given are incoherent
-//!   and another reading is clearly less so, unless the readings not rotated at all are as
-//!   coherent as that reading: then the sensor did not tilt, every reading is coherent but a gyro
-//!   bias integrated over the windows is not, which says nothing of the units. A recording that does not tilt (a turn about the vertical
-//!   only, or a static one) is coherent under every reading and shows nothing.
+//!   the mean of their norms (a *coherence* near 1). Integrated with a wrong scale (°/s read as
+//!   rad/s, milliseconds read as seconds) or with the gyro's axes turning the other way, the
+//!   rotated readings scatter as soon as the sensor tilts, and the coherence drops. The check
+//!   integrates every [`Reading`] side by side and flags the recording when the readings as
+//!   given are incoherent and another reading is clearly less so, unless the readings not
+//!   rotated at all are as coherent as that reading: then the sensor did not tilt (a static
+//!   record, or a turn about the vertical only), and a gyro bias integrated over the windows
+//!   says nothing of the units.
 
 use crate::ImuSample;
 use dlkf::{Quaternion, STANDARD_GRAVITY};

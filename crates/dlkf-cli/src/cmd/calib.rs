@@ -48,8 +48,8 @@ pub struct Args {
     /// The sensor to calibrate.
     #[arg(value_enum)]
     pub target: Target,
-    /// CSV recording with header t,gx,gy,gz,ax,ay,az and optionally mx,my,mz (s, rad/s, m/s², magnetometer
-    /// units: µT by convention, the unit the calibration is then in).
+    /// CSV recording with header t,gx,gy,gz,ax,ay,az and optionally mx,my,mz (s, rad/s, m/s²,
+    /// magnetometer units: µT by convention, the unit the calibration is then in).
     #[arg(long)]
     pub input: PathBuf,
     /// Units and column names of the input.
