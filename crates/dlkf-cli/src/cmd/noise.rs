@@ -734,6 +734,22 @@ mod tests {
         }
     }
 
+    /// `dlkf noise --input INPUT --model wn --settings-out OUT --json --accel-unit UNIT`.
+    fn white_noise_args(input: &Path, out: &Path, accel_unit: AccelUnit) -> Args {
+        Args {
+            input: input.to_path_buf(),
+            columns: None,
+            gyro_unit: GyroUnit::RadPerSecond,
+            accel_unit,
+            rate: None,
+            model: vec!["wn".into()],
+            plot: None,
+            settings_out: Some(out.to_path_buf()),
+            json: true,
+            seed: 0,
+        }
+    }
+
     #[test]
     fn rate_defaults_to_the_median_time_step() {
         let t = [0.0, 0.01, 0.02, 0.05, 0.06];
@@ -805,18 +821,11 @@ mod tests {
         }
         let input = write(&dir, "static.csv", &text);
         let out = dir.path().join("settings.toml");
-        run(Args {
-            input,
-            columns: None,
-            gyro_unit: GyroUnit::RadPerSecond,
-            accel_unit: AccelUnit::MetrePerSecondSquared,
-            rate: None,
-            model: vec!["wn".into()],
-            plot: None,
-            settings_out: Some(out.clone()),
-            json: true,
-            seed: 0,
-        })
+        run(white_noise_args(
+            &input,
+            &out,
+            AccelUnit::MetrePerSecondSquared,
+        ))
         .unwrap();
         let s = dlkf_io::FilterSettings::load(&out).unwrap().settings;
         let density = 2e-3 / 10.0; // σ √ts
@@ -857,18 +866,7 @@ mod tests {
         }
         let input = write(&dir, "static.csv", &text);
         let out = dir.path().join("settings.toml");
-        let args = |accel_unit| Args {
-            input: input.clone(),
-            columns: None,
-            gyro_unit: GyroUnit::RadPerSecond,
-            accel_unit,
-            rate: None,
-            model: vec!["wn".into()],
-            plot: None,
-            settings_out: Some(out.clone()),
-            json: true,
-            seed: 0,
-        };
+        let args = |accel_unit| white_noise_args(&input, &out, accel_unit);
         let msg = run(args(AccelUnit::MetrePerSecondSquared))
             .unwrap_err()
             .to_string();
