@@ -207,11 +207,10 @@ pub struct UnitCheck {
     /// Sum and count of the accelerometer's norms over the recording.
     norm_sum: f64,
     norm_count: u64,
-    /// One integration per [`Reading::ALL`] over the current window, and the window's sum of
-    /// norms and sample count.
+    /// One integration per [`Reading::ALL`] over the current window (which closes at every
+    /// [`WINDOW`]-th accelerometer sample), and the window's sum of the norms near gravity.
     window: [Integration; 5],
     window_norm_sum: f64,
-    window_count: u32,
     /// `Σ f` over the current window (the readings not rotated).
     window_sum: [f64; 3],
     /// `Σ |Σ R·f|` over the completed windows, per reading, and `Σ |Σ f|` (not rotated) and
@@ -235,7 +234,6 @@ impl UnitCheck {
             norm_count: 0,
             window: [Integration::START; 5],
             window_norm_sum: 0.0,
-            window_count: 0,
             window_sum: [0.0; 3],
             coherent_sum: [0.0; 5],
             unrotated_sum: 0.0,
@@ -270,11 +268,10 @@ impl UnitCheck {
         let ratio = norm / self.gravity;
         self.plausible_count +=
             u64::from((1.0 / PLAUSIBLE_NORM_RATIO..=PLAUSIBLE_NORM_RATIO).contains(&ratio));
-        self.window_count += 1;
         if self.norm_count % STRIDE == 0 {
             self.integrate(f, norm);
         }
-        if self.window_count == WINDOW {
+        if self.norm_count % u64::from(WINDOW) == 0 {
             self.close_window();
         }
     }
@@ -316,7 +313,6 @@ impl UnitCheck {
         self.window = [Integration::START; 5];
         self.window_sum = [0.0; 3];
         self.window_norm_sum = 0.0;
-        self.window_count = 0;
     }
 
     /// The mean norm of the accelerometer's readings, `None` before the first one.
