@@ -122,7 +122,7 @@ fn simulated_scenarios() {
     for name in dlkf_sim::builtin_names() {
         let scenario = dlkf_sim::Scenario::builtin(name).unwrap();
         let mut checks = Checks::new();
-        for s in scenario.simulate(0).unwrap() {
+        for s in scenario.simulate(0).unwrap().map(|s| s.expect("finite")) {
             checks.add(&ImuSample {
                 t: s.t,
                 gyro: s.gyro,

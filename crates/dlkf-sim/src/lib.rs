@@ -8,7 +8,7 @@
 //! ```
 //! use dlkf_sim::Scenario;
 //! let scenario = Scenario::builtin("paper-sinusoidal-pitch").unwrap().noise_free();
-//! let first = scenario.simulate(7).unwrap().next().unwrap();
+//! let first = scenario.simulate(7).unwrap().next().unwrap().unwrap();
 //! // At rest-level attitude the accelerometer reads −g on the (down-pointing) z axis.
 //! assert!((first.accel.expect("every row")[2] + 9.80665).abs() < 1e-3);
 //! ```
@@ -23,4 +23,7 @@ mod simulate;
 
 pub use gait::{GaitSpec, Leg};
 pub use scenario::{builtin_names, builtin_toml, MotionSpec, Scenario, ScenarioError};
-pub use simulate::{write_csv, write_csv_header, write_csv_row, Sample, Simulation, CSV_HEADER};
+pub use simulate::{
+    write_csv, write_csv_header, write_csv_row, NonFiniteSample, Sample, SamplePart, Simulation,
+    CSV_HEADER,
+};

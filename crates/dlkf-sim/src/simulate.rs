@@ -47,7 +47,77 @@ impl Sample {
     }
 }
 
-/// A running simulation: an iterator over the rows of a scenario.
+/// The part of a simulated row that [`NonFiniteSample`] names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SamplePart {
+    /// [`Sample::t`].
+    Timestamp,
+    /// [`Sample::gyro`].
+    Gyro,
+    /// [`Sample::accel`].
+    Accelerometer,
+    /// [`Sample::mag`].
+    Magnetometer,
+    /// [`Sample::truth`].
+    Truth,
+}
+
+impl std::fmt::Display for SamplePart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Timestamp => "timestamp",
+            Self::Gyro => "gyro reading",
+            Self::Accelerometer => "accelerometer reading",
+            Self::Magnetometer => "magnetometer reading",
+            Self::Truth => "true orientation",
+        })
+    }
+}
+
+/// A simulated row with a NaN or infinite value: the scenario asks for more than `f64` holds
+/// (a motion's amplitudes or rates far beyond what any sensor can see). A [`Simulation`] ends
+/// after yielding it.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("the {part} of row {} (t = {t} s) is not finite", .index + 1)]
+pub struct NonFiniteSample {
+    /// 0-based index of the row (the iterator's position; the message counts rows from 1).
+    pub index: usize,
+    /// The row's timestamp, s (itself possibly not finite).
+    pub t: f64,
+    /// The first part of the row, in [`Sample`]'s order, that is not finite.
+    pub part: SamplePart,
+}
+
+impl Sample {
+    /// `Err` naming the first part of this row that is NaN or infinite (`index`: its row).
+    fn checked(self, index: usize) -> Result<Self, NonFiniteSample> {
+        let q = &self.truth;
+        let parts: [(&[f64], SamplePart); 5] = [
+            (&[self.t], SamplePart::Timestamp),
+            (&self.gyro, SamplePart::Gyro),
+            (
+                self.accel.as_ref().map_or(&[], |a| a),
+                SamplePart::Accelerometer,
+            ),
+            (
+                self.mag.as_ref().map_or(&[], |m| m),
+                SamplePart::Magnetometer,
+            ),
+            (&[q.w, q.x, q.y, q.z], SamplePart::Truth),
+        ];
+        match parts.iter().find(|(v, _)| !v.iter().all(|x| x.is_finite())) {
+            Some((_, part)) => Err(NonFiniteSample {
+                index,
+                t: self.t,
+                part: *part,
+            }),
+            None => Ok(self),
+        }
+    }
+}
+
+/// A running simulation: an iterator over the rows of a scenario, each checked to be finite
+/// ([`NonFiniteSample`] otherwise, after which the iterator ends).
 #[derive(Debug, Clone)]
 pub struct Simulation {
     motion: CompiledMotion,
@@ -153,23 +223,25 @@ impl Simulation {
 }
 
 impl Iterator for Simulation {
-    type Item = Sample;
+    type Item = Result<Sample, NonFiniteSample>;
 
-    fn next(&mut self) -> Option<Sample> {
+    fn next(&mut self) -> Option<Self::Item> {
         (self.index < self.rows).then(|| {
-            let s = self.row(self.index);
-            self.index += 1;
+            let k = self.index;
+            let s = self.row(k).checked(k);
+            // a non-finite row ends the record: the motion after it is no more finite
+            self.index = if s.is_ok() { k + 1 } else { self.rows };
             s
         })
     }
 
+    /// At most the rows left ([`Simulation::total_rows`] in all); at least one while any are
+    /// left, since a non-finite row ends the record.
     fn size_hint(&self) -> (usize, Option<usize>) {
         let left = self.rows - self.index;
-        (left, Some(left))
+        (left.min(1), Some(left))
     }
 }
-
-impl ExactSizeIterator for Simulation {}
 
 /// Writes the CSV header line ([`CSV_HEADER`]).
 pub fn write_csv_header<W: Write + ?Sized>(out: &mut W) -> io::Result<()> {
@@ -199,11 +271,14 @@ pub fn write_csv_row<W: Write + ?Sized>(out: &mut W, s: &Sample) -> io::Result<(
     writeln!(out, "{line}")
 }
 
-/// Writes a header and every sample as CSV.
-pub fn write_csv<W: Write + ?Sized, I: IntoIterator<Item = Sample>>(
+/// Writes a header and every sample of a [`Simulation`] as CSV. A [`NonFiniteSample`] stops it
+/// with an error of kind `Other` that carries it (`io::Error::get_ref`).
+pub fn write_csv<W: Write + ?Sized, I: IntoIterator<Item = Result<Sample, NonFiniteSample>>>(
     out: &mut W,
     samples: I,
 ) -> io::Result<()> {
     write_csv_header(out)?;
-    samples.into_iter().try_for_each(|s| write_csv_row(out, &s))
+    samples
+        .into_iter()
+        .try_for_each(|s| write_csv_row(out, &s.map_err(io::Error::other)?))
 }

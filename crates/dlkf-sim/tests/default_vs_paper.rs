@@ -31,6 +31,7 @@ fn rmse(scenario: &Scenario, settings: Settings<f64>, seed: u64) -> [f64; 3] {
     let (mut sum, mut n_rh, mut n_p) = ([0.0; 3], 0.0, 0.0);
     let mut previous_t = None;
     for s in scenario.simulate(seed).expect("valid scenario") {
+        let s = s.expect("finite");
         let dt = previous_t.map_or(0.01, |p| s.t - p);
         previous_t = Some(s.t);
         match s.accel {

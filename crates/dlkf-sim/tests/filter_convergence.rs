@@ -18,7 +18,11 @@ fn worst_errors(
 ) -> (f64, f64) {
     let scenario = Scenario::builtin(name).expect("parses").noise_free();
     let mut filter = Dlkf::<f64>::new(settings).expect("valid settings");
-    let mut samples = scenario.simulate(1).expect("valid").peekable();
+    let mut samples = scenario
+        .simulate(1)
+        .expect("valid")
+        .map(|s| s.expect("finite"))
+        .peekable();
     let first = *samples.peek().expect("rows");
     if let Some(offset) = offset {
         let wrong = |v: [f64; 3]| offset.conjugate().rotate(v);

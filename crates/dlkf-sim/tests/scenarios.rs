@@ -1,7 +1,9 @@
 //! Built-in scenarios: they parse, have the advertised lengths and properties, and the
 //! noise-free readings are exact (inverse strapdown).
 
-use dlkf_sim::{builtin_names, write_csv, Sample, Scenario, ScenarioError};
+use dlkf_sim::{
+    builtin_names, write_csv, NonFiniteSample, Sample, SamplePart, Scenario, ScenarioError,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 
 const G: f64 = 9.80665;
@@ -12,6 +14,7 @@ fn clean(name: &str) -> Vec<Sample> {
         .noise_free()
         .simulate(1)
         .expect("valid")
+        .map(|s| s.expect("finite"))
         .collect()
 }
 
@@ -126,6 +129,7 @@ fn truth_quaternion_follows_the_core_euler_convention() {
         .noise_free()
         .simulate(1)
         .expect("valid")
+        .map(|s| s.expect("finite"))
         .step_by(997)
     {
         let e = motion.attitude.eval(s.t);
@@ -170,7 +174,11 @@ fn magnetometer_is_the_rotated_field_and_the_rotation_disturbance_keeps_its_norm
         .expect("parses")
         .noise_free();
     let m_n = scenario.magnetic.field_ned();
-    let samples: Vec<Sample> = scenario.simulate(3).expect("valid").collect();
+    let samples: Vec<Sample> = scenario
+        .simulate(3)
+        .expect("valid")
+        .map(|s| s.expect("finite"))
+        .collect();
     let field = |s: &Sample| Vector3::from(s.mag.expect("mag on every row"));
     for s in samples.iter().filter(|s| s.t < 39.0) {
         assert!((field(s) - to_na(&s.truth).inverse() * m_n).norm() < 1e-9);
@@ -263,6 +271,7 @@ fn pedestrian_reaches_high_rates_and_accelerations_with_stance_phases() {
         .expect("parses")
         .simulate(5)
         .expect("valid")
+        .map(|s| s.expect("finite"))
         .collect();
     let max_gyro = noisy
         .iter()
@@ -325,6 +334,34 @@ fn a_walk_beyond_the_stride_limit_is_an_error_not_an_allocation() {
 }
 
 #[test]
+fn a_motion_beyond_f64_ends_the_record_with_an_error() {
+    let text = "name = \"x\"\nsample_rate_hz = 100\nduration_s = 3\n[motion]\ntype = \"tracks\"\n\
+                [motion.attitude_deg]\ntype = \"functions\"\n\
+                x = [{ type = \"rate\", rate = 1e308 }]\n";
+    // the roll angle 1e308·t degrees overflows at t = 1.8 s
+    let scenario = Scenario::from_toml_str(text).expect("parses");
+    let rows: Vec<_> = scenario.simulate(1).expect("valid").collect();
+    let err = rows.last().expect("a row").expect_err("not finite");
+    assert_eq!(
+        rows.len(),
+        err.index + 1,
+        "the iterator ends at the bad row"
+    );
+    assert!(rows[..err.index].iter().all(Result::is_ok));
+    assert_eq!(err.part, SamplePart::Accelerometer);
+    assert_eq!(
+        err.to_string(),
+        "the accelerometer reading of row 181 (t = 1.8 s) is not finite"
+    );
+    let mut out = Vec::new();
+    let written = write_csv(&mut out, scenario.simulate(1).expect("valid")).expect_err("stops");
+    let carried = written
+        .get_ref()
+        .and_then(|e| e.downcast_ref::<NonFiniteSample>());
+    assert_eq!(carried, Some(&err));
+}
+
+#[test]
 fn same_seed_same_bytes() {
     let scenario = Scenario::builtin("turntable-dynamic").expect("parses");
     let csv = |seed| {
@@ -356,9 +393,14 @@ fn csv_numbers_round_trip_and_slow_magnetometer_leaves_empty_fields() {
     let text = include_str!("../scenarios/turntable-dynamic.toml")
         .replace("[mag]", "[mag]\nrate_hz = 20.0");
     let scenario = Scenario::from_toml_str(&text).expect("parses");
-    let samples: Vec<Sample> = scenario.simulate(2).expect("valid").take(10).collect();
+    let samples: Vec<Sample> = scenario
+        .simulate(2)
+        .expect("valid")
+        .map(|s| s.expect("finite"))
+        .take(10)
+        .collect();
     let mut out = Vec::new();
-    write_csv(&mut out, samples.iter().copied()).expect("write");
+    write_csv(&mut out, samples.iter().copied().map(Ok)).expect("write");
     let text = String::from_utf8(out).expect("utf-8");
     for (k, (line, s)) in text.lines().skip(1).zip(&samples).enumerate() {
         let fields: Vec<&str> = line.split(',').collect();
@@ -381,7 +423,12 @@ fn timestamp_jitter_is_bounded_and_seeded() {
         "samples = 2000\ntimestamp_jitter_s = 0.002",
     );
     let scenario = Scenario::from_toml_str(&text).expect("parses");
-    let a: Vec<f64> = scenario.simulate(4).expect("valid").map(|s| s.t).collect();
+    let a: Vec<f64> = scenario
+        .simulate(4)
+        .expect("valid")
+        .map(|s| s.expect("finite"))
+        .map(|s| s.t)
+        .collect();
     let errors: Vec<f64> = a
         .iter()
         .enumerate()
@@ -391,7 +438,12 @@ fn timestamp_jitter_is_bounded_and_seeded() {
     assert!(a.windows(2).all(|w| w[1] > w[0]), "time increases");
     let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
     assert!((rms / 0.002 - 1.0).abs() < 0.1, "jitter rms {rms}");
-    let b: Vec<f64> = scenario.simulate(4).expect("valid").map(|s| s.t).collect();
+    let b: Vec<f64> = scenario
+        .simulate(4)
+        .expect("valid")
+        .map(|s| s.expect("finite"))
+        .map(|s| s.t)
+        .collect();
     assert_eq!(a, b);
 }
 
@@ -403,7 +455,12 @@ fn jittered_rows_are_sampled_at_their_own_timestamps() {
         .expect("builtin")
         .noise_free();
     scenario.timestamp_jitter_s = Some(0.002);
-    let samples: Vec<_> = scenario.simulate(3).expect("valid").take(3000).collect();
+    let samples: Vec<_> = scenario
+        .simulate(3)
+        .expect("valid")
+        .map(|s| s.expect("finite"))
+        .take(3000)
+        .collect();
     let mut q = samples[0].truth;
     let mut worst: f64 = 0.0;
     for w in samples.windows(2) {
@@ -429,7 +486,11 @@ fn a_slower_accelerometer_leaves_empty_fields_between_its_readings() {
         include_str!("../scenarios/static.toml").replace("samples = 448915", "samples = 400");
     let mut scenario = Scenario::from_toml_str(&text).expect("parses");
     scenario.accel.rate_hz = Some(25.0);
-    let samples: Vec<_> = scenario.simulate(1).expect("valid").collect();
+    let samples: Vec<_> = scenario
+        .simulate(1)
+        .expect("valid")
+        .map(|s| s.expect("finite"))
+        .collect();
     assert!(samples
         .iter()
         .enumerate()
@@ -473,6 +534,7 @@ fn sensor_noise_in_a_record_matches_its_datasheet_value_and_axes_are_independent
         .expect("parses")
         .simulate(8)
         .expect("valid")
+        .map(|s| s.expect("finite"))
         .collect();
     let axis = |i: usize| samples.iter().map(|s| s.gyro[i]).collect::<Vec<f64>>();
     let (x, y) = (axis(0), axis(1));

@@ -165,6 +165,7 @@ pub fn record(
     scenario
         .simulate(seed)
         .expect("simulate")
+        .map(|s| s.expect("finite"))
         .filter_map(|s| {
             let sample = ImuSample {
                 t: s.t,

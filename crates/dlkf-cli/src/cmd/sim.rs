@@ -59,16 +59,13 @@ pub fn run(args: Args) -> Result<()> {
     let write = |out: &mut dyn Write| -> std::io::Result<()> {
         write_csv_header(out)?;
         for (k, sample) in simulation.enumerate() {
-            if let Err(what) = finite(&sample) {
-                let message = format!(
-                    "{origin}: the {what} of row {} (t = {} s) is not finite, expected finite \
-                     readings (are the motion's amplitudes or rates beyond what a sensor can see?)",
-                    k + 1,
-                    sample.t
-                );
-                *bad_sample.borrow_mut() = Some(message);
-                return Err(std::io::Error::other("non-finite simulated sample"));
-            }
+            let sample = sample.map_err(|e| {
+                *bad_sample.borrow_mut() = Some(format!(
+                    "{origin}: {e}, expected finite readings (are the motion's amplitudes or \
+                     rates beyond what a sensor can see?)"
+                ));
+                std::io::Error::other(e)
+            })?;
             write_csv_row(out, &sample)?;
             if let Some(bar) = bar.as_ref().filter(|_| k % PROGRESS_STEP == 0) {
                 bar.set_position(k as u64);
@@ -94,22 +91,6 @@ pub fn run(args: Args) -> Result<()> {
         bar.finish_and_clear();
     }
     Ok(())
-}
-
-/// `Err(what)` naming the first part of a simulated row that is NaN or infinite.
-fn finite(s: &dlkf_sim::Sample) -> Result<(), &'static str> {
-    let q = &s.truth;
-    let parts: [(&[f64], &'static str); 5] = [
-        (&[s.t], "timestamp"),
-        (&s.gyro, "gyro reading"),
-        (s.accel.as_ref().map_or(&[], |a| a), "accelerometer reading"),
-        (s.mag.as_ref().map_or(&[], |m| m), "magnetometer reading"),
-        (&[q.w, q.x, q.y, q.z], "true orientation"),
-    ];
-    match parts.iter().find(|(v, _)| !v.iter().all(|x| x.is_finite())) {
-        Some((_, what)) => Err(what),
-        None => Ok(()),
-    }
 }
 
 fn list() -> Result<()> {

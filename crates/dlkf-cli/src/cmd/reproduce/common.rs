@@ -40,6 +40,7 @@ impl Record {
             .with_context(|| format!("scenario `{}`", scenario.name))?;
         let mut r = Self::with_capacity(sim.total_rows());
         for s in sim {
+            let s = s.with_context(|| format!("scenario `{}`", scenario.name))?;
             r.t.push(s.t);
             r.gyro.push(s.gyro);
             r.accel.push(s.accel);

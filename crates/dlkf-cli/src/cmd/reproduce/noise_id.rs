@@ -78,7 +78,10 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
         scenario.samples = Some(n);
     }
     let file = ctx.files.scenario(&scenario)?;
-    let mut x: Vec<f64> = scenario.simulate(ctx.seed)?.map(|s| s.gyro[0]).collect();
+    let mut x = scenario
+        .simulate(ctx.seed)?
+        .map(|s| s.map(|s| s.gyro[0]))
+        .collect::<Result<Vec<f64>, _>>()?;
     let rate = scenario.sample_rate_hz;
     let mean = x.iter().sum::<f64>() / x.len() as f64;
     x.iter_mut().for_each(|v| *v -= mean);
