@@ -469,19 +469,23 @@ fn draw_panel<DB: DrawingBackend>(
     }
 }
 
-/// A compact tick label: up to four significant digits, scientific for very small/large values.
-/// Magnitudes below 1e-15 are rounding residue of a linear axis' zero tick (e.g. −6e-17) and are
-/// shown as 0; log axes in dlkf never go that low.
+/// A compact tick label: up to four significant digits, scientific (`1.2e300`) for very small
+/// or large values, so that neighbouring ticks stay distinct. Magnitudes below 1e-15 are rounding
+/// residue of a linear axis' zero tick (e.g. −6e-17) and are shown as 0; log axes in dlkf never
+/// go that low.
 fn tick(v: f64) -> String {
     let a = v.abs();
+    let trimmed = |s: &str| s.trim_end_matches('0').trim_end_matches('.').to_string();
     if a < 1e-15 {
         "0".into()
     } else if !(1e-3..1e5).contains(&a) {
-        format!("{v:.0e}")
+        let s = format!("{v:.3e}");
+        match s.split_once('e') {
+            Some((mantissa, exponent)) => format!("{}e{exponent}", trimmed(mantissa)),
+            None => s, // inf, NaN
+        }
     } else {
-        let s = format!("{v:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        s.to_string()
+        trimmed(&format!("{v:.4}"))
     }
 }
 
@@ -756,5 +760,11 @@ mod tests {
         assert_eq!(tick(-6e-17), "0");
         assert_eq!(tick(2.5), "2.5");
         assert_eq!(tick(1e-4), "1e-4");
+        // neighbouring ticks of an axis far from 1 stay distinct
+        assert_eq!(tick(1.2e300), "1.2e300");
+        assert_eq!(tick(1.4000000000000001e300), "1.4e300");
+        assert_eq!(tick(-2.5e-5), "-2.5e-5");
+        assert_eq!(tick(123_456.0), "1.235e5");
+        assert_eq!(tick(f64::INFINITY), "inf");
     }
 }
