@@ -156,7 +156,7 @@ fn record(n: usize) -> Vec<Sample<f64>> {
             let gyro = body_rate(&q0, &q1, dt).map(|w| w + 0.005 * noise.next());
             let inv = q1.conjugate();
             let accel = inv
-                .rotate([0.0, 0.0, -9.80665])
+                .rotate([0.0, 0.0, -dlkf::STANDARD_GRAVITY])
                 .map(|a| a + 0.02 * noise.next());
             let mag = inv.rotate(FIELD_NED).map(|m| m + 0.5 * noise.next());
             (gyro, accel, mag)
