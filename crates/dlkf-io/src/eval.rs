@@ -60,7 +60,18 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
-/// The errors of `estimate` against `truth` (both rotating body into the same navigation frame).
+/// `acos(x)` for a cosine that rounding may have pushed just above 1; NaN stays NaN (where
+/// `x.min(1.0)` would make it 1 and the angle 0).
+fn acos_of_cosine(x: f64) -> f64 {
+    if x > 1.0 {
+        0.0
+    } else {
+        x.acos()
+    }
+}
+
+/// The errors of `estimate` against `truth` (both rotating body into the same navigation frame);
+/// all NaN when either has a NaN component (no estimate, or no truth).
 pub fn sample_errors(estimate: &Quaternion<f64>, truth: &Quaternion<f64>) -> SampleErrors {
     let e = *estimate * truth.conjugate();
     let e = e.normalized();
@@ -71,9 +82,9 @@ pub fn sample_errors(estimate: &Quaternion<f64>, truth: &Quaternion<f64>) -> Sam
         roll: wrap_angle(est.roll - gt.roll),
         pitch: wrap_angle(est.pitch - gt.pitch),
         yaw: wrap_angle(est.yaw - gt.yaw),
-        total: 2.0 * w.min(1.0).acos(),
+        total: 2.0 * acos_of_cosine(w),
         heading: 2.0 * (z / w).atan(),
-        inclination: 2.0 * (w * w + z * z).sqrt().min(1.0).acos(),
+        inclination: 2.0 * acos_of_cosine((w * w + z * z).sqrt()),
     }
 }
 
@@ -479,6 +490,18 @@ mod tests {
         for (x, y) in a.as_array().iter().zip(b.as_array()) {
             assert!((x - y).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn a_missing_estimate_or_truth_has_no_error_not_a_zero_one() {
+        let q = about([0.3, -0.2, 0.9], 70.0);
+        let nan = Quaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+        for e in [sample_errors(&nan, &q), sample_errors(&q, &nan)] {
+            assert!(e.as_array().iter().all(|v| v.is_nan()), "{e:?}");
+        }
+        // a cosine rounded just above 1 is still a zero angle
+        let e = sample_errors(&q, &q);
+        assert_eq!((e.total, e.inclination), (0.0, 0.0));
     }
 
     #[test]

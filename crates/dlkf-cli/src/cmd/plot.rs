@@ -171,11 +171,33 @@ fn decimated(make: fn(&str, &[f64], &[f64]) -> Series, name: &str, x: &[f64], y:
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dlkf::Quaternion;
 
     #[test]
     fn wraps_are_broken() {
         let mut v = vec![170.0, 179.0, -179.0, -170.0];
         break_wraps(&mut v);
         assert!(v[2].is_nan() && v[3] == -170.0);
+    }
+
+    #[test]
+    fn rows_without_an_estimate_or_a_truth_have_no_error_drawn() {
+        let nan = Quaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+        let q = Quaternion::from_euler(dlkf::EulerAngles::from_degrees(10.0, 0.0, 0.0));
+        let file = |q: Vec<Quaternion<f64>>| Orientations {
+            file: String::new(),
+            t: None,
+            q,
+            mask: None,
+        };
+        let (est, truth) = (
+            file(vec![nan, q, q]),
+            file(vec![q, nan, Quaternion::identity()]),
+        );
+        let [total, heading, inclination] = errors_deg(&est, &truth, &[(0, 0), (1, 1), (2, 2)]);
+        for e in [&total, &heading, &inclination] {
+            assert!(e[0].is_nan() && e[1].is_nan(), "{e:?}");
+        }
+        assert!((total[2] - 10.0).abs() < 1e-9 && (inclination[2] - 10.0).abs() < 1e-9);
     }
 }
