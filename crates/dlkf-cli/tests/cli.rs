@@ -510,6 +510,26 @@ fn non_finite_rows_are_skipped_with_a_warning_or_rejected_with_strict() {
 }
 
 #[test]
+fn a_record_that_never_starts_the_filter_is_an_error_with_no_output() {
+    // every accelerometer reading zero: no row can initialise the filter
+    let zero = rest_rows(10).replace("0.01,-0.02,-9.80665", "0,0,0");
+    let msg = filter_fails("zero.csv", zero.as_bytes(), &[]);
+    assert!(
+        msg.ends_with("zero.csv: no row has an estimate: the filter never started, expected at least one accelerometer sample with a finite, non-zero reading"),
+        "{msg}"
+    );
+    // every row skipped for a NaN
+    let nan = rest_rows(10).replace(",0.001,", ",nan,");
+    let msg = filter_fails("nan.csv", nan.as_bytes(), &[]);
+    assert!(
+        msg.contains(
+            "nan.csv: no row has an estimate (10 rows skipped for NaN or infinite values)"
+        ),
+        "{msg}"
+    );
+}
+
+#[test]
 fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
     let text = rest_rows(10).replacen("0.03,0.001", "0.03,1e300", 1);
     let (err, _) = filter_succeeds("huge.csv", &text);
@@ -754,19 +774,9 @@ fn noise_leaves_no_plot_when_its_settings_cannot_be_written() {
 }
 
 #[test]
-fn a_filter_that_never_starts_or_never_has_a_heading_says_so() {
+fn a_filter_that_never_has_a_heading_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o.csv");
-    let zero_accel = rest_rows(10)
-        .replace(",-9.80665,", ",0,")
-        .replace("0.01,-0.02,0,", "0,0,0,");
-    let input = write(dir.path(), "zero.csv", &zero_accel);
-    let a = filter(&input, &out).assert().success();
-    assert!(
-        stderr(&a).contains("no row has an estimate"),
-        "{}",
-        stderr(&a)
-    );
     let zero_mag = rest_rows(10).replace(",20.0,0.1,45.0,", ",0,0,0,");
     let input = write(dir.path(), "nomag.csv", &zero_mag);
     let a = filter(&input, &out).assert().success();

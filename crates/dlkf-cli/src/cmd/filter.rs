@@ -140,6 +140,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // before the output is moved into place: an orientation from such readings is wrong
         anyhow::bail!("{}: {p}", reader.file());
     }
+    if !gone && estimated == 0 {
+        // an output without a single orientation is no result: not moved into place
+        let skipped = match reader.skipped() {
+            0 => String::new(),
+            n => format!(" ({n} rows skipped for NaN or infinite values)"),
+        };
+        anyhow::bail!(
+            "{}: no row has an estimate{skipped}: the filter never started, expected at least one accelerometer sample with a finite, non-zero reading",
+            reader.file()
+        );
+    }
     if !gone {
         reader_gone(output.finish())?;
     }
@@ -158,15 +169,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
         );
     }
-    if previous_t.is_some() && estimated == 0 {
-        eprintln!(
-            "dlkf: warning: {}: no row has an estimate: the filter never started, expected at least one accelerometer sample with a finite, non-zero reading",
-            reader.file()
-        );
-    } else if estimated > 0
-        && headed == 0
-        && reader.has_magnetometer()
-        && settings.settings.magnetic_stage
+    if estimated > 0 && headed == 0 && reader.has_magnetometer() && settings.settings.magnetic_stage
     {
         eprintln!(
             "dlkf: warning: {}: no row has a heading: the magnetometer was never used, expected finite, non-zero readings (or --no-mag)",
