@@ -126,6 +126,22 @@ pub enum CalibError {
         /// The detector's statistic and thresholds, in words.
         detector: String,
     },
+    /// The detector's window holds too few samples at the recording's rate to tell stillness
+    /// from slow motion (over a few samples any smooth motion looks still).
+    #[error(
+        "the static detector's window of {window_s} s holds {samples} samples at this recording's \
+         rate of {:.1} Hz, expected at least {needed} (a longer window)", 1.0 / interval_s
+    )]
+    WindowTooShort {
+        /// The window length, s.
+        window_s: f64,
+        /// Samples in the window at the median sampling interval.
+        samples: usize,
+        /// The median sampling interval, s.
+        interval_s: f64,
+        /// The minimum number of samples.
+        needed: usize,
+    },
     /// A static pose's mean reading is zero, so it has no direction (e.g. an accelerometer
     /// that reads all zeros).
     #[error("{sensor}: static pose {pose} (0-based) has a zero mean {reading}, expected a reading with a direction")]

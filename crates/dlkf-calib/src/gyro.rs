@@ -59,7 +59,7 @@ pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFi
         (ss / (n.max(2) - 1) as f64).sqrt()
     });
     let constant_axes = core::array::from_fn(|k| values.iter().all(|v| v[k] == values[0][k]));
-    let batch_len = settings.detector.window_len(samples);
+    let batch_len = settings.detector.window_len(samples)?;
     let batches: Vec<Vec3<f64>> = segments
         .iter()
         .flat_map(|s| gyro[s.start..s.end].chunks_exact(batch_len).map(mean))

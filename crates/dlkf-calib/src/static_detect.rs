@@ -98,9 +98,25 @@ impl StaticDetector {
         )
     }
 
-    /// The window length in samples (at least 3) at the recording's median sampling interval.
-    pub(crate) fn window_len(&self, samples: &[ImuSample]) -> usize {
-        ((self.window_s / median_dt(samples)).round() as usize).max(3)
+    /// The fewest samples a window may hold: over fewer, a smooth motion sampled fast has a
+    /// small standard deviation and looks still (a turntable's 0.05 s windows at 100 Hz made
+    /// its whole recording one static segment).
+    pub const MIN_WINDOW_SAMPLES: usize = 10;
+
+    /// The window length in samples at the recording's median sampling interval, or
+    /// [`CalibError::WindowTooShort`] below [`Self::MIN_WINDOW_SAMPLES`].
+    pub(crate) fn window_len(&self, samples: &[ImuSample]) -> Result<usize, CalibError> {
+        let interval_s = median_dt(samples);
+        let len = (self.window_s / interval_s).round();
+        if len < Self::MIN_WINDOW_SAMPLES as f64 {
+            return Err(CalibError::WindowTooShort {
+                window_s: self.window_s,
+                samples: len as usize,
+                interval_s,
+                needed: Self::MIN_WINDOW_SAMPLES,
+            });
+        }
+        Ok(len as usize)
     }
 
     /// Finds the static segments of a recording. `sensor` words the error when there is none.
@@ -111,7 +127,15 @@ impl StaticDetector {
     ) -> Result<Vec<Segment>, CalibError> {
         self.validate()?;
         check_timestamps(samples)?;
-        let w = self.window_len(samples);
+        let none = || CalibError::NoStaticSegment {
+            sensor,
+            min_duration_s: self.min_duration_s,
+            detector: self.describe(),
+        };
+        if samples.len() < Self::MIN_WINDOW_SAMPLES {
+            return Err(none()); // shorter than any window
+        }
+        let w = self.window_len(samples)?;
         let min_len = ((self.min_duration_s / median_dt(samples)).round() as usize).max(1);
         let mut still = vec![false; samples.len()];
         if samples.len() >= w {
@@ -139,11 +163,7 @@ impl StaticDetector {
             .filter(|s| !s.is_empty() && s.len() >= min_len)
             .collect();
         if segs.is_empty() {
-            return Err(CalibError::NoStaticSegment {
-                sensor,
-                min_duration_s: self.min_duration_s,
-                detector: self.describe(),
-            });
+            return Err(none());
         }
         Ok(segs)
     }
@@ -312,6 +332,46 @@ mod tests {
             segs[1].start >= 500 && segs[1].start < 550 && segs[1].end == 775,
             "{segs:?}"
         );
+    }
+
+    /// A smooth roll (a sine of 20° at 0.5 Hz) is motion with the default 0.5 s windows, but
+    /// over 0.05 s windows (5 rows) it would look still: such a window is refused.
+    #[test]
+    fn a_window_of_too_few_samples_is_refused() {
+        let samples: Vec<ImuSample> = (0..800)
+            .map(|k| {
+                let t = k as f64 / 100.0;
+                let w = core::f64::consts::PI; // rad/s
+                let roll = 20f64.to_radians() * (w * t).sin();
+                let rate = 20f64.to_radians() * w * (w * t).cos();
+                ImuSample {
+                    t,
+                    gyro: [rate, 0.0, 0.0],
+                    accel: [0.0, 9.8 * roll.sin(), -9.8 * roll.cos()],
+                    mag: None,
+                }
+            })
+            .collect();
+        let detector = |window_s| StaticDetector {
+            window_s,
+            ..StaticDetector::default()
+        };
+        assert!(matches!(
+            detector(0.5).segments(&samples, Sensor::Gyro),
+            Err(CalibError::NoStaticSegment { .. })
+        ));
+        let err = detector(0.05).segments(&samples, Sensor::Gyro).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "the static detector's window of 0.05 s holds 5 samples at this recording's rate of \
+             100.0 Hz, expected at least 10 (a longer window)"
+        );
+        assert!(detector(0.1).segments(&samples, Sensor::Gyro).is_err());
+        // a recording shorter than any window has no static segment (not a window error)
+        assert!(matches!(
+            detector(0.5).segments(&samples[..5], Sensor::Gyro),
+            Err(CalibError::NoStaticSegment { .. })
+        ));
     }
 
     /// A single glitch (1e300 or 1e10 on one row) removes only the windows that contain it from

@@ -143,9 +143,10 @@ impl<T: Real> Dlkf<T> {
     }
 
     /// Sets the gyro bias (rad/s) and its one-sigma uncertainty (rad/s), e.g. restored from
-    /// non-volatile memory. Refuses non-finite or negative values.
+    /// non-volatile memory. Refuses non-finite or negative values, and a `std` whose square
+    /// (the variance kept in the state) overflows.
     pub fn set_bias(&mut self, bias: Vec3<T>, std: T) -> Result<(), StateError> {
-        if !(all_finite(&bias) && std.is_finite() && std >= T::zero()) {
+        if !(all_finite(&bias) && (std * std).is_finite() && std >= T::zero()) {
             return Err(StateError);
         }
         self.state.bias = BiasState {
@@ -286,6 +287,9 @@ impl<T: Real> Dlkf<T> {
     }
 
     fn init_gravity(&mut self, z: &Vector3<T>, accel: &Vector3<T>) -> Report<T> {
+        if !self.settings.initialises(z.norm()) {
+            return Report::rejected(Rejection::AccelerationNorm);
+        }
         let std = self
             .settings
             .startup

@@ -11,7 +11,8 @@ pub trait OrientationFilter<T: Real> {
 
     /// Corrects the gravity estimate with one accelerometer sample: the specific force as the
     /// sensor reports it, m/s², body axes (about `+g` on the axis pointing up at rest).
-    /// The first valid sample initialises the filter.
+    /// The first valid sample whose magnitude lies within `g/2` of `g` initialises the filter
+    /// ([`crate::Settings::gravity`]).
     fn update_accel(&mut self, accel: Vec3<T>) -> Report<T>;
 
     /// Corrects the field (heading) estimate with one magnetometer sample, body axes, in the

@@ -23,7 +23,8 @@ pub enum Rejection {
     /// gravity stage's first accelerometer sample).
     NotInitialised,
     /// The accelerometer's norm deviation `| ‖a‖ − g |` is at or beyond `reject_above`
-    /// (linear acceleration).
+    /// (linear acceleration), or, for a sample that would initialise the filter, beyond `g/2`
+    /// (nothing is changed then).
     AccelerationNorm,
     /// The angular rate exceeds the accelerometer adaptation's `max_rate`.
     AccelerationRate,

@@ -239,7 +239,11 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 pub struct Settings<T> {
     /// Navigation frame of the outputs (quaternion, Euler angles). Default [`NavigationFrame::Ned`].
     pub frame: NavigationFrame,
-    /// Local gravity magnitude `g`, m/s². Default 9.80665.
+    /// Local gravity magnitude `g`, m/s². Default 9.80665. The filter initialises from the
+    /// first accelerometer sample whose magnitude lies within `g/2` of it (0.5 g … 1.5 g: a
+    /// sample taken at rest or nearly so); one further off is rejected as
+    /// [`crate::Rejection::AccelerationNorm`], since the gravity estimate's magnitude, once
+    /// set, is only slowly corrected.
     pub gravity: T,
     /// Gyro white-noise density (angle random walk) per body axis, rad/s/√Hz (= rad/√s).
     /// The per-sample variance of Eq 18 is `R_g = density²/dt`. Paper 2.157e-4 on every axis
@@ -727,6 +731,12 @@ impl<T: Real> Settings<T> {
     /// gravity, m/s² (the statistic of the norm rules).
     pub(crate) fn norm_deviation(&self, z_norm: T) -> T {
         (z_norm - self.gravity).abs()
+    }
+
+    /// Whether an accelerometer sample of magnitude `z_norm` (m/s²) may initialise the gravity
+    /// stage: within `g/2` of `g` (see [`Settings::gravity`]).
+    pub(crate) fn initialises(&self, z_norm: T) -> bool {
+        self.norm_deviation(z_norm) <= self.gravity * T::lit(0.5)
     }
 
     /// The accelerometer variance `R_a` (per axis) for a gravity measurement of norm `z_norm`

@@ -254,18 +254,26 @@ fn symmetric_adjugate<T: Real>(s: &Matrix3<T>) -> (Matrix3<T>, T) {
     (adjugate, det)
 }
 
-/// `true` when `s` is finite and its covariance symmetric (to 1e-6 relative) with a positive
-/// diagonal and `|P_ij| ≤ √(P_ii·P_jj)` (necessary for positive semi-definiteness, and robust to
-/// the large condition numbers of a long gyro-only propagation).
+/// `true` when `s` can be restored: its vector is finite with a squared length that neither
+/// overflows nor vanishes (a zero vector has no direction), and its covariance is finite,
+/// symmetric (to 1e-6 relative) and positive definite. Positive definiteness is tested on the
+/// correlations `ρᵢⱼ = Pᵢⱼ/√(PᵢᵢPⱼⱼ)` (a positive diagonal, `|ρᵢⱼ| ≤ 1`, and a correlation
+/// determinant `1 + 2ρ₀₁ρ₀₂ρ₁₂ − ρ₀₁² − ρ₀₂² − ρ₁₂²` of at least −1e-5), which does not depend
+/// on the covariance's scale and tolerates the large condition numbers of a long gyro-only
+/// propagation.
 pub(crate) fn valid_stage_state<T: Real>(s: &StageState<T>) -> bool {
     let p = mat_to_na(&s.covariance);
-    let finite = s.vector.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite());
-    let symmetric = (p - p.transpose()).norm() <= T::lit(1e-6) * p.norm();
-    let bounded = (0..3).all(|r| {
-        p[(r, r)] > T::zero()
-            && (0..3).all(|c| p[(r, c)] * p[(r, c)] <= p[(r, r)] * p[(c, c)] * T::lit(1.000_001))
-    });
-    finite && symmetric && bounded
+    let (x2, size) = (to_na(s.vector).norm_squared(), p.norm());
+    let sized = x2.is_finite() && x2 >= T::MIN_POSITIVE && size.is_finite();
+    let symmetric = (p - p.transpose()).norm() <= T::lit(1e-6) * size;
+    if !(sized && symmetric && (0..3).all(|i| p[(i, i)] > T::zero())) {
+        return false;
+    }
+    let rho = |i: usize, j: usize| p[(i, j)] / (p[(i, i)].sqrt() * p[(j, j)].sqrt());
+    let (r01, r02, r12) = (rho(0, 1), rho(0, 2), rho(1, 2));
+    let one = T::lit(1.000_001);
+    let det = T::one() + T::lit(2.0) * r01 * r02 * r12 - (r01 * r01 + r02 * r02 + r12 * r12);
+    [r01, r02, r12].iter().all(|r| r.abs() <= one) && det >= T::lit(-1e-5)
 }
 
 #[cfg(test)]

@@ -213,14 +213,17 @@ impl<T: Real> RestState<T> {
 }
 
 impl<T: Real> State<T> {
-    /// `true` when every number in the state is finite, every time and count is ≥ 0, and every
-    /// covariance is symmetric positive definite.
+    /// `true` when every number in the state is finite, every time and count is ≥ 0, every
+    /// covariance is symmetric positive definite, every stage's vector has a direction (a
+    /// squared length that neither vanishes nor overflows) and the magnetometer gate's reference
+    /// magnitude is positive.
     pub fn is_valid(&self) -> bool {
         let gravity_ok = self
             .gravity
             .is_none_or(|g| g.is_finite() && crate::stage::valid_stage_state(&g.kf));
         let magnetic_ok = self.magnetic.is_none_or(|m| {
             m.is_finite()
+                && m.reference_norm > T::zero()
                 && match m.field {
                     FieldState::Vector(s) => crate::stage::valid_stage_state(&s),
                     FieldState::Heading {

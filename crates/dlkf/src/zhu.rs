@@ -232,6 +232,9 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
             Err(r) => return Report::rejected(r),
         };
         if !self.gravity_ready {
+            if !self.settings.base.initialises(z.norm()) {
+                return Report::rejected(Rejection::AccelerationNorm);
+            }
             self.init_block(GRAVITY, &z, self.settings.base.initial_gravity_std);
             self.gravity_ready = true;
             return Report::outcome(Outcome::Initialised);

@@ -461,6 +461,39 @@ fn state_can_be_saved_and_restored() {
             assert!(f.set_state(&bad).is_err());
             assert_eq!(*f.state(), saved);
         }
+        // states that would leave the filter without a direction or with a covariance that is
+        // not positive definite
+        let indefinite = [[1.0, 0.9, 0.9], [0.9, 1.0, -0.9], [0.9, -0.9, 1.0]];
+        for broken in [
+            |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().kf.vector = [0.0; 3],
+            |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().kf.vector[2] = f64::MAX,
+            |s: &mut dlkf::State<f64>| {
+                s.gravity.as_mut().unwrap().kf.covariance =
+                    [[1.0, 0.9, 0.9], [0.9, 1.0, -0.9], [0.9, -0.9, 1.0]]
+            },
+            |s: &mut dlkf::State<f64>| {
+                s.gravity.as_mut().unwrap().kf.covariance = [[f64::MAX; 3]; 3]
+            },
+            |s: &mut dlkf::State<f64>| s.magnetic.as_mut().unwrap().reference_norm = -1.0,
+        ] {
+            let mut bad = saved;
+            broken(&mut bad);
+            assert!(f.set_state(&bad).is_err(), "{:?}", bad.gravity);
+            assert_eq!(*f.state(), saved);
+        }
+        if let Some(FieldState::Vector(s)) = saved.magnetic.map(|m| m.field) {
+            let mut bad = saved;
+            let field = |b: &mut dlkf::State<f64>| match &mut b.magnetic.as_mut().unwrap().field {
+                FieldState::Vector(s) => s.covariance = indefinite,
+                FieldState::Heading { .. } => unreachable!(),
+            };
+            field(&mut bad);
+            assert!(f.set_state(&bad).is_err());
+            assert!(s.covariance != indefinite);
+        }
+        // a bias std whose variance overflows
+        assert!(f.set_bias([0.0; 3], 1e200).is_err());
+        assert!(f.set_bias([0.0; 3], 1e100).is_ok());
         f.reset();
         assert!(f.estimate().is_none());
     }

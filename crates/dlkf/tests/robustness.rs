@@ -261,11 +261,13 @@ fn vectors_too_short_or_too_long_for_their_squares_are_refused() {
 
 /// The largest and smallest vectors the filter accepts give finite outputs: a gravity vector of
 /// ‖g‖ ≈ 1e154 with a small roll axis made the tilt quaternion NaN (`4·n·(n + r)` overflowed).
+/// (`gravity` is set to the sample's magnitude, so that the sample initialises the filter.)
 #[test]
 fn the_extremes_of_the_accepted_range_give_finite_outputs() {
     let check = |accel: [f64; 3], mag: [f64; 3]| {
+        let gravity = accel.iter().map(|a| a * a).sum::<f64>().sqrt();
         for preset in [Settings::paper(), Settings::default()] {
-            let mut f = Dlkf::new(preset).unwrap();
+            let mut f = Dlkf::new(Settings { gravity, ..preset }).unwrap();
             assert!(f.update_accel(accel).used(), "{accel:?}");
             f.update_mag(mag);
             let e = f.estimate().unwrap();
@@ -282,11 +284,63 @@ fn the_extremes_of_the_accepted_range_give_finite_outputs() {
     check([-1.3e154, 1e-3, 0.0], [1e154, 1e153, 1e152]);
     check([1e-150, 0.0, 1e-160], [1e-150, 1e-151, 1e-152]);
     // f32: the same construction near its own limits
-    let mut f = Dlkf::<f32>::new(Settings::paper()).unwrap();
+    let settings = Settings {
+        gravity: 1e19,
+        ..Settings::paper()
+    };
+    let mut f = Dlkf::<f32>::new(settings).unwrap();
     assert!(f.update_accel([1e19, 0.0, 0.1]).used());
     let q = f.estimate().unwrap().tilt_quaternion();
     assert!(
         finite_quaternion(q) && (q.norm() - 1.0).abs() < 1e-6,
         "{q:?}"
+    );
+}
+
+/// The gravity estimate's magnitude, once set, is only slowly corrected (nothing but the
+/// measurements moves it), so the filter initialises only from a sample within `g/2` of `g`:
+/// a first sample of 1e30 m/s² followed by a 1e12 s gyro step made the gravity estimate exactly
+/// zero and every later estimate NaN, and one of 1e4 m/s² left `‖g‖` at 17 m/s².
+#[test]
+fn only_a_sample_near_gravity_initialises_the_filter() {
+    for preset in [Settings::paper(), Settings::default()] {
+        let mut f = Dlkf::<f64>::new(preset).unwrap();
+        for wild in [
+            [0.0, 0.0, -1e30],
+            [0.0, 0.0, -1e4],
+            [0.0, 1e-20, -1e-20],
+            [0.0, 0.0, -4.8],
+        ] {
+            let report = f.update_accel(wild);
+            assert_eq!(
+                report.outcome,
+                Outcome::Rejected(Rejection::AccelerationNorm)
+            );
+            assert!(f.estimate().is_none() && f.state().gravity.is_none());
+        }
+        f.update_gyro([0.0; 3], 1e12);
+        assert_eq!(
+            f.update_accel([0.0, 3.0, -9.3]).outcome,
+            Outcome::Initialised
+        );
+        for _ in 0..300 {
+            f.update([0.0; 3], [0.0, 3.0, -9.3], None, 0.01);
+        }
+        let e = f.estimate().unwrap();
+        let roll = (-3.0f64).atan2(9.3);
+        assert!(
+            (e.roll() - roll).abs() < 1e-6 && e.pitch().abs() < 1e-6,
+            "{e:?}"
+        );
+    }
+    let mut zhu = Zhu::<f64>::new(ZhuSettings::default()).unwrap();
+    let report = zhu.update_accel([0.0, 0.0, -1e30]);
+    assert_eq!(
+        report.outcome,
+        Outcome::Rejected(Rejection::AccelerationNorm)
+    );
+    assert_eq!(
+        zhu.update_accel([0.0, 0.0, -9.81]).outcome,
+        Outcome::Initialised
     );
 }
