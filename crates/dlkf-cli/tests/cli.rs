@@ -386,6 +386,26 @@ fn plot_writes_png_and_svg() {
         .arg(dir.path().join("f.gif"))
         .assert()
         .failure();
+    // a time axis that goes back is refused, with or without a truth
+    let back = write(
+        dir.path(),
+        "back.csv",
+        "t,qw,qx,qy,qz\n0,1,0,0,0\n0.02,1,0,0,0\n0.01,1,0,0,0\n",
+    );
+    let a = dlkf()
+        .arg("plot")
+        .arg("--estimate")
+        .arg(&back)
+        .arg("-o")
+        .arg(dir.path().join("b.svg"))
+        .assert()
+        .failure();
+    let err = stderr(&a);
+    assert!(
+        err.trim_end().ends_with("back.csv: data row 3: column `t`: timestamp 0.01 s, expected finite timestamps that increase strictly"),
+        "{err}"
+    );
+    assert!(!dir.path().join("b.svg").exists());
 }
 
 #[test]

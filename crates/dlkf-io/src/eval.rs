@@ -207,6 +207,22 @@ pub struct Orientations {
 }
 
 impl Orientations {
+    /// [`EvalError::UnsortedTimes`] at the first timestamp that is not finite or not later than
+    /// the previous one; `Ok` without a `t` column.
+    pub fn check_times(&self) -> Result<(), EvalError> {
+        let Some(t) = &self.t else {
+            return Ok(());
+        };
+        match (0..t.len()).find(|&i| !t[i].is_finite() || i > 0 && t[i] <= t[i - 1]) {
+            Some(i) => Err(EvalError::UnsortedTimes {
+                file: self.file.clone(),
+                row: i + 1,
+                t: t[i],
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Reads `qw,qx,qy,qz` (and `t` if present, and `mask_column` if given, which must exist).
     pub fn read(path: &Path, mask_column: Option<&str>) -> Result<Self, InputError> {
         let mut csv = CsvReader::open(path)?;
@@ -291,13 +307,14 @@ pub enum EvalError {
         /// Truth row count.
         truth_rows: usize,
     },
-    /// A series to be joined on time has a timestamp that is not finite or not later than the
-    /// previous one (the rows are joined by walking both files in time order).
-    #[error("{file}: data row {row}: timestamp {t} s, expected finite timestamps that increase strictly, to join the files on time")]
+    /// A series to be joined or drawn on time has a timestamp that is not finite or not later
+    /// than the previous one (the rows are joined by walking both files in time order).
+    #[error("{file}: data row {row}: column `t`: timestamp {t} s, expected finite timestamps that increase strictly")]
     UnsortedTimes {
         /// The series' file name.
         file: String,
-        /// The 1-based data row (after the header) of the first such timestamp.
+        /// The 1-based data row (after the header, blank lines not counted) of the first such
+        /// timestamp.
         row: usize,
         /// That timestamp, s.
         t: f64,
@@ -358,16 +375,8 @@ pub fn pair_rows(
             truth_rows: truth.q.len(),
         });
     };
-    for (series, t) in [(est, te), (truth, tg)] {
-        let bad = (0..t.len()).find(|&i| !t[i].is_finite() || i > 0 && t[i] <= t[i - 1]);
-        if let Some(i) = bad {
-            return Err(EvalError::UnsortedTimes {
-                file: series.file.clone(),
-                row: i + 1,
-                t: t[i],
-            });
-        }
-    }
+    est.check_times()?;
+    truth.check_times()?;
     let mut pairs = Vec::with_capacity(te.len().min(tg.len()));
     let (mut i, mut j) = (0, 0);
     while i < te.len() && j < tg.len() {

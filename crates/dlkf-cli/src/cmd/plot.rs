@@ -41,6 +41,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         dlkf_io::check_not_input(&args.output, input)?;
     }
     let est = Orientations::read(&args.estimate, None)?;
+    est.check_times()?; // the time axis
     let truth = args
         .truth
         .as_deref()
