@@ -294,7 +294,7 @@ pub struct Settings<T> {
     /// [`Startup`] defaults.
     pub startup: Option<Startup<T>>,
     /// Magnetic declination added to the magnetic heading to give true heading, rad, positive
-    /// east. Default 0 (magnetic heading).
+    /// east, within ±π. Default 0 (magnetic heading).
     pub declination: T,
     /// Initial one-sigma uncertainty of each gravity-state component, m/s² (`P₁,₀ = σ²·I`),
     /// unless `startup` sets its own. Default 0.02 m/s² (= `R_a`, method-notes §1.6).
@@ -511,7 +511,11 @@ impl<T: Real> Settings<T> {
         )?;
         check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA_ACCEL)?;
         check(sigma(self.mag_noise_std), "mag_noise_std", SIGMA_MAG)?;
-        check(self.declination.is_finite(), "declination", "finite (rad)")?;
+        check(
+            self.declination.abs() <= T::pi(),
+            "declination",
+            "within ±π (rad)",
+        )?;
         check(
             sigma(self.initial_gravity_std),
             "initial_gravity_std",

@@ -506,6 +506,18 @@ fn invalid_settings_are_refused_with_the_field_name() {
         ..Settings::default()
     };
     assert_eq!(Dlkf::new(s).unwrap_err().field, "accel_noise_std");
+    for declination in [1e308, -3.2, f64::NAN] {
+        let s = Settings::<f64> {
+            declination,
+            ..Settings::default()
+        };
+        assert_eq!(Dlkf::new(s).unwrap_err().field, "declination");
+    }
+    let s = Settings::<f64> {
+        declination: -std::f64::consts::PI,
+        ..Settings::default()
+    };
+    assert!(Dlkf::new(s).is_ok());
     let s = Settings::<f64> {
         gyro_noise_density: [1e-4, f64::NAN, 1e-4],
         ..Settings::default()
