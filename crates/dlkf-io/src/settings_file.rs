@@ -464,7 +464,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("accel_lowpass_time", "Time constant of the accelerometer low-pass in the gyro-propagated frame, s: averages out linear accelerations without smearing rotation. `accel_lowpass_time = false`: raw samples (the paper; accel_consistency then has no effect).", Present),
     ("skip_repeated_mag", "Skip a magnetometer sample bit-identical to the previous one (a sensor repeating its last reading), true/false.", Present),
     ("mag_noise_std", "Magnetometer noise, one sigma per axis per sample, magnetometer units (µT).", Present),
-    ("declination", "Magnetic declination added to the magnetic heading, rad, positive east; 0 = magnetic heading. dlkf filter --declination (degrees) overrides it.", Present),
+    ("declination", "Magnetic declination added to the magnetic heading, rad, positive east, within ±π; 0 = magnetic heading. dlkf filter --declination (degrees) overrides it.", Present),
     ("initial_gravity_std", "Initial one-sigma uncertainty of each gravity-state component, m/s² (unless [startup] sets its own).", Present),
     ("initial_mag_std", "Initial one-sigma uncertainty of each magnetic-state component for magnetic_model = \"vector\", magnetometer units (µT).", Present),
     ("magnetic_stage", "Whether the magnetic (heading) stage runs, true/false. dlkf filter --no-mag switches it off.", Present),
