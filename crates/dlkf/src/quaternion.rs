@@ -99,8 +99,19 @@ impl<T: Real> Quaternion<T> {
     }
 
     /// The ZYX Euler angles of this rotation (see [`EulerAngles::from_rotation_matrix`]).
+    ///
+    /// Within `√ε` of gimbal lock (`cos(pitch) < √ε`: pitch ±90°) only `yaw ∓ roll` is defined,
+    /// and the third row and first column that give roll and yaw elsewhere are rounding noise:
+    /// there roll is 0 and yaw `atan2(−C₁₂, C₂₂)`, so that the angles still give this rotation.
     pub fn to_euler(&self) -> EulerAngles<T> {
-        EulerAngles::from_rotation_matrix(&self.to_rotation_matrix())
+        let c = self.to_rotation_matrix();
+        let e = EulerAngles::from_rotation_matrix(&c);
+        let cos_pitch_squared = c[2][1] * c[2][1] + c[2][2] * c[2][2];
+        if cos_pitch_squared < T::default_epsilon() {
+            EulerAngles::new(T::zero(), e.pitch, (-c[0][1]).atan2(c[1][1]))
+        } else {
+            e
+        }
     }
 
     /// The conjugate, which for a unit quaternion is the inverse rotation.
@@ -204,6 +215,29 @@ mod tests {
     /// Every branch of Shepperd's method: w largest (small rotations), and x, y or z largest
     /// (half-turns and near-half-turns about each axis), with hand-known answers, plus a
     /// round trip through the rotation matrix for rotations about skew axes.
+    #[test]
+    fn euler_angles_at_gimbal_lock_still_give_the_rotation() {
+        fn round_trip<T: Real>(e: EulerAngles<T>) -> T {
+            let q = Quaternion::from_euler(e);
+            Quaternion::from_euler(q.to_euler()).angle_to(&q)
+        }
+        let half_pi = core::f64::consts::FRAC_PI_2;
+        for pitch in [half_pi, -half_pi, half_pi - 1e-9, half_pi - 1e-7, 1.2] {
+            let err = round_trip(EulerAngles::new(0.3, pitch, 1.0));
+            assert!(err < 1e-7, "pitch {pitch}: {err}");
+        }
+        let exact = Quaternion::from_euler(EulerAngles::new(0.3, half_pi, 1.0)).to_euler();
+        assert!(
+            exact.roll == 0.0 && (exact.yaw - 0.7).abs() < 1e-12,
+            "{exact:?}"
+        );
+        let half_pi = core::f32::consts::FRAC_PI_2;
+        for pitch in [half_pi, -half_pi, half_pi - 1e-3, 1.2] {
+            let err = round_trip(EulerAngles::new(0.3f32, pitch, 1.0));
+            assert!(err < 2e-3, "f32 pitch {pitch}: {err}");
+        }
+    }
+
     #[test]
     fn quaternion_from_rotation_matrix_in_every_branch() {
         let h = core::f64::consts::FRAC_1_SQRT_2;
