@@ -550,6 +550,25 @@ fn a_record_that_never_starts_the_filter_is_an_error_with_no_output() {
 }
 
 #[test]
+fn a_saturated_gyro_is_named_in_a_warning() {
+    // the pedestrian walk's ±450 °/s gyro range clips the foot's swing (on purpose)
+    let dir = tempfile::tempdir().unwrap();
+    let walk = dir.path().join("walk.csv");
+    dlkf()
+        .args(["sim", "--scenario", "pedestrian-walk", "-o"])
+        .arg(&walk)
+        .assert()
+        .success();
+    let a = filter(&walk, dir.path().join("o.csv")).assert().success();
+    let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("walk.csv: column `gy`: 168 rows read exactly -7.853981633974483 rad/s, expected a gyro reading that varies: saturated?"),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
     let text = rest_rows(10).replacen("0.03,0.001", "0.03,1e300", 1);
     let (err, _) = filter_succeeds("huge.csv", &text);

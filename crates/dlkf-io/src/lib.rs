@@ -8,6 +8,7 @@ pub mod eval;
 pub mod imu;
 pub mod output;
 pub mod run;
+pub mod saturation;
 pub mod settings_file;
 pub mod shortest;
 pub mod table;
@@ -24,6 +25,7 @@ pub use output::{
     OutputError, TempPath,
 };
 pub use run::{step, Used};
+pub use saturation::{Saturated, SaturationCheck};
 pub use settings_file::{
     apply_field_reference, default_settings_toml, load_calibration, settings_toml, FilterSettings,
     SettingsFileError, ZhuOptions,

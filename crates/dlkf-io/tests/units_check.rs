@@ -2,7 +2,8 @@
 //! (the coherence as given stays above 0.93, clear of the 0.85 it flags), and it finds the
 //! accelerometer read in the wrong unit on every recording, and the gyro in °/s read as rad/s
 //! and the gyro's axes reversed exactly on the recordings listed (those that tilt enough between
-//! moments of small linear acceleration; docs/cli.md, "Units").
+//! moments of small linear acceleration; docs/cli.md, "Units"). `SaturationCheck` finds the
+//! gyro axis that the pedestrian scenarios clip on purpose, and nothing else.
 //!
 //! Data: D. Laidig, M. Caruso, A. Cereatti, T. Seel, "BROAD — A Benchmark for Robust Inertial
 //! Orientation Estimation", Data 6(7):72, 2021, doi:10.3390/data6070072, CC BY 4.0. The three
@@ -12,7 +13,9 @@
 mod common;
 
 use dlkf::Quaternion;
-use dlkf_io::{ImuReader, ImuReaderOptions, ImuSample, Reading, UnitCheck, UnitProblem};
+use dlkf_io::{
+    ImuReader, ImuReaderOptions, ImuSample, Reading, SaturationCheck, UnitCheck, UnitProblem,
+};
 use std::path::PathBuf;
 
 /// The mistakes tried on every recording: the gyro in °/s (scaled by 180/π), the
@@ -22,6 +25,7 @@ struct Checks {
     gyro_in_degrees: UnitCheck,
     accel_in_g: UnitCheck,
     reversed: UnitCheck,
+    saturation: SaturationCheck,
 }
 
 impl Checks {
@@ -32,11 +36,13 @@ impl Checks {
             gyro_in_degrees: UnitCheck::new(g),
             accel_in_g: UnitCheck::new(g),
             reversed: UnitCheck::new(g),
+            saturation: SaturationCheck::new(),
         }
     }
 
     fn add(&mut self, s: &ImuSample) {
         self.right.add(s);
+        self.saturation.add(s);
         self.gyro_in_degrees.add(&ImuSample {
             gyro: s.gyro.map(f64::to_degrees),
             ..*s
@@ -55,6 +61,19 @@ impl Checks {
     /// °/s mistake is found, `reverses`: whether the reversed axes are (docs/cli.md, "Units").
     fn assert(&self, name: &str, tilts: bool, reverses: bool) {
         assert_eq!(self.right.problem(), None, "{name}");
+        // the pedestrian scenarios' ±450 °/s gyro range clips the foot's swing, on purpose
+        let clipped: Vec<(&str, f64)> = if name.starts_with("pedestrian-") {
+            vec![("gy", -450f64.to_radians())]
+        } else {
+            vec![]
+        };
+        let found: Vec<(&str, f64)> = self
+            .saturation
+            .findings()
+            .iter()
+            .map(|s| (s.column, s.value))
+            .collect();
+        assert_eq!(found, clipped, "{name}");
         let c = self.right.coherence().expect("a complete window");
         assert!(c[0] > 0.93, "{name}: coherence as given {c:?}");
         let accel = self.accel_in_g.problem();
@@ -307,4 +326,23 @@ fn short_records_and_bad_readings_show_nothing() {
     assert_eq!(check.problem(), None);
     assert!(check.coherence().unwrap()[0] > 0.999);
     assert!((check.accel_mean_norm().unwrap() - dlkf::STANDARD_GRAVITY).abs() < 1e-9);
+}
+
+/// Without noise a constant rate repeats its value exactly; no built-in motion turns fast
+/// enough for that to look like a saturated gyro (≥ 2 rad/s).
+#[test]
+fn noise_free_scenarios_have_no_saturated_axis() {
+    for name in dlkf_sim::builtin_names() {
+        let scenario = dlkf_sim::Scenario::builtin(name).unwrap().noise_free();
+        let mut check = SaturationCheck::new();
+        for s in scenario.simulate(0).unwrap().map(|s| s.expect("finite")) {
+            check.add(&ImuSample {
+                t: s.t,
+                gyro: s.gyro,
+                accel: s.accel,
+                mag: s.mag,
+            });
+        }
+        assert_eq!(check.findings(), vec![], "{name}");
+    }
 }

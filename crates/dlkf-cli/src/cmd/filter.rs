@@ -105,12 +105,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut numerical = (0_u64, None);
     let (mut estimated, mut headed) = (0_u64, 0_u64);
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity);
+    let mut saturation = dlkf_io::SaturationCheck::new();
     while !gone {
         let Some(raw) = reader.next_sample()? else {
             break;
         };
         let sample = calibrate(raw, calibration.as_ref());
         units.add(&sample);
+        saturation.add(&sample);
         let used = step(filter.as_mut(), &sample, previous_t);
         if let Some(reason) = used.gyro_rejected {
             if args.strict || gyro_rejected.1.is_none() {
@@ -178,6 +180,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if let Some(p) = unit_problem {
         super::imu_input::warn(reader.file(), &p);
+    }
+    for s in saturation.findings() {
+        eprintln!("dlkf: warning: {}: {s}", reader.file());
     }
     if let (n, Some(first)) = numerical {
         eprintln!(
