@@ -1,7 +1,6 @@
 //! A saturation check: a gyro or accelerometer axis that reads exactly its largest (or smallest)
 //! value on many rows has most likely hit the end of its range, where the filter integrates a
-//! clipped rate or sees a clipped acceleration without knowing it (a pedestrian walk with the gyro
-//! clipped at ±250 °/s: 19.9° total error instead of 0.09°, and no message).
+//! clipped rate or sees a clipped acceleration without knowing it.
 //!
 //! Constant memory: per axis, the extreme values and how often each was read. A value counts as
 //! a plateau only beyond a magnitude that no sensor's range lies below (2 rad/s, ≈ 115 °/s, for a
