@@ -762,7 +762,7 @@ mod tests {
         assert_eq!(tick(1e-4), "1e-4");
         // neighbouring ticks of an axis far from 1 stay distinct
         assert_eq!(tick(1.2e300), "1.2e300");
-        assert_eq!(tick(1.4000000000000001e300), "1.4e300");
+        assert_eq!(tick(1.2e300 + 2e299), "1.4e300");
         assert_eq!(tick(-2.5e-5), "-2.5e-5");
         assert_eq!(tick(123_456.0), "1.235e5");
         assert_eq!(tick(f64::INFINITY), "inf");
