@@ -378,34 +378,31 @@ fn plot_writes_png_and_svg() {
         let bytes = std::fs::read(&fig).unwrap();
         assert!(bytes.len() > 1000, "{name}");
     }
-    dlkf()
-        .arg("plot")
-        .arg("--estimate")
-        .arg(&est)
-        .arg("-o")
-        .arg(dir.path().join("f.gif"))
-        .assert()
-        .failure();
+    let plot = |estimate: &Path, output: &str| {
+        let mut c = dlkf();
+        c.arg("plot").arg("--estimate").arg(estimate).arg("-o");
+        c.arg(dir.path().join(output));
+        c
+    };
+    plot(&est, "f.gif").assert().failure();
     // a time axis that goes back is refused, with or without a truth
     let back = write(
         dir.path(),
         "back.csv",
         "t,qw,qx,qy,qz\n0,1,0,0,0\n0.02,1,0,0,0\n0.01,1,0,0,0\n",
     );
-    let a = dlkf()
-        .arg("plot")
-        .arg("--estimate")
-        .arg(&back)
-        .arg("-o")
-        .arg(dir.path().join("b.svg"))
-        .assert()
-        .failure();
-    let err = stderr(&a);
-    assert!(
-        err.trim_end().ends_with("back.csv: data row 3: column `t`: timestamp 0.01 s, expected finite timestamps that increase strictly"),
-        "{err}"
-    );
-    assert!(!dir.path().join("b.svg").exists());
+    for truth in [None, Some(&back)] {
+        let mut c = plot(&back, "b.svg");
+        if let Some(t) = truth {
+            c.arg("--truth").arg(t);
+        }
+        let err = stderr(&c.assert().failure());
+        assert!(
+            err.trim_end().ends_with("back.csv: data row 3: column `t`: timestamp 0.01 s, expected finite timestamps that increase strictly"),
+            "{err}"
+        );
+        assert!(!dir.path().join("b.svg").exists());
+    }
 }
 
 #[test]

@@ -136,19 +136,25 @@ fn broad_subset_when_present() {
     check_trials(&files);
 }
 
+/// The rows of a scenario (seed 0) as `dlkf filter` reads them.
+fn rows(scenario: &dlkf_sim::Scenario) -> impl Iterator<Item = ImuSample> {
+    scenario.simulate(0).unwrap().map(|s| {
+        let s = s.expect("finite");
+        ImuSample {
+            t: s.t,
+            gyro: s.gyro,
+            accel: s.accel,
+            mag: s.mag,
+        }
+    })
+}
+
 #[test]
 fn simulated_scenarios() {
     for name in dlkf_sim::builtin_names() {
         let scenario = dlkf_sim::Scenario::builtin(name).unwrap();
         let mut checks = Checks::new();
-        for s in scenario.simulate(0).unwrap().map(|s| s.expect("finite")) {
-            checks.add(&ImuSample {
-                t: s.t,
-                gyro: s.gyro,
-                accel: s.accel,
-                mag: s.mag,
-            });
-        }
+        rows(&scenario).for_each(|s| checks.add(&s));
         let tilts = [
             "magnetic-disturbance",
             "paper-sinusoidal-pitch",
@@ -335,14 +341,7 @@ fn noise_free_scenarios_have_no_saturated_axis() {
     for name in dlkf_sim::builtin_names() {
         let scenario = dlkf_sim::Scenario::builtin(name).unwrap().noise_free();
         let mut check = SaturationCheck::new();
-        for s in scenario.simulate(0).unwrap().map(|s| s.expect("finite")) {
-            check.add(&ImuSample {
-                t: s.t,
-                gyro: s.gyro,
-                accel: s.accel,
-                mag: s.mag,
-            });
-        }
+        rows(&scenario).for_each(|s| check.add(&s));
         assert_eq!(check.findings(), vec![], "{name}");
     }
 }
