@@ -3,18 +3,31 @@
 
 use dlkf_sim::{
     builtin_names, write_csv, NonFiniteSample, Sample, SamplePart, Scenario, ScenarioError,
+    Simulation,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
 const G: f64 = 9.80665;
 
+/// A scenario's rows, each expected finite (the scenario expected valid).
+trait Samples {
+    fn samples(&self, seed: u64) -> std::iter::Map<Simulation, fn(SimRow) -> Sample>;
+}
+
+type SimRow = Result<Sample, NonFiniteSample>;
+
+impl Samples for Scenario {
+    fn samples(&self, seed: u64) -> std::iter::Map<Simulation, fn(SimRow) -> Sample> {
+        let finite: fn(SimRow) -> Sample = |s| s.expect("finite");
+        self.simulate(seed).expect("valid").map(finite)
+    }
+}
+
 fn clean(name: &str) -> Vec<Sample> {
     Scenario::builtin(name)
         .expect("built-in parses")
         .noise_free()
-        .simulate(1)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
+        .samples(1)
         .collect()
 }
 
@@ -125,13 +138,7 @@ fn accelerometer_signs_at_known_tilts() {
 fn truth_quaternion_follows_the_core_euler_convention() {
     let scenario = Scenario::builtin("turntable-dynamic").expect("parses");
     let motion = scenario.motion.compile().expect("valid");
-    for s in scenario
-        .noise_free()
-        .simulate(1)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
-        .step_by(997)
-    {
+    for s in scenario.noise_free().samples(1).step_by(997) {
         let e = motion.attitude.eval(s.t);
         let q =
             dlkf::Quaternion::from_euler(dlkf::EulerAngles::from_degrees(e[0].v, e[1].v, e[2].v));
@@ -174,11 +181,7 @@ fn magnetometer_is_the_rotated_field_and_the_rotation_disturbance_keeps_its_norm
         .expect("parses")
         .noise_free();
     let m_n = scenario.magnetic.field_ned();
-    let samples: Vec<Sample> = scenario
-        .simulate(3)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
-        .collect();
+    let samples: Vec<Sample> = scenario.samples(3).collect();
     let field = |s: &Sample| Vector3::from(s.mag.expect("mag on every row"));
     for s in samples.iter().filter(|s| s.t < 39.0) {
         assert!((field(s) - to_na(&s.truth).inverse() * m_n).norm() < 1e-9);
@@ -269,9 +272,7 @@ fn pedestrian_reaches_high_rates_and_accelerations_with_stance_phases() {
     // With the paper's ranges the rate peaks saturate at exactly 450 °/s; no axis exceeds 5 g.
     let noisy: Vec<Sample> = Scenario::builtin("pedestrian-walk")
         .expect("parses")
-        .simulate(5)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
+        .samples(5)
         .collect();
     let max_gyro = noisy
         .iter()
@@ -393,12 +394,7 @@ fn csv_numbers_round_trip_and_slow_magnetometer_leaves_empty_fields() {
     let text = include_str!("../scenarios/turntable-dynamic.toml")
         .replace("[mag]", "[mag]\nrate_hz = 20.0");
     let scenario = Scenario::from_toml_str(&text).expect("parses");
-    let samples: Vec<Sample> = scenario
-        .simulate(2)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
-        .take(10)
-        .collect();
+    let samples: Vec<Sample> = scenario.samples(2).take(10).collect();
     let mut out = Vec::new();
     write_csv(&mut out, samples.iter().copied().map(Ok)).expect("write");
     let text = String::from_utf8(out).expect("utf-8");
@@ -423,12 +419,7 @@ fn timestamp_jitter_is_bounded_and_seeded() {
         "samples = 2000\ntimestamp_jitter_s = 0.002",
     );
     let scenario = Scenario::from_toml_str(&text).expect("parses");
-    let a: Vec<f64> = scenario
-        .simulate(4)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
-        .map(|s| s.t)
-        .collect();
+    let a: Vec<f64> = scenario.samples(4).map(|s| s.t).collect();
     let errors: Vec<f64> = a
         .iter()
         .enumerate()
@@ -438,12 +429,7 @@ fn timestamp_jitter_is_bounded_and_seeded() {
     assert!(a.windows(2).all(|w| w[1] > w[0]), "time increases");
     let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
     assert!((rms / 0.002 - 1.0).abs() < 0.1, "jitter rms {rms}");
-    let b: Vec<f64> = scenario
-        .simulate(4)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
-        .map(|s| s.t)
-        .collect();
+    let b: Vec<f64> = scenario.samples(4).map(|s| s.t).collect();
     assert_eq!(a, b);
 }
 
@@ -455,12 +441,7 @@ fn jittered_rows_are_sampled_at_their_own_timestamps() {
         .expect("builtin")
         .noise_free();
     scenario.timestamp_jitter_s = Some(0.002);
-    let samples: Vec<_> = scenario
-        .simulate(3)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
-        .take(3000)
-        .collect();
+    let samples: Vec<_> = scenario.samples(3).take(3000).collect();
     let mut q = samples[0].truth;
     let mut worst: f64 = 0.0;
     for w in samples.windows(2) {
@@ -486,11 +467,7 @@ fn a_slower_accelerometer_leaves_empty_fields_between_its_readings() {
         include_str!("../scenarios/static.toml").replace("samples = 448915", "samples = 400");
     let mut scenario = Scenario::from_toml_str(&text).expect("parses");
     scenario.accel.rate_hz = Some(25.0);
-    let samples: Vec<_> = scenario
-        .simulate(1)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
-        .collect();
+    let samples: Vec<_> = scenario.samples(1).collect();
     assert!(samples
         .iter()
         .enumerate()
@@ -532,9 +509,7 @@ fn sensor_noise_in_a_record_matches_its_datasheet_value_and_axes_are_independent
         );
     let samples: Vec<Sample> = Scenario::from_toml_str(&text)
         .expect("parses")
-        .simulate(8)
-        .expect("valid")
-        .map(|s| s.expect("finite"))
+        .samples(8)
         .collect();
     let axis = |i: usize| samples.iter().map(|s| s.gyro[i]).collect::<Vec<f64>>();
     let (x, y) = (axis(0), axis(1));
