@@ -76,7 +76,7 @@ pub enum SettingsFileError {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ZhuOptions {
-    /// Forgetting factor λ ∈ (0, 1], dimensionless. Default 0.999.
+    /// Forgetting factor λ ∈ [0.5, 1], dimensionless. Default 0.999.
     pub forgetting_factor: f64,
     /// Transition matrix form. Default `exact`.
     pub transition: ZhuTransition,
@@ -405,9 +405,31 @@ pub fn load_calibration(path: &Path) -> Result<ImuCalibration<f64>, SettingsFile
     Ok(cal)
 }
 
+/// The largest settings, calibration or scenario file that [`read_text_file`] reads, bytes
+/// (1 MiB; `dlkf settings --print-default` writes about 9 KiB).
+pub const MAX_TEXT_FILE_BYTES: u64 = 1 << 20;
+
+/// Reads a whole UTF-8 text file of at most [`MAX_TEXT_FILE_BYTES`]: a larger file, or a device
+/// such as `/dev/zero`, is an error (`io::ErrorKind::FileTooLarge`) after reading one byte more,
+/// not a read that fills the memory.
+pub fn read_text_file(path: &Path) -> std::io::Result<String> {
+    use std::io::Read as _;
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(MAX_TEXT_FILE_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_TEXT_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::FileTooLarge,
+            "larger than 1 MiB, too large for a settings, calibration or scenario file",
+        ));
+    }
+    Ok(text)
+}
+
 fn read(path: &Path) -> Result<(String, String), SettingsFileError> {
     let file = path.display().to_string();
-    match std::fs::read_to_string(path) {
+    match read_text_file(path) {
         Ok(t) => Ok((t, file)),
         Err(error) => Err(SettingsFileError::Read { file, error }),
     }
@@ -461,6 +483,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("process_noise", "How the process noise Q is discretised: \"discretised\" (Q = dt·L S Lᵀ, S the gyro noise PSD, L = −[x×]) or \"paper_literal\" (as printed in the paper, about 1/dt² too large).", Present),
     ("gyro_sample", "Gyro sample driving the propagation: \"current\" (the mean rate over the interval ending at the sample) or \"mean_of_last_two\" (trapezoidal, for instantaneous rates).", Present),
     ("accel_noise_std", "Accelerometer noise, one sigma per axis per sample, m/s² (with accel_lowpass_time but without accel_consistency: the error of the low-passed vector).", Present),
+    ("accel_max_g", "Largest plausible accelerometer magnitude in multiples of gravity, dimensionless (≥ 1.5): a sample above it is a glitch and changes nothing. 32 is above what a ±16 g sensor can read (16√3 = 27.7 g); set it above your sensor's range·√3. `accel_max_g = false`: no limit (the paper).", Present),
     ("accel_lowpass_time", "Time constant of the accelerometer low-pass in the gyro-propagated frame, s: averages out linear accelerations without smearing rotation. `accel_lowpass_time = false`: raw samples (the paper; accel_consistency then has no effect).", Present),
     ("skip_repeated_mag", "Skip a magnetometer sample bit-identical to the previous one (a sensor repeating its last reading), true/false.", Present),
     ("mag_noise_std", "Magnetometer noise, one sigma per axis per sample, magnetometer units (µT).", Present),
@@ -511,7 +534,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("startup.heading_std", "Initial one-sigma heading uncertainty (heading model), rad.", Present),
     ("startup.fast_time", "Fastest time constant used during start-up, s.", Present),
     ("zhu", "Options of Method B (dlkf filter --method zhu); the settings above are shared with it.", Present),
-    ("zhu.forgetting_factor", "Forgetting factor λ in (0, 1]: P⁻ = ΦPΦᵀ/λ + Q; 1 is the ordinary Kalman filter.", Present),
+    ("zhu.forgetting_factor", "Forgetting factor λ in [0.5, 1]: P⁻ = ΦPΦᵀ/λ + Q; 1 is the ordinary Kalman filter.", Present),
     ("zhu.transition", "Transition matrix: \"exact\" (exp(−[ω×]dt)) or \"first_order\" (I − [ω×]dt).", Present),
 ];
 
@@ -750,7 +773,7 @@ mod tests {
         );
         assert_eq!(
             e.unwrap_err().to_string(),
-            "s.toml: line 3: setting `zhu.forgetting_factor` must be in (0, 1]"
+            "s.toml: line 3: setting `zhu.forgetting_factor` must be in [0.5, 1]"
         );
         let e = FilterSettings::parse("gravity = false\n", "s.toml").unwrap_err();
         assert!(

@@ -405,6 +405,9 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let Some(mut g) = self.state.gravity else {
             return self.init_gravity(&z, &f);
         };
+        if let Err(reason) = self.settings.plausible_accel(z.norm_squared()) {
+            return Report::rejected(reason);
+        }
         let (rest, bias) = self.rest_and_bias(&f, g.since_sample);
         let direct = self.use_directly(&mut g, &z);
         let measurement = self.gravity_measurement(&mut g, &z, direct);

@@ -80,11 +80,19 @@ pub(crate) fn horizontal_axes<T: Real>(
     declination: [T; 2],
 ) -> Option<Axes<T>> {
     let down = unit_fast(gravity);
-    let east_m = down.cross(field);
+    let mut east_m = down.cross(field);
+    let mut n2 = east_m.norm_squared();
+    let f2 = field.norm_squared();
+    if n2 < f2 * T::lit(0.01) {
+        // Within about 6° of the vertical, `down × field`, rounded to ε‖field‖, is off
+        // perpendicular to `down` by up to ε‖field‖/‖east‖ (10ε at 6°; north's length was off by
+        // 1.5e-6 for `field = 4·gravity + 1e-14`): its part along `down` is taken out.
+        east_m -= down * east_m.dot(&down);
+        n2 = east_m.norm_squared();
+    }
     // ‖down × field‖ > ε‖field‖, compared squared, and a normal square for `inverse_sqrt`
-    let n2 = east_m.norm_squared();
     let eps = T::default_epsilon();
-    let well_defined = n2 > eps * eps * field.norm_squared() && n2 >= T::MIN_POSITIVE;
+    let well_defined = n2 > eps * eps * f2 && n2 >= T::MIN_POSITIVE;
     if !well_defined {
         return None;
     }
@@ -209,6 +217,14 @@ mod tests {
         assert!(horizontal_axes(&g, &(m * 1e-160), [0.0, 1.0]).is_none());
         // a vertical field: None
         assert!(horizontal_axes(&g, &(g * 4.0), [0.0, 1.0]).is_none());
+        // a field within a few ε of the vertical: orthonormal axes or None
+        for offset in [1e-15, 1e-14, 3e-14, 1e-13, 1e-12, 1e-9, 1e-6] {
+            for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                let near = g * 4.0 + axis * offset;
+                let axes = horizontal_axes(&g, &near, [0.3f64.sin(), 0.3f64.cos()]);
+                assert!(axes.is_none_or(|a| orthonormal(&a)), "offset {offset:e}");
+            }
+        }
     }
 
     /// `Quaternion::from_rotation_matrix` of the zero-yaw axes (the definition) in `frame`.

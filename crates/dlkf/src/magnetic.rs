@@ -57,13 +57,16 @@ pub(crate) fn dip_angle<T: Real>(m: &Vector3<T>, down: &Vector3<T>) -> T {
     vertical.atan2(horizontal)
 }
 
-/// The heading variance of a vector field estimate: `êᵀPê / ‖m_h‖²` (ê: east), rad².
+/// The heading variance of a vector field estimate: `êᵀPê / ‖m_h‖²` (ê: the unit east axis),
+/// rad². With `e = d × m` (`‖e‖ = ‖m_h‖`) and `u = e / max|eᵢ|` it is `uᵀPu / (‖u‖²‖e‖²)`: the
+/// scaling keeps `‖e‖⁴` out of it, which underflowed for the smallest accepted fields (about
+/// 1e-154 in `f64`, where the variance came out infinite or zero).
 pub(crate) fn heading_variance<T: Real>(down: &Vector3<T>, m: &Vector3<T>, p: &Matrix3<T>) -> T {
-    let horizontal = m - down * m.dot(down);
     let east = down.cross(m);
-    let n2 = horizontal.norm_squared();
+    let n2 = east.norm_squared();
     if n2 > T::zero() {
-        (p * east).dot(&east) / (east.norm_squared() * n2)
+        let u = east / east.amax();
+        (p * u).dot(&u) / (u.norm_squared() * n2)
     } else {
         T::zero()
     }

@@ -3,7 +3,7 @@
 use crate::Vec3;
 
 /// Why an input was not used. An input rejected for what it is (`NonFinite`, `ZeroNorm`,
-/// `InvalidDt`, `NotInitialised`, `StageDisabled`) leaves the whole state unchanged, except that
+/// `InvalidDt`, `NotInitialised`, `StageDisabled`, `AccelerationRange`) leaves the whole state unchanged, except that
 /// a gyro sample before initialisation (`NotInitialised`) is still remembered: as the previous
 /// rate of [`crate::GyroSample::MeanOfLastTwo`] and by the rest detector and the bias's time
 /// update, which run before the first accelerometer sample. A measurement
@@ -29,6 +29,9 @@ pub enum Rejection {
     /// (linear acceleration), or, for a sample that would initialise the filter, beyond `g/2`
     /// (nothing is changed then).
     AccelerationNorm,
+    /// The accelerometer's magnitude is above [`crate::Settings::accel_max_g`]: a glitch.
+    /// Unlike the other gates' rejections, it feeds nothing and leaves the whole state unchanged.
+    AccelerationRange,
     /// The angular rate exceeds the accelerometer adaptation's `max_rate`.
     AccelerationRate,
     /// Eq 14: `| ‖m‖ − ‖h‖ | ≥ ξ_m` (magnetic disturbance).
@@ -60,6 +63,7 @@ impl core::fmt::Display for Rejection {
             Self::InvalidDt => "time step not finite and positive",
             Self::NotInitialised => "stage not initialised",
             Self::AccelerationNorm => "accelerometer norm far from gravity",
+            Self::AccelerationRange => "accelerometer magnitude above the plausible range",
             Self::AccelerationRate => "angular rate above the accelerometer limit",
             Self::MagneticNorm => "magnetometer norm far from the reference field",
             Self::MagneticDip => "magnetometer dip angle far from the reference",

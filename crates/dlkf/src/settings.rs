@@ -257,6 +257,15 @@ pub struct Settings<T> {
     /// With `accel_lowpass_time` but without `accel_consistency`, the one-sigma error of the
     /// low-passed vector. Paper and default 0.02 m/s².
     pub accel_noise_std: T,
+    /// Largest plausible accelerometer magnitude, in multiples of `gravity` (dimensionless). A
+    /// sample above it is a glitch (a corrupted reading: no motion an attitude filter follows
+    /// produces it) and is rejected as [`crate::Rejection::AccelerationRange`] before it reaches
+    /// the low-pass, the timers or the rest detector, so it changes nothing; without the limit,
+    /// one reading of 1e10 m/s² would spoil the 2 s low-pass for minutes. `None` (paper): no
+    /// limit. Default 32: a ±16 g accelerometer, the widest range of common MEMS parts, reads at
+    /// most 16√3 ≈ 27.7 g (BROAD's tapping trial reaches 16.2 g). For a wider-range sensor, set
+    /// it above its range times √3. At least 1.5 (the largest magnitude that initialises).
+    pub accel_max_g: Option<T>,
     /// Adaptive accelerometer covariance on the norm deviation (method-notes §3); `None`: always
     /// `R_a = σ_a²·I`. Paper: `Some` with the [`AccelAdaptation`] defaults. Default `None`
     /// (the low-pass below handles linear accelerations better).
@@ -429,6 +438,7 @@ impl<T: Real> Default for Settings<T> {
     fn default() -> Self {
         Self {
             accel_noise_std: T::lit(0.02),
+            accel_max_g: Some(T::lit(32.0)),
             accel_adaptation: None,
             accel_lowpass_time: Some(T::lit(2.0)),
             accel_consistency: Some(AccelConsistency::default()),
@@ -455,6 +465,7 @@ impl<T: Real> Settings<T> {
             process_noise: ProcessNoiseModel::Discretised,
             gyro_sample: GyroSample::Current,
             accel_noise_std: T::lit(0.02),
+            accel_max_g: None,
             accel_adaptation: Some(AccelAdaptation::default()),
             accel_lowpass_time: None,
             accel_consistency: None,
@@ -510,6 +521,12 @@ impl<T: Real> Settings<T> {
             with_square!("on every axis (rad/s/√Hz) finite and > 0,"),
         )?;
         check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA_ACCEL)?;
+        check(
+            self.accel_max_g
+                .is_none_or(|m| m.is_finite() && m >= T::lit(1.5)),
+            "accel_max_g",
+            "finite and ≥ 1.5 (multiples of gravity)",
+        )?;
         check(sigma(self.mag_noise_std), "mag_noise_std", SIGMA_MAG)?;
         check(
             self.declination.abs() <= T::pi(),
@@ -534,9 +551,9 @@ impl<T: Real> Settings<T> {
                 "finite and ≥ 0",
             )?;
             check(
-                a.reject_above.is_finite() && a.reject_above >= a.inflate_above,
+                positive(a.reject_above) && a.reject_above >= a.inflate_above,
                 "accel_adaptation.reject_above",
-                "finite and ≥ inflate_above",
+                "finite, > 0 and ≥ inflate_above",
             )?;
             check(
                 non_negative(a.inflation_gain),
@@ -741,6 +758,16 @@ impl<T: Real> Settings<T> {
     /// stage: within `g/2` of `g` (see [`Settings::gravity`]).
     pub(crate) fn initialises(&self, z_norm: T) -> bool {
         self.norm_deviation(z_norm) <= self.gravity * T::lit(0.5)
+    }
+
+    /// [`Settings::accel_max_g`]'s test of an accelerometer sample whose squared magnitude
+    /// is `norm_squared` ((m/s²)²).
+    pub(crate) fn plausible_accel(&self, norm_squared: T) -> Result<(), Rejection> {
+        let max = self.accel_max_g.map(|m| m * self.gravity);
+        match max {
+            Some(max) if norm_squared > max * max => Err(Rejection::AccelerationRange),
+            _ => Ok(()),
+        }
     }
 
     /// The accelerometer variance `R_a` (per axis) for a gravity measurement of norm `z_norm`

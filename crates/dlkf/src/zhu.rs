@@ -43,8 +43,9 @@ pub struct ZhuSettings<T> {
     /// Method A (its extensions and magnetometer gates are not used by Method B). Default
     /// [`Settings::paper`].
     pub base: Settings<T>,
-    /// Forgetting factor `λ ∈ (0, 1]`: `P⁻ = ΦPΦᵀ/λ + Q`; 1 is the ordinary Kalman filter.
-    /// Default 0.999 (the value used by Zhu et al. is not known; method-notes §2).
+    /// Forgetting factor `λ ∈ [0.5, 1]`: `P⁻ = ΦPΦᵀ/λ + Q`; 1 is the ordinary Kalman filter.
+    /// Below 0.5 the covariance would more than double every step. Default 0.999 (the value
+    /// used by Zhu et al. is not known; method-notes §2).
     pub forgetting_factor: T,
     /// The transition matrix. Default [`ZhuTransition::Exact`].
     pub transition: ZhuTransition,
@@ -61,16 +62,16 @@ impl<T: Real> Default for ZhuSettings<T> {
 }
 
 impl<T: Real> ZhuSettings<T> {
-    /// Checks the base settings and `0 < λ ≤ 1`.
+    /// Checks the base settings and `0.5 ≤ λ ≤ 1`.
     pub fn validate(&self) -> Result<(), SettingsError> {
         self.base.validate()?;
         let l = self.forgetting_factor;
-        if l.is_finite() && l > T::zero() && l <= T::one() {
+        if l >= T::lit(0.5) && l <= T::one() {
             Ok(())
         } else {
             Err(SettingsError {
                 field: "forgetting_factor",
-                requirement: "in (0, 1]",
+                requirement: "in [0.5, 1]",
             })
         }
     }
@@ -125,9 +126,9 @@ impl<T: Real> Zhu<T> {
     }
 
     fn accel_variance(&self, z: &Vector3<T>) -> Result<T, Rejection> {
-        self.settings
-            .base
-            .accel_variance(z.norm(), Some(self.last_rate_squared))
+        let base = &self.settings.base;
+        base.plausible_accel(z.norm_squared())?;
+        base.accel_variance(z.norm(), Some(self.last_rate_squared))
     }
 
     /// Kalman update of `N` measured components selected by `h` (rows of I₆), Joseph form.
@@ -188,6 +189,26 @@ impl<T: Real> Zhu<T> {
     }
 }
 
+/// The predicted covariance with each block capped as in Method A ([`VectorKf::predicted`]):
+/// a block less certain than its vector is long (`tr P_bb > ‖x_b‖²`, after minutes without
+/// its measurement) carries no information, so it is reset to `‖x_b‖²/3·I` and its
+/// cross-covariances are dropped. This keeps `P` positive definite and stops `P/λ` from
+/// growing by `1/λ` per step until it overflows (about 90,000 steps in `f32` at λ = 0.999).
+///
+/// [`VectorKf::predicted`]: crate::stage::VectorKf
+fn capped<T: Real>(mut p: Matrix6<T>, x: &Vector6<T>) -> Matrix6<T> {
+    for at in [FIELD, GRAVITY] {
+        let cap = x.fixed_rows::<3>(at).norm_squared();
+        if p.fixed_view::<3, 3>(at, at).trace() > cap {
+            p.fixed_view_mut::<3, 6>(at, 0).fill(T::zero());
+            p.fixed_view_mut::<6, 3>(0, at).fill(T::zero());
+            p.fixed_view_mut::<3, 3>(at, at)
+                .copy_from(&(Matrix3::identity() * (cap / T::lit(3.0))));
+        }
+    }
+    p
+}
+
 impl<T: Real> OrientationFilter<T> for Zhu<T> {
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
         let omega = match checked_gyro(&gyro, dt) {
@@ -218,7 +239,10 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
         phi6.fixed_view_mut::<3, 3>(GRAVITY, GRAVITY)
             .copy_from(&phi);
         let x = phi6 * self.x;
-        let p = phi6 * self.p * phi6.transpose() / self.settings.forgetting_factor + q;
+        let p = capped(
+            phi6 * self.p * phi6.transpose() / self.settings.forgetting_factor + q,
+            &x,
+        );
         if !x.iter().chain(p.iter()).all(|v| v.is_finite()) {
             return Report::rejected(Rejection::Numerical);
         }

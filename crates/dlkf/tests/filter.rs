@@ -658,11 +658,47 @@ fn invalid_settings_are_refused_with_the_field_name() {
         a.state().gravity.map(|g| g.kf),
         b.state().gravity.map(|g| g.kf)
     );
-    let z = ZhuSettings::<f64> {
-        forgetting_factor: 1.5,
-        ..ZhuSettings::default()
+    // below 0.5 the covariance more than doubles per step (1e-45 in f32, a subnormal, passed)
+    for (l, ok) in [
+        (1.5, false),
+        (0.4, false),
+        (1e-45, false),
+        (0.5, true),
+        (1.0, true),
+    ] {
+        let z = ZhuSettings::<f32> {
+            forgetting_factor: l,
+            ..ZhuSettings::default()
+        };
+        let e = Zhu::new(z).err().map(|e| e.field);
+        assert_eq!(e, (!ok).then_some("forgetting_factor"), "λ = {l}");
+    }
+}
+
+/// Settings that validated but let no measurement through are refused: a norm rule that
+/// rejects every sample, or a glitch limit below what initialises the filter.
+#[test]
+fn settings_that_would_reject_every_sample_are_refused() {
+    let s = Settings::<f64> {
+        accel_adaptation: Some(dlkf::AccelAdaptation {
+            inflate_above: 0.0,
+            reject_above: 0.0,
+            ..dlkf::AccelAdaptation::default()
+        }),
+        ..Settings::paper()
     };
-    assert_eq!(Zhu::new(z).unwrap_err().field, "forgetting_factor");
+    assert_eq!(
+        Dlkf::new(s).unwrap_err().field,
+        "accel_adaptation.reject_above"
+    );
+    for (max, ok) in [(1.4, false), (f64::INFINITY, false), (1.5, true)] {
+        let s = Settings::<f64> {
+            accel_max_g: Some(max),
+            ..Settings::default()
+        };
+        let e = Dlkf::new(s).err().map(|e| e.field);
+        assert_eq!(e, (!ok).then_some("accel_max_g"), "accel_max_g {max}");
+    }
 }
 
 /// The same samples give bit-identical states whichever way the filter is called: the

@@ -344,3 +344,124 @@ fn only_a_sample_near_gravity_initialises_the_filter() {
         Outcome::Initialised
     );
 }
+
+/// A reading above `accel_max_g` is a glitch: it changes nothing, so the samples after it
+/// are filtered as if it had not come. Before the limit, one reading of 1e30 m/s² went into the
+/// default preset's 2 s low-pass and left pitch at 1.57 rad after 300 s of clean samples, 1e10
+/// left it at 1.13 rad, and after 1e100 every sample was `Rejected(Numerical)`. A reading just
+/// inside the limit (a real shock) still feeds the low-pass, which forgets it within seconds.
+#[test]
+fn an_accelerometer_glitch_changes_nothing() {
+    let level = [0.0, 3.0, -9.3];
+    let roll = (-3.0f64).atan2(9.3);
+    let run = |f: &mut Dlkf<f64>, steps: usize| {
+        for _ in 0..steps {
+            f.update([0.0; 3], level, None, 0.01);
+        }
+        let e = f.estimate().unwrap();
+        (e.roll() - roll).abs().max(e.pitch().abs())
+    };
+    let limit = Settings::<f64>::default().accel_max_g.unwrap() * 9.80665;
+    for glitch in [1e100, 1e30, 1e10, 1.01 * limit] {
+        let mut f = Dlkf::<f64>::new(Settings::default()).unwrap();
+        run(&mut f, 1000);
+        let before = *f.state();
+        f.update_gyro([0.0; 3], 0.01);
+        let report = f.update_accel([0.0, 0.0, -glitch]);
+        assert_eq!(
+            report.outcome,
+            Outcome::Rejected(Rejection::AccelerationRange)
+        );
+        let mut clean = Dlkf::<f64>::new(Settings::default()).unwrap();
+        clean.set_state(&before).unwrap();
+        clean.update_gyro([0.0; 3], 0.01);
+        assert_eq!(f.state(), clean.state(), "glitch {glitch:e}");
+        assert!(run(&mut f, 100) < 1e-9, "glitch {glitch:e}");
+    }
+    let mut f = Dlkf::<f64>::new(Settings::default()).unwrap();
+    run(&mut f, 1000);
+    f.update_gyro([0.0; 3], 0.01);
+    let shock = f.update_accel([0.0, 0.0, -0.99 * limit]);
+    assert_ne!(
+        shock.outcome,
+        Outcome::Rejected(Rejection::AccelerationRange)
+    );
+    assert!(run(&mut f, 3000) < 1e-6);
+
+    let settings = ZhuSettings {
+        base: Settings {
+            accel_max_g: Settings::default().accel_max_g,
+            accel_adaptation: None,
+            ..Settings::paper()
+        },
+        ..ZhuSettings::default()
+    };
+    let mut zhu = Zhu::<f64>::new(settings).unwrap();
+    zhu.update_accel(level);
+    let report = zhu.update_accel([0.0, 0.0, -1e30]);
+    assert_eq!(
+        report.outcome,
+        Outcome::Rejected(Rejection::AccelerationRange)
+    );
+    assert!((zhu.estimate().unwrap().roll() - roll).abs() < 1e-9);
+}
+
+/// Method B's covariance grows by `1/λ` per gyro step; without the cap of Method A's stages,
+/// about 90,000 gyro-only steps in `f32` (15 min at 100 Hz) overflowed it, and every later
+/// `update_gyro` was `Rejected(Numerical)`.
+#[test]
+fn method_b_survives_a_long_gyro_only_stretch() {
+    let (accel, mag) = ([0.0, 3.0, -9.3], [20.0, 0.0, 40.0]);
+    let start = || {
+        let mut zhu = Zhu::<f32>::new(ZhuSettings::default()).unwrap();
+        zhu.update_accel(accel);
+        zhu.update_mag(mag);
+        zhu
+    };
+    let (mut zhu, mut reference) = (start(), start());
+    for step in 0..200_000 {
+        let r = zhu.update_gyro([0.0, 0.0, 0.01], 0.01);
+        assert_eq!(r.outcome, Outcome::Accepted, "step {step}");
+    }
+    for _ in 0..500 {
+        for f in [&mut zhu, &mut reference] {
+            let r = f.update([0.0; 3], accel, Some(mag), 0.01);
+            assert_eq!(r.accel.outcome, Outcome::Accepted);
+        }
+    }
+    let (e, r) = (zhu.estimate().unwrap(), reference.estimate().unwrap());
+    let angle = e.quaternion().unwrap().angle_to(&r.quaternion().unwrap());
+    assert!(angle < 1e-3, "{angle} rad: {e:?}");
+}
+
+/// The heading's sigma does not depend on the field's unit: the same field and noises at 1e-150
+/// times the size give the same `heading_std` (it was infinite, then zero, at this scale).
+#[test]
+fn the_heading_std_is_the_same_in_any_field_unit() {
+    let heading_std = |scale: f64| {
+        let settings = Settings {
+            mag_noise_std: 2.0 * scale,
+            initial_mag_std: 2.0 * scale,
+            ..Settings::paper()
+        };
+        let mut f = Dlkf::<f64>::new(settings).unwrap();
+        let mut stds = Vec::new();
+        for _ in 0..3 {
+            f.update(
+                [0.0; 3],
+                [0.0, 0.0, -9.81],
+                Some([2.0 * scale, 0.0, scale]),
+                0.01,
+            );
+            stds.push(f.estimate().unwrap().heading_std().unwrap());
+        }
+        stds
+    };
+    let (reference, tiny) = (heading_std(1.0), heading_std(1e-154));
+    for (r, t) in reference.iter().zip(&tiny) {
+        assert!(
+            r.is_finite() && *r > 0.0 && ((t - r) / r).abs() < 1e-12,
+            "{reference:?} {tiny:?}"
+        );
+    }
+}

@@ -187,6 +187,7 @@ impl Config {
 fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
     let (p, d) = (Settings::<f64>::paper(), Settings::<f64>::default());
     let lowpass = Settings {
+        accel_max_g: d.accel_max_g,
         accel_lowpass_time: d.accel_lowpass_time,
         accel_consistency: d.accel_consistency,
         accel_adaptation: None,
@@ -216,6 +217,7 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         ..p
     };
     let all = Settings {
+        accel_max_g: lowpass.accel_max_g,
         accel_lowpass_time: lowpass.accel_lowpass_time,
         accel_consistency: lowpass.accel_consistency,
         accel_adaptation: None,
@@ -251,7 +253,7 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         (
             "paper_lowpass",
             "paper-lowpass",
-            "paper + accelerometer low-pass with its consistency bypass (`accel_lowpass_time`, `accel_consistency`, adaptation off)",
+            "paper + accelerometer low-pass with its consistency bypass (`accel_lowpass_time`, `accel_consistency`, `accel_max_g`, adaptation off)",
             lowpass,
         ),
         (
