@@ -997,6 +997,42 @@ fn the_input_file_is_never_the_output() {
     );
 }
 
+/// A settings, calibration or scenario file above 1 MiB, or a device that never ends, is one
+/// error line; `--settings /dev/zero` used to be read until the OOM killer ended it.
+#[test]
+fn an_endless_or_huge_settings_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(3));
+    let huge = write(dir.path(), "huge.toml", &"# padding\n".repeat(120_000));
+    let zero = std::path::Path::new("/dev/zero");
+    let sources = [Some(huge.as_path()), zero.exists().then_some(zero)];
+    for source in sources.into_iter().flatten() {
+        for flag in ["--settings", "--calib"] {
+            let a = filter(&input, dir.path().join("out.csv"))
+                .arg(flag)
+                .arg(source)
+                .assert()
+                .failure();
+            let err = stderr(&a);
+            assert_eq!(err.lines().count(), 1, "{err}");
+            assert!(err.contains("larger than 1 MiB"), "{flag}: {err}");
+        }
+        let a = dlkf()
+            .args(["sim", "--scenario"])
+            .arg(source)
+            .arg("--output")
+            .arg(dir.path().join("sim.csv"))
+            .assert()
+            .failure();
+        let err = stderr(&a);
+        assert!(err.contains("larger than 1 MiB"), "sim: {err}");
+    }
+    assert_eq!(
+        entries(dir.path()),
+        vec!["huge.toml".to_string(), "rest.csv".to_string()]
+    );
+}
+
 #[cfg(unix)]
 #[test]
 fn a_pipe_is_not_replaced_by_the_output() {

@@ -118,6 +118,7 @@ pub fn run(args: Args) -> Result<()> {
     } = read_with_spinner(&args.input, args.columns.as_deref(), args.json)?;
     convert_units(&names, &mut data, args.gyro_unit, args.accel_unit);
     check_accel_unit(&names, &data, &args)?;
+    check_static(&names, &data, &args)?;
     let rate = sample_rate(args.rate, times.as_deref(), &args.input)?;
     let smallest = models
         .iter()
@@ -218,6 +219,41 @@ fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<
         bail!("{file}: {problem}");
     }
     super::imu_input::warn(&file, &problem);
+    Ok(())
+}
+
+/// The largest standard deviation of a static gyro (rad/s) and accelerometer (m/s²) column: far
+/// above the white noise of MEMS sensors (a 0.03 °/s/√Hz gyro sampled at 8 kHz: 0.03 rad/s).
+const STATIC_STD_MAX: [f64; 2] = [0.1, 1.0];
+
+/// A noise record must be static: a gyro or accelerometer column whose standard deviation
+/// exceeds [`STATIC_STD_MAX`] records motion, whose figures are not the sensor's noise. An
+/// error when `--settings-out` would write them as the sensor's noise, a warning otherwise.
+fn check_static(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<()> {
+    let [gyro_max, accel_max] = STATIC_STD_MAX;
+    let moving = names.iter().zip(data).find_map(|(name, x)| {
+        let (max, unit) = if GYRO_COLUMNS.contains(&name.as_str()) {
+            (gyro_max, "rad/s")
+        } else if ACCEL_COLUMNS.contains(&name.as_str()) {
+            (accel_max, "m/s²")
+        } else {
+            return None;
+        };
+        let n = x.len() as f64;
+        let mean = x.iter().sum::<f64>() / n;
+        let std = (x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
+        (std > max).then(|| {
+            format!(
+                "{}: column `{name}`: standard deviation {std:.3} {unit}, expected at most {max} {unit} for a static record (the sensor held still): the figures would describe the motion, not the noise",
+                args.input.display()
+            )
+        })
+    });
+    match moving {
+        Some(message) if args.settings_out.is_some() => bail!("{message}"),
+        Some(message) => eprintln!("dlkf: warning: {message}"),
+        None => {}
+    }
     Ok(())
 }
 
@@ -327,17 +363,41 @@ fn finite(row: &dlkf_io::table::Row<'_>, i: usize) -> Result<f64, InputError> {
     }
 }
 
-/// The sample rate: `--rate`, else 1/median(Δt) of the `t` column.
+/// The sample rates an IMU's noise record can have, Hz: a `t` column in milliseconds gives
+/// 1/1000 of the rate (0.1 Hz for 100 Hz, 1 Hz for 1 kHz).
+const RATE_RANGE_HZ: [f64; 2] = [2.0, 1e6];
+
+/// The sample rate: `--rate`, else 1/median(Δt) of the `t` column; with both, they must agree
+/// within 1 %. Either must lie in [`RATE_RANGE_HZ`].
 fn sample_rate(given: Option<f64>, times: Option<&[f64]>, path: &Path) -> Result<f64> {
-    if let Some(r) = given {
-        return Ok(r); // positive and finite (clap's value parser)
-    }
-    let Some(t) = times else {
-        bail!(
-            "{}: no `t` column, expected one or --rate HZ",
-            path.display()
-        );
+    let file = path.display();
+    let from_t = times.map(|t| rate_of_times(t, path)).transpose()?;
+    let rate = match (given, from_t) {
+        (Some(r), Some(t)) if (r / t - 1.0).abs() > 0.01 => bail!(
+            "{file}: --rate {r} Hz disagrees with the `t` column (1/median Δt = {} Hz), expected the same rate (or no --rate)",
+            dlkf_io::Shortest(t)
+        ),
+        (Some(r), _) => r, // positive and finite (clap's value parser)
+        (None, Some(t)) => t,
+        (None, None) => bail!("{file}: no `t` column, expected one or --rate HZ"),
     };
+    let [low, high] = RATE_RANGE_HZ;
+    if !(low..=high).contains(&rate) {
+        let source = if given.is_some() {
+            "--rate"
+        } else {
+            "the `t` column"
+        };
+        bail!(
+            "{file}: sample rate {} Hz from {source}, expected {low} Hz … {high:e} Hz (an IMU's rate, with `t` in seconds; timestamps in milliseconds?)",
+            dlkf_io::Shortest(rate)
+        );
+    }
+    Ok(rate)
+}
+
+/// 1/median(Δt) of the `t` column, Hz.
+fn rate_of_times(t: &[f64], path: &Path) -> Result<f64> {
     let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     if dt.is_empty() {
         bail!(
@@ -757,6 +817,71 @@ mod tests {
         assert!((r - 100.0).abs() < 1e-9);
         assert!(sample_rate(None, None, Path::new("x.csv")).is_err());
         assert!(sample_rate(None, Some(&[1.0, 1.0, 1.0]), Path::new("x.csv")).is_err());
+        // --rate agrees with `t` within 1 %, else one error line
+        let x = Path::new("x.csv");
+        assert_eq!(sample_rate(Some(100.5), Some(&t), x).unwrap(), 100.5);
+        let msg = sample_rate(Some(50.0), Some(&t), x)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            msg,
+            "x.csv: --rate 50 Hz disagrees with the `t` column (1/median Δt = 100 Hz), expected the same rate (or no --rate)"
+        );
+        // a rate no IMU has: --rate 1e-300 wrote densities of 1e147; `t` in milliseconds
+        let msg = sample_rate(Some(1e-300), None, x).unwrap_err().to_string();
+        assert!(
+            msg.contains("sample rate 1e-300 Hz from --rate, expected 2 Hz"),
+            "{msg}"
+        );
+        let ms = [0.0, 10.0, 20.0, 30.0];
+        let msg = sample_rate(None, Some(&ms), x).unwrap_err().to_string();
+        assert!(
+            msg.contains("sample rate 0.1 Hz from the `t` column") && msg.contains("milliseconds?"),
+            "{msg}"
+        );
+        assert!(sample_rate(Some(2e6), None, x).is_err());
+        assert_eq!(sample_rate(Some(1e6), None, x).unwrap(), 1e6);
+    }
+
+    /// A record with motion in it: an error with --settings-out (which would write the motion as
+    /// the sensor's noise), a warning otherwise; the static record passes.
+    #[test]
+    fn a_moving_record_is_not_taken_for_noise() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut moving, mut still) = (String::from("t,gx,ax\n"), String::from("t,gx,ax\n"));
+        let mut uniform = unit_noise(3);
+        for k in 0..20_000 {
+            let t = k as f64 * 0.01;
+            let (g, a) = (2e-3 * uniform(), 0.02 * uniform());
+            still.push_str(&format!("{t},{g},{a}\n"));
+            moving.push_str(&format!("{t},{},{a}\n", g + 0.5 * (t * 3.0).sin()));
+        }
+        let out = dir.path().join("settings.toml");
+        let moving = write(&dir, "moving.csv", &moving);
+        let args = white_noise_args(&moving, &out, AccelUnit::MetrePerSecondSquared);
+        let msg = run(args).unwrap_err().to_string();
+        assert!(
+            msg.contains("moving.csv: column `gx`: standard deviation 0.35"),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("expected at most 0.1 rad/s for a static record"),
+            "{msg}"
+        );
+        assert!(!out.exists());
+        let no_out = Args {
+            settings_out: None,
+            ..white_noise_args(&moving, &out, AccelUnit::MetrePerSecondSquared)
+        };
+        run(no_out).unwrap();
+        let still = write(&dir, "still.csv", &still);
+        run(white_noise_args(
+            &still,
+            &out,
+            AccelUnit::MetrePerSecondSquared,
+        ))
+        .unwrap();
+        assert!(out.exists());
     }
 
     #[test]

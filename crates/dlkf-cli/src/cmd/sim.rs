@@ -115,7 +115,7 @@ fn scenario_text(name: &str) -> Result<(String, String)> {
         );
     }
     let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+        dlkf_io::read_text_file(&path).with_context(|| format!("reading {}", path.display()))?;
     Ok((text, path.display().to_string()))
 }
 
