@@ -115,7 +115,7 @@ pub enum CalibError {
     },
     /// No static segment was found by the detector.
     #[error(
-        "{sensor}: no static segment of at least {min_duration_s} s found (detector: {detector}); {}",
+        "{sensor}: no static segment of at least {min_duration_s:?} s found (detector: {detector}); {}",
         sensor.advice()
     )]
     NoStaticSegment {
@@ -129,7 +129,7 @@ pub enum CalibError {
     /// The detector's window holds too few samples at the recording's rate to tell stillness
     /// from slow motion (over a few samples any smooth motion looks still).
     #[error(
-        "the static detector's window of {window_s} s holds {samples} samples at this recording's \
+        "the static detector's window of {window_s:?} s holds {samples} samples at this recording's \
          rate of {:.1} Hz, expected at least {needed} (a longer window)", 1.0 / interval_s
     )]
     WindowTooShort {

@@ -87,13 +87,14 @@ impl StaticDetector {
         Ok(())
     }
 
-    /// The statistic and thresholds in words, for messages.
+    /// The statistic and thresholds in words, for messages (the numbers in `{:?}` form, which
+    /// writes 1e308 as `1e308`, not as 309 digits).
     pub fn describe(&self) -> String {
         let mag = self
             .mag_std_max
-            .map_or(String::new(), |m| format!(", magnetometer ≤ {m}"));
+            .map_or(String::new(), |m| format!(", magnetometer ≤ {m:?}"));
         format!(
-            "per-axis standard deviation over {} s windows: gyro ≤ {} rad/s, accelerometer ≤ {} m/s²{mag}",
+            "per-axis standard deviation over {:?} s windows: gyro ≤ {:?} rad/s, accelerometer ≤ {:?} m/s²{mag}",
             self.window_s, self.gyro_std_max, self.accel_std_max
         )
     }
@@ -283,6 +284,26 @@ impl WindowStd {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The detector's description, printed by `dlkf calib`, keeps huge values short (a window
+    /// of 1e308 s was written with 309 digits).
+    #[test]
+    fn the_description_writes_every_number_briefly() {
+        assert_eq!(
+            StaticDetector::default().describe(),
+            "per-axis standard deviation over 0.5 s windows: gyro ≤ 0.02 rad/s, accelerometer ≤ 0.1 m/s²"
+        );
+        let huge = StaticDetector {
+            window_s: 1e308,
+            mag_std_max: Some(1e300),
+            ..StaticDetector::default()
+        };
+        let text = huge.describe();
+        assert!(
+            text.contains("over 1e308 s") && text.ends_with("magnetometer ≤ 1e300"),
+            "{text}"
+        );
+    }
 
     /// 3 s still, 2 s at a constant 0.5 rad/s about the vertical (invisible to the gyro and
     /// accelerometer statistics), 3 s still; magnetometer on even rows only, noise-free.

@@ -479,6 +479,7 @@ use Example::{Off, OffTable, Present};
 const DOCS: &[(&str, &str, Example)] = &[
     ("frame", "Navigation frame of the outputs: \"ned\" (north-east-down, gravity [0, 0, +g]) or \"enu\" (east-north-up). dlkf filter --frame overrides it.", Present),
     ("gravity", "Local gravity magnitude g, m/s².", Present),
+    ("gyro_max_rate", "Largest plausible angular rate, rad/s: a faster gyro sample is a glitch, skipped with its time step. 125 is above what a ±4000 °/s gyro can read (121 rad/s); set it above your sensor's range·√3. `gyro_max_rate = false`: no limit (the paper).", Present),
     ("gyro_noise_density", "Gyro white-noise density (angle random walk) per body axis [x, y, z], rad/s/√Hz; the per-sample variance is density²/dt. The paper's gyro: 2.157e-4.", Present),
     ("process_noise", "How the process noise Q is discretised: \"discretised\" (Q = dt·L S Lᵀ, S the gyro noise PSD, L = −[x×]) or \"paper_literal\" (as printed in the paper, about 1/dt² too large).", Present),
     ("gyro_sample", "Gyro sample driving the propagation: \"current\" (the mean rate over the interval ending at the sample) or \"mean_of_last_two\" (trapezoidal, for instantaneous rates).", Present),

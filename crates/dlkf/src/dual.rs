@@ -343,7 +343,7 @@ fn accepted<T: Real>(z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
 impl<T: Real> OrientationFilter<T> for Dlkf<T> {
     #[inline(always)]
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
-        let raw = match checked_gyro(&gyro, dt) {
+        let raw = match checked_gyro(&gyro, dt, self.settings.gyro_max_rate) {
             Ok(w) => w,
             Err(r) => return Report::rejected(r),
         };

@@ -106,18 +106,23 @@ pub(crate) fn all_finite<T: Real, const N: usize>(v: &[T; N]) -> bool {
     sum * T::zero() == T::zero()
 }
 
-/// A gyro sample and time step checked to be finite (with a finite squared norm) and `dt > 0`,
-/// as an nalgebra vector.
+/// A gyro sample and time step checked to be finite (with a finite squared norm), `dt > 0` and
+/// the rate at most `max_rate` (rad/s, [`crate::Settings::gyro_max_rate`]), as an nalgebra vector.
 pub(crate) fn checked_gyro<T: Real>(
     gyro: &[T; 3],
     dt: T,
+    max_rate: Option<T>,
 ) -> Result<nalgebra::Vector3<T>, crate::Rejection> {
     let w = nalgebra::Vector3::new(gyro[0], gyro[1], gyro[2]);
-    if !w.norm_squared().is_finite() {
+    let rate_squared = w.norm_squared();
+    if !rate_squared.is_finite() {
         return Err(crate::Rejection::NonFinite);
     }
     if !(dt.is_finite() && dt > T::zero()) {
         return Err(crate::Rejection::InvalidDt);
+    }
+    if max_rate.is_some_and(|max| rate_squared > max * max) {
+        return Err(crate::Rejection::GyroRange);
     }
     Ok(w)
 }

@@ -3,7 +3,7 @@
 use crate::Vec3;
 
 /// Why an input was not used. An input rejected for what it is (`NonFinite`, `ZeroNorm`,
-/// `InvalidDt`, `NotInitialised`, `StageDisabled`, `AccelerationRange`) leaves the whole state unchanged, except that
+/// `InvalidDt`, `GyroRange`, `NotInitialised`, `StageDisabled`, `AccelerationRange`) leaves the whole state unchanged, except that
 /// a gyro sample before initialisation (`NotInitialised`) is still remembered: as the previous
 /// rate of [`crate::GyroSample::MeanOfLastTwo`] and by the rest detector and the bias's time
 /// update, which run before the first accelerometer sample. A measurement
@@ -22,6 +22,9 @@ pub enum Rejection {
     ZeroNorm,
     /// The time step is zero, negative or not finite.
     InvalidDt,
+    /// The gyro's rate is above [`crate::Settings::gyro_max_rate`]: a glitch. Its time step is
+    /// not taken, and the whole state is unchanged.
+    GyroRange,
     /// The stage this input feeds has not been initialised yet (the magnetic stage waits for the
     /// gravity stage's first accelerometer sample).
     NotInitialised,
@@ -61,6 +64,7 @@ impl core::fmt::Display for Rejection {
             Self::NonFinite => "non-finite input, or one whose square overflows",
             Self::ZeroNorm => "zero-norm vector",
             Self::InvalidDt => "time step not finite and positive",
+            Self::GyroRange => "angular rate above the plausible range",
             Self::NotInitialised => "stage not initialised",
             Self::AccelerationNorm => "accelerometer norm far from gravity",
             Self::AccelerationRange => "accelerometer magnitude above the plausible range",

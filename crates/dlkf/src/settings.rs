@@ -249,6 +249,13 @@ pub struct Settings<T> {
     /// The per-sample variance of Eq 18 is `R_g = density²/dt`. Paper 2.157e-4 on every axis
     /// (Table 1 Model 1, σ² = 4.654e-6 (rad/s)² at 100 Hz; 0.74 °/√h), also the default.
     pub gyro_noise_density: [T; 3],
+    /// Largest plausible angular rate, rad/s. A gyro sample faster than this is a glitch (a
+    /// corrupted reading) and is rejected as [`crate::Rejection::GyroRange`]: its time step is
+    /// not taken and nothing changes, where it would have turned the estimate by an arbitrary
+    /// angle. `None` (paper): no limit. Default 125 rad/s (7,160 °/s): a ±4000 °/s gyro, the
+    /// widest range of common MEMS parts, reads at most 4000·√3 ≈ 6,930 °/s (BROAD's fastest
+    /// trial reaches 1,450 °/s). For a faster sensor, set it above its range times √3.
+    pub gyro_max_rate: Option<T>,
     /// How `Q` is discretised (Eq 17). Default [`ProcessNoiseModel::Discretised`].
     pub process_noise: ProcessNoiseModel,
     /// Which gyro sample drives `Φ` (Eq 11). Default [`GyroSample::Current`].
@@ -438,6 +445,7 @@ impl<T: Real> Default for Settings<T> {
     fn default() -> Self {
         Self {
             accel_noise_std: T::lit(0.02),
+            gyro_max_rate: Some(T::lit(125.0)),
             accel_max_g: Some(T::lit(32.0)),
             accel_adaptation: None,
             accel_lowpass_time: Some(T::lit(2.0)),
@@ -462,6 +470,7 @@ impl<T: Real> Settings<T> {
             frame: NavigationFrame::Ned,
             gravity: T::lit(STANDARD_GRAVITY),
             gyro_noise_density: [T::lit(2.157e-4); 3],
+            gyro_max_rate: None,
             process_noise: ProcessNoiseModel::Discretised,
             gyro_sample: GyroSample::Current,
             accel_noise_std: T::lit(0.02),
@@ -519,6 +528,11 @@ impl<T: Real> Settings<T> {
             self.gyro_noise_density.iter().all(|&d| sigma(d)),
             "gyro_noise_density",
             with_square!("on every axis (rad/s/√Hz) finite and > 0,"),
+        )?;
+        check(
+            opt_positive(self.gyro_max_rate),
+            "gyro_max_rate",
+            "finite and > 0 (rad/s)",
         )?;
         check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA_ACCEL)?;
         check(

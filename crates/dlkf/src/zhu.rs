@@ -211,7 +211,7 @@ fn capped<T: Real>(mut p: Matrix6<T>, x: &Vector6<T>) -> Matrix6<T> {
 
 impl<T: Real> OrientationFilter<T> for Zhu<T> {
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
-        let omega = match checked_gyro(&gyro, dt) {
+        let omega = match checked_gyro(&gyro, dt, self.settings.base.gyro_max_rate) {
             Ok(w) => w,
             Err(r) => return Report::rejected(r),
         };

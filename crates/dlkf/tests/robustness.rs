@@ -465,3 +465,56 @@ fn the_heading_std_is_the_same_in_any_field_unit() {
         );
     }
 }
+
+/// A gyro sample above `gyro_max_rate` is a glitch: skipped with its time step, it changes
+/// nothing. Without the limit, one sample of 1e10 rad/s turned the estimate by an arbitrary
+/// angle, which the default preset then took seconds to undo.
+#[test]
+fn a_gyro_glitch_changes_nothing() {
+    let q = q_deg(10.0, -20.0, 30.0);
+    let (accel, mag) = (accel_at_rest(&q), mag_reading(&q));
+    let limit = Settings::<f64>::default().gyro_max_rate.unwrap();
+    for glitch in [1e10, 1.01 * limit] {
+        for preset in [
+            Settings::default(),
+            Settings {
+                gyro_max_rate: Some(limit),
+                ..Settings::paper()
+            },
+        ] {
+            let mut f = Dlkf::<f64>::new(preset).unwrap();
+            let mut rng = common::Rng::new(5);
+            for _ in 0..1000 {
+                f.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
+            }
+            let before = *f.state();
+            let report = f.update_gyro([glitch, 0.0, 0.0], 0.01);
+            assert_eq!(report.outcome, Outcome::Rejected(Rejection::GyroRange));
+            assert_eq!(*f.state(), before, "glitch {glitch:e}");
+            let e = f.estimate().unwrap();
+            assert!(e.quaternion().unwrap().angle_to(&q) < 1e-3, "{e:?}");
+        }
+        let mut zhu = Zhu::<f64>::new(ZhuSettings {
+            base: Settings {
+                gyro_max_rate: Some(limit),
+                ..Settings::paper()
+            },
+            ..ZhuSettings::default()
+        })
+        .unwrap();
+        zhu.update_accel(accel);
+        let report = zhu.update_gyro([0.0, glitch, 0.0], 0.01);
+        assert_eq!(report.outcome, Outcome::Rejected(Rejection::GyroRange));
+    }
+    // without the limit, the same glitch turns the estimate
+    let mut f = Dlkf::<f64>::new(Settings {
+        gyro_max_rate: None,
+        ..Settings::default()
+    })
+    .unwrap();
+    for _ in 0..1000 {
+        f.update([0.0; 3], accel, Some(mag), 0.01);
+    }
+    f.update_gyro([1e10, 0.0, 0.0], 0.01);
+    assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) > 0.1);
+}

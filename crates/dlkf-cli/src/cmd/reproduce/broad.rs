@@ -183,8 +183,11 @@ impl Config {
     }
 }
 
-/// The configurations: the three of the main table, then the ablation.
-fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
+/// One row of the ablation: summary key, settings file name, label, settings.
+type Ablation = (&'static str, &'static str, &'static str, Settings<f64>);
+
+/// The ablation: each extension alone on top of the paper preset, then all of them.
+fn ablation() -> [Ablation; 6] {
     let (p, d) = (Settings::<f64>::paper(), Settings::<f64>::default());
     let lowpass = Settings {
         accel_max_g: d.accel_max_g,
@@ -217,6 +220,7 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         ..p
     };
     let all = Settings {
+        gyro_max_rate: d.gyro_max_rate,
         accel_max_g: lowpass.accel_max_g,
         accel_lowpass_time: lowpass.accel_lowpass_time,
         accel_consistency: lowpass.accel_consistency,
@@ -229,27 +233,7 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         startup: startup.startup,
         ..p
     };
-    let mut out = vec![
-        Config {
-            key: "paper",
-            label: "`Settings::paper()`".into(),
-            file: "settings/paper.toml".into(),
-            dual: Some(p),
-        },
-        Config {
-            key: "default",
-            label: "`Settings::default()`".into(),
-            file: "settings/default.toml".into(),
-            dual: Some(d),
-        },
-        Config {
-            key: "method_b",
-            label: "Method B (`ZhuSettings::default()`, λ = 0.999)".into(),
-            file: "settings/paper.toml".into(),
-            dual: None,
-        },
-    ];
-    let ablation = [
+    [
         (
             "paper_lowpass",
             "paper-lowpass",
@@ -283,11 +267,36 @@ fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
         (
             "paper_all",
             "paper-all-extensions",
-            "paper + all four extensions",
+            "paper + all four extensions (and the glitch limits `gyro_max_rate`, `accel_max_g`)",
             all,
         ),
+    ]
+}
+
+/// The configurations: the three of the main table, then the ablation.
+fn configs(ctx: &Ctx) -> Result<Vec<Config>> {
+    let (p, d) = (Settings::<f64>::paper(), Settings::<f64>::default());
+    let mut out = vec![
+        Config {
+            key: "paper",
+            label: "`Settings::paper()`".into(),
+            file: "settings/paper.toml".into(),
+            dual: Some(p),
+        },
+        Config {
+            key: "default",
+            label: "`Settings::default()`".into(),
+            file: "settings/default.toml".into(),
+            dual: Some(d),
+        },
+        Config {
+            key: "method_b",
+            label: "Method B (`ZhuSettings::default()`, λ = 0.999)".into(),
+            file: "settings/paper.toml".into(),
+            dual: None,
+        },
     ];
-    for (key, name, label, s) in ablation {
+    for (key, name, label, s) in ablation() {
         let file = ctx.files.settings(name, s, ZhuOptions::default())?;
         out.push(Config {
             key,
@@ -542,4 +551,26 @@ fn figure(
         "broad-total-rmse.png",
         "BROAD: total RMSE per trial for the paper preset, the default settings and Method B",
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The report says that the default differs from "paper + all four extensions" only by its
+    /// magnetometer σ.
+    #[test]
+    fn all_extensions_are_the_default_but_for_the_magnetometer_noise() {
+        let d = Settings::<f64>::default();
+        let [.., (key, _, _, all)] = ablation();
+        assert_eq!(key, "paper_all");
+        assert_ne!(all.mag_noise_std, d.mag_noise_std);
+        assert_eq!(
+            Settings {
+                mag_noise_std: d.mag_noise_std,
+                ..all
+            },
+            d
+        );
+    }
 }
