@@ -582,6 +582,47 @@ fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
     );
 }
 
+/// A glitch (a gyro rate above `gyro_max_rate`, an acceleration above `accel_max_g`) is skipped
+/// with one warning line each, or is an error with `--strict`.
+#[test]
+fn glitches_are_reported_or_rejected_with_strict() {
+    let text = rest_rows(10)
+        .replacen("0.04,0.001", "0.04,500.0", 1)
+        .replacen(
+            "0.06,0.001,-0.002,0.0005,0.01,-0.02,-9.80665",
+            "0.06,0.001,-0.002,0.0005,0.01,-0.02,-1e10",
+            1,
+        );
+    let (err, _) = filter_succeeds("glitch.csv", &text);
+    assert_eq!(err.lines().count(), 2, "{err}");
+    assert!(
+        err.contains("rejected the gyro sample of 1 row(s)")
+            && err.contains("glitch.csv: line 6: angular rate above the plausible range"),
+        "{err}"
+    );
+    assert!(
+        err.contains(
+            "1 accelerometer reading(s) above accel_max_g were skipped as glitches (first: "
+        ) && err.contains("glitch.csv: line 8; use --strict"),
+        "{err}"
+    );
+    let msg = filter_fails("glitch.csv", text.as_bytes(), &["--strict"]);
+    assert!(
+        msg.contains("glitch.csv: line 6: the filter rejected the gyro sample (angular rate above the plausible range)"),
+        "{msg}"
+    );
+    let accel_only = rest_rows(10).replacen(
+        "0.06,0.001,-0.002,0.0005,0.01,-0.02,-9.80665",
+        "0.06,0.001,-0.002,0.0005,0.01,-0.02,-1e10",
+        1,
+    );
+    let msg = filter_fails("glitch.csv", accel_only.as_bytes(), &["--strict"]);
+    assert!(
+        msg.contains("glitch.csv: line 8: the accelerometer reading is above accel_max_g"),
+        "{msg}"
+    );
+}
+
 #[test]
 fn measurement_updates_that_fail_numerically_are_reported() {
     let dir = tempfile::tempdir().unwrap();

@@ -21,6 +21,9 @@ pub struct Used {
     /// be inverted). Never expected with real data and valid settings: a sign of values far out
     /// of range (a magnetometer reading of 1e150 units, say).
     pub numerical: bool,
+    /// This row's accelerometer reading was above [`dlkf::Settings::accel_max_g`]: a glitch,
+    /// skipped ([`Rejection::AccelerationRange`]).
+    pub accel_glitch: bool,
 }
 
 /// Whether a measurement report is a numerical failure.
@@ -66,6 +69,8 @@ pub fn step(
         mag: mag.is_some_and(|r| r.used()),
         gyro_rejected: gyro.as_ref().and_then(gyro_rejection),
         numerical: accel.iter().chain(mag.iter()).any(numerical),
+        accel_glitch: accel
+            .is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::AccelerationRange)),
     }
 }
 

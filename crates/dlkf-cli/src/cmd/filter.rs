@@ -75,8 +75,9 @@ pub struct Args {
     /// norm and dip become the magnetometer gate's reference.
     #[arg(long)]
     pub calib: Option<PathBuf>,
-    /// Reject rows with NaN or infinite values, and gyro samples the filter refuses (e.g. 1e300
-    /// rad/s), instead of skipping them with a warning.
+    /// Reject rows with NaN or infinite values, gyro samples the filter refuses (e.g. 1e300
+    /// rad/s, or a glitch above `gyro_max_rate`) and accelerometer glitches (above
+    /// `accel_max_g`), instead of skipping them with a warning.
     #[arg(long)]
     pub strict: bool,
 }
@@ -103,6 +104,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut previous_t = None;
     let mut gyro_rejected = (0_u64, None);
     let mut numerical = (0_u64, None);
+    let mut accel_glitches = (0_u64, None);
     let (mut estimated, mut headed) = (0_u64, 0_u64);
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity);
     let mut saturation = dlkf_io::SaturationCheck::new();
@@ -123,6 +125,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 gyro_rejected.1 = Some(format!("{at}: {reason}"));
             }
             gyro_rejected.0 += 1;
+        }
+        if used.accel_glitch {
+            let at = || format!("{}: line {}", reader.file(), reader.line());
+            if args.strict {
+                anyhow::bail!("{}: the accelerometer reading is above accel_max_g, expected one a sensor can report", at());
+            }
+            accel_glitches.0 += 1;
+            accel_glitches.1.get_or_insert_with(at);
         }
         if used.numerical {
             numerical.0 += 1;
@@ -169,6 +179,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let (n, Some(first)) = gyro_rejected {
         eprintln!(
             "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
+        );
+    }
+    if let (n, Some(first)) = accel_glitches {
+        eprintln!(
+            "dlkf: warning: {n} accelerometer reading(s) above accel_max_g were skipped as glitches (first: {first}; use --strict to reject them)"
         );
     }
     if estimated > 0 && headed == 0 && reader.has_magnetometer() && settings.settings.magnetic_stage
