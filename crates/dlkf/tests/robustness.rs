@@ -518,3 +518,33 @@ fn a_gyro_glitch_changes_nothing() {
     f.update_gyro([1e10, 0.0, 0.0], 0.01);
     assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) > 0.1);
 }
+
+/// With the default accelerometer noise, the `f32` gravity stage keeps a state that
+/// `set_state` accepts through 2,000 s of rotation (the README's known limitation concerns
+/// much smaller noise settings: `examples/f32_quiet_accelerometer.rs`).
+#[test]
+fn the_f32_state_stays_valid_with_the_default_noise() {
+    for preset in [Settings::<f32>::paper(), Settings::default()] {
+        for rate in [0.2_f64, 1.0] {
+            let settings = Settings {
+                accel_adaptation: None,
+                magnetic_stage: false,
+                ..preset
+            };
+            let mut f = Dlkf::new(settings).unwrap();
+            let mut copy = Dlkf::new(settings).unwrap();
+            for k in 1..=200_000 {
+                let roll = rate * 0.01 * k as f64;
+                let accel = [
+                    0.0,
+                    (-9.81 * roll.sin()) as f32,
+                    (-9.81 * roll.cos()) as f32,
+                ];
+                f.update([rate as f32, 0.0, 0.0], accel, None, 0.01);
+                if k % 100 == 0 {
+                    assert!(copy.set_state(f.state()).is_ok(), "{rate} rad/s, step {k}");
+                }
+            }
+        }
+    }
+}
