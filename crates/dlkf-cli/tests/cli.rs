@@ -1045,8 +1045,18 @@ fn an_endless_or_huge_settings_file_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "rest.csv", &rest_rows(3));
     let huge = write(dir.path(), "huge.toml", &"# padding\n".repeat(120_000));
+    // two-byte characters across the limit: still "too large", not "invalid UTF-8"
+    let wide = write(
+        dir.path(),
+        "wide.toml",
+        &format!("# {}\n", "é".repeat(600_000)),
+    );
     let zero = std::path::Path::new("/dev/zero");
-    let sources = [Some(huge.as_path()), zero.exists().then_some(zero)];
+    let sources = [
+        Some(huge.as_path()),
+        Some(wide.as_path()),
+        zero.exists().then_some(zero),
+    ];
     for source in sources.into_iter().flatten() {
         for flag in ["--settings", "--calib"] {
             let a = filter(&input, dir.path().join("out.csv"))
@@ -1070,7 +1080,11 @@ fn an_endless_or_huge_settings_file_is_refused() {
     }
     assert_eq!(
         entries(dir.path()),
-        vec!["huge.toml".to_string(), "rest.csv".to_string()]
+        vec![
+            "huge.toml".to_string(),
+            "rest.csv".to_string(),
+            "wide.toml".to_string()
+        ]
     );
 }
 

@@ -414,17 +414,18 @@ pub const MAX_TEXT_FILE_BYTES: u64 = 1 << 20;
 /// not a read that fills the memory.
 pub fn read_text_file(path: &Path) -> std::io::Result<String> {
     use std::io::Read as _;
-    let mut text = String::new();
+    let mut bytes = Vec::new();
     std::fs::File::open(path)?
         .take(MAX_TEXT_FILE_BYTES + 1)
-        .read_to_string(&mut text)?;
-    if text.len() as u64 > MAX_TEXT_FILE_BYTES {
+        .read_to_end(&mut bytes)?;
+    // the size first: the cut at the limit may split a character
+    if bytes.len() as u64 > MAX_TEXT_FILE_BYTES {
         return Err(std::io::Error::new(
             std::io::ErrorKind::FileTooLarge,
             "larger than 1 MiB, too large for a settings, calibration or scenario file",
         ));
     }
-    Ok(text)
+    String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
 fn read(path: &Path) -> Result<(String, String), SettingsFileError> {
@@ -479,7 +480,7 @@ use Example::{Off, OffTable, Present};
 const DOCS: &[(&str, &str, Example)] = &[
     ("frame", "Navigation frame of the outputs: \"ned\" (north-east-down, gravity [0, 0, +g]) or \"enu\" (east-north-up). dlkf filter --frame overrides it.", Present),
     ("gravity", "Local gravity magnitude g, m/s².", Present),
-    ("gyro_max_rate", "Largest plausible angular rate, rad/s: a faster gyro sample is a glitch, skipped with its time step. 125 is above what a ±4000 °/s gyro can read (121 rad/s); set it above your sensor's range·√3. `gyro_max_rate = false`: no limit (the paper).", Present),
+    ("gyro_max_rate", "Largest plausible angular rate, rad/s: a faster gyro sample is a glitch, skipped with its time step. 125 is above what a ±4000 °/s gyro can read (121 rad/s); set it above your sensor's range·√3 (at least 2). `gyro_max_rate = false`: no limit (the paper).", Present),
     ("gyro_noise_density", "Gyro white-noise density (angle random walk) per body axis [x, y, z], rad/s/√Hz; the per-sample variance is density²/dt. The paper's gyro: 2.157e-4.", Present),
     ("process_noise", "How the process noise Q is discretised: \"discretised\" (Q = dt·L S Lᵀ, S the gyro noise PSD, L = −[x×]) or \"paper_literal\" (as printed in the paper, about 1/dt² too large).", Present),
     ("gyro_sample", "Gyro sample driving the propagation: \"current\" (the mean rate over the interval ending at the sample) or \"mean_of_last_two\" (trapezoidal, for instantaneous rates).", Present),

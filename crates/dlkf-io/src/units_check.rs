@@ -122,13 +122,25 @@ pub enum UnitProblem {
     },
 }
 
+/// `x` with four decimals (`9.8066`), or in scientific form beyond 1e-3 … 1e6 (a `gravity`
+/// setting of 1e300 would otherwise print 309 digits).
+fn four_decimals(x: f64) -> String {
+    if (1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.4e}")
+    }
+}
+
 impl core::fmt::Display for UnitProblem {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match *self {
             Self::AccelMagnitude { mean_norm, gravity } => {
                 write!(
                     f,
-                    "the accelerometer's readings have a mean magnitude of {mean_norm:.4} m/s², expected about {gravity:.4} m/s² (gravity)"
+                    "the accelerometer's readings have a mean magnitude of {} m/s², expected about {} m/s² (gravity)",
+                    four_decimals(mean_norm),
+                    four_decimals(gravity)
                 )?;
                 let near = |factor: f64| (0.5..2.0).contains(&(mean_norm * factor / gravity));
                 f.write_str(if near(STANDARD_GRAVITY) {
@@ -351,6 +363,20 @@ impl UnitCheck {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The message keeps huge and tiny values short (a `gravity` of 1e300 printed 309 digits).
+    #[test]
+    fn the_accelerometer_message_writes_every_number_briefly() {
+        let text = UnitProblem::AccelMagnitude {
+            mean_norm: 1.0,
+            gravity: 1e300,
+        }
+        .to_string();
+        assert!(
+            text.starts_with("the accelerometer's readings have a mean magnitude of 1.0000 m/s², expected about 1.0000e300 m/s²"),
+            "{text}"
+        );
+    }
 
     fn accel_problem(mean_norm: f64) -> Option<UnitProblem> {
         let mut check = UnitCheck::new(STANDARD_GRAVITY);

@@ -1,6 +1,9 @@
-//! The known `f32` limitation of the README ("a very quiet accelerometer"): the gravity stage's
-//! covariance has no process noise along the gravity vector, so that variance shrinks like
-//! `r/n`, and in `f32` its gain eventually falls below the float's precision.
+//! Quiet sensors in `f32` (the README's paragraph of that name): the gravity stage's covariance
+//! has no process noise along the gravity vector, so that variance shrinks like `r/n` while the
+//! rounding of `ΦPΦᵀ` random-walks it. Before the floor that each prediction now adds
+//! (`dlkf::Real::COVARIANCE_FLOOR`), a state that `set_state` refuses showed up here within 26–1,700 s
+//! for `accel_noise_std` ≤ 5e-3 m/s², and the paper preset's roll diverged for ≤ 1e-4 m/s²
+//! (the figures the README quotes, from commit a78c6f0); with it, no run shows either.
 //!
 //! `cargo run --release -p dlkf --example f32_quiet_accelerometer` runs the `f32` filter
 //! (magnetometer off) for 2,000 s at 100 Hz, rotating about the body x axis at 0.2 and 1 rad/s

@@ -254,7 +254,8 @@ pub struct Settings<T> {
     /// not taken and nothing changes, where it would have turned the estimate by an arbitrary
     /// angle. `None` (paper): no limit. Default 125 rad/s (7,160 °/s): a ±4000 °/s gyro, the
     /// widest range of common MEMS parts, reads at most 4000·√3 ≈ 6,930 °/s (BROAD's fastest
-    /// trial reaches 1,450 °/s). For a faster sensor, set it above its range times √3.
+    /// trial reaches 1,450 °/s). For a faster sensor, set it above its range times √3. At
+    /// least 2 rad/s (the smallest range of common gyros, ±125 °/s, is 2.2 rad/s).
     pub gyro_max_rate: Option<T>,
     /// How `Q` is discretised (Eq 17). Default [`ProcessNoiseModel::Discretised`].
     pub process_noise: ProcessNoiseModel,
@@ -268,7 +269,7 @@ pub struct Settings<T> {
     /// sample above it is a glitch (a corrupted reading: no motion an attitude filter follows
     /// produces it) and is rejected as [`crate::Rejection::AccelerationRange`] before it reaches
     /// the low-pass, the timers or the rest detector, so it changes nothing; without the limit,
-    /// one reading of 1e10 m/s² would spoil the 2 s low-pass for minutes. `None` (paper): no
+    /// one reading of 1e10 m/s² left the default preset's roll 0.2 rad off after 300 s. `None` (paper): no
     /// limit. Default 32: a ±16 g accelerometer, the widest range of common MEMS parts, reads at
     /// most 16√3 ≈ 27.7 g (BROAD's tapping trial reaches 16.2 g). For a wider-range sensor, set
     /// it above its range times √3. At least 1.5 (the largest magnitude that initialises).
@@ -530,9 +531,10 @@ impl<T: Real> Settings<T> {
             with_square!("on every axis (rad/s/√Hz) finite and > 0,"),
         )?;
         check(
-            opt_positive(self.gyro_max_rate),
+            self.gyro_max_rate
+                .is_none_or(|m| m.is_finite() && m >= T::lit(2.0)),
             "gyro_max_rate",
-            "finite and > 0 (rad/s)",
+            "finite and ≥ 2 rad/s (the smallest range of common gyros, ±125 °/s, is 2.2 rad/s)",
         )?;
         check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA_ACCEL)?;
         check(
@@ -565,9 +567,11 @@ impl<T: Real> Settings<T> {
                 "finite and ≥ 0",
             )?;
             check(
-                positive(a.reject_above) && a.reject_above >= a.inflate_above,
+                positive(a.reject_above)
+                    && a.reject_above >= a.inflate_above
+                    && a.reject_above >= self.accel_noise_std,
                 "accel_adaptation.reject_above",
-                "finite, > 0 and ≥ inflate_above",
+                "finite, > 0 and ≥ inflate_above and accel_noise_std (m/s²)",
             )?;
             check(
                 non_negative(a.inflation_gain),
@@ -602,9 +606,9 @@ impl<T: Real> Settings<T> {
                 "finite and ≥ 0 (s)",
             )?;
             check(
-                positive(c.reject_above),
+                positive(c.reject_above) && c.reject_above >= self.accel_noise_std,
                 "accel_consistency.reject_above",
-                "finite and > 0 (m/s²)",
+                "finite, > 0 and ≥ accel_noise_std (m/s²)",
             )?;
         }
         if let Some(g) = &self.accel_innovation_gate {

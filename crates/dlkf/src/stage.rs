@@ -146,9 +146,26 @@ impl<T: Real> VectorKf<T> {
     /// An uncertainty larger than the vector itself carries no information, so when
     /// `tr P⁻ > ‖x‖²` (after a gap of minutes without measurements) `P⁻` is reset to `‖x‖²/3·I`;
     /// this keeps `P⁻ + R` well conditioned for the next update.
+    ///
+    /// `Q` has no component along `x` (a rotation keeps the vector's length), so the variance
+    /// along it shrinks like `r/n` with every correction, while the rounding of `ΦPΦᵀ` (about
+    /// `ε·tr P` per step) random-walks it: in `f32` with a quiet sensor (`accel_noise_std`
+    /// ≤ 5e-3 m/s²) it turned negative within 10³–10⁵ steps, the covariance was no longer
+    /// positive definite, and with ≤ 1e-4 m/s² the estimate diverged
+    /// (`examples/f32_quiet_accelerometer.rs`). In `f32`, [`Real::COVARIANCE_FLOOR`]` · tr P⁻`
+    /// is therefore added to each variance: far above that rounding, and far below the gyro's
+    /// process noise, whose trace is part of `tr P⁻`.
     #[inline(always)]
     pub(crate) fn predicted(&self, phi: &Matrix3<T>, psd: &Vector3<T>, q_scale: T) -> Option<Self> {
-        let q = process_noise(&self.x, psd, q_scale);
+        let mut q = process_noise(&self.x, psd, q_scale);
+        if let Some(c) = T::COVARIANCE_FLOOR {
+            // `tr P⁻ = tr P + tr Q` (the rotation keeps the trace): from `P` and `Q`, so that the
+            // floor is added with `Q`, off the chain from `P` to `P⁻`
+            let trace = self.p[(0, 0)] + self.p[(1, 1)] + self.p[(2, 2)] + q.trace();
+            for i in 0..3 {
+                q[(i, i)] += trace * c;
+            }
+        }
         let mut next = Self {
             x: product(phi, &self.x),
             // ΦP as ΦPᵀ: P is exactly symmetric (a state restored by `set_state`, which allows an

@@ -530,8 +530,10 @@ fn invalid_settings_are_refused_with_the_field_name() {
         (1e150, true),
         (1e-150, true),
     ] {
+        // (without the consistency gate, whose `reject_above` must be ≥ accel_noise_std)
         let s = Settings::<f64> {
             accel_noise_std: std,
+            accel_consistency: None,
             ..Settings::default()
         };
         assert_eq!(Dlkf::new(s).is_ok(), ok, "accel_noise_std {std}");
@@ -586,6 +588,7 @@ fn invalid_settings_are_refused_with_the_field_name() {
     // nothing fails numerically
     let s = Settings::<f64> {
         accel_noise_std: 1e150,
+        accel_adaptation: None,
         ..Settings::paper()
     };
     let mut f = Dlkf::new(s).unwrap();
@@ -691,6 +694,43 @@ fn settings_that_would_reject_every_sample_are_refused() {
         Dlkf::new(s).unwrap_err().field,
         "accel_adaptation.reject_above"
     );
+    // a limit that rejects every accelerometer sample at rest, or every rotation
+    for (reject_above, ok) in [(1e-300, false), (0.019, false), (0.02, true)] {
+        let adaptation = dlkf::AccelAdaptation {
+            inflate_above: 0.0,
+            reject_above,
+            ..dlkf::AccelAdaptation::default()
+        };
+        let s = Settings::<f64> {
+            accel_adaptation: Some(adaptation),
+            ..Settings::paper()
+        };
+        let e = Dlkf::new(s).err().map(|e| e.field);
+        assert_eq!(e, (!ok).then_some("accel_adaptation.reject_above"));
+        let consistency = dlkf::AccelConsistency {
+            reject_above,
+            ..dlkf::AccelConsistency::default()
+        };
+        let s = Settings::<f64> {
+            accel_consistency: Some(consistency),
+            ..Settings::default()
+        };
+        let e = Dlkf::new(s).err().map(|e| e.field);
+        assert_eq!(e, (!ok).then_some("accel_consistency.reject_above"));
+    }
+    for (max, ok) in [
+        (1e-300, false),
+        (1.9, false),
+        (f64::NAN, false),
+        (2.0, true),
+    ] {
+        let s = Settings::<f64> {
+            gyro_max_rate: Some(max),
+            ..Settings::default()
+        };
+        let e = Dlkf::new(s).err().map(|e| e.field);
+        assert_eq!(e, (!ok).then_some("gyro_max_rate"), "gyro_max_rate {max}");
+    }
     for (max, ok) in [(1.4, false), (f64::INFINITY, false), (1.5, true)] {
         let s = Settings::<f64> {
             accel_max_g: Some(max),

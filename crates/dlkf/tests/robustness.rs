@@ -7,6 +7,7 @@ use dlkf::{
     ZhuSettings,
 };
 use proptest::prelude::*;
+use std::f64::consts::TAU;
 
 /// Any f64 bit pattern: NaNs, infinities, subnormals, zeros and huge values included.
 fn any_bits() -> impl Strategy<Value = f64> {
@@ -346,10 +347,10 @@ fn only_a_sample_near_gravity_initialises_the_filter() {
 }
 
 /// A reading above `accel_max_g` is a glitch: it changes nothing, so the samples after it
-/// are filtered as if it had not come. Before the limit, one reading of 1e30 m/s² went into the
-/// default preset's 2 s low-pass and left pitch at 1.57 rad after 300 s of clean samples, 1e10
-/// left it at 1.13 rad, and after 1e100 every sample was `Rejected(Numerical)`. A reading just
-/// inside the limit (a real shock) still feeds the low-pass, which forgets it within seconds.
+/// are filtered as if it had not come. Without the limit (checked at the end), one reading of
+/// 1e30 or 1e10 m/s² goes into the default preset's 2 s low-pass and leaves the attitude more
+/// than 0.1 rad off after 300 s of clean samples. A reading just inside the limit (a real
+/// shock) still feeds the low-pass, which forgets it within seconds.
 #[test]
 fn an_accelerometer_glitch_changes_nothing() {
     let level = [0.0, 3.0, -9.3];
@@ -377,6 +378,18 @@ fn an_accelerometer_glitch_changes_nothing() {
         clean.update_gyro([0.0; 3], 0.01);
         assert_eq!(f.state(), clean.state(), "glitch {glitch:e}");
         assert!(run(&mut f, 100) < 1e-9, "glitch {glitch:e}");
+    }
+    for glitch in [1e30, 1e10] {
+        let unlimited = Settings {
+            accel_max_g: None,
+            ..Settings::default()
+        };
+        let mut f = Dlkf::<f64>::new(unlimited).unwrap();
+        run(&mut f, 1000);
+        f.update_gyro([0.0; 3], 0.01);
+        f.update_accel([0.0, 0.0, -glitch]);
+        let error = run(&mut f, 30_000);
+        assert!(error > 0.1, "glitch {glitch:e}: {error}");
     }
     let mut f = Dlkf::<f64>::new(Settings::default()).unwrap();
     run(&mut f, 1000);
@@ -519,20 +532,31 @@ fn a_gyro_glitch_changes_nothing() {
     assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) > 0.1);
 }
 
-/// With the default accelerometer noise, the `f32` gravity stage keeps a state that
-/// `set_state` accepts through 2,000 s of rotation (the README's known limitation concerns
-/// much smaller noise settings: `examples/f32_quiet_accelerometer.rs`).
+/// A quiet sensor in `f32`: the variance along a stage's vector gets no process noise and
+/// shrinks like `r/n`, and the rounding of `ΦPΦᵀ` used to random-walk it below zero. With
+/// `accel_noise_std` = 1e-5 m/s² the covariance was no longer positive definite after 26–65 s
+/// of rotation and the paper preset's roll diverged (π rad off); with the floor of
+/// `Real::COVARIANCE_FLOOR` the state stays valid through 2,000 s and the roll within 1e-5 rad
+/// (`examples/f32_quiet_accelerometer.rs` prints more cases). The same for the paper's vector
+/// magnetic stage with σ = 1e-6 µT on a 45 µT field.
 #[test]
-fn the_f32_state_stays_valid_with_the_default_noise() {
+fn a_quiet_sensor_keeps_a_valid_f32_state() {
+    let valid = |f: &Dlkf<f32>| {
+        Dlkf::new(*f.settings())
+            .unwrap()
+            .set_state(f.state())
+            .is_ok()
+    };
     for preset in [Settings::<f32>::paper(), Settings::default()] {
         for rate in [0.2_f64, 1.0] {
             let settings = Settings {
+                accel_noise_std: 1e-5,
+                initial_gravity_std: 1e-5,
                 accel_adaptation: None,
                 magnetic_stage: false,
                 ..preset
             };
             let mut f = Dlkf::new(settings).unwrap();
-            let mut copy = Dlkf::new(settings).unwrap();
             for k in 1..=200_000 {
                 let roll = rate * 0.01 * k as f64;
                 let accel = [
@@ -542,9 +566,34 @@ fn the_f32_state_stays_valid_with_the_default_noise() {
                 ];
                 f.update([rate as f32, 0.0, 0.0], accel, None, 0.01);
                 if k % 100 == 0 {
-                    assert!(copy.set_state(f.state()).is_ok(), "{rate} rad/s, step {k}");
+                    assert!(valid(&f), "{rate} rad/s, step {k}");
+                    let error = (f64::from(f.estimate().unwrap().roll()) - roll).rem_euclid(TAU);
+                    assert!(
+                        error.min(TAU - error) < 1e-5,
+                        "{rate} rad/s, step {k}: {error}"
+                    );
                 }
             }
+        }
+    }
+    let settings = Settings::<f32> {
+        mag_noise_std: 1e-6,
+        ..Settings::paper()
+    };
+    let mut f = Dlkf::new(settings).unwrap();
+    for k in 1..=200_000 {
+        let heading = 0.2 * 0.01 * k as f64;
+        let mag = [
+            (20.0 * heading.cos()) as f32,
+            (-20.0 * heading.sin()) as f32,
+            40.0,
+        ];
+        f.update([0.0, 0.0, 0.2], [0.0, 0.0, -9.81], Some(mag), 0.01);
+        if k % 100 == 0 {
+            assert!(valid(&f), "step {k}");
+            let h = f64::from(f.estimate().unwrap().heading().unwrap());
+            let error = (h - heading).rem_euclid(TAU);
+            assert!(error.min(TAU - error) < 1e-5, "step {k}: {error}");
         }
     }
 }

@@ -119,7 +119,15 @@ pub fn run(args: Args) -> Result<()> {
     convert_units(&names, &mut data, args.gyro_unit, args.accel_unit);
     check_accel_unit(&names, &data, &args)?;
     check_static(&names, &data, &args)?;
-    let rate = sample_rate(args.rate, times.as_deref(), &args.input)?;
+    let (rate, doubt) = sample_rate(
+        args.rate,
+        times.as_deref(),
+        &args.input,
+        args.settings_out.is_some(),
+    )?;
+    if let Some(doubt) = doubt {
+        eprintln!("dlkf: warning: {doubt}");
+    }
     let smallest = models
         .iter()
         .map(ModelSpec::samples_needed)
@@ -223,7 +231,7 @@ fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<
 }
 
 /// The largest standard deviation of a static gyro (rad/s) and accelerometer (m/s²) column: far
-/// above the white noise of MEMS sensors (a 0.03 °/s/√Hz gyro sampled at 8 kHz: 0.03 rad/s).
+/// above the white noise of MEMS sensors (a 0.03 °/s/√Hz gyro sampled at 8 kHz: 0.047 rad/s).
 const STATIC_STD_MAX: [f64; 2] = [0.1, 1.0];
 
 /// A noise record must be static: a gyro or accelerometer column whose standard deviation
@@ -363,37 +371,62 @@ fn finite(row: &dlkf_io::table::Row<'_>, i: usize) -> Result<f64, InputError> {
     }
 }
 
-/// The sample rates an IMU's noise record can have, Hz: a `t` column in milliseconds gives
-/// 1/1000 of the rate (0.1 Hz for 100 Hz, 1 Hz for 1 kHz).
-const RATE_RANGE_HZ: [f64; 2] = [2.0, 1e6];
+/// The sample rates a noise record may have, Hz (`--rate 1e-300` wrote densities of 1e147).
+const RATE_RANGE_HZ: [f64; 2] = [1e-3, 1e7];
 
-/// The sample rate: `--rate`, else 1/median(Δt) of the `t` column; with both, they must agree
-/// within 1 %. Either must lie in [`RATE_RANGE_HZ`].
-fn sample_rate(given: Option<f64>, times: Option<&[f64]>, path: &Path) -> Result<f64> {
+/// The lowest rate an IMU's `t` column plausibly gives, Hz: below it, its timestamps are more
+/// likely in milliseconds (1/1000 of the rate: 0.1 Hz for 100 Hz, 1 Hz for 1 kHz).
+const LOWEST_IMU_RATE_HZ: f64 = 2.0;
+
+/// A rate for messages: six significant digits, shortest form (`100`, not `100.0000000000199`).
+fn hz(rate: f64) -> String {
+    let rounded = format!("{rate:.5e}").parse().unwrap_or(rate);
+    dlkf_io::Shortest(rounded).to_string()
+}
+
+/// The sample rate, and a warning when it is doubtful: `--rate`, which overrides the `t` column
+/// (a disagreement of more than 1 % is a warning), else 1/median(Δt) of `t`, below
+/// [`LOWEST_IMU_RATE_HZ`] doubtful (an error when `strict`: `--settings-out` would write
+/// densities in the wrong unit). Either must lie in [`RATE_RANGE_HZ`].
+fn sample_rate(
+    given: Option<f64>,
+    times: Option<&[f64]>,
+    path: &Path,
+    strict: bool,
+) -> Result<(f64, Option<String>)> {
     let file = path.display();
     let from_t = times.map(|t| rate_of_times(t, path)).transpose()?;
-    let rate = match (given, from_t) {
-        (Some(r), Some(t)) if (r / t - 1.0).abs() > 0.01 => bail!(
-            "{file}: --rate {r} Hz disagrees with the `t` column (1/median Δt = {} Hz), expected the same rate (or no --rate)",
-            dlkf_io::Shortest(t)
-        ),
-        (Some(r), _) => r, // positive and finite (clap's value parser)
-        (None, Some(t)) => t,
+    let (rate, source) = match (given, from_t) {
+        (Some(r), _) => (r, "--rate"), // positive and finite (clap's value parser)
+        (None, Some(t)) => (t, "the `t` column"),
         (None, None) => bail!("{file}: no `t` column, expected one or --rate HZ"),
     };
     let [low, high] = RATE_RANGE_HZ;
     if !(low..=high).contains(&rate) {
-        let source = if given.is_some() {
-            "--rate"
-        } else {
-            "the `t` column"
-        };
         bail!(
-            "{file}: sample rate {} Hz from {source}, expected {low} Hz … {high:e} Hz (an IMU's rate, with `t` in seconds; timestamps in milliseconds?)",
-            dlkf_io::Shortest(rate)
+            "{file}: sample rate {} Hz from {source}, expected 0.001 Hz … 10 MHz",
+            hz(rate)
         );
     }
-    Ok(rate)
+    let doubt = match (given, from_t) {
+        (Some(r), Some(t)) if (r / t - 1.0).abs() > 0.01 => Some(format!(
+            "{file}: --rate {} Hz overrides the `t` column, whose 1/median Δt is {} Hz (timestamps not in seconds?)",
+            hz(r),
+            hz(t)
+        )),
+        (None, Some(t)) if t < LOWEST_IMU_RATE_HZ => {
+            let message = format!(
+                "{file}: sample rate {} Hz from the `t` column, expected at least {LOWEST_IMU_RATE_HZ} Hz for an IMU: timestamps in milliseconds? (`t` must be in seconds; --rate HZ overrides it)",
+                hz(t)
+            );
+            if strict {
+                bail!("{message}");
+            }
+            Some(message)
+        }
+        _ => None,
+    };
+    Ok((rate, doubt))
 }
 
 /// 1/median(Δt) of the `t` column, Hz.
@@ -812,35 +845,41 @@ mod tests {
 
     #[test]
     fn rate_defaults_to_the_median_time_step() {
-        let t = [0.0, 0.01, 0.02, 0.05, 0.06];
-        let r = sample_rate(None, Some(&t), Path::new("x.csv")).unwrap();
-        assert!((r - 100.0).abs() < 1e-9);
-        assert!(sample_rate(None, None, Path::new("x.csv")).is_err());
-        assert!(sample_rate(None, Some(&[1.0, 1.0, 1.0]), Path::new("x.csv")).is_err());
-        // --rate agrees with `t` within 1 %, else one error line
         let x = Path::new("x.csv");
-        assert_eq!(sample_rate(Some(100.5), Some(&t), x).unwrap(), 100.5);
-        let msg = sample_rate(Some(50.0), Some(&t), x)
-            .unwrap_err()
-            .to_string();
+        let rate = |given, times: Option<&[f64]>, strict| sample_rate(given, times, x, strict);
+        let t = [0.0, 0.01, 0.02, 0.05, 0.06];
+        let (r, doubt) = rate(None, Some(&t), true).unwrap();
+        assert!((r - 100.0).abs() < 1e-9 && doubt.is_none());
+        assert!(rate(None, None, false).is_err());
+        assert!(rate(None, Some(&[1.0, 1.0, 1.0]), false).is_err());
+        // --rate overrides `t`, with a warning beyond 1 %
+        assert_eq!(rate(Some(100.5), Some(&t), true).unwrap(), (100.5, None));
+        let (r, doubt) = rate(Some(50.0), Some(&t), true).unwrap();
+        assert_eq!(r, 50.0);
+        assert_eq!(
+            doubt.unwrap(),
+            "x.csv: --rate 50 Hz overrides the `t` column, whose 1/median Δt is 100 Hz (timestamps not in seconds?)"
+        );
+        // `t` in milliseconds: a warning, an error with --settings-out; --rate overrides it
+        let ms = [0.0, 10.0, 20.0, 30.0];
+        let (r, doubt) = rate(None, Some(&ms), false).unwrap();
+        assert!((r - 0.1).abs() < 1e-12);
+        assert!(doubt.unwrap().contains("sample rate 0.1 Hz from the `t` column, expected at least 2 Hz for an IMU: timestamps in milliseconds?"));
+        let msg = rate(None, Some(&ms), true).unwrap_err().to_string();
+        assert!(msg.contains("timestamps in milliseconds?"), "{msg}");
+        assert!(rate(Some(100.0), Some(&ms), true).unwrap().1.is_some());
+        // a rate no record has: --rate 1e-300 wrote densities of 1e147
+        let msg = rate(Some(1e-300), None, false).unwrap_err().to_string();
         assert_eq!(
             msg,
-            "x.csv: --rate 50 Hz disagrees with the `t` column (1/median Δt = 100 Hz), expected the same rate (or no --rate)"
+            "x.csv: sample rate 1e-300 Hz from --rate, expected 0.001 Hz … 10 MHz"
         );
-        // a rate no IMU has: --rate 1e-300 wrote densities of 1e147; `t` in milliseconds
-        let msg = sample_rate(Some(1e-300), None, x).unwrap_err().to_string();
-        assert!(
-            msg.contains("sample rate 1e-300 Hz from --rate, expected 2 Hz"),
-            "{msg}"
-        );
-        let ms = [0.0, 10.0, 20.0, 30.0];
-        let msg = sample_rate(None, Some(&ms), x).unwrap_err().to_string();
-        assert!(
-            msg.contains("sample rate 0.1 Hz from the `t` column") && msg.contains("milliseconds?"),
-            "{msg}"
-        );
-        assert!(sample_rate(Some(2e6), None, x).is_err());
-        assert_eq!(sample_rate(Some(1e6), None, x).unwrap(), 1e6);
+        assert!(rate(Some(2e7), None, false).is_err());
+        assert_eq!(rate(Some(1.0), None, true).unwrap(), (1.0, None));
+        // six significant digits in messages
+        let t = [0.0, 0.01, 0.02 + 1e-15, 0.03];
+        let doubt = rate(Some(101.1), Some(&t), false).unwrap().1.unwrap();
+        assert!(doubt.contains("whose 1/median Δt is 100 Hz"), "{doubt}");
     }
 
     /// A record with motion in it: an error with --settings-out (which would write the motion as
