@@ -161,10 +161,13 @@ impl<T: Real> VectorKf<T> {
         if let Some(c) = T::COVARIANCE_FLOOR {
             // `tr P⁻ = tr P + tr Q` (the rotation keeps the trace): from `P` and `Q`, so that the
             // floor is added with `Q`, off the chain from `P` to `P⁻`
-            let trace = self.p[(0, 0)] + self.p[(1, 1)] + self.p[(2, 2)] + q.trace();
-            for i in 0..3 {
-                q[(i, i)] += trace * c;
-            }
+            // written out: at opt-level "s" a loop stays a loop
+            let floor = (self.p[(0, 0)] + self.p[(1, 1)] + self.p[(2, 2)])
+                + (q[(0, 0)] + q[(1, 1)] + q[(2, 2)]);
+            let floor = floor * c;
+            q[(0, 0)] += floor;
+            q[(1, 1)] += floor;
+            q[(2, 2)] += floor;
         }
         let mut next = Self {
             x: product(phi, &self.x),
