@@ -153,8 +153,8 @@ impl<T: Real> VectorKf<T> {
     /// ≤ 5e-3 m/s²) it turned negative within 10³–10⁵ steps, the covariance was no longer
     /// positive definite, and with ≤ 1e-4 m/s² the estimate diverged
     /// (`examples/f32_quiet_accelerometer.rs`). In `f32`, [`Real::COVARIANCE_FLOOR`]` · tr P⁻`
-    /// is therefore added to each variance: far above that rounding, and far below the gyro's
-    /// process noise, whose trace is part of `tr P⁻`.
+    /// is therefore added to each variance: far above that rounding, and usually far below the
+    /// gyro's process noise, whose trace is part of `tr P⁻`.
     #[inline(always)]
     pub(crate) fn predicted(&self, phi: &Matrix3<T>, psd: &Vector3<T>, q_scale: T) -> Option<Self> {
         let mut q = process_noise(&self.x, psd, q_scale);
