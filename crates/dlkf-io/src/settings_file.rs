@@ -497,7 +497,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("accel_adaptation.inflate_above", "Norm deviation below which the accelerometer gets its nominal covariance, m/s².", Off("0.1")),
     ("accel_adaptation.reject_above", "Norm deviation at or beyond which the accelerometer sample is skipped, m/s².", Off("1.5")),
     ("accel_adaptation.inflation_gain", "Factor c of the variance inflation c·e², dimensionless.", Off("1.0")),
-    ("accel_adaptation.max_rate", "Angular rate above which the accelerometer sample is skipped, rad/s; omit for no rate test.", Off("10.0")),
+    ("accel_adaptation.max_rate", "Angular rate above which the accelerometer sample is skipped, rad/s (at least 0.1); omit for no rate test.", Off("10.0")),
     ("accel_consistency", "When the low-pass stands aside: samples consistent with the predicted gravity within their noise for min_duration are used directly with accel_noise_std, otherwise the low-passed vector with lowpass_std; after a consistent phase, strongly accelerated samples are skipped for norm_gate_time. No effect without accel_lowpass_time; `accel_consistency = false` (above the first table) switches it off.", Present),
     ("accel_consistency.width", "Width of the consistency test in standard deviations: consistent when ‖z − x⁻‖² < width²·(3σ_a² + tr P⁻), dimensionless.", Present),
     ("accel_consistency.min_duration", "How long consecutive samples must be consistent before they are used directly, s (> 0).", Present),

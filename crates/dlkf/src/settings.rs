@@ -46,7 +46,8 @@ pub struct AccelAdaptation<T> {
     pub reject_above: T,
     /// Factor `c` of the inflation `c·e²` added to the variance, dimensionless. Default 1.
     pub inflation_gain: T,
-    /// Angular rate above which the sample is rejected (centripetal terms), rad/s.
+    /// Angular rate above which the sample is rejected (centripetal terms), rad/s, at least
+    /// 0.1 (a lower limit would reject samples at rest, whose rate is the gyro's noise).
     /// `None` (the default): no rate test.
     pub max_rate: Option<T>,
 }
@@ -579,9 +580,9 @@ impl<T: Real> Settings<T> {
                 "finite and ≥ 0",
             )?;
             check(
-                opt_positive(a.max_rate),
+                a.max_rate.is_none_or(|m| m.is_finite() && m >= T::lit(0.1)),
                 "accel_adaptation.max_rate",
-                "finite and > 0",
+                "finite and ≥ 0.1 rad/s (above a gyro's noise at rest)",
             )?;
         }
         if let Some(c) = &self.accel_consistency {

@@ -718,6 +718,18 @@ fn settings_that_would_reject_every_sample_are_refused() {
         let e = Dlkf::new(s).err().map(|e| e.field);
         assert_eq!(e, (!ok).then_some("accel_consistency.reject_above"));
     }
+    for (max_rate, ok) in [(1e-300, false), (0.09, false), (0.1, true)] {
+        let adaptation = dlkf::AccelAdaptation {
+            max_rate: Some(max_rate),
+            ..dlkf::AccelAdaptation::default()
+        };
+        let s = Settings::<f64> {
+            accel_adaptation: Some(adaptation),
+            ..Settings::paper()
+        };
+        let e = Dlkf::new(s).err().map(|e| e.field);
+        assert_eq!(e, (!ok).then_some("accel_adaptation.max_rate"));
+    }
     for (max, ok) in [
         (1e-300, false),
         (1.9, false),
