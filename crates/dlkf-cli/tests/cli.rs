@@ -586,7 +586,14 @@ fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
 /// with one warning line each, or is an error with `--strict`.
 #[test]
 fn glitches_are_reported_or_rejected_with_strict() {
-    let text = rest_rows(10)
+    let mag_glitch = |rows: String| {
+        rows.replacen(
+            "0.07,0.001,-0.002,0.0005,0.01,-0.02,-9.80665,20.0,0.1,45.0",
+            "0.07,0.001,-0.002,0.0005,0.01,-0.02,-9.80665,20.0,0.1,1e9",
+            1,
+        )
+    };
+    let text = mag_glitch(rest_rows(10))
         .replacen("0.04,0.001", "0.04,500.0", 1)
         .replacen(
             "0.06,0.001,-0.002,0.0005,0.01,-0.02,-9.80665",
@@ -594,7 +601,13 @@ fn glitches_are_reported_or_rejected_with_strict() {
             1,
         );
     let (err, _) = filter_succeeds("glitch.csv", &text);
-    assert_eq!(err.lines().count(), 2, "{err}");
+    assert_eq!(err.lines().count(), 3, "{err}");
+    assert!(
+        err.contains(
+            "1 magnetometer reading(s) above mag_gate.glitch_ratio were skipped as glitches (first: "
+        ) && err.contains("glitch.csv: line 9; use --strict"),
+        "{err}"
+    );
     assert!(
         err.contains("rejected the gyro sample of 1 row(s)")
             && err.contains("glitch.csv: line 6: angular rate above the plausible range"),
@@ -609,6 +622,15 @@ fn glitches_are_reported_or_rejected_with_strict() {
     let msg = filter_fails("glitch.csv", text.as_bytes(), &["--strict"]);
     assert!(
         msg.contains("glitch.csv: line 6: the filter rejected the gyro sample (angular rate above the plausible range)"),
+        "{msg}"
+    );
+    let msg = filter_fails(
+        "glitch.csv",
+        mag_glitch(rest_rows(10)).as_bytes(),
+        &["--strict"],
+    );
+    assert!(
+        msg.contains("glitch.csv: line 9: the magnetometer reading is above mag_gate.glitch_ratio"),
         "{msg}"
     );
     let accel_only = rest_rows(10).replacen(

@@ -24,6 +24,9 @@ pub struct Used {
     /// This row's accelerometer reading was above [`dlkf::Settings::accel_max_g`]: a glitch,
     /// skipped ([`Rejection::AccelerationRange`]).
     pub accel_glitch: bool,
+    /// This row's magnetometer reading was above [`dlkf::MagGate::glitch_ratio`] times the
+    /// field: a glitch, skipped ([`Rejection::MagneticRange`]).
+    pub mag_glitch: bool,
 }
 
 /// Whether a measurement report is a numerical failure.
@@ -71,6 +74,7 @@ pub fn step(
         numerical: accel.iter().chain(mag.iter()).any(numerical),
         accel_glitch: accel
             .is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::AccelerationRange)),
+        mag_glitch: mag.is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::MagneticRange)),
     }
 }
 

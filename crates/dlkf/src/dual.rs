@@ -475,6 +475,13 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             self.state.magnetic = Some(MagneticState::new(settings, &m, &ctx.down()));
             return Report::outcome(Outcome::Initialised);
         };
+        if settings
+            .mag_gate
+            .as_ref()
+            .is_some_and(|g| stage.is_glitch(g, &m))
+        {
+            return Report::rejected(Rejection::MagneticRange);
+        }
         let repeated = stage.last_sample == mag;
         stage.last_sample = mag;
         let x = stage.vector();

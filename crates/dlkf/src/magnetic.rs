@@ -243,6 +243,18 @@ impl<T: Real> MagneticState<T> {
         })
     }
 
+    /// [`MagGate::glitch_ratio`]'s test of the sample `m`: more than that many times both the
+    /// reference magnitude and the previous sample's.
+    #[inline(always)]
+    pub(crate) fn is_glitch(&self, g: &MagGate<T>, m: &Vector3<T>) -> bool {
+        let Some(ratio) = g.glitch_ratio else {
+            return false;
+        };
+        let previous = to_na(self.last_sample).norm_squared();
+        let reference = self.reference_norm * self.reference_norm;
+        m.norm_squared() > ratio * ratio * max(previous, reference)
+    }
+
     /// The magnetometer gate for sample `m`: `Ok` to use it. Also feeds the low-pass, learns the
     /// reference from accepted samples and adopts a new steady field.
     #[inline(always)]

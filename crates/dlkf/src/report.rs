@@ -3,7 +3,8 @@
 use crate::Vec3;
 
 /// Why an input was not used. An input rejected for what it is (`NonFinite`, `ZeroNorm`,
-/// `InvalidDt`, `GyroRange`, `NotInitialised`, `StageDisabled`, `AccelerationRange`) leaves
+/// `InvalidDt`, `GyroRange`, `NotInitialised`, `StageDisabled`, `AccelerationRange`,
+/// `MagneticRange`) leaves
 /// the whole state unchanged, except that a gyro sample before initialisation
 /// (`NotInitialised`) is still remembered: as the previous rate of
 /// [`crate::GyroSample::MeanOfLastTwo`] and by the rest detector and the bias's time update,
@@ -40,6 +41,10 @@ pub enum Rejection {
     AccelerationRate,
     /// Eq 14: `| ‖m‖ − ‖h‖ | ≥ ξ_m` (magnetic disturbance).
     MagneticNorm,
+    /// The magnetometer's magnitude is more than [`crate::MagGate::glitch_ratio`] times both
+    /// the reference's and the previous sample's: a glitch, which leaves the whole state
+    /// unchanged.
+    MagneticRange,
     /// The measured dip angle differs from the reference by the gate width or more.
     MagneticDip,
     /// The heading of the (low-passed) field disagrees with the gyro-propagated heading by more
@@ -71,6 +76,7 @@ impl core::fmt::Display for Rejection {
             Self::AccelerationRange => "accelerometer magnitude above the plausible range",
             Self::AccelerationRate => "angular rate above the accelerometer limit",
             Self::MagneticNorm => "magnetometer norm far from the reference field",
+            Self::MagneticRange => "magnetometer magnitude above the plausible range",
             Self::MagneticDip => "magnetometer dip angle far from the reference",
             Self::HeadingInnovation => "magnetometer heading far from the gyro-propagated heading",
             Self::AccelerationInnovation => {

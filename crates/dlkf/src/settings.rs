@@ -95,6 +95,15 @@ pub struct MagGate<T> {
     /// the gate widths of their own running mean), that mean becomes the reference.
     /// `None`: never. Default 30 s.
     pub new_field_time: Option<T>,
+    /// A sample whose magnitude exceeds this many times both the reference magnitude and the
+    /// previous sample's is a glitch (no magnetometer reads 1000 times the Earth's field; the
+    /// widest common range, ±4900 µT, is about 100 times it): rejected as
+    /// [`crate::Rejection::MagneticRange`] before it reaches the low-pass, the timers or the
+    /// reference, so it changes nothing. Without it, one reading of 1e10 µT kept the default
+    /// gate rejecting good samples for 5 s (1e30: 19 s, 1e100: 66 s). Both magnitudes must be
+    /// exceeded, so that a reference in another unit, or one low reading, cannot lock the
+    /// stage out. `None` (paper): no limit. Default 1000, dimensionless; more than 1.
+    pub glitch_ratio: Option<T>,
 }
 
 /// The magnetic stage's model.
@@ -374,6 +383,7 @@ impl<T: Real> Default for MagGate<T> {
             learning_time: Some(T::lit(10.0)),
             filter_time: Some(T::lit(0.3)),
             new_field_time: Some(T::lit(30.0)),
+            glitch_ratio: Some(T::lit(1000.0)),
         }
     }
 }
@@ -396,6 +406,7 @@ impl<T: Real> MagGate<T> {
             learning_time: None,
             filter_time: None,
             new_field_time: None,
+            glitch_ratio: None,
         }
     }
 }
@@ -714,6 +725,11 @@ impl<T: Real> Settings<T> {
                 opt_positive(g.new_field_time),
                 "mag_gate.new_field_time",
                 "finite and > 0 (s)",
+            )?;
+            check(
+                g.glitch_ratio.is_none_or(|r| r.is_finite() && r > T::one()),
+                "mag_gate.glitch_ratio",
+                "finite and > 1",
             )?;
             if let FieldReference::Known { norm, dip } = g.reference {
                 check(positive(norm), "mag_gate.reference.norm", "finite and > 0")?;

@@ -597,3 +597,77 @@ fn a_quiet_sensor_keeps_a_valid_f32_state() {
         }
     }
 }
+
+/// A magnetometer reading far above both the reference and the previous sample is a glitch:
+/// it changes nothing, and the next good sample is used at once. Without the limit, one
+/// reading of 1e10 µT fed the default gate's low-pass, which then rejected good samples for
+/// seconds. A reference in another unit (here 4,470 times too small) cannot lock the stage out:
+/// the samples are compared with the previous one too, and the gate learns the field.
+#[test]
+fn a_magnetometer_glitch_changes_nothing() {
+    let q = q_deg(10.0, -20.0, 30.0);
+    let (accel, mag) = (accel_at_rest(&q), mag_reading(&q));
+    let run = |settings: Settings<f64>| {
+        let mut f = Dlkf::<f64>::new(settings).unwrap();
+        let mut rng = common::Rng::new(9);
+        for _ in 0..1000 {
+            f.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
+        }
+        let before = *f.state();
+        f.update_gyro([0.0; 3], 0.01);
+        let glitch = f.update_mag([1e10, 0.0, 0.0]);
+        let next = (0..100)
+            .filter(|_| {
+                let r = f.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
+                r.mag.unwrap().outcome != Outcome::Accepted
+            })
+            .count();
+        (before, glitch.outcome, next, f)
+    };
+    let (before, outcome, rejected, _) = run(Settings::default());
+    assert_eq!(outcome, Outcome::Rejected(Rejection::MagneticRange));
+    assert_eq!(rejected, 0);
+    let mut clean = Dlkf::<f64>::new(Settings::default()).unwrap();
+    clean.set_state(&before).unwrap();
+    clean.update_gyro([0.0; 3], 0.01);
+    let mut glitched = Dlkf::<f64>::new(Settings::default()).unwrap();
+    glitched.set_state(&before).unwrap();
+    glitched.update_gyro([0.0; 3], 0.01);
+    glitched.update_mag([1e10, 0.0, 0.0]);
+    assert_eq!(glitched.state(), clean.state());
+    let gate = Settings::<f64>::default().mag_gate.unwrap();
+    let unlimited = Settings {
+        mag_gate: Some(dlkf::MagGate {
+            glitch_ratio: None,
+            ..gate
+        }),
+        ..Settings::default()
+    };
+    let (_, outcome, rejected, _) = run(unlimited);
+    assert_eq!(outcome, Outcome::Rejected(Rejection::MagneticNorm));
+    assert!(rejected > 50, "{rejected} of 100 rejected");
+    // a reference in the wrong unit: rejected by the norm gate, then adopted as a new field
+    let wrong_unit = Settings {
+        mag_gate: Some(dlkf::MagGate {
+            reference: dlkf::FieldReference::Known {
+                norm: 0.01,
+                dip: None,
+            },
+            ..gate
+        }),
+        ..Settings::default()
+    };
+    let mut f = Dlkf::<f64>::new(wrong_unit).unwrap();
+    let mut rng = common::Rng::new(10);
+    let mut last = None;
+    for _ in 0..4000 {
+        let r = f.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
+        assert_ne!(
+            r.mag.unwrap().outcome,
+            Outcome::Rejected(Rejection::MagneticRange)
+        );
+        last = Some(r.mag.unwrap().outcome);
+    }
+    assert_eq!(last, Some(Outcome::Accepted));
+    assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) < 1e-2);
+}

@@ -76,8 +76,8 @@ pub struct Args {
     #[arg(long)]
     pub calib: Option<PathBuf>,
     /// Reject rows with NaN or infinite values, gyro samples the filter refuses (e.g. 1e300
-    /// rad/s, or a glitch above `gyro_max_rate`) and accelerometer glitches (above
-    /// `accel_max_g`), instead of skipping them with a warning.
+    /// rad/s, or a glitch above `gyro_max_rate`) and accelerometer and magnetometer glitches
+    /// (above `accel_max_g`, `mag_gate.glitch_ratio`), instead of skipping them with a warning.
     #[arg(long)]
     pub strict: bool,
 }
@@ -104,7 +104,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut previous_t = None;
     let mut gyro_rejected = (0_u64, None);
     let mut numerical = (0_u64, None);
-    let mut accel_glitches = (0_u64, None);
+    let mut glitches: [(u64, Option<String>); 2] = Default::default();
     let (mut estimated, mut headed) = (0_u64, 0_u64);
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity);
     let mut saturation = dlkf_io::SaturationCheck::new();
@@ -126,13 +126,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
             gyro_rejected.0 += 1;
         }
-        if used.accel_glitch {
-            let at = || format!("{}: line {}", reader.file(), reader.line());
-            if args.strict {
-                anyhow::bail!("{}: the accelerometer reading is above accel_max_g, expected one a sensor can report", at());
+        for (k, glitch) in [used.accel_glitch, used.mag_glitch].into_iter().enumerate() {
+            if !glitch {
+                continue;
             }
-            accel_glitches.0 += 1;
-            accel_glitches.1.get_or_insert_with(at);
+            let at = format!("{}: line {}", reader.file(), reader.line());
+            let (sensor, limit) = GLITCH_LIMITS[k];
+            if args.strict {
+                anyhow::bail!(
+                    "{at}: the {sensor} reading is above {limit}, expected one a sensor can report"
+                );
+            }
+            glitches[k].0 += 1;
+            glitches[k].1.get_or_insert(at);
         }
         if used.numerical {
             numerical.0 += 1;
@@ -181,10 +187,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
         );
     }
-    if let (n, Some(first)) = accel_glitches {
-        eprintln!(
-            "dlkf: warning: {n} accelerometer reading(s) above accel_max_g were skipped as glitches (first: {first}; use --strict to reject them)"
-        );
+    for ((sensor, limit), (n, first)) in GLITCH_LIMITS.iter().zip(glitches) {
+        if let Some(first) = first {
+            eprintln!(
+                "dlkf: warning: {n} {sensor} reading(s) above {limit} were skipped as glitches (first: {first}; use --strict to reject them)"
+            );
+        }
     }
     if estimated > 0 && headed == 0 && reader.has_magnetometer() && settings.settings.magnetic_stage
     {
@@ -206,6 +214,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// The sensors whose glitches `filter` counts, with the setting that defines them, in the order
+/// of [`dlkf_io::Used`]'s `accel_glitch` and `mag_glitch`.
+const GLITCH_LIMITS: [(&str, &str); 2] = [
+    ("accelerometer", "accel_max_g"),
+    ("magnetometer", "mag_gate.glitch_ratio"),
+];
 
 /// Whether a write to the output failed because the reader of standard output has gone (e.g.
 /// `| head`): an early end, not an error, as in `dlkf sim`. Other errors are returned.
