@@ -475,15 +475,15 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             self.state.magnetic = Some(MagneticState::new(settings, &m, &ctx.down()));
             return Report::outcome(Outcome::Initialised);
         };
-        if settings
+        let glitch = settings
             .mag_gate
             .as_ref()
-            .is_some_and(|g| stage.is_glitch(g, &m))
-        {
+            .is_some_and(|g| stage.is_glitch(g, &m));
+        let repeated = stage.last_sample == mag;
+        stage.last_sample = mag; // a glitch too: a field that persists is no glitch
+        if glitch {
             return Report::rejected(Rejection::MagneticRange);
         }
-        let repeated = stage.last_sample == mag;
-        stage.last_sample = mag;
         let x = stage.vector();
         if repeated && settings.skip_repeated_mag {
             return gated(Rejection::RepeatedSample, &m, &x);

@@ -14,11 +14,11 @@ pub trait Real: nalgebra::RealField + Copy + Default + sealed::Sealed {
     /// The largest finite value (`f32::MAX`, `f64::MAX`).
     const MAX: Self;
     /// The variance a stage's time update adds to each diagonal entry of its covariance, in
-    /// units of the predicted covariance's trace, so that the rounding of `ΦPΦᵀ` cannot
+    /// units of the trace of its process noise `Q`, so that the rounding of `ΦPΦᵀ` cannot
     /// random-walk the variance along the stage's vector (which gets no process noise) below
-    /// zero: `Some(30·ε)` = 3.6e-6 for `f32`, where that took 10³–10⁵ steps with a quiet
-    /// sensor; `None` for `f64`, where 2·10⁷ steps with `accel_noise_std` = 1e-5 m/s² kept a
-    /// valid state (`examples/f32_quiet_accelerometer.rs`; `VectorKf::predicted` in
+    /// zero: `Some(30·ε)` = 3.6e-6 for `f32`, where that took 2,600–170,000 steps at 100 Hz with
+    /// a quiet sensor; `None` for `f64`, where 2·10⁷ steps with `accel_noise_std` = 1e-5 m/s²
+    /// kept a valid state (`examples/f32_quiet_accelerometer.rs`; `VectorKf::predicted` in
     /// `stage.rs`).
     const COVARIANCE_FLOOR: Option<Self>;
 }

@@ -99,10 +99,12 @@ pub struct MagGate<T> {
     /// previous sample's is a glitch (no magnetometer reads 1000 times the Earth's field; the
     /// widest common range, ±4900 µT, is about 100 times it): rejected as
     /// [`crate::Rejection::MagneticRange`] before it reaches the low-pass, the timers or the
-    /// reference, so it changes nothing. Without it, one reading of 1e10 µT kept the default
-    /// gate rejecting good samples for 5 s (1e30: 19 s, 1e100: 66 s). Both magnitudes must be
-    /// exceeded, so that a reference in another unit, or one low reading, cannot lock the
-    /// stage out. `None` (paper): no limit. Default 1000, dimensionless; more than 1.
+    /// reference, so it changes nothing but the remembered previous sample. Without it, one
+    /// reading of 1e10 µT kept the default gate rejecting good samples for 5 s (1e30: 19 s,
+    /// 1e100: 66 s). As the previous sample is remembered even when rejected, a field that
+    /// persists for two samples is no glitch: nothing (a reference in another unit, a low
+    /// first reading) can lock the stage out, and a burst of glitches is caught only at its
+    /// first sample. `None` (paper): no limit. Default 1000, dimensionless; at least 10.
     pub glitch_ratio: Option<T>,
 }
 
@@ -581,9 +583,9 @@ impl<T: Real> Settings<T> {
             check(
                 positive(a.reject_above)
                     && a.reject_above >= a.inflate_above
-                    && a.reject_above >= self.accel_noise_std,
+                    && a.reject_above >= self.accel_noise_std * T::lit(0.1),
                 "accel_adaptation.reject_above",
-                "finite, > 0 and ≥ inflate_above and accel_noise_std (m/s²)",
+                "finite, > 0, ≥ inflate_above and ≥ accel_noise_std/10 (m/s²)",
             )?;
             check(
                 non_negative(a.inflation_gain),
@@ -618,9 +620,9 @@ impl<T: Real> Settings<T> {
                 "finite and ≥ 0 (s)",
             )?;
             check(
-                positive(c.reject_above) && c.reject_above >= self.accel_noise_std,
+                positive(c.reject_above) && c.reject_above >= self.accel_noise_std * T::lit(0.1),
                 "accel_consistency.reject_above",
-                "finite, > 0 and ≥ accel_noise_std (m/s²)",
+                "finite, > 0 and ≥ accel_noise_std/10 (m/s²)",
             )?;
         }
         if let Some(g) = &self.accel_innovation_gate {
@@ -702,14 +704,15 @@ impl<T: Real> Settings<T> {
         }
         if let Some(g) = &self.mag_gate {
             check(
-                positive(g.norm_threshold),
+                g.norm_threshold.is_finite() && g.norm_threshold >= T::lit(1e-3),
                 "mag_gate.norm_threshold",
-                "finite and > 0",
+                "finite and ≥ 0.001 (below a magnetometer's noise, every sample is rejected)",
             )?;
             check(
-                opt_positive(g.dip_threshold),
+                g.dip_threshold
+                    .is_none_or(|t| t.is_finite() && t >= T::lit(1e-3)),
                 "mag_gate.dip_threshold",
-                "finite and > 0 (rad)",
+                "finite and ≥ 0.001 rad (below a magnetometer's noise, every sample is rejected)",
             )?;
             check(
                 opt_positive(g.learning_time),
@@ -727,9 +730,10 @@ impl<T: Real> Settings<T> {
                 "finite and > 0 (s)",
             )?;
             check(
-                g.glitch_ratio.is_none_or(|r| r.is_finite() && r > T::one()),
+                g.glitch_ratio
+                    .is_none_or(|r| r.is_finite() && r >= T::lit(10.0)),
                 "mag_gate.glitch_ratio",
-                "finite and > 1",
+                "finite and ≥ 10 (a magnet can multiply the field by 100)",
             )?;
             if let FieldReference::Known { norm, dip } = g.reference {
                 check(positive(norm), "mag_gate.reference.norm", "finite and > 0")?;

@@ -149,22 +149,19 @@ impl<T: Real> VectorKf<T> {
     ///
     /// `Q` has no component along `x` (a rotation keeps the vector's length), so the variance
     /// along it shrinks like `r/n` with every correction, while the rounding of `ΦPΦᵀ` (about
-    /// `ε·tr P` per step) random-walks it: in `f32` with a quiet sensor (`accel_noise_std`
-    /// ≤ 5e-3 m/s²) it turned negative within 10³–10⁵ steps, the covariance was no longer
-    /// positive definite, and with ≤ 1e-4 m/s² the estimate diverged
-    /// (`examples/f32_quiet_accelerometer.rs`). In `f32`, [`Real::COVARIANCE_FLOOR`]` · tr P⁻`
-    /// is therefore added to each variance: far above that rounding, and usually far below the
-    /// gyro's process noise, whose trace is part of `tr P⁻`.
+    /// `ε·tr P⁻` per step) random-walks it: in `f32` with a quiet sensor (`accel_noise_std`
+    /// ≤ 5e-3 m/s²) it turned negative within 2,600–170,000 steps at 100 Hz, the covariance was
+    /// no longer positive definite, and with ≤ 1e-4 m/s² the estimate diverged
+    /// (`examples/f32_quiet_accelerometer.rs`). In `f32`, [`Real::COVARIANCE_FLOOR`]` · tr Q`
+    /// is therefore added to each variance: a steady inflow, which outgrows that random walk
+    /// within a few steps, and a small fraction of the gyro's own process noise.
     #[inline(always)]
     pub(crate) fn predicted(&self, phi: &Matrix3<T>, psd: &Vector3<T>, q_scale: T) -> Option<Self> {
         let mut q = process_noise(&self.x, psd, q_scale);
         if let Some(c) = T::COVARIANCE_FLOOR {
-            // `tr P⁻ = tr P + tr Q` (the rotation keeps the trace): from `P` and `Q`, so that the
-            // floor is added with `Q`, off the chain from `P` to `P⁻`
-            // written out: at opt-level "s" a loop stays a loop
-            let floor = (self.p[(0, 0)] + self.p[(1, 1)] + self.p[(2, 2)])
-                + (q[(0, 0)] + q[(1, 1)] + q[(2, 2)]);
-            let floor = floor * c;
+            // relative to `Q`, not `P`: during a gyro-only stretch a floor relative to `P` would
+            // make it grow exponentially. Written out: at opt-level "s" a loop stays a loop.
+            let floor = (q[(0, 0)] + q[(1, 1)] + q[(2, 2)]) * c;
             q[(0, 0)] += floor;
             q[(1, 1)] += floor;
             q[(2, 2)] += floor;

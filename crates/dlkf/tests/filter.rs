@@ -694,8 +694,9 @@ fn settings_that_would_reject_every_sample_are_refused() {
         Dlkf::new(s).unwrap_err().field,
         "accel_adaptation.reject_above"
     );
-    // a limit that rejects every accelerometer sample at rest, or every rotation
-    for (reject_above, ok) in [(1e-300, false), (0.019, false), (0.02, true)] {
+    // a limit that rejects nearly every accelerometer sample at rest (below σ_a/10), or every
+    // rotation; and magnetometer gates narrower than any magnetometer's noise
+    for (reject_above, ok) in [(1e-300, false), (0.0019, false), (0.002, true)] {
         let adaptation = dlkf::AccelAdaptation {
             inflate_above: 0.0,
             reject_above,
@@ -717,6 +718,23 @@ fn settings_that_would_reject_every_sample_are_refused() {
         };
         let e = Dlkf::new(s).err().map(|e| e.field);
         assert_eq!(e, (!ok).then_some("accel_consistency.reject_above"));
+    }
+    for (field, norm, dip, ratio) in [
+        ("mag_gate.norm_threshold", 1e-300, 0.07, 1000.0),
+        ("mag_gate.dip_threshold", 0.05, 1e-300, 1000.0),
+        ("mag_gate.glitch_ratio", 0.05, 0.07, 9.0),
+    ] {
+        let gate = dlkf::MagGate {
+            norm_threshold: norm,
+            dip_threshold: Some(dip),
+            glitch_ratio: Some(ratio),
+            ..dlkf::MagGate::default()
+        };
+        let s = Settings::<f64> {
+            mag_gate: Some(gate),
+            ..Settings::default()
+        };
+        assert_eq!(Dlkf::new(s).unwrap_err().field, field);
     }
     for (max_rate, ok) in [(1e-300, false), (0.09, false), (0.1, true)] {
         let adaptation = dlkf::AccelAdaptation {
@@ -849,8 +867,8 @@ fn the_magnetometer_unit_does_not_matter() {
             let d = headings.iter().zip(&reference);
             d.map(|(a, b)| wrap_deg(a - b).abs()).fold(0.0, f64::max)
         };
-        // f32 in µT itself, tesla, nanotesla and counts of 1e-4 µT: measured 0.7e-4 … 1.1e-4°
-        // in every unit, f32's own rounding
+        // f32 in µT itself, tesla, nanotesla and counts of 1e-4 µT: measured 0.6e-4 … 0.9e-4°
+        // in every unit (2026-12-24, with the f32 covariance floor), f32's own rounding
         for scale in [1.0, 1e-6, 1e3, 1e4] {
             let d = largest_difference(heading_in_unit::<f32>(paper, scale));
             assert!(

@@ -599,10 +599,11 @@ fn a_quiet_sensor_keeps_a_valid_f32_state() {
 }
 
 /// A magnetometer reading far above both the reference and the previous sample is a glitch:
-/// it changes nothing, and the next good sample is used at once. Without the limit, one
-/// reading of 1e10 µT fed the default gate's low-pass, which then rejected good samples for
-/// seconds. A reference in another unit (here 4,470 times too small) cannot lock the stage out:
-/// the samples are compared with the previous one too, and the gate learns the field.
+/// it changes nothing but the remembered previous sample, and the next good sample is used at
+/// once. Without the limit, one reading of 1e10 µT fed the default gate's low-pass, which then
+/// rejected good samples for seconds. Nothing locks the stage out, since a field that persists
+/// for two samples is no glitch: not a reference in another unit (here 4,470 times too small),
+/// with or without start-up and a low reading on the way, nor a first reading of 0.006 µT.
 #[test]
 fn a_magnetometer_glitch_changes_nothing() {
     let q = q_deg(10.0, -20.0, 30.0);
@@ -634,7 +635,12 @@ fn a_magnetometer_glitch_changes_nothing() {
     glitched.set_state(&before).unwrap();
     glitched.update_gyro([0.0; 3], 0.01);
     glitched.update_mag([1e10, 0.0, 0.0]);
-    assert_eq!(glitched.state(), clean.state());
+    let mut state = *glitched.state();
+    if let (Some(m), Some(c)) = (&mut state.magnetic, &clean.state().magnetic) {
+        assert_eq!(m.last_sample, [1e10, 0.0, 0.0]);
+        m.last_sample = c.last_sample;
+    }
+    assert_eq!(&state, clean.state());
     let gate = Settings::<f64>::default().mag_gate.unwrap();
     let unlimited = Settings {
         mag_gate: Some(dlkf::MagGate {
@@ -646,28 +652,42 @@ fn a_magnetometer_glitch_changes_nothing() {
     let (_, outcome, rejected, _) = run(unlimited);
     assert_eq!(outcome, Outcome::Rejected(Rejection::MagneticNorm));
     assert!(rejected > 50, "{rejected} of 100 rejected");
-    // a reference in the wrong unit: rejected by the norm gate, then adopted as a new field
-    let wrong_unit = Settings {
-        mag_gate: Some(dlkf::MagGate {
-            reference: dlkf::FieldReference::Known {
-                norm: 0.01,
-                dip: None,
-            },
-            ..gate
-        }),
-        ..Settings::default()
+    // nothing locks the stage out: at most the one sample after a low reading is a "glitch",
+    // and the gate learns or adopts the field
+    let wrong_unit = dlkf::MagGate {
+        reference: dlkf::FieldReference::Known {
+            norm: 0.01,
+            dip: None,
+        },
+        ..gate
     };
-    let mut f = Dlkf::<f64>::new(wrong_unit).unwrap();
-    let mut rng = common::Rng::new(10);
-    let mut last = None;
-    for _ in 0..4000 {
-        let r = f.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
-        assert_ne!(
-            r.mag.unwrap().outcome,
-            Outcome::Rejected(Rejection::MagneticRange)
-        );
-        last = Some(r.mag.unwrap().outcome);
+    for (mag_gate, startup, first) in [
+        (wrong_unit, true, mag),
+        (wrong_unit, false, mag),
+        (gate, true, [0.0, 0.0, 0.006]),
+    ] {
+        let settings = Settings {
+            mag_gate: Some(mag_gate),
+            startup: startup.then(dlkf::Startup::default),
+            ..Settings::default()
+        };
+        let mut f = Dlkf::<f64>::new(settings).unwrap();
+        f.update_accel(accel);
+        f.update_mag(first);
+        let mut rng = common::Rng::new(10);
+        let (mut glitches, mut last) = (0, None);
+        for k in 0..6000 {
+            let m = if k == 1000 {
+                [0.01, 0.0, 0.0]
+            } else {
+                add(mag, rng.gauss3(0.1))
+            };
+            let r = f.update([0.0; 3], accel, Some(m), 0.01).mag.unwrap();
+            glitches += usize::from(r.outcome == Outcome::Rejected(Rejection::MagneticRange));
+            last = Some(r.outcome);
+        }
+        assert!(glitches <= 2, "{glitches} glitches");
+        assert_eq!(last, Some(Outcome::Accepted));
+        assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) < 1e-2);
     }
-    assert_eq!(last, Some(Outcome::Accepted));
-    assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) < 1e-2);
 }

@@ -410,7 +410,7 @@ fn sample_rate(
     }
     let doubt = match (given, from_t) {
         (Some(r), Some(t)) if (r / t - 1.0).abs() > 0.01 => Some(format!(
-            "{file}: --rate {} Hz overrides the `t` column, whose 1/median Δt is {} Hz (timestamps not in seconds?)",
+            "{file}: --rate {} Hz overrides the `t` column, whose 1/median Δt is {} Hz (a `t` in another unit, or the wrong --rate?)",
             hz(r),
             hz(t)
         )),
@@ -858,7 +858,7 @@ mod tests {
         assert_eq!(r, 50.0);
         assert_eq!(
             doubt.unwrap(),
-            "x.csv: --rate 50 Hz overrides the `t` column, whose 1/median Δt is 100 Hz (timestamps not in seconds?)"
+            "x.csv: --rate 50 Hz overrides the `t` column, whose 1/median Δt is 100 Hz (a `t` in another unit, or the wrong --rate?)"
         );
         // `t` in milliseconds: a warning, an error with --settings-out; --rate overrides it
         let ms = [0.0, 10.0, 20.0, 30.0];
