@@ -499,6 +499,11 @@ fn state_can_be_saved_and_restored() {
     }
 }
 
+/// The field `validate` names for settings it refuses, `None` for valid ones.
+fn refused<T: dlkf::Real>(s: Settings<T>) -> Option<&'static str> {
+    Dlkf::new(s).err().map(|e| e.field)
+}
+
 #[test]
 fn invalid_settings_are_refused_with_the_field_name() {
     let s = Settings::<f64> {
@@ -557,9 +562,8 @@ fn invalid_settings_are_refused_with_the_field_name() {
             mag_noise_std: std,
             ..Settings::default()
         };
-        let e = Dlkf::new(s).err().map(|e| e.field);
         assert_eq!(
-            e,
+            refused(s),
             (!ok).then_some("mag_noise_std"),
             "f32 mag_noise_std {std}"
         );
@@ -706,8 +710,7 @@ fn settings_that_would_reject_every_sample_are_refused() {
             accel_adaptation: Some(adaptation),
             ..Settings::paper()
         };
-        let e = Dlkf::new(s).err().map(|e| e.field);
-        assert_eq!(e, (!ok).then_some("accel_adaptation.reject_above"));
+        assert_eq!(refused(s), (!ok).then_some("accel_adaptation.reject_above"));
         let consistency = dlkf::AccelConsistency {
             reject_above,
             ..dlkf::AccelConsistency::default()
@@ -716,8 +719,10 @@ fn settings_that_would_reject_every_sample_are_refused() {
             accel_consistency: Some(consistency),
             ..Settings::default()
         };
-        let e = Dlkf::new(s).err().map(|e| e.field);
-        assert_eq!(e, (!ok).then_some("accel_consistency.reject_above"));
+        assert_eq!(
+            refused(s),
+            (!ok).then_some("accel_consistency.reject_above")
+        );
     }
     for (field, norm, dip, ratio) in [
         ("mag_gate.norm_threshold", 1e-300, 0.07, 1000.0),
@@ -745,8 +750,7 @@ fn settings_that_would_reject_every_sample_are_refused() {
             accel_adaptation: Some(adaptation),
             ..Settings::paper()
         };
-        let e = Dlkf::new(s).err().map(|e| e.field);
-        assert_eq!(e, (!ok).then_some("accel_adaptation.max_rate"));
+        assert_eq!(refused(s), (!ok).then_some("accel_adaptation.max_rate"));
     }
     for (max, ok) in [
         (1e-300, false),
@@ -758,16 +762,22 @@ fn settings_that_would_reject_every_sample_are_refused() {
             gyro_max_rate: Some(max),
             ..Settings::default()
         };
-        let e = Dlkf::new(s).err().map(|e| e.field);
-        assert_eq!(e, (!ok).then_some("gyro_max_rate"), "gyro_max_rate {max}");
+        assert_eq!(
+            refused(s),
+            (!ok).then_some("gyro_max_rate"),
+            "gyro_max_rate {max}"
+        );
     }
     for (max, ok) in [(1.4, false), (f64::INFINITY, false), (1.5, true)] {
         let s = Settings::<f64> {
             accel_max_g: Some(max),
             ..Settings::default()
         };
-        let e = Dlkf::new(s).err().map(|e| e.field);
-        assert_eq!(e, (!ok).then_some("accel_max_g"), "accel_max_g {max}");
+        assert_eq!(
+            refused(s),
+            (!ok).then_some("accel_max_g"),
+            "accel_max_g {max}"
+        );
     }
 }
 
