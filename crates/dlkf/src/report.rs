@@ -4,9 +4,9 @@ use crate::Vec3;
 
 /// Why an input was not used. An input rejected for what it is (`NonFinite`, `ZeroNorm`,
 /// `InvalidDt`, `GyroRange`, `NotInitialised`, `StageDisabled`, `AccelerationRange`,
-/// `MagneticRange`) leaves
-/// the whole state unchanged, except that a gyro sample before initialisation
-/// (`NotInitialised`) is still remembered: as the previous rate of
+/// `MagneticRange`) leaves the whole state unchanged, except that a magnetometer glitch
+/// (`MagneticRange`) is remembered as the previous sample, and a gyro sample before
+/// initialisation (`NotInitialised`) is still remembered: as the previous rate of
 /// [`crate::GyroSample::MeanOfLastTwo`] and by the rest detector and the bias's time update,
 /// which run before the first accelerometer sample. A measurement rejected by a gate or by a
 /// numerical failure of its Kalman update leaves the estimate (vector and covariance)
@@ -42,8 +42,8 @@ pub enum Rejection {
     /// Eq 14: `| ‖m‖ − ‖h‖ | ≥ ξ_m` (magnetic disturbance).
     MagneticNorm,
     /// The magnetometer's magnitude is more than [`crate::MagGate::glitch_ratio`] times both
-    /// the reference's and the previous sample's: a glitch, which leaves the whole state
-    /// unchanged.
+    /// the reference's and the previous sample's: a glitch, which changes nothing but the
+    /// remembered previous sample (so that a field that persists is no glitch).
     MagneticRange,
     /// The measured dip angle differs from the reference by the gate width or more.
     MagneticDip,

@@ -281,8 +281,8 @@ pub struct Settings<T> {
     /// sample above it is a glitch (a corrupted reading: no motion an attitude filter follows
     /// produces it) and is rejected as [`crate::Rejection::AccelerationRange`] before it reaches
     /// the low-pass, the timers or the rest detector, so it changes nothing; without the limit,
-    /// one reading of 1e10 m/s² left the default preset's roll 0.2 rad off after 300 s. `None` (paper): no
-    /// limit. Default 32: a ±16 g accelerometer, the widest range of common MEMS parts, reads at
+    /// one reading of 1e10 m/s² left the default preset's roll 0.2 rad off after 300 s. `None`
+    /// (paper): no limit. Default 32: a ±16 g accelerometer, the widest range of common MEMS parts, reads at
     /// most 16√3 ≈ 27.7 g (BROAD's tapping trial reaches 16.2 g). For a wider-range sensor, set
     /// it above its range times √3. At least 1.5 (the largest magnitude that initialises).
     pub accel_max_g: Option<T>,
@@ -515,6 +515,8 @@ impl<T: Real> Settings<T> {
         let positive = |x: T| x.is_finite() && x > T::zero();
         let non_negative = |x: T| x.is_finite() && x >= T::zero();
         let opt_positive = |x: Option<T>| x.is_none_or(positive);
+        let at_least = |low: f64| move |x: T| x.is_finite() && x >= T::lit(low);
+        let opt_at_least = |x: Option<T>, low: f64| x.is_none_or(at_least(low));
         // a standard deviation (or density) enters the filter as its square, which must be a
         // finite normal float: the value within ≈ 1.5e-154 … 1.3e154 in f64, 1.1e-19 … 1.8e19
         // in f32
@@ -545,15 +547,13 @@ impl<T: Real> Settings<T> {
             with_square!("on every axis (rad/s/√Hz) finite and > 0,"),
         )?;
         check(
-            self.gyro_max_rate
-                .is_none_or(|m| m.is_finite() && m >= T::lit(2.0)),
+            opt_at_least(self.gyro_max_rate, 2.0),
             "gyro_max_rate",
             "finite and ≥ 2 rad/s (the smallest range of common gyros, ±125 °/s, is 2.2 rad/s)",
         )?;
         check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA_ACCEL)?;
         check(
-            self.accel_max_g
-                .is_none_or(|m| m.is_finite() && m >= T::lit(1.5)),
+            opt_at_least(self.accel_max_g, 1.5),
             "accel_max_g",
             "finite and ≥ 1.5 (multiples of gravity)",
         )?;
@@ -593,7 +593,7 @@ impl<T: Real> Settings<T> {
                 "finite and ≥ 0",
             )?;
             check(
-                a.max_rate.is_none_or(|m| m.is_finite() && m >= T::lit(0.1)),
+                opt_at_least(a.max_rate, 0.1),
                 "accel_adaptation.max_rate",
                 "finite and ≥ 0.1 rad/s (above a gyro's noise at rest)",
             )?;
@@ -704,13 +704,12 @@ impl<T: Real> Settings<T> {
         }
         if let Some(g) = &self.mag_gate {
             check(
-                g.norm_threshold.is_finite() && g.norm_threshold >= T::lit(1e-3),
+                at_least(1e-3)(g.norm_threshold),
                 "mag_gate.norm_threshold",
                 "finite and ≥ 0.001 (below a magnetometer's noise, every sample is rejected)",
             )?;
             check(
-                g.dip_threshold
-                    .is_none_or(|t| t.is_finite() && t >= T::lit(1e-3)),
+                opt_at_least(g.dip_threshold, 1e-3),
                 "mag_gate.dip_threshold",
                 "finite and ≥ 0.001 rad (below a magnetometer's noise, every sample is rejected)",
             )?;
@@ -730,8 +729,7 @@ impl<T: Real> Settings<T> {
                 "finite and > 0 (s)",
             )?;
             check(
-                g.glitch_ratio
-                    .is_none_or(|r| r.is_finite() && r >= T::lit(10.0)),
+                opt_at_least(g.glitch_ratio, 10.0),
                 "mag_gate.glitch_ratio",
                 "finite and ≥ 10 (a magnet can multiply the field by 100)",
             )?;
