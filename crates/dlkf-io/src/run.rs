@@ -24,8 +24,9 @@ pub struct Used {
     /// This row's accelerometer reading was above [`dlkf::Settings::accel_max_g`]: a glitch,
     /// skipped ([`Rejection::AccelerationRange`]).
     pub accel_glitch: bool,
-    /// This row's magnetometer reading was above [`dlkf::MagGate::glitch_ratio`] times the
-    /// field: a glitch, skipped ([`Rejection::MagneticRange`]).
+    /// This row's magnetometer reading was more than [`dlkf::MagGate::glitch_ratio`] times the
+    /// field, or less than the field divided by it: a glitch, skipped
+    /// ([`Rejection::MagneticRange`]).
     pub mag_glitch: bool,
 }
 

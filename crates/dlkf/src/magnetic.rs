@@ -134,7 +134,7 @@ impl<T: Real> MagneticState<T> {
             heading_rejected_time: T::zero(),
             last_sample: from_na(m),
             since_sample: T::zero(),
-            above_glitch_limit: T::zero(),
+            outside_glitch_limits: T::zero(),
         }
     }
 
@@ -249,27 +249,30 @@ impl<T: Real> MagneticState<T> {
     }
 
     /// [`MagGate::glitch_ratio`]'s test of the sample `m`: more than that many times both the
-    /// reference magnitude and the gate's low-passed field, unless it continues a run of such
-    /// samples (at least one before it) that has lasted [`MAG_GLITCH_RUN_TIME`] since the last
-    /// sample the stage took in: then the field has changed, and the low-pass restarts at `m`
-    /// (averaging across a jump of that size means nothing). Counts the run in
-    /// `above_glitch_limit`.
+    /// reference magnitude and the gate's low-passed field, or less than the low-passed field
+    /// divided by it, unless it continues a run of such samples (at least one before it) that
+    /// has lasted [`MAG_GLITCH_RUN_TIME`] since the last sample the stage took in: then the
+    /// field has changed, and the low-pass restarts at `m` (averaging across a jump of that size
+    /// means nothing). Counts the run in `outside_glitch_limits`.
+    ///
+    /// The lower limit is the low-pass's own: a field that comes back after a run taken as the
+    /// field (1e100 µT, say) would otherwise wait for the low-pass to decay from the run's
+    /// magnitude, 0.7 s per factor of 10 with `filter_time` 0.3 s (a minute for 1e100).
     #[inline(always)]
     pub(crate) fn is_glitch(&mut self, g: &MagGate<T>, m: &Vector3<T>) -> bool {
         let Some(ratio) = g.glitch_ratio else {
             return false;
         };
-        let usual = max(
-            self.reference_norm * self.reference_norm,
-            to_na(self.filtered).norm_squared(),
-        );
-        if m.norm_squared() <= ratio * ratio * usual {
-            self.above_glitch_limit = T::zero();
+        let filtered = to_na(self.filtered).norm_squared();
+        let usual = max(self.reference_norm * self.reference_norm, filtered);
+        let (m2, r2) = (m.norm_squared(), ratio * ratio);
+        if m2 <= r2 * usual && m2 * r2 >= filtered {
+            self.outside_glitch_limits = T::zero();
             return false;
         }
         let lasted = self.since_sample >= T::lit(MAG_GLITCH_RUN_TIME);
-        let persists = self.above_glitch_limit >= T::one() && lasted;
-        self.above_glitch_limit += T::one();
+        let persists = self.outside_glitch_limits >= T::one() && lasted;
+        self.outside_glitch_limits += T::one();
         if persists {
             self.filtered = from_na(m);
         }

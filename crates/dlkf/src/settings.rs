@@ -96,8 +96,9 @@ pub struct MagGate<T> {
     /// `None`: never. Default 30 s.
     pub new_field_time: Option<T>,
     /// A sample whose magnitude exceeds this many times both the reference magnitude and the
-    /// gate's low-passed field is a glitch (no magnetometer reads 1000 times the Earth's field;
-    /// the widest common range, ±4900 µT, is about 100 times it): rejected as
+    /// gate's low-passed field, or lies below the low-passed field divided by it, is a glitch
+    /// (no magnetometer reads 1000 times the Earth's field; the widest common range, ±4900 µT,
+    /// is about 100 times it): rejected as
     /// [`crate::Rejection::MagneticRange`] before it reaches the low-pass, the timers or the
     /// reference, so it changes nothing but the remembered previous sample and the count of
     /// such samples in a row. Without it, one reading of 1e10 µT kept the default gate
@@ -105,10 +106,11 @@ pub struct MagGate<T> {
     /// more) that has lasted [`crate::MAG_GLITCH_RUN_TIME`] (1 s) is the field, not glitches:
     /// the low-pass restarts at it and its samples go to the gate, so nothing (a reference in
     /// another unit, a low first reading) can lock the stage out for good, while a burst of
-    /// glitches shorter than that changes nothing. After a run that lasted, the low-pass
-    /// decays from the run's magnitude when the field comes back, which can reject good
-    /// samples for a while (with `filter_time` 0.3 s, about 0.7 s per factor of 10 above the
-    /// field). `None` (paper): no limit. Default 1000, dimensionless; at least 10.
+    /// glitches shorter than that changes nothing. When the field comes back after a run that
+    /// lasted, its samples lie below the limit of the low-pass (which restarted at the run):
+    /// they are glitches until they too have lasted 1 s (without the lower limit the low-pass
+    /// decayed from the run's magnitude, 0.7 s per factor of 10: a minute after 1e100 µT).
+    /// `None` (paper): no limit. Default 1000, dimensionless; at least 10.
     pub glitch_ratio: Option<T>,
 }
 

@@ -101,9 +101,9 @@ pub struct MagneticState<T> {
     /// the time step of the gate's low-passes and timers, so that they keep their time constants
     /// when the magnetometer is slower than the gyro.
     pub since_sample: T,
-    /// How many samples in a row have been above the glitch limit
-    /// ([`crate::MagGate::glitch_ratio`] times the reference), 0 after any other sample.
-    pub above_glitch_limit: T,
+    /// How many samples in a row have been outside the glitch limits
+    /// ([`crate::MagGate::glitch_ratio`]), 0 after any other sample.
+    pub outside_glitch_limits: T,
 }
 
 /// The field that might become the new reference: the steady field of the samples the gate
@@ -202,7 +202,7 @@ impl<T: Real> MagneticState<T> {
                 self.samples,
                 self.heading_rejected_time,
                 self.since_sample,
-                self.above_glitch_limit,
+                self.outside_glitch_limits,
             ])
             && finite(&[c.norm, c.dip, c.steady_time])
     }
@@ -268,7 +268,7 @@ impl<T: Real> State<T> {
                 m.candidate.steady_time,
                 m.heading_rejected_time,
                 m.since_sample,
-                m.above_glitch_limit,
+                m.outside_glitch_limits,
             ])
         });
         gravity && magnetic && non_negative(&[self.time, self.last_dt, self.rest.steady_time])

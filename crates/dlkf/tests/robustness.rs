@@ -638,9 +638,9 @@ fn a_magnetometer_glitch_changes_nothing() {
     let mut state = *glitched.state();
     if let (Some(m), Some(c)) = (&mut state.magnetic, &clean.state().magnetic) {
         assert_eq!(m.last_sample, [1e10, 0.0, 0.0]);
-        assert_eq!(m.above_glitch_limit, 1.0);
+        assert_eq!(m.outside_glitch_limits, 1.0);
         m.last_sample = c.last_sample;
-        m.above_glitch_limit = c.above_glitch_limit;
+        m.outside_glitch_limits = c.outside_glitch_limits;
     }
     assert_eq!(&state, clean.state());
     // a burst of glitches shorter than 1 s (50 samples at 100 Hz, each different) is rejected
@@ -666,25 +666,39 @@ fn a_magnetometer_glitch_changes_nothing() {
         .count();
     assert_eq!(rejected_after_burst, 0);
     // a run of 1.2 s of 1e100 on one axis is taken as the field after 1 s; when the field comes
-    // back, the low-pass decays from it (the limit that `MagGate::glitch_ratio` documents): no
-    // lock-out
+    // back, its samples are below the limit of the low-pass restarted at the run: glitches for
+    // 1 s, then the field again (without the lower limit the low-pass decayed from 1e100 for
+    // about a minute: 6,800 samples rejected)
     let mut long = Dlkf::<f64>::new(Settings::default()).unwrap();
     long.set_state(&before).unwrap();
-    for _ in 0..120 {
-        long.update([0.0; 3], accel, Some([1e100, mag[1], mag[2]]), 0.01);
-    }
     let mut rng = common::Rng::new(12);
-    let outcomes: Vec<bool> = (0..12_000)
+    let run_outcomes: Vec<Outcome> = (0..120)
         .map(|_| {
-            let r = long.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
-            r.mag.unwrap().outcome == Outcome::Accepted
+            let m = add([1e100, mag[1], mag[2]], rng.gauss3(0.1));
+            let r = long.update([0.0; 3], accel, Some(m), 0.01);
+            r.mag.unwrap().outcome
         })
         .collect();
-    let first = outcomes.iter().position(|a| *a).unwrap();
+    let range = Outcome::Rejected(Rejection::MagneticRange);
+    assert!(run_outcomes[..99].iter().all(|o| *o == range));
+    assert!(run_outcomes[99..].iter().all(|o| *o != range));
+    let outcomes: Vec<Outcome> = (0..1000)
+        .map(|_| {
+            let r = long.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
+            r.mag.unwrap().outcome
+        })
+        .collect();
+    let first = outcomes
+        .iter()
+        .position(|o| *o == Outcome::Accepted)
+        .unwrap();
+    assert!(outcomes[..first].iter().all(|o| *o == range), "{first}");
+    assert!((99..=101).contains(&first), "{first}");
     assert!(
-        outcomes[first..].iter().filter(|a| !**a).count() < 100,
+        outcomes[first..].iter().all(|o| *o == Outcome::Accepted),
         "{first}"
     );
+    assert!(long.estimate().unwrap().quaternion().unwrap().angle_to(&q) < 1e-2);
     let gate = Settings::<f64>::default().mag_gate.unwrap();
     let unlimited = Settings {
         mag_gate: Some(dlkf::MagGate {
@@ -696,10 +710,10 @@ fn a_magnetometer_glitch_changes_nothing() {
     let (_, outcome, rejected, _) = run(unlimited);
     assert_eq!(outcome, Outcome::Rejected(Rejection::MagneticNorm));
     assert!(rejected > 50, "{rejected} of 100 rejected");
-    // nothing locks the stage out: with a reference 5,000 times too small, or a low reading
-    // after 10 s, no sample is a glitch (the low-pass holds the field); a first reading 8,000
-    // times too small makes the samples of its first second glitches (99 at 100 Hz); the gate
-    // then learns or adopts the field
+    // nothing locks the stage out: with a reference 5,000 times too small no sample is a
+    // glitch but a low reading after 10 s (the low-pass holds the field, and the low reading is
+    // below it by more than the ratio); a first reading 8,000 times too small makes the samples
+    // of its first second glitches (99 at 100 Hz); the gate then learns or adopts the field
     let wrong_unit = dlkf::MagGate {
         reference: dlkf::FieldReference::Known {
             norm: 0.01,
@@ -732,7 +746,7 @@ fn a_magnetometer_glitch_changes_nothing() {
             glitches += usize::from(r.outcome == Outcome::Rejected(Rejection::MagneticRange));
             last = Some(r.outcome);
         }
-        let expected = if first == mag { 0 } else { 99 };
+        let expected = if first == mag { 1 } else { 100 };
         assert_eq!(glitches, expected, "{glitches} glitches");
         assert_eq!(last, Some(Outcome::Accepted));
         assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) < 1e-2);

@@ -610,14 +610,15 @@ fn fmt_ci(p: &ParameterEstimate) -> String {
     format!("({l:.6e}; {h:.6e}){mark}")
 }
 
-/// The physical form of term `i` of a fit; `None` for an AR1 whose φ is not identifiable
-/// (pinned at 0 or 1, its correlation time says nothing).
+/// The physical form of term `i` of a fit; `None` when one of its parameters is not
+/// identifiable (an AR1's φ pinned at 0 or 1, a random walk's γ² that the wavelet variance cannot
+/// tell from the other terms): its physical value would say nothing.
 fn physical_of(fit: &GmwmFit, i: usize, rate: f64) -> Option<PhysicalTerm> {
-    let loose_phi = fit
+    let loose = fit
         .parameters
         .iter()
-        .any(|p| p.term == i && p.name == "phi" && p.std_error.is_none());
-    (!loose_phi)
+        .any(|p| p.term == i && p.std_error.is_none());
+    (!loose)
         .then(|| units::physical(&fit.model.terms[i], rate))
         .flatten()
 }
@@ -626,8 +627,8 @@ fn is_gyro(name: &str) -> bool {
     name.starts_with('g')
 }
 
-/// Text form of the physical equivalent of a term ([`physical_of`]).
-fn physical_text(physical: Option<PhysicalTerm>, gyro: bool) -> String {
+/// Text form of the physical equivalent of a term of kind `kind` ([`physical_of`]).
+fn physical_text(kind: TermKind, physical: Option<PhysicalTerm>, gyro: bool) -> String {
     let deg = |s: String| if gyro { s } else { String::new() };
     match physical {
         Some(PhysicalTerm::White { density }) => format!(
@@ -656,7 +657,14 @@ fn physical_text(physical: Option<PhysicalTerm>, gyro: bool) -> String {
         ),
         Some(PhysicalTerm::Quantization { q }) => format!("Q {q:.4e} u·s"),
         Some(PhysicalTerm::Drift { r }) => format!("R {r:.4e} u/s"),
-        None => "GM: φ not identifiable, so no correlation time or σ_GM".into(),
+        None => match kind {
+            TermKind::White => "white noise not identifiable, so no density",
+            TermKind::Quantization => "quantisation not identifiable, so no Q",
+            TermKind::RandomWalk => "random walk not identifiable, so no K",
+            TermKind::Drift => "drift not identifiable, so no R",
+            TermKind::Ar1 => "GM not identifiable, so no correlation time or σ_GM",
+        }
+        .into(),
     }
 }
 
@@ -766,7 +774,7 @@ fn print_tables(results: &[ColumnResult], rate: f64) {
                 out!(
                     "  {:<6} {}",
                     format!("{}{}", t.kind().name(), i + 1),
-                    physical_text(physical_of(fit, i, rate), gyro)
+                    physical_text(t.kind(), physical_of(fit, i, rate), gyro)
                 );
             }
         }
@@ -1403,8 +1411,8 @@ mod tests {
         }
     }
 
-    /// Printed intervals lie in the parameter's range; a φ that is not identifiable has no
-    /// correlation time.
+    /// Printed intervals lie in the parameter's range; a term with a parameter that is not
+    /// identifiable (a φ, a γ²) has no physical value.
     #[test]
     fn intervals_and_physical_terms_stay_meaningful() {
         let phi = parameter("phi", TermKind::Ar1, Some((0.9667, 1.0155)));
@@ -1436,8 +1444,8 @@ mod tests {
         };
         assert!(physical_of(&fit, 0, 100.0).is_none());
         assert_eq!(
-            physical_text(physical_of(&fit, 0, 100.0), true),
-            "GM: φ not identifiable, so no correlation time or σ_GM"
+            physical_text(TermKind::Ar1, physical_of(&fit, 0, 100.0), true),
+            "GM not identifiable, so no correlation time or σ_GM"
         );
         assert!(fit_json(&spec, &fit, 100.0)["physical"][0].is_null());
         fit.parameters[0] = phi;
@@ -1446,6 +1454,21 @@ mod tests {
             fit_json(&spec, &fit, 100.0)["parameters"][0]["ci95"][1],
             1.0
         );
+        // a random walk's γ² without an interval has no K (it had one)
+        let spec = ModelSpec::parse("rw").unwrap();
+        let mut fit = GmwmFit {
+            model: spec.model(&[1e-10]),
+            parameters: vec![parameter("gamma2", TermKind::RandomWalk, None)],
+            ..fit
+        };
+        assert_eq!(
+            physical_text(TermKind::RandomWalk, physical_of(&fit, 0, 100.0), true),
+            "random walk not identifiable, so no K"
+        );
+        assert!(fit_json(&spec, &fit, 100.0)["physical"][0].is_null());
+        fit.parameters[0] = parameter("gamma2", TermKind::RandomWalk, Some((0.5e-10, 1.5e-10)));
+        let text = physical_text(TermKind::RandomWalk, physical_of(&fit, 0, 100.0), true);
+        assert!(text.starts_with("K 1.0000e-4 u/√s"), "{text}");
     }
 
     /// A white-noise variance without an interval is refused as well as one whose interval
