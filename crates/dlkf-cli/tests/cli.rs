@@ -607,8 +607,9 @@ fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
     );
 }
 
-/// A glitch (a gyro rate above `gyro_max_rate`, an acceleration above `accel_max_g`) is skipped
-/// with one warning line each, or is an error with `--strict`.
+/// A glitch (a gyro rate above `gyro_max_rate`, an acceleration above `accel_max_g`, a field
+/// 1000 times above or below the usual) is skipped with one warning line each, or is an error
+/// with `--strict`.
 #[test]
 fn glitches_are_reported_or_rejected_with_strict() {
     let mag_glitch = |rows: String| {
@@ -618,7 +619,13 @@ fn glitches_are_reported_or_rejected_with_strict() {
             1,
         )
     };
+    // and a field a millionth of the usual (the lower limit) on line 10
     let text = mag_glitch(rest_rows(10))
+        .replacen(
+            "0.08,0.001,-0.002,0.0005,0.01,-0.02,-9.80665,20.0,0.1,45.0",
+            "0.08,0.001,-0.002,0.0005,0.01,-0.02,-9.80665,2e-5,0.0,4.5e-5",
+            1,
+        )
         .replacen("0.04,0.001", "0.04,500.0", 1)
         .replacen(
             "0.06,0.001,-0.002,0.0005,0.01,-0.02,-9.80665",
@@ -629,7 +636,7 @@ fn glitches_are_reported_or_rejected_with_strict() {
     assert_eq!(err.lines().count(), 3, "{err}");
     assert!(
         err.contains(
-            "1 magnetometer reading(s) above mag_gate.glitch_ratio were skipped as glitches (first: "
+            "2 magnetometer reading(s) outside mag_gate.glitch_ratio's limits were skipped as glitches (first: "
         ) && err.contains("glitch.csv: line 9; use --strict"),
         "{err}"
     );
@@ -655,7 +662,7 @@ fn glitches_are_reported_or_rejected_with_strict() {
         &["--strict"],
     );
     assert!(
-        msg.contains("glitch.csv: line 9: the magnetometer reading is above mag_gate.glitch_ratio"),
+        msg.contains("glitch.csv: line 9: the magnetometer reading is outside mag_gate.glitch_ratio's limits"),
         "{msg}"
     );
     let accel_only = rest_rows(10).replacen(

@@ -77,7 +77,8 @@ pub struct Args {
     pub calib: Option<PathBuf>,
     /// Reject rows with NaN or infinite values, gyro samples the filter refuses (e.g. 1e300
     /// rad/s, or a glitch above `gyro_max_rate`) and accelerometer and magnetometer glitches
-    /// (above `accel_max_g`, `mag_gate.glitch_ratio`), instead of skipping them with a warning.
+    /// (above `accel_max_g`, outside `mag_gate.glitch_ratio`'s limits), instead of skipping them
+    /// with a warning.
     #[arg(long)]
     pub strict: bool,
 }
@@ -136,7 +137,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let (sensor, limit) = GLITCH_LIMITS[k];
             if args.strict {
                 anyhow::bail!(
-                    "{at}: the {sensor} reading is above {limit}, expected one a sensor can report"
+                    "{at}: the {sensor} reading is {limit}, expected one a sensor can report"
                 );
             }
             glitches[k].0 += 1;
@@ -192,7 +193,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for ((sensor, limit), (n, first)) in GLITCH_LIMITS.iter().zip(glitches) {
         if let Some(first) = first {
             eprintln!(
-                "dlkf: warning: {n} {sensor} reading(s) above {limit} were skipped as glitches (first: {first}; use --strict to reject them)"
+                "dlkf: warning: {n} {sensor} reading(s) {limit} were skipped as glitches (first: {first}; use --strict to reject them)"
             );
         }
     }
@@ -217,11 +218,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The sensors whose glitches `filter` counts, with the setting that defines them, in the order
-/// of [`dlkf_io::Used`]'s `accel_glitch` and `mag_glitch`.
+/// The sensors whose glitches `filter` counts, with where their readings lie (the setting that
+/// defines them), in the order of [`dlkf_io::Used`]'s `accel_glitch` and `mag_glitch`.
 const GLITCH_LIMITS: [(&str, &str); 2] = [
-    ("accelerometer", "accel_max_g"),
-    ("magnetometer", "mag_gate.glitch_ratio"),
+    ("accelerometer", "above accel_max_g"),
+    ("magnetometer", "outside mag_gate.glitch_ratio's limits"),
 ];
 
 /// Whether a write to the output failed because the reader of standard output has gone (e.g.
