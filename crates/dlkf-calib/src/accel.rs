@@ -2,7 +2,9 @@
 //! magnitude: offsets, scale factors and, with nine or more poses, cross-axis terms.
 
 use crate::fit::{self, Shape, SphereMap};
-use crate::quality::{check_finite, check_saturation, face_coverage, FitQuality, NormSpread};
+use crate::quality::{
+    check_finite, check_saturation, face_coverage, find_outlier_in, FitQuality, NormSpread,
+};
 use crate::static_detect::{Segment, StaticDetector};
 use crate::{CalibError, ImuSample, Sensor};
 use dlkf::{Calibration, Vec3};
@@ -84,6 +86,9 @@ pub fn fit_accel(samples: &[ImuSample], settings: &AccelSettings) -> Result<Acce
     settings.validate()?;
     let accel: Vec<Vec3<f64>> = samples.iter().map(|s| s.accel).collect();
     check_finite(Sensor::Accel, &accel)?;
+    // before the detector: a glitch row cuts its pose, or drops it (a missing face then reads as
+    // too little motion)
+    find_outlier_in(Sensor::Accel, samples, |s| Some(s.accel))?;
     let segments = settings.detector.segments(samples, Sensor::Accel)?;
     let poses: Vec<Vec3<f64>> = segments
         .iter()

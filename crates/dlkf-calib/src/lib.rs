@@ -35,7 +35,7 @@ pub use quality::{
     check_saturation, coverage, face_coverage, find_outlier, FitQuality, NormSpread,
     COVERAGE_BANDS, COVERAGE_SECTORS, OUTLIER_RATIO,
 };
-pub use static_detect::{Segment, StaticDetector};
+pub use static_detect::{Segment, Spike, StaticDetector};
 
 use dlkf::Vec3;
 

@@ -5,7 +5,7 @@
 use crate::accel::to_rows;
 use crate::fit::{self, Refined, Shape};
 use crate::quality::{
-    check_samples, check_saturation, coverage, find_outlier, FitQuality, NormSpread,
+    check_samples, check_saturation, coverage, find_outlier_in, FitQuality, NormSpread,
 };
 use crate::static_detect::StaticDetector;
 use crate::{CalibError, ImuSample, Sensor};
@@ -166,7 +166,9 @@ pub fn fit_mag(
         &raw,
         settings.min_samples,
     )?;
-    find_outlier(Sensor::Mag, &raw).map_err(|e| in_samples(e, samples))?;
+    find_outlier_in(Sensor::Mag, samples, |s| s.mag)?;
+    // the alignment's static poses come from the accelerometer's rows
+    find_outlier_in(Sensor::Accel, samples, |s| Some(s.accel))?;
     check_saturation(Sensor::Mag, &raw)?;
     let pts: Vec<Vector3<f64>> = raw.iter().map(|p| Vector3::from(*p)).collect();
     let (model, fallback, refined) = match settings.model {
@@ -224,31 +226,6 @@ pub fn fit_mag(
             residual,
         }),
         _ => Ok(fit),
-    }
-}
-
-/// An outlier's index among the magnetometer readings as its index in `samples`.
-fn in_samples(e: CalibError, samples: &[ImuSample]) -> CalibError {
-    match e {
-        CalibError::Outlier {
-            sensor,
-            index,
-            axis,
-            value,
-            median,
-        } => CalibError::Outlier {
-            sensor,
-            index: samples
-                .iter()
-                .enumerate()
-                .filter(|(_, s)| s.mag.is_some())
-                .nth(index)
-                .map_or(index, |(i, _)| i),
-            axis,
-            value,
-            median,
-        },
-        other => other,
     }
 }
 

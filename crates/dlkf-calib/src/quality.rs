@@ -1,6 +1,6 @@
 //! Quality figures shared by every fit: spread of the norm, coverage of the sphere of directions.
 
-use crate::{CalibError, Sensor};
+use crate::{CalibError, ImuSample, Sensor};
 use dlkf::Vec3;
 
 /// Number of latitude bands of the equal-area partition used by [`coverage`].
@@ -146,6 +146,37 @@ pub fn find_outlier(sensor: Sensor, samples: &[Vec3<f64>]) -> Result<(), CalibEr
         }
         None => Ok(()),
     }
+}
+
+/// [`find_outlier`] over the readings `read` takes from the rows of `samples` (rows where it
+/// gives `None` are skipped), with the error's index the row's index in `samples`: the one glitch
+/// check of every sensor (the magnetometer's readings, the accelerometer's rows).
+pub(crate) fn find_outlier_in(
+    sensor: Sensor,
+    samples: &[ImuSample],
+    read: impl Fn(&ImuSample) -> Option<Vec3<f64>>,
+) -> Result<(), CalibError> {
+    let (rows, values): (Vec<usize>, Vec<Vec3<f64>>) = samples
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| read(s).map(|v| (i, v)))
+        .unzip();
+    find_outlier(sensor, &values).map_err(|e| match e {
+        CalibError::Outlier {
+            sensor,
+            index,
+            axis,
+            value,
+            median,
+        } => CalibError::Outlier {
+            sensor,
+            index: rows.get(index).copied().unwrap_or(index),
+            axis,
+            value,
+            median,
+        },
+        other => other,
+    })
 }
 
 /// Rows at one extreme value, at least, that make a plateau (and at least 1 in 1000 samples), as

@@ -138,6 +138,27 @@ impl StaticDetector {
         }
         let w = self.window_len(samples)?;
         let min_len = ((self.min_duration_s / median_dt(samples)).round() as usize).max(1);
+        let still = self.still_rows(samples, w);
+        let guard = w / 2;
+        let segs: Vec<Segment> = runs(&still)
+            .into_iter()
+            .map(|s| Segment {
+                start: s.start + guard,
+                end: s.end.saturating_sub(guard),
+            })
+            .filter(|s| !s.is_empty() && s.len() >= min_len)
+            .collect();
+        if segs.is_empty() {
+            return Err(none());
+        }
+        Ok(segs)
+    }
+}
+
+impl StaticDetector {
+    /// Whether each row is static: covered by a window of `w` rows in which every axis of every
+    /// sensor is at or below its threshold.
+    fn still_rows(&self, samples: &[ImuSample], w: usize) -> Vec<bool> {
         let mut still = vec![false; samples.len()];
         if samples.len() >= w {
             let g = WindowStd::new(samples.iter().map(|s| s.gyro), w);
@@ -154,20 +175,85 @@ impl StaticDetector {
                 }
             }
         }
-        let guard = w / 2;
-        let segs: Vec<Segment> = runs(&still)
-            .into_iter()
-            .map(|s| Segment {
-                start: s.start + guard,
-                end: s.end.saturating_sub(guard),
-            })
-            .filter(|s| !s.is_empty() && s.len() >= min_len)
-            .collect();
-        if segs.is_empty() {
-            return Err(none());
-        }
-        Ok(segs)
+        still
     }
+
+    /// The rows that break a static run on their own: not static, while the rows just before
+    /// and just after them are (the window ending before the row and the one starting after it
+    /// are still, every window holding it is not). The sensor cannot move and come back within
+    /// one sample, so such a row is a glitch; [`Self::segments`] leaves it out with the half
+    /// window on each side, which cuts its segment in two (or drops it, when both parts are
+    /// shorter than [`Self::min_duration_s`]). Each is named by the reading that departs most
+    /// from the mean of its two neighbours, relative to the sensor's threshold. Empty for a
+    /// recording shorter than [`Self::MIN_WINDOW_SAMPLES`]; the errors are those of
+    /// [`Self::segments`].
+    pub fn spikes(&self, samples: &[ImuSample]) -> Result<Vec<Spike>, CalibError> {
+        self.validate()?;
+        check_timestamps(samples)?;
+        if samples.len() < Self::MIN_WINDOW_SAMPLES {
+            return Ok(Vec::new());
+        }
+        let still = self.still_rows(samples, self.window_len(samples)?);
+        Ok((1..samples.len().saturating_sub(1))
+            .filter(|&i| !still[i] && still[i - 1] && still[i + 1])
+            .filter_map(|i| self.spike(samples, i))
+            .collect())
+    }
+
+    /// Row `i` as a [`Spike`]: its reading farthest from the mean of rows `i − 1` and `i + 1`,
+    /// in units of the sensor's threshold.
+    fn spike(&self, samples: &[ImuSample], i: usize) -> Option<Spike> {
+        let (before, row, after) = (&samples[i - 1], &samples[i], &samples[i + 1]);
+        let mag = match (before.mag, row.mag, after.mag, self.mag_std_max) {
+            (Some(b), Some(r), Some(a), Some(lim)) => Some((Sensor::Mag, b, r, a, lim)),
+            _ => None,
+        };
+        let readings = [
+            (
+                Sensor::Gyro,
+                before.gyro,
+                row.gyro,
+                after.gyro,
+                self.gyro_std_max,
+            ),
+            (
+                Sensor::Accel,
+                before.accel,
+                row.accel,
+                after.accel,
+                self.accel_std_max,
+            ),
+        ];
+        readings
+            .into_iter()
+            .chain(mag)
+            .flat_map(|(sensor, b, r, a, lim)| {
+                (0..3).map(move |axis| {
+                    let departure = (r[axis] - (b[axis] + a[axis]) / 2.0).abs() / lim;
+                    (departure, sensor, axis, r[axis])
+                })
+            })
+            .max_by(|x, y| x.0.total_cmp(&y.0))
+            .map(|(_, sensor, axis, value)| Spike {
+                index: i,
+                sensor,
+                axis,
+                value,
+            })
+    }
+}
+
+/// A row that breaks a static run on its own (see [`StaticDetector::spikes`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spike {
+    /// 0-based index of the row in the samples.
+    pub index: usize,
+    /// The sensor of the reading that departs most from the rows either side.
+    pub sensor: Sensor,
+    /// Its axis (0 = x, 1 = y, 2 = z).
+    pub axis: usize,
+    /// The reading, raw units (rad/s, m/s², field units).
+    pub value: f64,
 }
 
 /// Maximal runs of `true`.
@@ -421,6 +507,39 @@ mod tests {
             assert_eq!(segs, expected, "glitch {glitch:e}");
             assert_ne!(segs, clean);
         }
+    }
+
+    /// The glitch rows of `a_wild_sample_affects_only_its_own_windows` are spikes named by
+    /// their reading; the clean record (a constant turn between still parts) has none, and
+    /// neither has a move: its edges are not single rows.
+    #[test]
+    fn a_single_wild_row_is_a_spike() {
+        assert_eq!(StaticDetector::default().spikes(&record()), Ok(vec![]));
+        let with_mag = StaticDetector {
+            mag_std_max: Some(0.5),
+            ..StaticDetector::default()
+        };
+        assert_eq!(with_mag.spikes(&record()), Ok(vec![]));
+        let mut samples = record();
+        samples[100].gyro[0] = 1e6;
+        samples[600].accel[1] = 1e10;
+        let expected = |index, sensor, axis, value| Spike {
+            index,
+            sensor,
+            axis,
+            value,
+        };
+        assert_eq!(
+            StaticDetector::default().spikes(&samples),
+            Ok(vec![
+                expected(100, Sensor::Gyro, 0, 1e6),
+                expected(600, Sensor::Accel, 1, 1e10)
+            ])
+        );
+        // two wild rows side by side are not a single-row spike
+        samples[101].gyro[0] = 1e6;
+        let spikes = StaticDetector::default().spikes(&samples).unwrap();
+        assert_eq!(spikes.len(), 1, "{spikes:?}");
     }
 
     /// Timestamps that do not increase are a typed error naming the row.

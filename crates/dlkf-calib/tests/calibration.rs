@@ -558,3 +558,57 @@ fn a_static_record_is_refused_as_a_magnetometer_calibration() {
         "{err:?}"
     );
 }
+
+/// A glitch row of the accelerometer (1e4 m/s² on y) in the middle of a pose: `fit_accel` and
+/// `fit_mag` (whose alignment takes its static poses from the accelerometer) name it by its row
+/// and axis before the static detector, which would drop that pose (30 poses gave 29, and the
+/// only pose of a face would read as missing motion).
+#[test]
+fn an_accelerometer_glitch_is_named_before_the_fit() {
+    let clean = standard_record(&Errors::typical(), 36);
+    let pose = fit_accel(&clean, &AccelSettings::default())
+        .unwrap()
+        .segments[3];
+    let index = (pose.start + pose.end) / 2;
+    let mut samples = clean.clone();
+    samples[index].accel[1] = 1e4;
+    let is_glitch = |e: &CalibError| {
+        matches!(e, CalibError::Outlier { sensor: Sensor::Accel, index: i, axis: 1, value, .. }
+            if *i == index && *value == 1e4)
+    };
+    let err = fit_accel(&samples, &AccelSettings::default()).unwrap_err();
+    assert!(is_glitch(&err), "{err}");
+    let err = fit_mag(&samples, None, &MagSettings::default()).unwrap_err();
+    assert!(is_glitch(&err), "{err}");
+}
+
+/// A 1e6 rad/s gyro row in the middle of a static segment does not reach the bias: every
+/// detector window holding it is not static, so the row and the half window on each side are
+/// left out (this 2 s pose is dropped: 30 segments, then 29), and the bias moves by less than
+/// its standard error. The detector names the row as a spike, which `dlkf calib` prints.
+#[test]
+fn a_gyro_glitch_in_a_static_segment_is_left_out_and_named() {
+    let clean = standard_record(&Errors::typical(), 37);
+    let fit = fit_gyro(&clean, &GyroSettings::default()).unwrap();
+    let seg = fit.segments[3];
+    let index = (seg.start + seg.end) / 2;
+    let mut samples = clean.clone();
+    samples[index].gyro[2] = 1e6;
+    let glitched = fit_gyro(&samples, &GyroSettings::default()).unwrap();
+    assert_eq!(glitched.segments.len(), fit.segments.len() - 1);
+    for k in 0..3 {
+        let moved = (glitched.bias[k] - fit.bias[k]).abs();
+        assert!(moved < fit.bias_std_error[k], "axis {k}: moved {moved}");
+    }
+    let spikes = StaticDetector::default().spikes(&samples).unwrap();
+    assert_eq!(
+        spikes,
+        vec![Spike {
+            index,
+            sensor: Sensor::Gyro,
+            axis: 2,
+            value: 1e6
+        }]
+    );
+    assert_eq!(StaticDetector::default().spikes(&clean), Ok(vec![]));
+}

@@ -138,6 +138,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         min_duration_s: args.static_min_duration,
     };
     out!("static detector: {}", detector.describe());
+    if let Some(w) = spike_warning(&args.input, &samples, &detector, &lines, &options.columns) {
+        eprintln!("dlkf: warning: {w}");
+    }
     let (section, figure) = match choice {
         Choice::Mag(model) => calibrate_mag(&samples, existing.accel.as_ref(), model, detector),
         Choice::Accel(model) => calibrate_accel(&samples, model, args.gravity, detector),
@@ -172,34 +175,71 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// Where in the file an error about one reading or one column lies: `, line L, column `mx``
 /// for an outlier, `, column `ax`` for a saturated axis, else nothing.
 fn place(e: &dlkf_calib::CalibError, lines: &[u64], columns: &dlkf_io::ColumnMap) -> String {
-    use dlkf_calib::{CalibError, Sensor};
-    let column = |sensor: &Sensor, axis: usize| {
-        let prefix = match sensor {
-            Sensor::Gyro => "g",
-            Sensor::Accel => "a",
-            _ => "m",
-        };
-        columns
-            .header_name(&format!("{prefix}{}", ["x", "y", "z"][axis.min(2)]))
-            .to_string()
-    };
+    use dlkf_calib::CalibError;
     match e {
         CalibError::Outlier {
             sensor,
             index,
             axis,
             ..
-        } => {
-            let line = lines
-                .get(*index)
-                .map_or(String::new(), |l| format!(", line {l}"));
-            format!("{line}, column `{}`", column(sensor, *axis))
-        }
+        } => row_place(*sensor, *index, *axis, lines, columns),
         CalibError::Saturated { sensor, axis, .. } => {
-            format!(", column `{}`", column(sensor, *axis))
+            format!(", column `{}`", column(*sensor, *axis, columns))
         }
         _ => String::new(),
     }
+}
+
+/// `, line L, column `gx``: where the reading of `sensor` on `axis` in sample `index` lies.
+fn row_place(
+    sensor: dlkf_calib::Sensor,
+    index: usize,
+    axis: usize,
+    lines: &[u64],
+    columns: &dlkf_io::ColumnMap,
+) -> String {
+    let line = lines
+        .get(index)
+        .map_or(String::new(), |l| format!(", line {l}"));
+    format!("{line}, column `{}`", column(sensor, axis, columns))
+}
+
+/// The header name of `sensor`'s column on `axis`.
+fn column(sensor: dlkf_calib::Sensor, axis: usize, columns: &dlkf_io::ColumnMap) -> String {
+    use dlkf_calib::Sensor;
+    let prefix = match sensor {
+        Sensor::Gyro => "g",
+        Sensor::Accel => "a",
+        _ => "m",
+    };
+    columns
+        .header_name(&format!("{prefix}{}", ["x", "y", "z"][axis.min(2)]))
+        .to_string()
+}
+
+/// The warning for the rows that break a static run on their own
+/// ([`StaticDetector::spikes`]): the first one by its line and column, and how many more there
+/// are; `None` when there is none (or the detector fails, which the fit then reports).
+fn spike_warning(
+    input: &Path,
+    samples: &[ImuSample],
+    detector: &StaticDetector,
+    lines: &[u64],
+    columns: &dlkf_io::ColumnMap,
+) -> Option<String> {
+    let spikes = detector.spikes(samples).ok()?;
+    let first = spikes.first()?;
+    let more = match spikes.len() - 1 {
+        0 => String::new(),
+        1 => " (and 1 more such row)".to_string(),
+        n => format!(" (and {n} more such rows)"),
+    };
+    Some(format!(
+        "{}{}: the reading {:?} breaks a static segment, unlike the rows either side (a glitch?): it is left out of the static segments with half a window on each side{more}",
+        input.display(),
+        row_place(first.sensor, first.index, first.axis, lines, columns),
+        first.value,
+    ))
 }
 
 fn sensor(t: Target) -> dlkf_calib::Sensor {
@@ -764,6 +804,63 @@ mod tests {
             msg.contains("rec.csv, column `mz`") && msg.contains("read exactly 80"),
             "{msg}"
         );
+    }
+
+    /// The record of `poses` with the field `column` of file line `line` (1-based) set to `value`.
+    fn write_record_glitch(dir: &Path, column: &str, line: usize, value: &str) -> PathBuf {
+        let input = write_record(dir, &poses());
+        let text = std::fs::read_to_string(&input).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let k = lines[0].split(',').position(|c| c == column).unwrap();
+        let mut fields: Vec<String> = lines[line - 1].split(',').map(String::from).collect();
+        fields[k] = value.into();
+        lines[line - 1] = fields.join(",");
+        std::fs::write(&input, lines.join("\n") + "\n").unwrap();
+        input
+    }
+
+    /// An accelerometer glitch row is refused by `calib accel` and `calib mag` with its line and
+    /// column (line 101 lies in the first pose, held from 0 to 2 s); nothing is written.
+    #[test]
+    fn an_accelerometer_glitch_names_its_line_and_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = write_record_glitch(dir.path(), "ay", 101, "1e4");
+        let out = dir.path().join("calib.toml");
+        for (target, what) in [
+            (Target::Accel, "accelerometer"),
+            (Target::Mag, "magnetometer"),
+        ] {
+            let err = run(args(target, &input, Some(out.clone()), None)).unwrap_err();
+            let msg = format!("{err:#}");
+            assert!(
+                msg.contains(&format!(
+                    "rec.csv, line 101, column `ay`: {what} calibration"
+                )) && msg.contains("10000"),
+                "{msg}"
+            );
+            assert!(!out.exists());
+        }
+    }
+
+    /// A 1e6 rad/s gyro row inside the first static pose (line 101) is named by the warning of
+    /// `calib gyro` (the detector leaves it out of the bias); a clean record has no warning.
+    #[test]
+    fn a_gyro_glitch_in_a_static_pose_is_a_warning() {
+        let dir = tempfile::tempdir().unwrap();
+        let columns = dlkf_io::ColumnMap::default();
+        let warning = |input: &Path| {
+            let rec = read_samples(input, &Default::default()).unwrap();
+            let d = StaticDetector::default();
+            spike_warning(input, &rec.samples, &d, &rec.lines, &columns)
+        };
+        assert_eq!(warning(&write_record(dir.path(), &poses())), None);
+        let input = write_record_glitch(dir.path(), "gz", 101, "1e6");
+        let w = warning(&input).expect("warning");
+        assert!(
+            w.ends_with("rec.csv, line 101, column `gz`: the reading 1000000.0 breaks a static segment, unlike the rows either side (a glitch?): it is left out of the static segments with half a window on each side"),
+            "{w}"
+        );
+        run(args(Target::Gyro, &input, None, None)).unwrap();
     }
 
     /// Refused before any fit: `--output` naming a directory, and `calib mag` on a header
