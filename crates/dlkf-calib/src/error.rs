@@ -239,6 +239,19 @@ pub enum CalibError {
         /// The corrected norm's standard deviation over the fitted field magnitude.
         residual: f64,
     },
+    /// The fitted dip has the sign of the other hemisphere than the one given, at least
+    /// [`crate::EQUATOR_DIP`] from zero: a magnetometer axis is reversed (see [`crate::dip_sign`]).
+    #[error(
+        "magnetometer-to-accelerometer alignment: dip {:.1}° in the {hemisphere} hemisphere, expected {}: a magnetometer axis is reversed relative to the accelerometer's (check the signs of the magnetometer columns)",
+        dip.to_degrees(),
+        match hemisphere { crate::Hemisphere::North => "a positive dip", crate::Hemisphere::South => "a negative dip" }
+    )]
+    ReversedAxis {
+        /// The fitted dip, rad, positive down.
+        dip: f64,
+        /// The hemisphere given.
+        hemisphere: crate::Hemisphere,
+    },
     /// A setting is out of range.
     #[error("invalid setting: {0}")]
     InvalidSettings(&'static str),

@@ -29,7 +29,8 @@ pub use accel::{fit_accel, AccelFit, AccelModel, AccelSettings};
 pub use error::{CalibError, Sensor};
 pub use gyro::{fit_gyro, GyroFit, GyroSettings};
 pub use mag::{
-    fit_mag, Alignment, MagFit, MagModel, MagSettings, MAX_FIT_RESIDUAL, MAX_RELATIVE_RESIDUAL,
+    dip_sign, fit_mag, Alignment, DipSign, Hemisphere, MagFit, MagModel, MagSettings, EQUATOR_DIP,
+    MAX_FIT_RESIDUAL, MAX_RELATIVE_RESIDUAL,
 };
 pub use quality::{
     check_saturation, coverage, face_coverage, find_outlier, FitQuality, NormSpread,

@@ -44,6 +44,64 @@ pub struct MagSettings {
     pub alignment_min_poses: usize,
     /// Largest accepted condition number of the alignment system (dimensionless). Default 1000.
     pub alignment_max_condition: f64,
+    /// Where the recording was made, which fixes the sign the dip must have (see [`dip_sign`]);
+    /// `None` (default): not known, a negative dip is then [`DipSign::Ambiguous`].
+    pub hemisphere: Option<Hemisphere>,
+}
+
+/// The magnetic hemisphere of a recording: north of the magnetic equator the field points below
+/// the horizon (dip > 0, NED), south of it above (dip < 0).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hemisphere {
+    /// North of the magnetic equator: dip > 0.
+    North,
+    /// South of the magnetic equator: dip < 0.
+    South,
+}
+
+impl core::fmt::Display for Hemisphere {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::North => "northern",
+            Self::South => "southern",
+        })
+    }
+}
+
+/// Below this absolute dip, rad (10°), the sign of a fitted dip is no evidence of a reversed
+/// axis: near the magnetic equator the true dip is small and either sign is plausible.
+pub const EQUATOR_DIP: f64 = 10.0 * core::f64::consts::PI / 180.0;
+
+/// What the sign of a fitted dip says about the magnetometer's axes ([`dip_sign`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DipSign {
+    /// The sign the hemisphere expects, or a dip ≥ 0 with no hemisphere given.
+    Expected,
+    /// A negative dip with no hemisphere given: right in the southern hemisphere, a reversed
+    /// axis in the northern.
+    Ambiguous,
+    /// The sign against the hemisphere, but within [`EQUATOR_DIP`] of zero: no evidence.
+    NearEquator,
+    /// The sign against the hemisphere, at least [`EQUATOR_DIP`] from zero: a magnetometer axis
+    /// is reversed relative to the accelerometer's ([`fit_mag`] refuses the fit).
+    Reversed,
+}
+
+/// What the sign of the fitted `dip` (rad, positive down) says, given the `hemisphere`.
+pub fn dip_sign(dip: f64, hemisphere: Option<Hemisphere>) -> DipSign {
+    let against = match hemisphere {
+        None if dip < 0.0 => return DipSign::Ambiguous,
+        None => return DipSign::Expected,
+        Some(Hemisphere::North) => dip < 0.0,
+        Some(Hemisphere::South) => dip > 0.0,
+    };
+    if !against {
+        DipSign::Expected
+    } else if dip.abs() < EQUATOR_DIP {
+        DipSign::NearEquator
+    } else {
+        DipSign::Reversed
+    }
 }
 
 impl Default for MagSettings {
@@ -57,6 +115,7 @@ impl Default for MagSettings {
             detector: StaticDetector::default(),
             alignment_min_poses: 10,
             alignment_max_condition: 1000.0,
+            hemisphere: None,
         }
     }
 }
@@ -142,6 +201,11 @@ impl MagFit {
         (!(r <= MAX_RELATIVE_RESIDUAL)).then_some(r)
     }
 
+    /// What the sign of the dip says (see [`dip_sign`]), when the alignment was estimated.
+    pub fn dip_sign(&self, hemisphere: Option<Hemisphere>) -> Option<DipSign> {
+        self.dip().map(|d| dip_sign(d, hemisphere))
+    }
+
     /// The dip angle, rad, when the alignment was estimated.
     pub fn dip(&self) -> Option<f64> {
         match self.alignment {
@@ -220,11 +284,16 @@ pub fn fit_mag(
             condition: refined.condition,
         },
     };
-    match fit.mismatch() {
-        Some(residual) if residual > MAX_FIT_RESIDUAL => Err(CalibError::NoEllipsoid {
+    if let Some(residual) = fit.mismatch().filter(|r| *r > MAX_FIT_RESIDUAL) {
+        return Err(CalibError::NoEllipsoid {
             sensor: Sensor::Mag,
             residual,
-        }),
+        });
+    }
+    match (fit.dip(), settings.hemisphere) {
+        (Some(dip), Some(hemisphere)) if dip_sign(dip, Some(hemisphere)) == DipSign::Reversed => {
+            Err(CalibError::ReversedAxis { dip, hemisphere })
+        }
         _ => Ok(fit),
     }
 }
@@ -461,6 +530,34 @@ mod tests {
             matches!(few, CalibError::TooFew { needed: 10, .. }),
             "{few}"
         );
+    }
+
+    /// The sign of the dip against the hemisphere: expected, reversed, or no evidence within
+    /// 10° of the magnetic equator; unknown hemisphere: a negative dip is ambiguous.
+    #[test]
+    fn the_dip_sign_is_judged_by_the_hemisphere() {
+        let deg = f64::to_radians;
+        let (n, s) = (Some(Hemisphere::North), Some(Hemisphere::South));
+        let cases = [
+            (60.0, None, DipSign::Expected),
+            (-60.0, None, DipSign::Ambiguous),
+            (-5.0, None, DipSign::Ambiguous),
+            (60.0, n, DipSign::Expected),
+            (-60.0, n, DipSign::Reversed),
+            (-10.5, n, DipSign::Reversed),
+            (-9.5, n, DipSign::NearEquator),
+            (-60.0, s, DipSign::Expected),
+            (60.0, s, DipSign::Reversed),
+            (9.5, s, DipSign::NearEquator),
+            (0.0, s, DipSign::Expected),
+        ];
+        for (dip, hemisphere, expected) in cases {
+            assert_eq!(
+                dip_sign(deg(dip), hemisphere),
+                expected,
+                "{dip}° {hemisphere:?}"
+            );
+        }
     }
 
     /// A pose whose accelerometer (or magnetometer) reads zero is named, not a NaN condition.

@@ -612,3 +612,48 @@ fn a_gyro_glitch_in_a_static_segment_is_left_out_and_named() {
     );
     assert_eq!(StaticDetector::default().spikes(&clean), Ok(vec![]));
 }
+
+/// A magnetometer with its z axis reversed fits with the dip negated (−60° for +60°): refused
+/// when the northern hemisphere is given (a reversed axis), accepted as expected in the southern,
+/// and ambiguous (returned) when the hemisphere is not given; the right magnetometer is refused
+/// in the southern hemisphere.
+#[test]
+fn a_dip_against_the_hemisphere_is_refused() {
+    let mut samples = standard_record(&Errors::mag_only(), 38);
+    let settings = |hemisphere| MagSettings {
+        hemisphere,
+        ..MagSettings::default()
+    };
+    let right = fit_mag(&samples, None, &settings(Some(Hemisphere::North))).unwrap();
+    assert_eq!(
+        right.dip_sign(Some(Hemisphere::North)),
+        Some(DipSign::Expected)
+    );
+    let err = fit_mag(&samples, None, &settings(Some(Hemisphere::South))).unwrap_err();
+    assert!(
+        matches!(err, CalibError::ReversedAxis { hemisphere: Hemisphere::South, dip } if dip > 0.0),
+        "{err}"
+    );
+    for s in &mut samples {
+        if let Some(m) = s.mag.as_mut() {
+            m[2] = -m[2];
+        }
+    }
+    let err = fit_mag(&samples, None, &settings(Some(Hemisphere::North))).unwrap_err();
+    println!("{err}");
+    assert!(
+        err.to_string().starts_with(
+            "magnetometer-to-accelerometer alignment: dip -60.0° in the northern hemisphere, \
+             expected a positive dip: a magnetometer axis is reversed relative to the \
+             accelerometer's (check the signs of the magnetometer columns)"
+        ),
+        "{err}"
+    );
+    let south = fit_mag(&samples, None, &settings(Some(Hemisphere::South))).unwrap();
+    assert_eq!(
+        south.dip_sign(Some(Hemisphere::South)),
+        Some(DipSign::Expected)
+    );
+    let unknown = fit_mag(&samples, None, &settings(None)).unwrap();
+    assert_eq!(unknown.dip_sign(None), Some(DipSign::Ambiguous));
+}

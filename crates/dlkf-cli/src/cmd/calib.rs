@@ -7,8 +7,8 @@ use anyhow::Context;
 use dlkf::{Calibration, ImuCalibration, Vec3};
 use dlkf_calib::file::{self, Section};
 use dlkf_calib::{
-    AccelFit, AccelModel, AccelSettings, Alignment, FitQuality, GyroFit, GyroSettings, ImuSample,
-    MagFit, MagModel, MagSettings, StaticDetector,
+    AccelFit, AccelModel, AccelSettings, Alignment, DipSign, FitQuality, GyroFit, GyroSettings,
+    Hemisphere, ImuSample, MagFit, MagModel, MagSettings, StaticDetector,
 };
 use std::path::{Path, PathBuf};
 
@@ -42,6 +42,24 @@ pub enum ModelArg {
     Diagonal,
 }
 
+/// The magnetic hemisphere of the recording, for the sign of the dip.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum HemisphereArg {
+    /// North of the magnetic equator: the dip must be positive (field pointing down).
+    North,
+    /// South of the magnetic equator: the dip must be negative (field pointing up).
+    South,
+}
+
+impl From<HemisphereArg> for Hemisphere {
+    fn from(h: HemisphereArg) -> Self {
+        match h {
+            HemisphereArg::North => Hemisphere::North,
+            HemisphereArg::South => Hemisphere::South,
+        }
+    }
+}
+
 /// Arguments of `dlkf calib`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -65,6 +83,11 @@ pub struct Args {
     /// Model to fit.
     #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
     pub model: ModelArg,
+    /// mag only: the magnetic hemisphere of the recording. A fitted dip of the other sign, 10°
+    /// or more from zero, is then an error (a reversed magnetometer axis); closer to the magnetic
+    /// equator, a warning. Default: not known (a negative dip is a warning naming both causes).
+    #[arg(long, value_enum)]
+    pub hemisphere: Option<HemisphereArg>,
     /// Local gravity magnitude, m/s²: the accelerometer's poses are fitted to it, and every
     /// target checks the accelerometer's unit against it.
     #[arg(long, default_value_t = dlkf::STANDARD_GRAVITY, value_parser = super::usage::gravity)]
@@ -110,6 +133,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::figure::FigureFormat::of(plot)?;
     }
     let choice = choose(args.target, args.model)?;
+    if args.hemisphere.is_some() && args.target != Target::Mag {
+        return Err(super::usage::usage(
+            "--hemisphere applies to `calib mag` only (the sign of the dip)",
+        ));
+    }
+    let hemisphere = args.hemisphere.map(Hemisphere::from);
     let options = args.input_columns.reader_options(false, true);
     let Recording {
         samples,
@@ -142,7 +171,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!("dlkf: warning: {w}");
     }
     let (section, figure) = match choice {
-        Choice::Mag(model) => calibrate_mag(&samples, existing.accel.as_ref(), model, detector),
+        Choice::Mag(model) => calibrate_mag(
+            &samples,
+            existing.accel.as_ref(),
+            model,
+            detector,
+            hemisphere,
+        ),
         Choice::Accel(model) => calibrate_accel(&samples, model, args.gravity, detector),
         Choice::Gyro => calibrate_gyro(&samples, detector),
     }
@@ -276,17 +311,19 @@ fn calibrate_mag(
     accel: Option<&Calibration<f64>>,
     model: MagModel,
     detector: StaticDetector,
+    hemisphere: Option<Hemisphere>,
 ) -> Result<(Section, Figure), dlkf_calib::CalibError> {
     let settings = MagSettings {
         model,
         detector,
+        hemisphere,
         ..MagSettings::default()
     };
     if accel.is_some() {
         out!("using the accelerometer calibration of the output file for the alignment");
     }
     let fit = dlkf_calib::fit_mag(samples, accel, &settings)?;
-    print_mag(&fit);
+    print_mag(&fit, hemisphere);
     let raw: Vec<Vec3<f64>> = samples.iter().filter_map(|s| s.mag).collect();
     let fig = sphere_figure(
         "Magnetometer",
@@ -487,7 +524,7 @@ fn print_quality(q: &FitQuality, unit: &str, coverage_of: &str) {
     out!("condition number: {:.2}", q.condition);
 }
 
-fn print_mag(fit: &MagFit) {
+fn print_mag(fit: &MagFit, hemisphere: Option<Hemisphere>) {
     if let Some(why) = &fit.fallback {
         eprintln!(
             "dlkf: warning: ellipsoid fit refused, fell back to the sphere (hard iron only): {why}"
@@ -517,21 +554,27 @@ fn print_mag(fit: &MagFit) {
         }
     }
     print_quality(&fit.quality, MAG_UNIT, "72 equal-area cells");
-    mag_warnings(fit)
+    mag_warnings(fit, hemisphere)
         .iter()
         .for_each(|w| eprintln!("dlkf: warning: {w}"));
 }
 
-/// The warnings about a magnetometer fit that was returned: a negative dip (the southern
-/// hemisphere, or a reversed axis) and a corrected norm that scatters beyond
+/// The warnings about a magnetometer fit that was returned: a negative dip with the hemisphere
+/// not given (the southern hemisphere, or a reversed axis), a dip against the hemisphere given
+/// but near the magnetic equator (no evidence), and a corrected norm that scatters beyond
 /// [`dlkf_calib::MAX_RELATIVE_RESIDUAL`] of the field.
-fn mag_warnings(fit: &MagFit) -> Vec<String> {
+fn mag_warnings(fit: &MagFit, hemisphere: Option<Hemisphere>) -> Vec<String> {
     let mut out = Vec::new();
-    if let Some(dip) = fit.dip().filter(|d| *d < 0.0) {
-        out.push(format!(
-            "dip {:.1}°: right in the southern hemisphere; in the northern, a magnetometer axis is reversed relative to the accelerometer's (check its column signs)",
-            dip.to_degrees()
-        ));
+    let dip = fit.dip().unwrap_or(0.0).to_degrees();
+    match (fit.dip_sign(hemisphere), hemisphere) {
+        (Some(DipSign::Ambiguous), _) => out.push(format!(
+            "dip {dip:.1}°: right in the southern hemisphere; in the northern, a magnetometer axis is reversed relative to the accelerometer's (check its column signs; --hemisphere north|south makes this an error or no warning)"
+        )),
+        (Some(DipSign::NearEquator), Some(h)) => out.push(format!(
+            "dip {dip:.1}°, against the {h} hemisphere given, but within {:.0}° of the magnetic equator, where its sign is no evidence: a reversed magnetometer axis is not ruled out (check its column signs)",
+            dlkf_calib::EQUATOR_DIP.to_degrees()
+        )),
+        _ => {}
     }
     if let Some(r) = fit.mismatch() {
         out.push(format!(
@@ -740,6 +783,97 @@ mod tests {
         dlkf_calib::fit_mag(&rec.samples, None, &MagSettings::default()).unwrap()
     }
 
+    /// `write_record_with` on the scenario changed by `edit`.
+    fn write_scenario_with(
+        dir: &Path,
+        edit: impl Fn(String) -> String,
+        change: impl Fn(&mut dlkf_sim::Sample),
+    ) -> PathBuf {
+        let sc = dlkf_sim::Scenario::from_toml_str(&edit(scenario(&poses()))).unwrap();
+        let path = dir.join("rec.csv");
+        let mut f = std::fs::File::create(&path).unwrap();
+        let samples = sc.simulate(1).unwrap().map(|r| {
+            r.map(|mut s| {
+                change(&mut s);
+                s
+            })
+        });
+        dlkf_sim::write_csv(&mut f, samples).unwrap();
+        path
+    }
+
+    /// The magnetometer's z reading negated (a left-handed magnetometer: the dip is negated).
+    fn reverse_z(s: &mut dlkf_sim::Sample) {
+        if let Some(m) = s.mag.as_mut() {
+            m[2] = -m[2];
+        }
+    }
+
+    /// `--hemisphere north` makes the dip of −60° of a reversed magnetometer z an error (one
+    /// line, nothing written), `south` takes it without a warning and refuses the right
+    /// magnetometer's +60°; at an inclination of 5° the reversed sign is a warning saying it is no
+    /// evidence; `--hemisphere` with another target is a usage error.
+    #[test]
+    fn the_hemisphere_decides_the_sign_of_the_dip() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("calib.toml");
+        let with = |target, input: &Path, h| Args {
+            hemisphere: Some(h),
+            ..args(target, input, Some(out.clone()), None)
+        };
+        let right = write_record(dir.path(), &poses());
+        let msg = format!(
+            "{:#}",
+            run(with(Target::Mag, &right, HemisphereArg::South)).unwrap_err()
+        );
+        assert!(
+            msg.contains("rec.csv: magnetometer calibration: magnetometer-to-accelerometer alignment: dip 60.")
+                && msg.contains("° in the southern hemisphere, expected a negative dip: a magnetometer axis is reversed"),
+            "{msg}"
+        );
+        let msg = format!(
+            "{:#}",
+            run(with(Target::Gyro, &right, HemisphereArg::North)).unwrap_err()
+        );
+        assert!(
+            msg.contains("--hemisphere applies to `calib mag` only"),
+            "{msg}"
+        );
+        let reversed = write_record_with(dir.path(), &poses(), reverse_z);
+        let msg = format!(
+            "{:#}",
+            run(with(Target::Mag, &reversed, HemisphereArg::North)).unwrap_err()
+        );
+        assert!(
+            msg.contains("dip -60.")
+                && msg.contains("° in the northern hemisphere, expected a positive dip"),
+            "{msg}"
+        );
+        assert!(!out.exists());
+        let fit = mag_fit(&reversed);
+        assert_eq!(
+            mag_warnings(&fit, Some(Hemisphere::South)),
+            Vec::<String>::new()
+        );
+        run(with(Target::Mag, &reversed, HemisphereArg::South)).unwrap();
+        assert!(out.exists());
+        let equator = write_scenario_with(
+            dir.path(),
+            |s| s.replace("inclination_deg = 60.0", "inclination_deg = 5.0"),
+            reverse_z,
+        );
+        let fit = mag_fit(&equator);
+        let w = mag_warnings(&fit, Some(Hemisphere::North));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].starts_with("dip -") && w[0].contains("°, against the northern hemisphere given, but within 10° of the magnetic equator, where its sign is no evidence"),
+            "{w:?}"
+        );
+        std::fs::remove_file(&out).unwrap();
+        run(with(Target::Mag, &equator, HemisphereArg::North)).unwrap();
+        assert!(out.exists());
+    }
+
     /// A magnetometer with its z axis reversed (a left-handed one) fits as cleanly as a right one,
     /// with the dip negated (−60° for +60°): the data cannot tell it from the southern hemisphere,
     /// so a negative dip is a warning naming both; the right record has no warning.
@@ -748,9 +882,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let right = mag_fit(&write_record(dir.path(), &poses()));
         assert!(
-            mag_warnings(&right).is_empty(),
+            mag_warnings(&right, None).is_empty(),
             "{:?}",
-            mag_warnings(&right)
+            mag_warnings(&right, None)
         );
         let reflected = write_record_with(dir.path(), &poses(), |s| {
             if let Some(m) = s.mag.as_mut() {
@@ -760,7 +894,7 @@ mod tests {
         let fit = mag_fit(&reflected);
         let dip = fit.dip().unwrap().to_degrees();
         assert!((dip + 60.0).abs() < 0.3, "dip {dip}");
-        let w = mag_warnings(&fit);
+        let w = mag_warnings(&fit, None);
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(
             w[0].starts_with("dip -60.")
@@ -936,6 +1070,7 @@ mod tests {
             output,
             plot,
             model: ModelArg::Auto,
+            hemisphere: None,
             gravity: dlkf::STANDARD_GRAVITY,
             static_window: d.window_s,
             static_gyro_std: d.gyro_std_max,
