@@ -3,7 +3,8 @@
 
 use crate::fit::{self, Shape, SphereMap};
 use crate::quality::{
-    check_finite, check_saturation, face_coverage, find_outlier_in, FitQuality, NormSpread,
+    check_finite, check_handedness, check_saturation, face_coverage, find_outlier_in, FitQuality,
+    NormSpread,
 };
 use crate::static_detect::{Segment, StaticDetector};
 use crate::{CalibError, ImuSample, Sensor};
@@ -129,6 +130,7 @@ pub fn fit_accel(samples: &[ImuSample], settings: &AccelSettings) -> Result<Acce
         matrix: to_rows(&(map.matrix * settings.gravity)),
         offset: [map.offset.x, map.offset.y, map.offset.z],
     };
+    check_handedness(Sensor::Accel, &calibration)?;
     let corrected: Vec<Vec3<f64>> = poses.iter().map(|p| calibration.apply(*p)).collect();
     Ok(AccelFit {
         calibration,

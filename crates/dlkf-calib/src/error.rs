@@ -252,6 +252,16 @@ pub enum CalibError {
         /// The hemisphere given.
         hemisphere: crate::Hemisphere,
     },
+    /// A fitted matrix mirrors the axes (negative determinant), see [`dlkf::Calibration::determinant`].
+    #[error(
+        "{sensor}: the fitted matrix has the determinant {determinant:.4}: it mirrors the axes, which the magnitudes fitted cannot choose, expected a positive determinant (a fit gone astray; record the motion again)"
+    )]
+    Mirrored {
+        /// The sensor being calibrated.
+        sensor: Sensor,
+        /// The determinant of the fitted matrix (negative).
+        determinant: f64,
+    },
     /// A setting is out of range.
     #[error("invalid setting: {0}")]
     InvalidSettings(&'static str),

@@ -5,7 +5,8 @@
 use crate::accel::to_rows;
 use crate::fit::{self, Refined, Shape};
 use crate::quality::{
-    check_samples, check_saturation, coverage, find_outlier_in, FitQuality, NormSpread,
+    check_handedness, check_samples, check_saturation, coverage, find_outlier_in, FitQuality,
+    NormSpread,
 };
 use crate::static_detect::StaticDetector;
 use crate::{CalibError, ImuSample, Sensor};
@@ -257,6 +258,14 @@ pub fn fit_mag(
             Err(e) => return Err(e),
         },
     };
+    // before the scaling to det 1, which would hide the sign in a negative field magnitude
+    check_handedness(
+        Sensor::Mag,
+        &Calibration {
+            matrix: to_rows(&refined.map.matrix),
+            offset: refined.map.offset.into(),
+        },
+    )?;
     let field_norm = 1.0 / refined.map.matrix.determinant().cbrt();
     let unaligned = Calibration {
         matrix: to_rows(&(refined.map.matrix * field_norm)),

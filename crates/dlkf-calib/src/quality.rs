@@ -179,6 +179,24 @@ pub(crate) fn find_outlier_in(
     })
 }
 
+/// Refuses a fitted correction whose matrix mirrors the axes (a negative
+/// [`dlkf::Calibration::determinant`]): the magnitudes a fit matches are the same for a matrix
+/// and its mirror image, so the sign is the fit's choice, never the data's, and a mirrored
+/// correction would turn the sensor's triad left-handed.
+pub(crate) fn check_handedness(
+    sensor: Sensor,
+    calibration: &dlkf::Calibration<f64>,
+) -> Result<(), CalibError> {
+    let determinant = calibration.determinant();
+    if determinant < 0.0 {
+        return Err(CalibError::Mirrored {
+            sensor,
+            determinant,
+        });
+    }
+    Ok(())
+}
+
 /// Rows at one extreme value, at least, that make a plateau (and at least 1 in 1000 samples), as
 /// in `dlkf_io::SaturationCheck`.
 const PLATEAU_MIN_ROWS: usize = 20;
@@ -295,4 +313,31 @@ fn rms_distance(samples: &[Vec3<f64>], m: &Vec3<f64>) -> f64 {
 pub(crate) fn mean(v: &[Vec3<f64>]) -> Vec3<f64> {
     let n = v.len().max(1) as f64;
     core::array::from_fn(|k| v.iter().map(|x| x[k] / n).sum::<f64>())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fitted matrix with a reversed axis (determinant −1.02) is refused, naming the sensor
+    /// and the determinant; a sensor's positive matrix is accepted.
+    #[test]
+    fn a_mirroring_fit_is_refused() {
+        let mirrored = dlkf::Calibration {
+            matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.02]],
+            offset: [0.0; 3],
+        };
+        let err = check_handedness(Sensor::Accel, &mirrored).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "accelerometer: the fitted matrix has the determinant -1.0200: it mirrors the axes, \
+             which the magnitudes fitted cannot choose, expected a positive determinant (a fit \
+             gone astray; record the motion again)"
+        );
+        let right = dlkf::Calibration {
+            matrix: [[1.02, 0.01, 0.0], [0.01, 0.98, 0.0], [0.0, 0.0, 1.0]],
+            ..mirrored
+        };
+        assert_eq!(check_handedness(Sensor::Accel, &right), Ok(()));
+    }
 }

@@ -1357,6 +1357,38 @@ fn calibration_file_is_applied_and_a_singular_one_refused() {
     assert!(!dir.path().join("o2.csv").exists());
 }
 
+/// A calibration file whose `[mag]` matrix mirrors the axes (z reversed) is read by `filter
+/// --calib` and by `calib --output` (which merges into it) with one warning naming the file and
+/// the section; the filter runs.
+#[test]
+fn a_mirroring_calibration_is_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "rest.csv", &rest_rows(300));
+    let cal = write(
+        dir.path(),
+        "cal.toml",
+        "[mag]\nmatrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]\noffset = [0.0, 0.0, 0.0]\n",
+    );
+    let warning = "cal.toml: [mag]: determinant -1.0000: this matrix mirrors the axes; if it is not a deliberate axis correction the columns are wrong";
+    let a = filter(&input, dir.path().join("o.csv"))
+        .arg("--calib")
+        .arg(&cal)
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert_eq!(err.matches("mirrors the axes").count(), 1, "{err}");
+    assert!(err.contains(warning), "{err}");
+    let a = dlkf()
+        .args(["calib", "gyro", "--input"])
+        .arg(&input)
+        .arg("--output")
+        .arg(&cal)
+        .assert();
+    let err = stderr(&a);
+    assert_eq!(err.matches("mirrors the axes").count(), 1, "{err}");
+    assert!(err.contains(warning), "{err}");
+}
+
 /// A level sensor at rest for `rest` rows, then rolling at 0.5 rad/s for `rolling` rows, at
 /// 100 Hz (FRD body, NED), with the gyro scaled by `gyro_scale` and the accelerometer by
 /// `accel_scale` (a unit mistake), and a gyro bias of 0.01 rad/s on x (before the scaling).

@@ -27,8 +27,9 @@ pub use output::{
 pub use run::{step, Used};
 pub use saturation::{Saturated, SaturationCheck};
 pub use settings_file::{
-    apply_field_reference, default_settings_toml, load_calibration, read_text_file, settings_toml,
-    FilterSettings, SettingsFileError, ZhuOptions, MAX_TEXT_FILE_BYTES,
+    apply_field_reference, calibration_warnings, default_settings_toml, load_calibration,
+    read_text_file, settings_toml, FilterSettings, SettingsFileError, ZhuOptions,
+    MAX_TEXT_FILE_BYTES,
 };
 pub use shortest::{four_decimals, Shortest};
 pub use table::{CsvReader, Row};

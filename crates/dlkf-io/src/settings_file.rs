@@ -405,6 +405,23 @@ pub fn load_calibration(path: &Path) -> Result<ImuCalibration<f64>, SettingsFile
     Ok(cal)
 }
 
+/// The warnings about a calibration `cal` read from `file` that is valid but suspect: one line
+/// per section whose matrix mirrors the axes ([`ImuCalibration::mirrored`]), e.g. `calib.toml:
+/// [mag]: determinant -1.0200: this matrix mirrors the axes; if it is not a deliberate axis
+/// correction the columns are wrong`.
+pub fn calibration_warnings(file: &Path, cal: &ImuCalibration<f64>) -> Vec<String> {
+    cal.mirrored()
+        .map(|(section, det)| {
+            format!(
+                "{}: [{}]: determinant {}: this matrix mirrors the axes; if it is not a deliberate axis correction the columns are wrong",
+                file.display(),
+                section.name(),
+                crate::four_decimals(det)
+            )
+        })
+        .collect()
+}
+
 /// The largest settings, calibration or scenario file that [`read_text_file`] reads, bytes
 /// (1 MiB; `dlkf settings --print-default` writes about 9 KiB).
 pub const MAX_TEXT_FILE_BYTES: u64 = 1 << 20;
@@ -854,6 +871,26 @@ mod tests {
             let text = settings_toml(&s);
             assert_eq!(FilterSettings::parse(&text, "p.toml").unwrap(), s, "{text}");
         }
+    }
+
+    /// A section whose matrix mirrors the axes is one warning naming the file and the section;
+    /// a sensor's matrix is none.
+    #[test]
+    fn a_mirroring_section_is_a_warning() {
+        let mut cal = ImuCalibration::<f64> {
+            accel: Some(dlkf::Calibration::offset_only([0.1, 0.0, 0.0])),
+            ..Default::default()
+        };
+        let file = Path::new("calib.toml");
+        assert!(calibration_warnings(file, &cal).is_empty());
+        cal.mag = Some(dlkf::Calibration {
+            matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.02]],
+            offset: [0.0; 3],
+        });
+        assert_eq!(
+            calibration_warnings(file, &cal),
+            ["calib.toml: [mag]: determinant -1.0200: this matrix mirrors the axes; if it is not a deliberate axis correction the columns are wrong"]
+        );
     }
 
     #[test]

@@ -99,6 +99,17 @@ pub enum CalibrationSection {
     Mag,
 }
 
+impl CalibrationSection {
+    /// The section's name in the calibration file: `gyro`, `accel` or `mag`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Gyro => "gyro",
+            Self::Accel => "accel",
+            Self::Mag => "mag",
+        }
+    }
+}
+
 /// Why an [`ImuCalibration`] was refused: the section (`None` for the reference values
 /// `field_norm` and `dip`) and the reason.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -113,13 +124,10 @@ impl core::error::Error for ImuCalibrationError {}
 
 impl core::fmt::Display for ImuCalibrationError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        let section = match self.section {
-            Some(CalibrationSection::Gyro) => "[gyro] ",
-            Some(CalibrationSection::Accel) => "[accel] ",
-            Some(CalibrationSection::Mag) => "[mag] ",
-            None => "",
-        };
-        write!(f, "{section}{}", self.error)
+        if let Some(section) = self.section {
+            write!(f, "[{}] ", section.name())?;
+        }
+        write!(f, "{}", self.error)
     }
 }
 
@@ -180,6 +188,14 @@ impl<T: Real> Calibration<T> {
         in_matrix.chain(in_offset).next()
     }
 
+    /// The determinant of the matrix (in the corrected unit over the raw unit, cubed). Negative:
+    /// the matrix mirrors the axes (turns a right-handed triad into a left-handed one), which a
+    /// sensor's scale factors and cross-axis terms never do; only a deliberate axis correction
+    /// (a reversed column) or wrong columns do.
+    pub fn determinant(&self) -> T {
+        mat_to_na(&self.matrix).determinant()
+    }
+
     /// Applies the correction to one raw sample: `matrix · (raw − offset)`.
     pub fn apply(&self, raw: Vec3<T>) -> Vec3<T> {
         let m: Matrix3<T> = mat_to_na(&self.matrix);
@@ -206,6 +222,21 @@ pub struct ImuCalibration<T> {
 }
 
 impl<T: Real> ImuCalibration<T> {
+    /// The sections whose matrix mirrors the axes (a negative [`Calibration::determinant`]),
+    /// with the determinant, in file order (gyro, accel, mag).
+    pub fn mirrored(&self) -> impl Iterator<Item = (CalibrationSection, T)> + '_ {
+        [
+            (CalibrationSection::Gyro, &self.gyro),
+            (CalibrationSection::Accel, &self.accel),
+            (CalibrationSection::Mag, &self.mag),
+        ]
+        .into_iter()
+        .filter_map(|(section, c)| {
+            let det = c.as_ref()?.determinant();
+            (det < T::zero()).then_some((section, det))
+        })
+    }
+
     /// Checks every sensor correction and the reference values.
     pub fn validate(&self) -> Result<(), ImuCalibrationError> {
         let sections = [
@@ -255,6 +286,27 @@ mod tests {
             matrix,
             offset: [0.0; 3],
         }
+    }
+
+    /// A reversed axis mirrors: the determinant is negative and the section is listed; the
+    /// scale factors and cross-axis terms of a sensor keep it positive.
+    #[test]
+    fn a_mirroring_matrix_is_found() {
+        let reversed = with_matrix([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.02]]);
+        assert_eq!(reversed.determinant(), -1.02);
+        let sensor = with_matrix([[1.02, 0.01, 0.0], [0.01, 0.98, 0.02], [0.0, 0.02, 1.01]]);
+        assert!(sensor.determinant() > 0.0);
+        let cal = ImuCalibration {
+            gyro: Some(sensor),
+            accel: None,
+            mag: Some(reversed),
+            field_norm: None,
+            dip: None,
+        };
+        let mut found = cal.mirrored();
+        assert_eq!(found.next(), Some((CalibrationSection::Mag, -1.02)));
+        assert_eq!(found.next(), None);
+        assert_eq!(CalibrationSection::Mag.name(), "mag");
     }
 
     #[test]

@@ -477,8 +477,9 @@ fn read_samples(path: &Path, options: &dlkf_io::ImuReaderOptions) -> anyhow::Res
     })
 }
 
+/// Reads the calibration file to merge into, with its warnings (imu_input::load_calibration).
 fn read_calibration(path: &Path) -> anyhow::Result<ImuCalibration<f64>> {
-    Ok(dlkf_io::load_calibration(path)?)
+    super::imu_input::load_calibration(path)
 }
 
 /// The calibration file's text, staged for `path`.

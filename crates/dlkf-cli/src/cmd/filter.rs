@@ -6,9 +6,7 @@
 
 use anyhow::Context;
 use dlkf::{Dlkf, Estimate, ImuCalibration, NavigationFrame, OrientationFilter, Zhu};
-use dlkf_io::{
-    load_calibration, step, CsvReader, FilterSettings, ImuReader, ImuSample, LineOutput, Used,
-};
+use dlkf_io::{step, CsvReader, FilterSettings, ImuReader, ImuSample, LineOutput, Used};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -92,7 +90,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for input in inputs.into_iter().flatten() {
         dlkf_io::check_not_input(&args.output, input)?;
     }
-    let calibration = args.calib.as_deref().map(load_calibration).transpose()?;
+    let calibration = args
+        .calib
+        .as_deref()
+        .map(super::imu_input::load_calibration)
+        .transpose()?;
     let settings = settings(&args, calibration.as_ref())?;
     let mut filter = new_filter(args.method, &settings)?;
     let options = args.input_columns.reader_options(args.no_mag, args.strict);

@@ -1,5 +1,5 @@
 //! The options that say how to read an IMU recording's columns, shared by `dlkf filter` and
-//! `dlkf calib`, and the unit check both run on what they read.
+//! `dlkf calib`, the unit check both run on what they read, and the calibration file both read.
 
 use dlkf_io::{AccelUnit, ColumnMap, GyroUnit, ImuReaderOptions, UnitProblem};
 
@@ -33,4 +33,14 @@ impl ImuColumns {
 /// Prints the warning line for a unit problem of `file` (dlkf_io::UnitCheck).
 pub fn warn(file: &str, problem: &UnitProblem) {
     eprintln!("dlkf: warning: {file}: {problem}");
+}
+
+/// Reads a calibration file (`dlkf_io::load_calibration`) and prints its warnings
+/// (`dlkf_io::calibration_warnings`: a section whose matrix mirrors the axes), once each.
+pub fn load_calibration(path: &std::path::Path) -> anyhow::Result<dlkf::ImuCalibration<f64>> {
+    let cal = dlkf_io::load_calibration(path)?;
+    for w in dlkf_io::calibration_warnings(path, &cal) {
+        eprintln!("dlkf: warning: {w}");
+    }
+    Ok(cal)
 }
