@@ -45,6 +45,17 @@ pub fn merge(mut cal: ImuCalibration<f64>, section: Section) -> ImuCalibration<f
     cal
 }
 
+/// The dip (rad) of the magnetometer alignment in `cal` that merging `section` makes stale:
+/// `section` is a new accelerometer calibration and `cal` holds an aligned `[mag]` (a `dip`),
+/// whose static poses were corrected by the accelerometer calibration `cal` held then (or by
+/// none). `None` for any other merge, or the same accelerometer calibration again.
+pub fn stale_mag_alignment(cal: &ImuCalibration<f64>, section: &Section) -> Option<f64> {
+    match section {
+        Section::Accel(accel) if cal.accel.as_ref() != Some(accel) && cal.mag.is_some() => cal.dip,
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -71,5 +82,36 @@ mod tests {
         assert_eq!(back.gyro, Some(gyro));
         assert_eq!(back.accel, None);
         assert_eq!(merge(back, section(None)).dip, None);
+    }
+
+    /// A new accelerometer calibration makes an aligned `[mag]` stale; the same one again, an
+    /// unaligned `[mag]`, no `[mag]`, or another sensor's section do not.
+    #[test]
+    fn a_new_accelerometer_makes_the_alignment_stale() {
+        let accel = |o| Section::Accel(Calibration::offset_only([o, 0.0, 0.0]));
+        let mag = Section::Mag {
+            calibration: Calibration::identity(),
+            field_norm: 50.0,
+            dip: Some(1.0),
+        };
+        let with_mag = merge(merge(ImuCalibration::default(), accel(0.1)), mag);
+        assert_eq!(stale_mag_alignment(&with_mag, &accel(0.2)), Some(1.0));
+        assert_eq!(stale_mag_alignment(&with_mag, &accel(0.1)), None);
+        let gyro = Section::Gyro(Calibration::offset_only([0.01, 0.0, 0.0]));
+        assert_eq!(stale_mag_alignment(&with_mag, &gyro), None);
+        let no_accel = ImuCalibration {
+            accel: None,
+            ..with_mag
+        };
+        assert_eq!(stale_mag_alignment(&no_accel, &accel(0.1)), Some(1.0));
+        let unaligned = ImuCalibration {
+            dip: None,
+            ..with_mag
+        };
+        assert_eq!(stale_mag_alignment(&unaligned, &accel(0.2)), None);
+        assert_eq!(
+            stale_mag_alignment(&ImuCalibration::default(), &accel(0.2)),
+            None
+        );
     }
 }

@@ -192,6 +192,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })?;
     // both outputs are made before either is moved into place
     let plot = args.plot.as_deref().map(|p| figure.render(p)).transpose()?;
+    let stale = args
+        .output
+        .as_deref()
+        .and_then(|p| stale_warning(p, &existing, &section));
     let calibration = args
         .output
         .as_deref()
@@ -204,7 +208,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out!("{what} written to {}", path.display());
         }
     }
+    if let Some(w) = stale {
+        eprintln!("dlkf: warning: {w}");
+    }
     Ok(())
+}
+
+/// The warning for a new accelerometer calibration written into `output` whose `[mag]`
+/// alignment was fitted with the previous one ([`file::stale_mag_alignment`]).
+fn stale_warning(
+    output: &Path,
+    existing: &ImuCalibration<f64>,
+    section: &Section,
+) -> Option<String> {
+    let dip = file::stale_mag_alignment(existing, section)?;
+    let previous = if existing.accel.is_some() {
+        "the previous accelerometer calibration"
+    } else {
+        "the raw accelerometer (no [accel] section then)"
+    };
+    Some(format!(
+        "{}: its [mag] alignment (dip {:.1}°) was fitted with {previous}, not the one written now: refit it with `dlkf calib mag --output {}`",
+        output.display(),
+        dip.to_degrees(),
+        output.display()
+    ))
 }
 
 /// Where in the file an error about one reading or one column lies: `, line L, column `mx``
@@ -1130,6 +1158,42 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 5, "no temporary file left: {names:?}");
+    }
+
+    /// `calib accel` after `calib mag` into the same file: the warning that the alignment is
+    /// stale names the file, the dip and the command to refit it; `calib mag` again and then the
+    /// same `calib accel` (the same numbers) give none.
+    #[test]
+    fn a_new_accelerometer_calibration_warns_of_a_stale_alignment() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = write_record(dir.path(), &poses());
+        let out = dir.path().join("calib.toml");
+        run(args(Target::Mag, &input, Some(out.clone()), None)).unwrap();
+        let existing = read_calibration(&out).unwrap();
+        let rec = read_samples(&input, &Default::default()).unwrap();
+        let accel = dlkf_calib::fit_accel(&rec.samples, &AccelSettings::default()).unwrap();
+        let section = Section::Accel(accel.calibration);
+        let w = stale_warning(&out, &existing, &section).expect("warning");
+        assert!(
+            w.contains("calib.toml: its [mag] alignment (dip 60.")
+                && w.ends_with(&format!(
+                    "°) was fitted with the raw accelerometer (no [accel] section then), not the one written now: refit it with `dlkf calib mag --output {}`",
+                    out.display()
+                )),
+            "{w}"
+        );
+        run(args(Target::Accel, &input, Some(out.clone()), None)).unwrap();
+        run(args(Target::Mag, &input, Some(out.clone()), None)).unwrap();
+        let refitted = read_calibration(&out).unwrap();
+        assert_eq!(stale_warning(&out, &refitted, &section), None);
+        let other = Section::Accel(Calibration::offset_only([0.1, 0.0, 0.0]));
+        let w = stale_warning(&out, &refitted, &other).expect("warning");
+        assert!(
+            w.contains(
+                "was fitted with the previous accelerometer calibration, not the one written now"
+            ),
+            "{w}"
+        );
     }
 
     /// Heading changes only: a one-line error saying what to record, and no output file.
