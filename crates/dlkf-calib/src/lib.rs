@@ -29,13 +29,14 @@ pub use accel::{fit_accel, AccelFit, AccelModel, AccelSettings};
 pub use error::{CalibError, Sensor};
 pub use gyro::{fit_gyro, GyroFit, GyroSettings};
 pub use mag::{
-    fit_mag, Alignment, MagFit, MagModel, MagSettings, MAX_FIT_RESIDUAL, MAX_RELATIVE_RESIDUAL,
+    dip_sign, fit_mag, Alignment, DipSign, Hemisphere, MagFit, MagModel, MagSettings, EQUATOR_DIP,
+    MAX_FIT_RESIDUAL, MAX_RELATIVE_RESIDUAL,
 };
 pub use quality::{
     check_saturation, coverage, face_coverage, find_outlier, FitQuality, NormSpread,
     COVERAGE_BANDS, COVERAGE_SECTORS, OUTLIER_RATIO,
 };
-pub use static_detect::{Segment, StaticDetector};
+pub use static_detect::{Segment, Spike, StaticDetector};
 
 use dlkf::Vec3;
 

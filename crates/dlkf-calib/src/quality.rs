@@ -1,6 +1,6 @@
 //! Quality figures shared by every fit: spread of the norm, coverage of the sphere of directions.
 
-use crate::{CalibError, Sensor};
+use crate::{CalibError, ImuSample, Sensor};
 use dlkf::Vec3;
 
 /// Number of latitude bands of the equal-area partition used by [`coverage`].
@@ -148,6 +148,55 @@ pub fn find_outlier(sensor: Sensor, samples: &[Vec3<f64>]) -> Result<(), CalibEr
     }
 }
 
+/// [`find_outlier`] over the readings `read` takes from the rows of `samples` (rows where it
+/// gives `None` are skipped), with the error's index the row's index in `samples`: the one glitch
+/// check of every sensor (the magnetometer's readings, the accelerometer's rows).
+pub(crate) fn find_outlier_in(
+    sensor: Sensor,
+    samples: &[ImuSample],
+    read: impl Fn(&ImuSample) -> Option<Vec3<f64>>,
+) -> Result<(), CalibError> {
+    let (rows, values): (Vec<usize>, Vec<Vec3<f64>>) = samples
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| read(s).map(|v| (i, v)))
+        .unzip();
+    find_outlier(sensor, &values).map_err(|e| match e {
+        CalibError::Outlier {
+            sensor,
+            index,
+            axis,
+            value,
+            median,
+        } => CalibError::Outlier {
+            sensor,
+            index: rows.get(index).copied().unwrap_or(index),
+            axis,
+            value,
+            median,
+        },
+        other => other,
+    })
+}
+
+/// Refuses a fitted correction whose matrix mirrors the axes (a negative
+/// [`dlkf::Calibration::determinant`]): the magnitudes a fit matches are the same for a matrix
+/// and its mirror image, so the sign is the fit's choice, never the data's, and a mirrored
+/// correction would turn the sensor's triad left-handed.
+pub(crate) fn check_handedness(
+    sensor: Sensor,
+    calibration: &dlkf::Calibration<f64>,
+) -> Result<(), CalibError> {
+    let determinant = calibration.determinant();
+    if determinant < 0.0 {
+        return Err(CalibError::Mirrored {
+            sensor,
+            determinant,
+        });
+    }
+    Ok(())
+}
+
 /// Rows at one extreme value, at least, that make a plateau (and at least 1 in 1000 samples), as
 /// in `dlkf_io::SaturationCheck`.
 const PLATEAU_MIN_ROWS: usize = 20;
@@ -264,4 +313,31 @@ fn rms_distance(samples: &[Vec3<f64>], m: &Vec3<f64>) -> f64 {
 pub(crate) fn mean(v: &[Vec3<f64>]) -> Vec3<f64> {
     let n = v.len().max(1) as f64;
     core::array::from_fn(|k| v.iter().map(|x| x[k] / n).sum::<f64>())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fitted matrix with a reversed axis (determinant −1.02) is refused, naming the sensor
+    /// and the determinant; a sensor's positive matrix is accepted.
+    #[test]
+    fn a_mirroring_fit_is_refused() {
+        let mirrored = dlkf::Calibration {
+            matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.02]],
+            offset: [0.0; 3],
+        };
+        let err = check_handedness(Sensor::Accel, &mirrored).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "accelerometer: the fitted matrix has the determinant -1.0200: it mirrors the axes, \
+             which the magnitudes fitted cannot choose, expected a positive determinant (a fit \
+             gone astray; record the motion again)"
+        );
+        let right = dlkf::Calibration {
+            matrix: [[1.02, 0.01, 0.0], [0.01, 0.98, 0.0], [0.0, 0.0, 1.0]],
+            ..mirrored
+        };
+        assert_eq!(check_handedness(Sensor::Accel, &right), Ok(()));
+    }
 }

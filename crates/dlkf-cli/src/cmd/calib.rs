@@ -7,8 +7,8 @@ use anyhow::Context;
 use dlkf::{Calibration, ImuCalibration, Vec3};
 use dlkf_calib::file::{self, Section};
 use dlkf_calib::{
-    AccelFit, AccelModel, AccelSettings, Alignment, FitQuality, GyroFit, GyroSettings, ImuSample,
-    MagFit, MagModel, MagSettings, StaticDetector,
+    AccelFit, AccelModel, AccelSettings, Alignment, DipSign, FitQuality, GyroFit, GyroSettings,
+    Hemisphere, ImuSample, MagFit, MagModel, MagSettings, StaticDetector,
 };
 use std::path::{Path, PathBuf};
 
@@ -42,6 +42,24 @@ pub enum ModelArg {
     Diagonal,
 }
 
+/// The magnetic hemisphere of the recording, for the sign of the dip.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum HemisphereArg {
+    /// North of the magnetic equator: the dip must be positive (field pointing down).
+    North,
+    /// South of the magnetic equator: the dip must be negative (field pointing up).
+    South,
+}
+
+impl From<HemisphereArg> for Hemisphere {
+    fn from(h: HemisphereArg) -> Self {
+        match h {
+            HemisphereArg::North => Hemisphere::North,
+            HemisphereArg::South => Hemisphere::South,
+        }
+    }
+}
+
 /// Arguments of `dlkf calib`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -65,6 +83,11 @@ pub struct Args {
     /// Model to fit.
     #[arg(long, value_enum, default_value_t = ModelArg::Auto)]
     pub model: ModelArg,
+    /// mag only: the magnetic hemisphere of the recording. A fitted dip of the other sign, 10°
+    /// or more from zero, is then an error (a reversed magnetometer axis); closer to the magnetic
+    /// equator, a warning. Default: not known (a negative dip is a warning naming both causes).
+    #[arg(long, value_enum)]
+    pub hemisphere: Option<HemisphereArg>,
     /// Local gravity magnitude, m/s²: the accelerometer's poses are fitted to it, and every
     /// target checks the accelerometer's unit against it.
     #[arg(long, default_value_t = dlkf::STANDARD_GRAVITY, value_parser = super::usage::gravity)]
@@ -110,6 +133,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::figure::FigureFormat::of(plot)?;
     }
     let choice = choose(args.target, args.model)?;
+    if args.hemisphere.is_some() && args.target != Target::Mag {
+        return Err(super::usage::usage(
+            "--hemisphere applies to `calib mag` only (the sign of the dip)",
+        ));
+    }
+    let hemisphere = args.hemisphere.map(Hemisphere::from);
     let options = args.input_columns.reader_options(false, true);
     let Recording {
         samples,
@@ -138,8 +167,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         min_duration_s: args.static_min_duration,
     };
     out!("static detector: {}", detector.describe());
+    if let Some(w) = spike_warning(&args.input, &samples, &detector, &lines, &options.columns) {
+        eprintln!("dlkf: warning: {w}");
+    }
     let (section, figure) = match choice {
-        Choice::Mag(model) => calibrate_mag(&samples, existing.accel.as_ref(), model, detector),
+        Choice::Mag(model) => calibrate_mag(
+            &samples,
+            existing.accel.as_ref(),
+            model,
+            detector,
+            hemisphere,
+        ),
         Choice::Accel(model) => calibrate_accel(&samples, model, args.gravity, detector),
         Choice::Gyro => calibrate_gyro(&samples, detector),
     }
@@ -154,6 +192,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })?;
     // both outputs are made before either is moved into place
     let plot = args.plot.as_deref().map(|p| figure.render(p)).transpose()?;
+    let stale = args
+        .output
+        .as_deref()
+        .and_then(|p| stale_warning(p, &existing, &section));
     let calibration = args
         .output
         .as_deref()
@@ -166,40 +208,101 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out!("{what} written to {}", path.display());
         }
     }
+    if let Some(w) = stale {
+        eprintln!("dlkf: warning: {w}");
+    }
     Ok(())
+}
+
+/// The warning for a new accelerometer calibration written into `output` whose `[mag]`
+/// alignment was fitted with the previous one ([`file::stale_mag_alignment`]).
+fn stale_warning(
+    output: &Path,
+    existing: &ImuCalibration<f64>,
+    section: &Section,
+) -> Option<String> {
+    let dip = file::stale_mag_alignment(existing, section)?;
+    let previous = if existing.accel.is_some() {
+        "the previous accelerometer calibration"
+    } else {
+        "the raw accelerometer (no [accel] section then)"
+    };
+    Some(format!(
+        "{}: its [mag] alignment (dip {:.1}°) was fitted with {previous}, not the one written now: refit it with `dlkf calib mag --output {}`",
+        output.display(),
+        dip.to_degrees(),
+        output.display()
+    ))
 }
 
 /// Where in the file an error about one reading or one column lies: `, line L, column `mx``
 /// for an outlier, `, column `ax`` for a saturated axis, else nothing.
 fn place(e: &dlkf_calib::CalibError, lines: &[u64], columns: &dlkf_io::ColumnMap) -> String {
-    use dlkf_calib::{CalibError, Sensor};
-    let column = |sensor: &Sensor, axis: usize| {
-        let prefix = match sensor {
-            Sensor::Gyro => "g",
-            Sensor::Accel => "a",
-            _ => "m",
-        };
-        columns
-            .header_name(&format!("{prefix}{}", ["x", "y", "z"][axis.min(2)]))
-            .to_string()
-    };
+    use dlkf_calib::CalibError;
     match e {
         CalibError::Outlier {
             sensor,
             index,
             axis,
             ..
-        } => {
-            let line = lines
-                .get(*index)
-                .map_or(String::new(), |l| format!(", line {l}"));
-            format!("{line}, column `{}`", column(sensor, *axis))
-        }
+        } => row_place(*sensor, *index, *axis, lines, columns),
         CalibError::Saturated { sensor, axis, .. } => {
-            format!(", column `{}`", column(sensor, *axis))
+            format!(", column `{}`", column(*sensor, *axis, columns))
         }
         _ => String::new(),
     }
+}
+
+/// `, line L, column `gx``: where the reading of `sensor` on `axis` in sample `index` lies.
+fn row_place(
+    sensor: dlkf_calib::Sensor,
+    index: usize,
+    axis: usize,
+    lines: &[u64],
+    columns: &dlkf_io::ColumnMap,
+) -> String {
+    let line = lines
+        .get(index)
+        .map_or(String::new(), |l| format!(", line {l}"));
+    format!("{line}, column `{}`", column(sensor, axis, columns))
+}
+
+/// The header name of `sensor`'s column on `axis`.
+fn column(sensor: dlkf_calib::Sensor, axis: usize, columns: &dlkf_io::ColumnMap) -> String {
+    use dlkf_calib::Sensor;
+    let prefix = match sensor {
+        Sensor::Gyro => "g",
+        Sensor::Accel => "a",
+        _ => "m",
+    };
+    columns
+        .header_name(&format!("{prefix}{}", ["x", "y", "z"][axis.min(2)]))
+        .to_string()
+}
+
+/// The warning for the rows that break a static run on their own
+/// ([`StaticDetector::spikes`]): the first one by its line and column, and how many more there
+/// are; `None` when there is none (or the detector fails, which the fit then reports).
+fn spike_warning(
+    input: &Path,
+    samples: &[ImuSample],
+    detector: &StaticDetector,
+    lines: &[u64],
+    columns: &dlkf_io::ColumnMap,
+) -> Option<String> {
+    let spikes = detector.spikes(samples).ok()?;
+    let first = spikes.first()?;
+    let more = match spikes.len() - 1 {
+        0 => String::new(),
+        1 => " (and 1 more such row)".to_string(),
+        n => format!(" (and {n} more such rows)"),
+    };
+    Some(format!(
+        "{}{}: the reading {:?} breaks a static segment, unlike the rows either side (a glitch?): it is left out of the static segments with half a window on each side{more}",
+        input.display(),
+        row_place(first.sensor, first.index, first.axis, lines, columns),
+        first.value,
+    ))
 }
 
 fn sensor(t: Target) -> dlkf_calib::Sensor {
@@ -236,17 +339,19 @@ fn calibrate_mag(
     accel: Option<&Calibration<f64>>,
     model: MagModel,
     detector: StaticDetector,
+    hemisphere: Option<Hemisphere>,
 ) -> Result<(Section, Figure), dlkf_calib::CalibError> {
     let settings = MagSettings {
         model,
         detector,
+        hemisphere,
         ..MagSettings::default()
     };
     if accel.is_some() {
         out!("using the accelerometer calibration of the output file for the alignment");
     }
     let fit = dlkf_calib::fit_mag(samples, accel, &settings)?;
-    print_mag(&fit);
+    print_mag(&fit, hemisphere);
     let raw: Vec<Vec3<f64>> = samples.iter().filter_map(|s| s.mag).collect();
     let fig = sphere_figure(
         "Magnetometer",
@@ -400,8 +505,9 @@ fn read_samples(path: &Path, options: &dlkf_io::ImuReaderOptions) -> anyhow::Res
     })
 }
 
+/// Reads the calibration file to merge into, with its warnings (imu_input::load_calibration).
 fn read_calibration(path: &Path) -> anyhow::Result<ImuCalibration<f64>> {
-    Ok(dlkf_io::load_calibration(path)?)
+    super::imu_input::load_calibration(path)
 }
 
 /// The calibration file's text, staged for `path`.
@@ -447,7 +553,7 @@ fn print_quality(q: &FitQuality, unit: &str, coverage_of: &str) {
     out!("condition number: {:.2}", q.condition);
 }
 
-fn print_mag(fit: &MagFit) {
+fn print_mag(fit: &MagFit, hemisphere: Option<Hemisphere>) {
     if let Some(why) = &fit.fallback {
         eprintln!(
             "dlkf: warning: ellipsoid fit refused, fell back to the sphere (hard iron only): {why}"
@@ -477,21 +583,27 @@ fn print_mag(fit: &MagFit) {
         }
     }
     print_quality(&fit.quality, MAG_UNIT, "72 equal-area cells");
-    mag_warnings(fit)
+    mag_warnings(fit, hemisphere)
         .iter()
         .for_each(|w| eprintln!("dlkf: warning: {w}"));
 }
 
-/// The warnings about a magnetometer fit that was returned: a negative dip (the southern
-/// hemisphere, or a reversed axis) and a corrected norm that scatters beyond
+/// The warnings about a magnetometer fit that was returned: a negative dip with the hemisphere
+/// not given (the southern hemisphere, or a reversed axis), a dip against the hemisphere given
+/// but near the magnetic equator (no evidence), and a corrected norm that scatters beyond
 /// [`dlkf_calib::MAX_RELATIVE_RESIDUAL`] of the field.
-fn mag_warnings(fit: &MagFit) -> Vec<String> {
+fn mag_warnings(fit: &MagFit, hemisphere: Option<Hemisphere>) -> Vec<String> {
     let mut out = Vec::new();
-    if let Some(dip) = fit.dip().filter(|d| *d < 0.0) {
-        out.push(format!(
-            "dip {:.1}°: right in the southern hemisphere; in the northern, a magnetometer axis is reversed relative to the accelerometer's (check its column signs)",
-            dip.to_degrees()
-        ));
+    let dip = fit.dip().unwrap_or(0.0).to_degrees();
+    match (fit.dip_sign(hemisphere), hemisphere) {
+        (Some(DipSign::Ambiguous), _) => out.push(format!(
+            "dip {dip:.1}°: right in the southern hemisphere; in the northern, a magnetometer axis is reversed relative to the accelerometer's (check its column signs; --hemisphere north|south makes this an error or no warning)"
+        )),
+        (Some(DipSign::NearEquator), Some(h)) => out.push(format!(
+            "dip {dip:.1}°, against the {h} hemisphere given, but within {:.0}° of the magnetic equator, where its sign is no evidence: a reversed magnetometer axis is not ruled out (check its column signs)",
+            dlkf_calib::EQUATOR_DIP.to_degrees()
+        )),
+        _ => {}
     }
     if let Some(r) = fit.mismatch() {
         out.push(format!(
@@ -700,6 +812,97 @@ mod tests {
         dlkf_calib::fit_mag(&rec.samples, None, &MagSettings::default()).unwrap()
     }
 
+    /// `write_record_with` on the scenario changed by `edit`.
+    fn write_scenario_with(
+        dir: &Path,
+        edit: impl Fn(String) -> String,
+        change: impl Fn(&mut dlkf_sim::Sample),
+    ) -> PathBuf {
+        let sc = dlkf_sim::Scenario::from_toml_str(&edit(scenario(&poses()))).unwrap();
+        let path = dir.join("rec.csv");
+        let mut f = std::fs::File::create(&path).unwrap();
+        let samples = sc.simulate(1).unwrap().map(|r| {
+            r.map(|mut s| {
+                change(&mut s);
+                s
+            })
+        });
+        dlkf_sim::write_csv(&mut f, samples).unwrap();
+        path
+    }
+
+    /// The magnetometer's z reading negated (a left-handed magnetometer: the dip is negated).
+    fn reverse_z(s: &mut dlkf_sim::Sample) {
+        if let Some(m) = s.mag.as_mut() {
+            m[2] = -m[2];
+        }
+    }
+
+    /// `--hemisphere north` makes the dip of −60° of a reversed magnetometer z an error (one
+    /// line, nothing written), `south` takes it without a warning and refuses the right
+    /// magnetometer's +60°; at an inclination of 5° the reversed sign is a warning saying it is no
+    /// evidence; `--hemisphere` with another target is a usage error.
+    #[test]
+    fn the_hemisphere_decides_the_sign_of_the_dip() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("calib.toml");
+        let with = |target, input: &Path, h| Args {
+            hemisphere: Some(h),
+            ..args(target, input, Some(out.clone()), None)
+        };
+        let right = write_record(dir.path(), &poses());
+        let msg = format!(
+            "{:#}",
+            run(with(Target::Mag, &right, HemisphereArg::South)).unwrap_err()
+        );
+        assert!(
+            msg.contains("rec.csv: magnetometer calibration: magnetometer-to-accelerometer alignment: dip 60.")
+                && msg.contains("° in the southern hemisphere, expected a negative dip: a magnetometer axis is reversed"),
+            "{msg}"
+        );
+        let msg = format!(
+            "{:#}",
+            run(with(Target::Gyro, &right, HemisphereArg::North)).unwrap_err()
+        );
+        assert!(
+            msg.contains("--hemisphere applies to `calib mag` only"),
+            "{msg}"
+        );
+        let reversed = write_record_with(dir.path(), &poses(), reverse_z);
+        let msg = format!(
+            "{:#}",
+            run(with(Target::Mag, &reversed, HemisphereArg::North)).unwrap_err()
+        );
+        assert!(
+            msg.contains("dip -60.")
+                && msg.contains("° in the northern hemisphere, expected a positive dip"),
+            "{msg}"
+        );
+        assert!(!out.exists());
+        let fit = mag_fit(&reversed);
+        assert_eq!(
+            mag_warnings(&fit, Some(Hemisphere::South)),
+            Vec::<String>::new()
+        );
+        run(with(Target::Mag, &reversed, HemisphereArg::South)).unwrap();
+        assert!(out.exists());
+        let equator = write_scenario_with(
+            dir.path(),
+            |s| s.replace("inclination_deg = 60.0", "inclination_deg = 5.0"),
+            reverse_z,
+        );
+        let fit = mag_fit(&equator);
+        let w = mag_warnings(&fit, Some(Hemisphere::North));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].starts_with("dip -") && w[0].contains("°, against the northern hemisphere given, but within 10° of the magnetic equator, where its sign is no evidence"),
+            "{w:?}"
+        );
+        std::fs::remove_file(&out).unwrap();
+        run(with(Target::Mag, &equator, HemisphereArg::North)).unwrap();
+        assert!(out.exists());
+    }
+
     /// A magnetometer with its z axis reversed (a left-handed one) fits as cleanly as a right one,
     /// with the dip negated (−60° for +60°): the data cannot tell it from the southern hemisphere,
     /// so a negative dip is a warning naming both; the right record has no warning.
@@ -708,9 +911,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let right = mag_fit(&write_record(dir.path(), &poses()));
         assert!(
-            mag_warnings(&right).is_empty(),
+            mag_warnings(&right, None).is_empty(),
             "{:?}",
-            mag_warnings(&right)
+            mag_warnings(&right, None)
         );
         let reflected = write_record_with(dir.path(), &poses(), |s| {
             if let Some(m) = s.mag.as_mut() {
@@ -720,7 +923,7 @@ mod tests {
         let fit = mag_fit(&reflected);
         let dip = fit.dip().unwrap().to_degrees();
         assert!((dip + 60.0).abs() < 0.3, "dip {dip}");
-        let w = mag_warnings(&fit);
+        let w = mag_warnings(&fit, None);
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(
             w[0].starts_with("dip -60.")
@@ -764,6 +967,63 @@ mod tests {
             msg.contains("rec.csv, column `mz`") && msg.contains("read exactly 80"),
             "{msg}"
         );
+    }
+
+    /// The record of `poses` with the field `column` of file line `line` (1-based) set to `value`.
+    fn write_record_glitch(dir: &Path, column: &str, line: usize, value: &str) -> PathBuf {
+        let input = write_record(dir, &poses());
+        let text = std::fs::read_to_string(&input).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let k = lines[0].split(',').position(|c| c == column).unwrap();
+        let mut fields: Vec<String> = lines[line - 1].split(',').map(String::from).collect();
+        fields[k] = value.into();
+        lines[line - 1] = fields.join(",");
+        std::fs::write(&input, lines.join("\n") + "\n").unwrap();
+        input
+    }
+
+    /// An accelerometer glitch row is refused by `calib accel` and `calib mag` with its line and
+    /// column (line 101 lies in the first pose, held from 0 to 2 s); nothing is written.
+    #[test]
+    fn an_accelerometer_glitch_names_its_line_and_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = write_record_glitch(dir.path(), "ay", 101, "1e4");
+        let out = dir.path().join("calib.toml");
+        for (target, what) in [
+            (Target::Accel, "accelerometer"),
+            (Target::Mag, "magnetometer"),
+        ] {
+            let err = run(args(target, &input, Some(out.clone()), None)).unwrap_err();
+            let msg = format!("{err:#}");
+            assert!(
+                msg.contains(&format!(
+                    "rec.csv, line 101, column `ay`: {what} calibration"
+                )) && msg.contains("10000"),
+                "{msg}"
+            );
+            assert!(!out.exists());
+        }
+    }
+
+    /// A 1e6 rad/s gyro row inside the first static pose (line 101) is named by the warning of
+    /// `calib gyro` (the detector leaves it out of the bias); a clean record has no warning.
+    #[test]
+    fn a_gyro_glitch_in_a_static_pose_is_a_warning() {
+        let dir = tempfile::tempdir().unwrap();
+        let columns = dlkf_io::ColumnMap::default();
+        let warning = |input: &Path| {
+            let rec = read_samples(input, &Default::default()).unwrap();
+            let d = StaticDetector::default();
+            spike_warning(input, &rec.samples, &d, &rec.lines, &columns)
+        };
+        assert_eq!(warning(&write_record(dir.path(), &poses())), None);
+        let input = write_record_glitch(dir.path(), "gz", 101, "1e6");
+        let w = warning(&input).expect("warning");
+        assert!(
+            w.ends_with("rec.csv, line 101, column `gz`: the reading 1000000.0 breaks a static segment, unlike the rows either side (a glitch?): it is left out of the static segments with half a window on each side"),
+            "{w}"
+        );
+        run(args(Target::Gyro, &input, None, None)).unwrap();
     }
 
     /// Refused before any fit: `--output` naming a directory, and `calib mag` on a header
@@ -839,6 +1099,7 @@ mod tests {
             output,
             plot,
             model: ModelArg::Auto,
+            hemisphere: None,
             gravity: dlkf::STANDARD_GRAVITY,
             static_window: d.window_s,
             static_gyro_std: d.gyro_std_max,
@@ -897,6 +1158,42 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 5, "no temporary file left: {names:?}");
+    }
+
+    /// `calib accel` after `calib mag` into the same file: the warning that the alignment is
+    /// stale names the file, the dip and the command to refit it; `calib mag` again and then the
+    /// same `calib accel` (the same numbers) give none.
+    #[test]
+    fn a_new_accelerometer_calibration_warns_of_a_stale_alignment() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = write_record(dir.path(), &poses());
+        let out = dir.path().join("calib.toml");
+        run(args(Target::Mag, &input, Some(out.clone()), None)).unwrap();
+        let existing = read_calibration(&out).unwrap();
+        let rec = read_samples(&input, &Default::default()).unwrap();
+        let accel = dlkf_calib::fit_accel(&rec.samples, &AccelSettings::default()).unwrap();
+        let section = Section::Accel(accel.calibration);
+        let w = stale_warning(&out, &existing, &section).expect("warning");
+        assert!(
+            w.contains("calib.toml: its [mag] alignment (dip 60.")
+                && w.ends_with(&format!(
+                    "°) was fitted with the raw accelerometer (no [accel] section then), not the one written now: refit it with `dlkf calib mag --output {}`",
+                    out.display()
+                )),
+            "{w}"
+        );
+        run(args(Target::Accel, &input, Some(out.clone()), None)).unwrap();
+        run(args(Target::Mag, &input, Some(out.clone()), None)).unwrap();
+        let refitted = read_calibration(&out).unwrap();
+        assert_eq!(stale_warning(&out, &refitted, &section), None);
+        let other = Section::Accel(Calibration::offset_only([0.1, 0.0, 0.0]));
+        let w = stale_warning(&out, &refitted, &other).expect("warning");
+        assert!(
+            w.contains(
+                "was fitted with the previous accelerometer calibration, not the one written now"
+            ),
+            "{w}"
+        );
     }
 
     /// Heading changes only: a one-line error saying what to record, and no output file.
