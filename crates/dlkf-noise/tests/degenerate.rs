@@ -25,8 +25,9 @@ fn a_scale_without_variance_is_named_as_a_data_problem() {
     );
 }
 
-/// V leaves out the drift × noise cross terms, so a model with `dr` gets no χ² or p-value; the
-/// same record's models without `dr` do.
+/// The fit's residual of a model with `dr` does not follow χ²(J − p) (its weight hardly uses the
+/// drift-dominated scales), so such a model gets no χ² or p-value; the same record's models
+/// without `dr` do.
 #[test]
 fn a_model_with_drift_has_no_chi_square() {
     let x = ErrorModel::new(vec![

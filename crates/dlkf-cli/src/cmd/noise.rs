@@ -1492,7 +1492,8 @@ mod tests {
         assert_eq!(identified("gx", &spec, &good).unwrap(), 0.5);
     }
 
-    /// A model with drift has no χ² (V leaves out drift × noise), in the table and in JSON.
+    /// A model with drift has no χ² (its residual does not follow χ²(J − p)), in the table and
+    /// in JSON.
     #[test]
     fn a_model_with_drift_reports_no_chi_square() {
         let spec = ModelSpec::parse("wn+dr").unwrap();

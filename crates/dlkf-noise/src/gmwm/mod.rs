@@ -16,8 +16,9 @@
 //! record from the fitted model (full matrix, including the correlation between scales; see
 //! the `covariance` module). The goodness-of-fit statistic `(ν̂ − ν(θ̂))ᵀ V⁻¹ (ν̂ − ν(θ̂))` is
 //! compared with χ²(J − p); it is meaningful for comparing models (Table 1's Models 1–3) and as
-//! an approximate test, since V is evaluated at the estimate. It is not computed for a model with
-//! a drift term ([`chi_square_defined`]).
+//! an approximate test, since V is evaluated at the estimate. V includes the drift × noise term
+//! of a model with a drift, but the statistic is still not computed for such a model
+//! ([`chi_square_defined`]).
 
 mod covariance;
 mod inference;
@@ -134,8 +135,12 @@ pub struct GmwmFit {
 }
 
 /// Whether [`GmwmFit::chi_square`] (and its p-value) is computed for `spec`: not for a model with
-/// a drift (`dr`) term, whose `V` leaves out the drift × noise cross terms of the wavelet
-/// variance's covariance, so that the statistic does not follow χ²(J − p).
+/// a drift (`dr`) term. `V` holds that model's drift × noise term (at the true parameters
+/// `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)` follows χ²(J)), but the fit's residual does not give χ²(J − p): the
+/// weight `Ω` from the "eta3" intervals (η = 1 at the top scale) gives the drift-dominated scales,
+/// whose `ν̂` is known to about 2 %, some 1e-8 of the weight relative to the shortest scale that
+/// `V⁻¹` gives them, so their residuals carry the error of the `ω̂` fitted on the other scales.
+/// True `wn + dr` records gave p ≤ 0.05 in 62 % of 300 seeds (docs/noise.md).
 pub fn chi_square_defined(spec: &ModelSpec) -> bool {
     !spec.kinds.contains(&TermKind::Drift)
 }
@@ -298,5 +303,240 @@ fn parameter_names(kind: TermKind) -> &'static [&'static str] {
         TermKind::RandomWalk => &["gamma2"],
         TermKind::Drift => &["omega"],
         TermKind::Ar1 => &["phi", "sigma2"],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wavelet::{wavelet_variance, WaveletSettings};
+    use dlkf_sim::error_models::{ErrorModel, ErrorTerm};
+    use nalgebra::{DMatrix, DVector};
+
+    /// `rᵀ V⁻¹ r`.
+    fn quadratic(r: &DVector<f64>, v: &DMatrix<f64>) -> Option<f64> {
+        Some((r.transpose() * v.clone().try_inverse()? * r)[(0, 0)])
+    }
+
+    /// `rᵀ Σ⁺ r` with `Σ = (I − AB) V (I − AB)ᵀ` (rank J − p) the covariance of the fit's residual
+    /// `r = (I − AB)(ν̂ − ν)` to first order, `A = ∂ν/∂ln θ`, `B = (AᵀΩA)⁻¹AᵀΩ`.
+    fn residual_statistic(
+        r: &DVector<f64>,
+        v: &DMatrix<f64>,
+        model: &Model,
+        wv: &WaveletVariance,
+        omega: &[f64],
+    ) -> Option<f64> {
+        let theta = model.parameters();
+        let spec = model.spec();
+        let (j, p) = (wv.len(), theta.len());
+        let mut a = DMatrix::zeros(j, p);
+        for k in 0..p {
+            let h = 1e-6 * theta[k].abs();
+            let (mut up, mut down) = (theta.clone(), theta.clone());
+            up[k] += h;
+            down[k] -= h;
+            let (mu, md) = (spec.model(&up), spec.model(&down));
+            for (i, &t) in wv.tau.iter().enumerate() {
+                let d = mu.wavelet_variance(t as f64) - md.wavelet_variance(t as f64);
+                a[(i, k)] = d / (2.0 * h) * theta[k];
+            }
+        }
+        let largest = omega.iter().fold(0.0_f64, |m, &x| m.max(x));
+        let w = DMatrix::from_diagonal(&DVector::from_iterator(
+            j,
+            omega.iter().map(|x| x / largest),
+        ));
+        let b = (a.transpose() * &w * &a).try_inverse()? * a.transpose() * &w;
+        let m = DMatrix::identity(j, j) - &a * b;
+        let sigma = &m * v * m.transpose();
+        let d = DMatrix::from_diagonal(&DVector::from_iterator(
+            j,
+            (0..j).map(|i| 1.0 / sigma[(i, i)].sqrt()),
+        ));
+        let eig = (&d * sigma * &d).symmetric_eigen();
+        let rn = &d * r;
+        let mut order: Vec<usize> = (0..j).collect();
+        order.sort_by(|&x, &y| eig.eigenvalues[y].total_cmp(&eig.eigenvalues[x]));
+        Some(
+            order
+                .iter()
+                .take(j - p)
+                .map(|&k| eig.eigenvectors.column(k).dot(&rn).powi(2) / eig.eigenvalues[k])
+                .sum(),
+        )
+    }
+
+    /// Fractions of the p-values at or below 0.05, 0.1 and 0.5.
+    fn fractions(ps: &[f64]) -> [f64; 3] {
+        [0.05, 0.1, 0.5].map(|x| ps.iter().filter(|&&p| p <= x).count() as f64 / ps.len() as f64)
+    }
+
+    fn env(name: &str, default: u64) -> u64 {
+        std::env::var(name)
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(default)
+    }
+
+    /// The true models of the Monte Carlo checks: white noise σ = 2e-3 (the `wn+rw` validation
+    /// record's) with a drift ω = 1e-9 per sample that dominates the top four scales of 10⁶
+    /// samples; the same with a random walk γ = 1e-5 and ω = 5e-8 (WN below τ ≈ 700, RW up to
+    /// τ ≈ 5e4, drift above); `wn+rw` without drift as the control.
+    fn true_models() -> [(&'static str, Vec<ErrorTerm>, Vec<f64>); 3] {
+        let (sigma, omega) = (2e-3_f64, 1e-9_f64);
+        let (gamma, omega2) = (1e-5_f64, 5e-8_f64);
+        [
+            (
+                "wn+dr",
+                vec![
+                    ErrorTerm::White { sigma },
+                    ErrorTerm::Drift { slope: omega },
+                ],
+                vec![sigma * sigma, omega],
+            ),
+            (
+                "wn+rw+dr",
+                vec![
+                    ErrorTerm::White { sigma },
+                    ErrorTerm::RandomWalk { gamma },
+                    ErrorTerm::Drift { slope: omega2 },
+                ],
+                vec![sigma * sigma, gamma * gamma, omega2],
+            ),
+            (
+                "wn+rw",
+                vec![
+                    ErrorTerm::White { sigma },
+                    ErrorTerm::RandomWalk { gamma: 1e-6 },
+                ],
+                vec![sigma * sigma, 1e-12],
+            ),
+        ]
+    }
+
+    /// At the true parameters, `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)` is χ²(J) when V is right: with a drift,
+    /// only if V holds the drift × noise term (without it, p ≤ 0.05 in 93 of 100 seeds).
+    #[test]
+    fn with_drift_the_wavelet_variance_scatters_as_v_says() {
+        let (sigma, omega) = (2e-3_f64, 1e-8_f64);
+        let model = ErrorModel::new(vec![
+            ErrorTerm::White { sigma },
+            ErrorTerm::Drift { slope: omega },
+        ]);
+        let truth = ModelSpec::parse("wn+dr")
+            .unwrap()
+            .model(&[sigma * sigma, omega]);
+        let noise = ModelSpec::parse("wn").unwrap().model(&[sigma * sigma]);
+        let (mut p_new, mut p_old) = (Vec::new(), Vec::new());
+        for seed in 0..100 {
+            let x = model.series(100_000, 500 + seed);
+            let wv = wavelet_variance(&x, &WaveletSettings::default(), &mut |_| {}).unwrap();
+            let e = DVector::from_iterator(
+                wv.len(),
+                (0..wv.len()).map(|i| wv.variance[i] - truth.wavelet_variance(wv.tau[i] as f64)),
+            );
+            let chi = |m: &Model| {
+                let v = covariance::gaussian_covariance(m, &wv.tau, wv.samples);
+                chi_square_sf(quadratic(&e, &v).unwrap(), wv.len() as f64).unwrap()
+            };
+            p_new.push(chi(&truth));
+            p_old.push(chi(&noise));
+        }
+        let (new, old) = (fractions(&p_new), fractions(&p_old));
+        eprintln!("p <= 0.05, 0.1, 0.5: with the term {new:?}, without {old:?}");
+        assert!(new[0] <= 0.12 && (0.3..=0.7).contains(&new[2]), "{new:?}");
+        assert!(old[0] > 0.5, "{old:?}");
+    }
+
+    /// The figures of docs/noise.md: for each true model, fits of `DLKF_MC_SEEDS` (300) records
+    /// of `DLKF_MC_N` (10⁶) samples; p-values of the χ² at the truth (χ²(J), V with and without
+    /// the drift term), of the reported χ² and of the residual statistic `rᵀΣ⁺r`; interval
+    /// coverage and mean SE / SD of each parameter.
+    /// `cargo test -p dlkf-noise --release --lib chi_square_survey -- --ignored --nocapture`
+    #[test]
+    #[ignore = "Monte Carlo survey, about a minute per 100 seeds"]
+    fn chi_square_survey() {
+        let n = env("DLKF_MC_N", 1_000_000) as usize;
+        let seeds = env("DLKF_MC_SEEDS", 300);
+        for (spec, terms, truth) in true_models() {
+            let spec = ModelSpec::parse(spec).unwrap();
+            let generator = ErrorModel::new(terms);
+            let true_model = spec.model(&truth);
+            let mut noise = true_model.clone();
+            noise.terms.retain(|t| t.kind() != TermKind::Drift);
+            let mut p: [Vec<f64>; 4] = Default::default();
+            let mut covered = vec![0; truth.len()];
+            let mut estimates = vec![Vec::new(); truth.len()];
+            let mut ses = vec![Vec::new(); truth.len()];
+            for s in 0..seeds {
+                let x = generator.series(n, 1000 + s);
+                let wv = wavelet_variance(&x, &WaveletSettings::default(), &mut |_| {}).unwrap();
+                let j = wv.len();
+                let e = DVector::from_iterator(
+                    j,
+                    (0..j).map(|i| wv.variance[i] - true_model.wavelet_variance(wv.tau[i] as f64)),
+                );
+                for (k, m) in [&true_model, &noise].into_iter().enumerate() {
+                    let v = covariance::gaussian_covariance(m, &wv.tau, wv.samples);
+                    p[k].push(chi_square_sf(quadratic(&e, &v).unwrap(), j as f64).unwrap());
+                }
+                let f = fit(&wv, &spec, &GmwmSettings::default(), &mut |_| {}).unwrap();
+                let dof = f.dof as f64;
+                // The reported statistic, whether or not `chi_square_defined` lets it through.
+                let v_hat = covariance::gaussian_covariance(&f.model, &wv.tau, wv.samples);
+                let r = DVector::from_iterator(j, (0..j).map(|i| wv.variance[i] - f.fitted[i]));
+                if let Some(x) = quadratic(&r, &v_hat) {
+                    p[2].push(chi_square_sf(x, dof).unwrap());
+                }
+                let omega: Vec<f64> = wv
+                    .ci_high
+                    .iter()
+                    .zip(&wv.ci_low)
+                    .map(|(h, l)| 1.0 / (h - l).powi(2))
+                    .collect();
+                if let Some(x) = residual_statistic(&r, &v_hat, &f.model, &wv, &omega) {
+                    p[3].push(chi_square_sf(x, dof).unwrap());
+                }
+                for (k, &t) in truth.iter().enumerate() {
+                    let q = &f.parameters[k];
+                    estimates[k].push(q.estimate);
+                    if let Some(se) = q.std_error {
+                        ses[k].push(se);
+                    }
+                    if matches!((q.ci_low, q.ci_high), (Some(lo), Some(hi)) if lo <= t && t <= hi) {
+                        covered[k] += 1;
+                    }
+                }
+            }
+            eprintln!("{} N={n} seeds={seeds}", spec.to_model_string());
+            for (name, ps) in [
+                "truth, V with the drift term",
+                "truth, V without it",
+                "fit, reported rᵀV⁻¹r",
+                "fit, rᵀΣ⁺r",
+            ]
+            .iter()
+            .zip(&p)
+            {
+                eprintln!(
+                    "  {name:<30} p <= 0.05, 0.1, 0.5: {:.3?} ({} seeds)",
+                    fractions(ps),
+                    ps.len()
+                );
+            }
+            for k in 0..truth.len() {
+                let m = estimates[k].iter().sum::<f64>() / seeds as f64;
+                let sd = (estimates[k].iter().map(|e| (e - m).powi(2)).sum::<f64>()
+                    / (seeds - 1) as f64)
+                    .sqrt();
+                let se = ses[k].iter().sum::<f64>() / ses[k].len().max(1) as f64;
+                eprintln!(
+                    "  parameter {k}: covered {}/{seeds}, mean SE / SD {:.2}",
+                    covered[k],
+                    se / sd
+                );
+            }
+        }
     }
 }
