@@ -662,7 +662,7 @@ fn glitches_are_reported_or_rejected_with_strict() {
         &["--strict"],
     );
     assert!(
-        msg.contains("glitch.csv: line 9: the magnetometer reading is outside mag_gate.glitch_ratio's limits"),
+        msg.contains("glitch.csv: line 9: columns mx, my, mz: the magnetometer reading is outside mag_gate.glitch_ratio's limits, expected one within that factor of the field of the readings before it"),
         "{msg}"
     );
     let accel_only = rest_rows(10).replacen(
@@ -672,7 +672,7 @@ fn glitches_are_reported_or_rejected_with_strict() {
     );
     let msg = filter_fails("glitch.csv", accel_only.as_bytes(), &["--strict"]);
     assert!(
-        msg.contains("glitch.csv: line 8: the accelerometer reading is above accel_max_g"),
+        msg.contains("glitch.csv: line 8: columns ax, ay, az: the accelerometer reading is above accel_max_g, expected one a sensor can report"),
         "{msg}"
     );
 }

@@ -547,7 +547,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("mag_gate.learning_time", "Time constant with which the reference follows accepted samples, s; omit for a fixed reference.", Present),
     ("mag_gate.filter_time", "Time constant of the low-passed field that the gate tests, s; omit to test raw samples.", Present),
     ("mag_gate.new_field_time", "Accept a new steady field (e.g. another room) after this long, s; omit for never.", Present),
-    ("mag_gate.glitch_ratio", "A sample more than this many times both the reference's and the low-passed field's magnitude, or less than the low-passed field's divided by it, is a glitch, skipped (no magnetometer reads 1000 times the Earth's field), unless such samples have lasted 1 s; dimensionless, ≥ 10; omit for no limit.", Present),
+    ("mag_gate.glitch_ratio", "A sample more than this many times both the reference's and the low-passed field's magnitude, or (with filter_time) less than the low-passed field's divided by it, is a glitch, skipped (no magnetometer reads 1000 times the Earth's field), unless such samples have lasted 1 s; dimensionless, ≥ 10; omit for no limit.", Present),
     ("startup", "Fast convergence after initialisation. `startup = false` (above the first table) switches it off.", Present),
     ("startup.duration", "Length of the start-up phase after the first accelerometer sample, s (magnetometer gates bypassed, heading gain floor).", Present),
     ("startup.gravity_std", "Initial one-sigma of each gravity-state component, m/s².", Present),

@@ -10,8 +10,8 @@ use crate::vector::{cov_to_na, from_na, product, to_na, unit, Vec3};
 use crate::{FieldReference, MagGate, MagneticModel, Real, Rejection, Settings};
 use nalgebra::{Matrix3, Vector3};
 
-/// How long a run of samples above [`MagGate::glitch_ratio`] times the reference lasts before
-/// it is taken as the field rather than glitches, s.
+/// How long a run of samples outside [`MagGate::glitch_ratio`]'s limits lasts before it is
+/// taken as the field rather than glitches, s.
 pub const MAG_GLITCH_RUN_TIME: f64 = 1.0;
 
 /// What the magnetic stage needs to know about the moment of a magnetometer sample.
@@ -249,15 +249,17 @@ impl<T: Real> MagneticState<T> {
     }
 
     /// [`MagGate::glitch_ratio`]'s test of the sample `m`: more than that many times both the
-    /// reference magnitude and the gate's low-passed field, or less than the low-passed field
-    /// divided by it, unless it continues a run of such samples (at least one before it) that
-    /// has lasted [`MAG_GLITCH_RUN_TIME`] since the last sample the stage took in: then the
-    /// field has changed, and the low-pass restarts at `m` (averaging across a jump of that size
-    /// means nothing). Counts the run in `outside_glitch_limits`.
+    /// reference magnitude and the gate's low-passed field, or, with a low-pass
+    /// ([`MagGate::filter_time`]), less than the low-passed field divided by it, unless it
+    /// continues a run of such samples (at least one before it) that has lasted
+    /// [`MAG_GLITCH_RUN_TIME`] since the last sample the stage took in: then the field has
+    /// changed, and the low-pass restarts at `m` (averaging across a jump of that size means
+    /// nothing). Counts the run in `outside_glitch_limits`.
     ///
     /// The lower limit is the low-pass's own: a field that comes back after a run taken as the
     /// field (1e100 µT, say) would otherwise wait for the low-pass to decay from the run's
-    /// magnitude, 0.7 s per factor of 10 with `filter_time` 0.3 s (a minute for 1e100).
+    /// magnitude, 0.7 s per factor of 10 with `filter_time` 0.3 s (a minute for 1e100). Without
+    /// a low-pass nothing remembers the run, and there is no lower limit.
     #[inline(always)]
     pub(crate) fn is_glitch(&mut self, g: &MagGate<T>, m: &Vector3<T>) -> bool {
         let Some(ratio) = g.glitch_ratio else {
@@ -266,7 +268,8 @@ impl<T: Real> MagneticState<T> {
         let filtered = to_na(self.filtered).norm_squared();
         let usual = max(self.reference_norm * self.reference_norm, filtered);
         let (m2, r2) = (m.norm_squared(), ratio * ratio);
-        if m2 <= r2 * usual && m2 * r2 >= filtered {
+        let above_lower = g.filter_time.is_none() || m2 * r2 >= filtered;
+        if m2 <= r2 * usual && above_lower {
             self.outside_glitch_limits = T::zero();
             return false;
         }

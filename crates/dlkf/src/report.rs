@@ -42,9 +42,10 @@ pub enum Rejection {
     /// Eq 14: `| ‖m‖ − ‖h‖ | ≥ ξ_m` (magnetic disturbance).
     MagneticNorm,
     /// The magnetometer's magnitude is more than [`crate::MagGate::glitch_ratio`] times the
-    /// reference's and the gate low-pass's, or less than the low-pass's divided by it, in a run
-    /// of such samples shorter than 1 s: a glitch, which changes nothing but the remembered
-    /// previous sample and the run's count (a run that lasts is the field).
+    /// reference's and the gate low-pass's, or less than the low-pass's divided by it (with
+    /// `filter_time`), in a run of such samples shorter than 1 s: a glitch, which changes
+    /// nothing but the remembered previous sample and the run's count (a run that lasts is the
+    /// field).
     MagneticRange,
     /// The measured dip angle differs from the reference by the gate width or more.
     MagneticDip,

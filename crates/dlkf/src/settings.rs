@@ -96,9 +96,9 @@ pub struct MagGate<T> {
     /// `None`: never. Default 30 s.
     pub new_field_time: Option<T>,
     /// A sample whose magnitude exceeds this many times both the reference magnitude and the
-    /// gate's low-passed field, or lies below the low-passed field divided by it, is a glitch
-    /// (no magnetometer reads 1000 times the Earth's field; the widest common range, ±4900 µT,
-    /// is about 100 times it): rejected as
+    /// gate's low-passed field, or (with `filter_time`) lies below the low-passed field divided
+    /// by it, is a glitch (no magnetometer reads 1000 times the Earth's field; the widest
+    /// common range, ±4900 µT, is about 100 times it): rejected as
     /// [`crate::Rejection::MagneticRange`] before it reaches the low-pass, the timers or the
     /// reference, so it changes nothing but the remembered previous sample and the count of
     /// such samples in a row. Without it, one reading of 1e10 µT kept the default gate
@@ -107,9 +107,10 @@ pub struct MagGate<T> {
     /// the low-pass restarts at it and its samples go to the gate, so nothing (a reference in
     /// another unit, a low first reading) can lock the stage out for good, while a burst of
     /// glitches shorter than that changes nothing. When the field comes back after a run that
-    /// lasted, its samples lie below the limit of the low-pass (which restarted at the run):
-    /// they are glitches until they too have lasted 1 s (without the lower limit the low-pass
-    /// decayed from the run's magnitude, 0.7 s per factor of 10: a minute after 1e100 µT).
+    /// lasted, its samples lie below the lower limit of the low-pass (which restarted at the
+    /// run): they are glitches until they too have lasted 1 s (without the lower limit the
+    /// low-pass decayed from the run's magnitude, 0.7 s per factor of 10: a minute after
+    /// 1e100 µT). Without a low-pass there is no lower limit (nothing remembers the run).
     /// `None` (paper): no limit. Default 1000, dimensionless; at least 10.
     pub glitch_ratio: Option<T>,
 }

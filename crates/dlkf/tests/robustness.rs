@@ -598,12 +598,14 @@ fn a_quiet_sensor_keeps_a_valid_f32_state() {
     }
 }
 
-/// A magnetometer reading far above both the reference and the previous sample is a glitch:
-/// it changes nothing but the remembered previous sample, and the next good sample is used at
-/// once. Without the limit, one reading of 1e10 µT fed the default gate's low-pass, which then
-/// rejected good samples for seconds. Nothing locks the stage out, since a field that persists
-/// for two samples is no glitch: not a reference in another unit (here 4,470 times too small),
-/// with or without start-up and a low reading on the way, nor a first reading of 0.006 µT.
+/// A magnetometer reading far above both the reference and the low-passed field (or far below
+/// the low-passed field) is a glitch: it changes nothing but the remembered previous sample,
+/// and the next good sample is used at once. Without the limit, one reading of 1e10 µT fed the
+/// default gate's low-pass, which then rejected good samples for seconds. Nothing locks the
+/// stage out, since a run of such samples that lasts 1 s is the field: not a reference in
+/// another unit (here 4,470 times too small), with or without start-up and a low reading on
+/// the way, nor a first reading of 0.006 µT; and the field coming back after such a run costs
+/// 1 s with the low-pass, nothing without it.
 #[test]
 fn a_magnetometer_glitch_changes_nothing() {
     let q = q_deg(10.0, -20.0, 30.0);
@@ -699,6 +701,31 @@ fn a_magnetometer_glitch_changes_nothing() {
         "{first}"
     );
     assert!(long.estimate().unwrap().quaternion().unwrap().angle_to(&q) < 1e-2);
+    // without a low-pass nothing remembers the run: the returning field is used at once
+    let gate = Settings::<f64>::default().mag_gate.unwrap();
+    let unfiltered = Settings {
+        mag_gate: Some(dlkf::MagGate {
+            filter_time: None,
+            ..gate
+        }),
+        ..Settings::default()
+    };
+    let mut f = Dlkf::<f64>::new(unfiltered).unwrap();
+    let mut rng = common::Rng::new(13);
+    for _ in 0..1000 {
+        f.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
+    }
+    for _ in 0..120 {
+        let m = add([1e100, mag[1], mag[2]], rng.gauss3(0.1));
+        f.update([0.0; 3], accel, Some(m), 0.01);
+    }
+    let back = (0..100)
+        .filter(|_| {
+            let r = f.update([0.0; 3], accel, Some(add(mag, rng.gauss3(0.1))), 0.01);
+            r.mag.unwrap().outcome != Outcome::Accepted
+        })
+        .count();
+    assert_eq!(back, 0);
     let gate = Settings::<f64>::default().mag_gate.unwrap();
     let unlimited = Settings {
         mag_gate: Some(dlkf::MagGate {

@@ -136,10 +136,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 continue;
             }
             let at = format!("{}: line {}", reader.file(), reader.line());
-            let (sensor, limit) = GLITCH_LIMITS[k];
+            let limit = &GLITCH_LIMITS[k];
             if args.strict {
+                let columns = limit.columns.map(|c| options.columns.header_name(c));
                 anyhow::bail!(
-                    "{at}: the {sensor} reading is {limit}, expected one a sensor can report"
+                    "{at}: columns {}: the {} reading is {}, expected {}",
+                    columns.join(", "),
+                    limit.sensor,
+                    limit.beyond,
+                    limit.expected
                 );
             }
             glitches[k].0 += 1;
@@ -192,10 +197,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
         );
     }
-    for ((sensor, limit), (n, first)) in GLITCH_LIMITS.iter().zip(glitches) {
+    for (limit, (n, first)) in GLITCH_LIMITS.iter().zip(glitches) {
         if let Some(first) = first {
             eprintln!(
-                "dlkf: warning: {n} {sensor} reading(s) {limit} were skipped as glitches (first: {first}; use --strict to reject them)"
+                "dlkf: warning: {n} {} reading(s) {} were skipped as glitches (first: {first}; use --strict to reject them)",
+                limit.sensor, limit.beyond
             );
         }
     }
@@ -220,11 +226,34 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The sensors whose glitches `filter` counts, with where their readings lie (the setting that
-/// defines them), in the order of [`dlkf_io::Used`]'s `accel_glitch` and `mag_glitch`.
-const GLITCH_LIMITS: [(&str, &str); 2] = [
-    ("accelerometer", "above accel_max_g"),
-    ("magnetometer", "outside mag_gate.glitch_ratio's limits"),
+/// A sensor whose glitches `filter` counts, and how its messages describe them.
+struct GlitchLimit {
+    /// The sensor's name.
+    sensor: &'static str,
+    /// Its logical columns.
+    columns: [&'static str; 3],
+    /// Where a glitch lies (naming the setting that defines it).
+    beyond: &'static str,
+    /// What `--strict` expected instead.
+    expected: &'static str,
+}
+
+/// The sensors whose glitches `filter` counts, in the order of [`dlkf_io::Used`]'s
+/// `accel_glitch` and `mag_glitch`. The magnetometer's limits are relative to the field of the
+/// readings before (the first reading sets it), so a glitch can be in those.
+const GLITCH_LIMITS: [GlitchLimit; 2] = [
+    GlitchLimit {
+        sensor: "accelerometer",
+        columns: ["ax", "ay", "az"],
+        beyond: "above accel_max_g",
+        expected: "one a sensor can report",
+    },
+    GlitchLimit {
+        sensor: "magnetometer",
+        columns: ["mx", "my", "mz"],
+        beyond: "outside mag_gate.glitch_ratio's limits",
+        expected: "one within that factor of the field of the readings before it (the glitch is in this reading, or in those that set the field: the first reading, or a run of a second)",
+    },
 ];
 
 /// Whether a write to the output failed because the reader of standard output has gone (e.g.
