@@ -242,7 +242,7 @@ pub enum CalibError {
     /// The fitted dip has the sign of the other hemisphere than the one given, at least
     /// [`crate::EQUATOR_DIP`] from zero: a magnetometer axis is reversed (see [`crate::dip_sign`]).
     #[error(
-        "magnetometer-to-accelerometer alignment: dip {:.1}° in the {hemisphere} hemisphere, expected {}: a magnetometer axis is reversed relative to the accelerometer's (check the signs of the magnetometer columns)",
+        "magnetometer-to-accelerometer alignment: dip {:.1}° in the {hemisphere} hemisphere, expected {}: a magnetometer axis is reversed relative to the accelerometer's (check the signs of the magnetometer columns, and that no accelerometer calibration mirrors the axes)",
         dip.to_degrees(),
         match hemisphere { crate::Hemisphere::North => "a positive dip", crate::Hemisphere::South => "a negative dip" }
     )]

@@ -552,7 +552,6 @@ fn a_quantised_still_magnetometer_is_not_saturated() {
 fn a_static_record_is_refused_as_a_magnetometer_calibration() {
     let (samples, _) = simulate(dlkf_sim::builtin_toml("static").unwrap(), 1);
     let err = fit_mag(&samples, None, &MagSettings::default()).unwrap_err();
-    println!("{err}");
     assert!(
         matches!(err, CalibError::NoEllipsoid { residual, .. } if residual > 0.2),
         "{err:?}"
@@ -640,12 +639,12 @@ fn a_dip_against_the_hemisphere_is_refused() {
         }
     }
     let err = fit_mag(&samples, None, &settings(Some(Hemisphere::North))).unwrap_err();
-    println!("{err}");
     assert!(
         err.to_string().starts_with(
             "magnetometer-to-accelerometer alignment: dip -60.0° in the northern hemisphere, \
              expected a positive dip: a magnetometer axis is reversed relative to the \
-             accelerometer's (check the signs of the magnetometer columns)"
+             accelerometer's (check the signs of the magnetometer columns, and that no \
+             accelerometer calibration mirrors the axes)"
         ),
         "{err}"
     );

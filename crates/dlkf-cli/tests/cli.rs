@@ -1390,10 +1390,22 @@ fn a_mirroring_calibration_is_a_warning() {
         .arg(&input)
         .arg("--output")
         .arg(&cal)
-        .assert();
+        .assert()
+        .success();
     let err = stderr(&a);
     assert_eq!(err.matches("mirrors the axes").count(), 1, "{err}");
     assert!(err.contains(warning), "{err}");
+    // `calib mag` replaces the [mag] section: what it held does not matter (this record has no
+    // ellipsoid to fit, so the run fails, but only after reading the file)
+    let a = dlkf()
+        .args(["calib", "mag", "--input"])
+        .arg(&input)
+        .arg("--output")
+        .arg(&cal)
+        .assert()
+        .failure();
+    let err = stderr(&a);
+    assert!(!err.contains("mirrors the axes"), "{err}");
 }
 
 /// A level sensor at rest for `rest` rows, then rolling at 0.5 rad/s for `rolling` rows, at

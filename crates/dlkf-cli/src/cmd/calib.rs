@@ -156,7 +156,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     check_units(&args.input, &samples, args.gravity, &choice)?;
     let existing = match &args.output {
-        Some(p) if p.exists() => read_calibration(p)?,
+        Some(p) if p.exists() => read_calibration(p, args.target)?,
         _ => ImuCalibration::default(),
     };
     let detector = StaticDetector {
@@ -167,9 +167,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         min_duration_s: args.static_min_duration,
     };
     out!("static detector: {}", detector.describe());
-    if let Some(w) = spike_warning(&args.input, &samples, &detector, &lines, &options.columns) {
-        eprintln!("dlkf: warning: {w}");
-    }
+    // printed once the fit has succeeded: a glitch that refuses the fit is named by its error
+    let spikes = spike_warning(&args.input, &samples, &detector, &lines, &options.columns);
     let (section, figure) = match choice {
         Choice::Mag(model) => calibrate_mag(
             &samples,
@@ -190,6 +189,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         anyhow::Error::new(e).context(what)
     })?;
+    if let Some(w) = spikes {
+        eprintln!("dlkf: warning: {w}");
+    }
     // both outputs are made before either is moved into place
     let plot = args.plot.as_deref().map(|p| figure.render(p)).transpose()?;
     let stale = args
@@ -228,15 +230,15 @@ fn stale_warning(
         "the raw accelerometer (no [accel] section then)"
     };
     Some(format!(
-        "{}: its [mag] alignment (dip {:.1}°) was fitted with {previous}, not the one written now: refit it with `dlkf calib mag --output {}`",
+        "{}: its [mag] alignment (dip {:.1}°) was fitted with {previous}, not the one written now: refit it with `dlkf calib mag --input <the magnetometer recording> --output {}`",
         output.display(),
         dip.to_degrees(),
         output.display()
     ))
 }
 
-/// Where in the file an error about one reading or one column lies: `, line L, column `mx``
-/// for an outlier, `, column `ax`` for a saturated axis, else nothing.
+/// Where in the file an error about one reading or one column lies: `: line L: column `mx``
+/// for an outlier, `: column `ax`` for a saturated axis, else nothing.
 fn place(e: &dlkf_calib::CalibError, lines: &[u64], columns: &dlkf_io::ColumnMap) -> String {
     use dlkf_calib::CalibError;
     match e {
@@ -247,13 +249,13 @@ fn place(e: &dlkf_calib::CalibError, lines: &[u64], columns: &dlkf_io::ColumnMap
             ..
         } => row_place(*sensor, *index, *axis, lines, columns),
         CalibError::Saturated { sensor, axis, .. } => {
-            format!(", column `{}`", column(*sensor, *axis, columns))
+            format!(": column `{}`", column(*sensor, *axis, columns))
         }
         _ => String::new(),
     }
 }
 
-/// `, line L, column `gx``: where the reading of `sensor` on `axis` in sample `index` lies.
+/// `: line L: column `gx``: where the reading of `sensor` on `axis` in sample `index` lies.
 fn row_place(
     sensor: dlkf_calib::Sensor,
     index: usize,
@@ -263,8 +265,8 @@ fn row_place(
 ) -> String {
     let line = lines
         .get(index)
-        .map_or(String::new(), |l| format!(", line {l}"));
-    format!("{line}, column `{}`", column(sensor, axis, columns))
+        .map_or(String::new(), |l| format!(": line {l}"));
+    format!("{line}: column `{}`", column(sensor, axis, columns))
 }
 
 /// The header name of `sensor`'s column on `axis`.
@@ -505,9 +507,18 @@ fn read_samples(path: &Path, options: &dlkf_io::ImuReaderOptions) -> anyhow::Res
     })
 }
 
-/// Reads the calibration file to merge into, with its warnings (imu_input::load_calibration).
-fn read_calibration(path: &Path) -> anyhow::Result<ImuCalibration<f64>> {
-    super::imu_input::load_calibration(path)
+/// Reads the calibration file to merge into, with the warnings about the sections this run
+/// keeps (the `target`'s own section is replaced, so what it holds does not matter).
+fn read_calibration(path: &Path, target: Target) -> anyhow::Result<ImuCalibration<f64>> {
+    let cal = dlkf_io::load_calibration(path)?;
+    let mut kept = cal;
+    match target {
+        Target::Mag => kept.mag = None,
+        Target::Accel => kept.accel = None,
+        Target::Gyro => kept.gyro = None,
+    }
+    super::imu_input::warn_calibration(path, &kept);
+    Ok(cal)
 }
 
 /// The calibration file's text, staged for `path`.
@@ -579,7 +590,14 @@ fn print_mag(fit: &MagFit, hemisphere: Option<Hemisphere>) {
             );
         }
         Alignment::Skipped(why) => {
-            eprintln!("dlkf: warning: magnetometer not aligned to the accelerometer, no dip: {why}")
+            let unchecked = if hemisphere.is_some() {
+                " (so --hemisphere was not checked)"
+            } else {
+                ""
+            };
+            eprintln!(
+                "dlkf: warning: magnetometer not aligned to the accelerometer, no dip{unchecked}: {why}"
+            )
         }
     }
     print_quality(&fit.quality, MAG_UNIT, "72 equal-area cells");
@@ -949,7 +967,7 @@ mod tests {
         let err = run(args(Target::Mag, &input, Some(out.clone()), None)).unwrap_err();
         let msg = format!("{err:#}");
         assert!(
-            msg.contains("rec.csv, line 701, column `mx`: magnetometer calibration")
+            msg.contains("rec.csv: line 701: column `mx`: magnetometer calibration")
                 && msg.contains("10000"),
             "{msg}"
         );
@@ -964,7 +982,7 @@ mod tests {
             run(args(Target::Mag, &clipped, None, None)).unwrap_err()
         );
         assert!(
-            msg.contains("rec.csv, column `mz`") && msg.contains("read exactly 80"),
+            msg.contains("rec.csv: column `mz`") && msg.contains("read exactly 80"),
             "{msg}"
         );
     }
@@ -997,7 +1015,7 @@ mod tests {
             let msg = format!("{err:#}");
             assert!(
                 msg.contains(&format!(
-                    "rec.csv, line 101, column `ay`: {what} calibration"
+                    "rec.csv: line 101: column `ay`: {what} calibration"
                 )) && msg.contains("10000"),
                 "{msg}"
             );
@@ -1020,7 +1038,7 @@ mod tests {
         let input = write_record_glitch(dir.path(), "gz", 101, "1e6");
         let w = warning(&input).expect("warning");
         assert!(
-            w.ends_with("rec.csv, line 101, column `gz`: the reading 1000000.0 breaks a static segment, unlike the rows either side (a glitch?): it is left out of the static segments with half a window on each side"),
+            w.ends_with("rec.csv: line 101: column `gz`: the reading 1000000.0 breaks a static segment, unlike the rows either side (a glitch?): it is left out of the static segments with half a window on each side"),
             "{w}"
         );
         run(args(Target::Gyro, &input, None, None)).unwrap();
@@ -1146,7 +1164,7 @@ mod tests {
             run(args(t, &input, Some(out.clone()), Some(plot.clone()))).unwrap();
             assert!(plot.exists());
         }
-        let cal = read_calibration(&out).unwrap();
+        let cal = dlkf_io::load_calibration(&out).unwrap();
         let gyro = cal.gyro.expect("gyro section");
         assert!((gyro.offset[1] + 0.02).abs() < 1e-3, "{gyro:?}");
         assert!((cal.accel.expect("accel section").offset[2] - 0.3).abs() < 0.02);
@@ -1169,7 +1187,7 @@ mod tests {
         let input = write_record(dir.path(), &poses());
         let out = dir.path().join("calib.toml");
         run(args(Target::Mag, &input, Some(out.clone()), None)).unwrap();
-        let existing = read_calibration(&out).unwrap();
+        let existing = dlkf_io::load_calibration(&out).unwrap();
         let rec = read_samples(&input, &Default::default()).unwrap();
         let accel = dlkf_calib::fit_accel(&rec.samples, &AccelSettings::default()).unwrap();
         let section = Section::Accel(accel.calibration);
@@ -1177,14 +1195,14 @@ mod tests {
         assert!(
             w.contains("calib.toml: its [mag] alignment (dip 60.")
                 && w.ends_with(&format!(
-                    "°) was fitted with the raw accelerometer (no [accel] section then), not the one written now: refit it with `dlkf calib mag --output {}`",
+                    "°) was fitted with the raw accelerometer (no [accel] section then), not the one written now: refit it with `dlkf calib mag --input <the magnetometer recording> --output {}`",
                     out.display()
                 )),
             "{w}"
         );
         run(args(Target::Accel, &input, Some(out.clone()), None)).unwrap();
         run(args(Target::Mag, &input, Some(out.clone()), None)).unwrap();
-        let refitted = read_calibration(&out).unwrap();
+        let refitted = dlkf_io::load_calibration(&out).unwrap();
         assert_eq!(stale_warning(&out, &refitted, &section), None);
         let other = Section::Accel(Calibration::offset_only([0.1, 0.0, 0.0]));
         let w = stale_warning(&out, &refitted, &other).expect("warning");

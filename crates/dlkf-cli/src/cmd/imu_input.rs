@@ -36,11 +36,17 @@ pub fn warn(file: &str, problem: &UnitProblem) {
 }
 
 /// Reads a calibration file (`dlkf_io::load_calibration`) and prints its warnings
-/// (`dlkf_io::calibration_warnings`: a section whose matrix mirrors the axes), once each.
+/// ([`warn_calibration`]).
 pub fn load_calibration(path: &std::path::Path) -> anyhow::Result<dlkf::ImuCalibration<f64>> {
     let cal = dlkf_io::load_calibration(path)?;
-    for w in dlkf_io::calibration_warnings(path, &cal) {
+    warn_calibration(path, &cal);
+    Ok(cal)
+}
+
+/// Prints the warnings about a calibration read from `path` (`dlkf_io::calibration_warnings`:
+/// a section whose matrix mirrors the axes), once each.
+pub fn warn_calibration(path: &std::path::Path, cal: &dlkf::ImuCalibration<f64>) {
+    for w in dlkf_io::calibration_warnings(path, cal) {
         eprintln!("dlkf: warning: {w}");
     }
-    Ok(cal)
 }
