@@ -25,21 +25,23 @@ fn a_scale_without_variance_is_named_as_a_data_problem() {
     );
 }
 
-/// The fit's residual of a model with `dr` does not follow χ²(J − p) (its weight hardly uses the
-/// drift-dominated scales), so such a model gets no χ² or p-value; the same record's models
-/// without `dr` do.
+/// A model with `dr` has a χ² like any other (`rᵀΣ⁺r` on rank Σ = J − p dof), and on its own
+/// record it does not reject it.
 #[test]
-fn a_model_with_drift_has_no_chi_square() {
+fn a_model_with_drift_has_a_chi_square() {
     let x = ErrorModel::new(vec![
         ErrorTerm::White { sigma: 1.0 },
         ErrorTerm::Drift { slope: 1e-5 },
     ])
     .series(100_000, 3);
+    let wv = wavelet_variance(&x, &WaveletSettings::default(), &mut |_| {}).unwrap();
     let with_drift = fit(&x, "wn+dr").unwrap();
-    assert_eq!((with_drift.chi_square, with_drift.p_value), (None, None));
-    assert!(!gmwm::chi_square_defined(
-        &ModelSpec::parse("wn+dr").unwrap()
-    ));
+    assert_eq!(with_drift.dof, wv.len() as i64 - 2);
+    assert!(with_drift.chi_square.is_some_and(|c| c >= 0.0));
+    assert!(
+        with_drift.p_value.is_some_and(|p| p > 0.01),
+        "{with_drift:?}"
+    );
     let without = fit(&x, "wn+rw").unwrap();
     assert!(without.chi_square.is_some() && without.p_value.is_some());
 }

@@ -716,11 +716,9 @@ fn print_readout(r: &AllanReadout, gyro: bool) {
     );
 }
 
-/// The goodness of fit as printed: χ² and its p-value, or why there is none.
-fn fit_text(spec: &ModelSpec, fit: &GmwmFit) -> String {
-    if !gmwm::chi_square_defined(spec) {
-        return "χ² not available for models with dr".into();
-    }
+/// The goodness of fit as printed: the residual χ² (`rᵀΣ⁺r`, docs/noise.md) on its degrees of
+/// freedom and its p-value.
+fn fit_text(fit: &GmwmFit) -> String {
     let p = fit.p_value.map(|p| format!(" (p = {p:.3})"));
     format!(
         "χ² {} on {} dof{}",
@@ -752,7 +750,7 @@ fn print_tables(results: &[ColumnResult], rate: f64) {
                 "Model {}: objective {:.4e}, {}",
                 spec.to_model_string(),
                 fit.objective,
-                fit_text(spec, fit)
+                fit_text(fit)
             );
             out!(
                 "  {:<6} {:<8} {:>14}  {:<32}",
@@ -1492,10 +1490,10 @@ mod tests {
         assert_eq!(identified("gx", &spec, &good).unwrap(), 0.5);
     }
 
-    /// A model with drift has no χ² (its residual does not follow χ²(J − p)), in the table and
-    /// in JSON.
+    /// The goodness of fit is printed for every model, a drift model's too (its `rᵀΣ⁺r` is
+    /// calibrated); one the fit could not evaluate reads "undefined" and is null in JSON.
     #[test]
-    fn a_model_with_drift_reports_no_chi_square() {
+    fn goodness_of_fit_text_and_json() {
         let spec = ModelSpec::parse("wn+dr").unwrap();
         let fit = GmwmFit {
             model: spec.model(&[1.0, 1e-5]),
@@ -1506,16 +1504,16 @@ mod tests {
             p_value: None,
             fitted: vec![],
         };
-        assert_eq!(fit_text(&spec, &fit), "χ² not available for models with dr");
+        assert_eq!(fit_text(&fit), "χ² undefined on 10 dof");
         let json = fit_json(&spec, &fit, 100.0);
         assert!(json["chi_square"].is_null() && json["p_value"].is_null());
-        let wn = ModelSpec::parse("wn").unwrap();
         let fit = GmwmFit {
             chi_square: Some(12.345),
             p_value: Some(0.5),
             ..fit
         };
-        assert_eq!(fit_text(&wn, &fit), "χ² 12.35 on 10 dof (p = 0.500)");
+        assert_eq!(fit_text(&fit), "χ² 12.35 on 10 dof (p = 0.500)");
+        assert_eq!(fit_json(&spec, &fit, 100.0)["chi_square"], 12.345);
     }
 
     /// --settings-out refuses a white-noise variance the model cannot pin down (white noise

@@ -13,12 +13,17 @@
 //! # Intervals and goodness of fit
 //! `Ψ = B V Bᵀ`, `B = (AᵀΩA)⁻¹ AᵀΩ`, `A = ∂ν/∂θ` (numerical), `θ̂ ± 1.96 √diag Ψ` (two-sided
 //! 95%, z = 1.96 rather than gmwm's 1.645). `V = cov(ν̂)` is computed exactly for a Gaussian
-//! record from the fitted model (full matrix, including the correlation between scales; see
-//! the `covariance` module). The goodness-of-fit statistic `(ν̂ − ν(θ̂))ᵀ V⁻¹ (ν̂ − ν(θ̂))` is
-//! compared with χ²(J − p); it is meaningful for comparing models (Table 1's Models 1–3) and as
-//! an approximate test, since V is evaluated at the estimate. V includes the drift × noise term
-//! of a model with a drift, but the statistic is still not computed for such a model
-//! ([`chi_square_defined`]).
+//! record from the fitted model (full matrix, including the correlation between scales and the
+//! drift × noise term of a model with a drift; see the `covariance` module).
+//!
+//! The goodness-of-fit statistic is `rᵀ Σ⁺ r`, `r = ν̂ − ν(θ̂)`, with
+//! `Σ = (I − AB) V (I − AB)ᵀ` the first-order covariance of the residual (rank `J − p`), compared
+//! with χ²(rank Σ); the p-value is `P(χ²_{rank Σ} > rᵀΣ⁺r)` (`inference::residual_chi_square`
+//! for the rank rule). It does not assume the efficient weight `Ω = V⁻¹` (with it, it is
+//! `rᵀV⁻¹r`): the fit's "eta3" Ω hardly weighs the drift-dominated scales of a model with `dr`,
+//! whose residuals then carry the error of ω̂, and `rᵀV⁻¹r` on J − p dof rejected a true
+//! `wn + dr` model in 62 % of 300 records; `rᵀΣ⁺r` in 4.3 % (docs/noise.md has the survey of
+//! seven models). V is evaluated at the estimate, so the test is approximate.
 
 mod covariance;
 mod inference;
@@ -122,27 +127,21 @@ pub struct GmwmFit {
     pub parameters: Vec<ParameterEstimate>,
     /// Minimised weighted objective `(ν̂ − ν)ᵀ Ω (ν̂ − ν)`.
     pub objective: f64,
-    /// Goodness-of-fit statistic `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)`; `None` for a model with a drift term
-    /// (see [`chi_square_defined`]) or when the wavelet variance's covariance `V` at the fit
-    /// cannot be inverted.
+    /// Goodness-of-fit statistic `rᵀ Σ⁺ r` of the residual `r = ν̂ − ν(θ̂)`, with
+    /// `Σ = (I − AB) V (I − AB)ᵀ` its first-order covariance (module docs). `None` when
+    /// `rank Σ = 0` (no fewer parameters than scales) or `Σ` cannot be decomposed reliably at
+    /// the fit (V not positive definite, singular values of the whitened residual projector
+    /// that do not separate into zeros and values ≥ 1).
     pub chi_square: Option<f64>,
-    /// Its degrees of freedom, scales − parameters (may be ≤ 0: then no p-value).
+    /// Its degrees of freedom `rank Σ` = scales − informed parameters (a parameter the data do
+    /// not inform, such as a φ pinned at its bound, is not counted; see
+    /// [`ParameterEstimate::std_error`]); scales − parameters (may be ≤ 0) when there is no
+    /// `chi_square`.
     pub dof: i64,
-    /// `P(χ²_dof > chi_square)`; `None` when `dof <= 0` or there is no `chi_square`.
+    /// `P(χ²_dof > chi_square)`; `None` when there is no `chi_square`.
     pub p_value: Option<f64>,
     /// Fitted wavelet variance `ν_j(θ̂)` at the scales of the input.
     pub fitted: Vec<f64>,
-}
-
-/// Whether [`GmwmFit::chi_square`] (and its p-value) is computed for `spec`: not for a model with
-/// a drift (`dr`) term. `V` holds that model's drift × noise term (at the true parameters
-/// `(ν̂ − ν)ᵀ V⁻¹ (ν̂ − ν)` follows χ²(J)), but the fit's residual does not give χ²(J − p): the
-/// weight `Ω` from the "eta3" intervals (η = 1 at the top scale) gives the drift-dominated scales,
-/// whose `ν̂` is known to about 2 %, some 1e-8 of the weight relative to the shortest scale that
-/// `V⁻¹` gives them, so their residuals carry the error of the `ω̂` fitted on the other scales.
-/// True `wn + dr` records gave p ≤ 0.05 in 62 % of 300 seeds (docs/noise.md).
-pub fn chi_square_defined(spec: &ModelSpec) -> bool {
-    !spec.kinds.contains(&TermKind::Drift)
 }
 
 /// Theoretical WV of `spec` at the scales of `wv` for transformed parameters `u`.
@@ -259,12 +258,19 @@ fn summarise(
     let fitted = nu(&u);
     let model = spec.model(&natural(&u, mask));
     let v = covariance::gaussian_covariance(&model, &wv.tau, wv.samples);
-    let psi = inference::parameter_covariance(&nu, &u, mask, omega, &v);
+    let a = inference::jacobian(&nu, &u, wv.len());
+    let psi = inference::parameter_covariance(&a, &u, mask, omega, &v);
     let theta = natural(&u, mask);
-    let chi_square = chi_square_defined(spec)
-        .then(|| inference::chi_square_statistic(&wv.variance, &fitted, &v))
-        .flatten();
-    let dof = wv.len() as i64 - theta.len() as i64;
+    let residual: Vec<f64> = wv
+        .variance
+        .iter()
+        .zip(&fitted)
+        .map(|(e, f)| e - f)
+        .collect();
+    let a_informed = a.select_columns(&inference::informed(&a, omega));
+    let gof = inference::residual_chi_square(&residual, &a_informed, omega, &v);
+    let chi_square = gof.map(|g| g.0);
+    let dof = gof.map_or(wv.len() as i64 - theta.len() as i64, |g| g.1 as i64);
     let mut parameters = Vec::with_capacity(theta.len());
     let mut k = 0;
     for (term, &kind) in spec.kinds.iter().enumerate() {
@@ -318,55 +324,6 @@ mod tests {
         Some((r.transpose() * v.clone().try_inverse()? * r)[(0, 0)])
     }
 
-    /// `rᵀ Σ⁺ r` with `Σ = (I − AB) V (I − AB)ᵀ` (rank J − p) the covariance of the fit's residual
-    /// `r = (I − AB)(ν̂ − ν)` to first order, `A = ∂ν/∂ln θ`, `B = (AᵀΩA)⁻¹AᵀΩ`.
-    fn residual_statistic(
-        r: &DVector<f64>,
-        v: &DMatrix<f64>,
-        model: &Model,
-        wv: &WaveletVariance,
-        omega: &[f64],
-    ) -> Option<f64> {
-        let theta = model.parameters();
-        let spec = model.spec();
-        let (j, p) = (wv.len(), theta.len());
-        let mut a = DMatrix::zeros(j, p);
-        for k in 0..p {
-            let h = 1e-6 * theta[k].abs();
-            let (mut up, mut down) = (theta.clone(), theta.clone());
-            up[k] += h;
-            down[k] -= h;
-            let (mu, md) = (spec.model(&up), spec.model(&down));
-            for (i, &t) in wv.tau.iter().enumerate() {
-                let d = mu.wavelet_variance(t as f64) - md.wavelet_variance(t as f64);
-                a[(i, k)] = d / (2.0 * h) * theta[k];
-            }
-        }
-        let largest = omega.iter().fold(0.0_f64, |m, &x| m.max(x));
-        let w = DMatrix::from_diagonal(&DVector::from_iterator(
-            j,
-            omega.iter().map(|x| x / largest),
-        ));
-        let b = (a.transpose() * &w * &a).try_inverse()? * a.transpose() * &w;
-        let m = DMatrix::identity(j, j) - &a * b;
-        let sigma = &m * v * m.transpose();
-        let d = DMatrix::from_diagonal(&DVector::from_iterator(
-            j,
-            (0..j).map(|i| 1.0 / sigma[(i, i)].sqrt()),
-        ));
-        let eig = (&d * sigma * &d).symmetric_eigen();
-        let rn = &d * r;
-        let mut order: Vec<usize> = (0..j).collect();
-        order.sort_by(|&x, &y| eig.eigenvalues[y].total_cmp(&eig.eigenvalues[x]));
-        Some(
-            order
-                .iter()
-                .take(j - p)
-                .map(|&k| eig.eigenvectors.column(k).dot(&rn).powi(2) / eig.eigenvalues[k])
-                .sum(),
-        )
-    }
-
     /// Fractions of the p-values at or below 0.05, 0.1 and 0.5.
     fn fractions(ps: &[f64]) -> [f64; 3] {
         [0.05, 0.1, 0.5].map(|x| ps.iter().filter(|&&p| p <= x).count() as f64 / ps.len() as f64)
@@ -379,38 +336,88 @@ mod tests {
             .unwrap_or(default)
     }
 
-    /// The true models of the Monte Carlo checks: white noise σ = 2e-3 (the `wn+rw` validation
-    /// record's) with a drift ω = 1e-9 per sample that dominates the top four scales of 10⁶
-    /// samples; the same with a random walk γ = 1e-5 and ω = 5e-8 (WN below τ ≈ 700, RW up to
-    /// τ ≈ 5e4, drift above); `wn+rw` without drift as the control.
-    fn true_models() -> [(&'static str, Vec<ErrorTerm>, Vec<f64>); 3] {
-        let (sigma, omega) = (2e-3_f64, 1e-9_f64);
-        let (gamma, omega2) = (1e-5_f64, 5e-8_f64);
-        [
-            (
-                "wn+dr",
-                vec![
-                    ErrorTerm::White { sigma },
-                    ErrorTerm::Drift { slope: omega },
-                ],
-                vec![sigma * sigma, omega],
+    /// A true model of the Monte Carlo checks: its model string, true parameters (per sample)
+    /// and a generator of records `(n, seed)`.
+    struct Truth {
+        spec: &'static str,
+        theta: Vec<f64>,
+        terms: Vec<ErrorTerm>,
+        /// `Q²` of a quantisation term, generated as `√Q² (U_{t+1} − U_t)`, U Gaussian.
+        q2: f64,
+    }
+
+    impl Truth {
+        fn new(spec: &'static str, theta: Vec<f64>, terms: Vec<ErrorTerm>) -> Self {
+            Self {
+                spec,
+                theta,
+                terms,
+                q2: 0.0,
+            }
+        }
+
+        fn series(&self, n: usize, seed: u64) -> Vec<f64> {
+            let mut x = ErrorModel::new(self.terms.clone()).series(n, seed);
+            if self.q2 > 0.0 {
+                let q = self.q2.sqrt();
+                let u = ErrorModel::new(vec![ErrorTerm::White { sigma: 1.0 }])
+                    .series(n + 1, seed ^ 0x5eed_0000_0000);
+                for (t, x) in x.iter_mut().enumerate() {
+                    *x += q * (u[t + 1] - u[t]);
+                }
+            }
+            x
+        }
+    }
+
+    /// The true models of the survey (10⁶ samples): white noise σ = 2e-3 (the `wn+rw`
+    /// validation record's) throughout; `wn+gm` with an AR1 of φ = 0.999, σ² = 1e-9 (stationary
+    /// variance 5e-7, above the white noise from τ ≈ 30); `wn+gm+gm` with φ = 0.99, σ² = 1e-8 and
+    /// φ = 0.9999, σ² = 1e-10 (correlation times 100 and 10⁴ samples); `wn+rw` with γ = 1e-6;
+    /// `wn+qn` with Q² = 1e-5 (above the white noise up to τ ≈ 15); `wn+dr` with a drift
+    /// ω = 1e-9 per sample that dominates the top four scales; `wn+rw+dr` with γ = 1e-5,
+    /// ω = 5e-8 (WN below τ ≈ 700, RW up to τ ≈ 5e4, drift above).
+    fn true_models() -> Vec<Truth> {
+        let sigma = 2e-3_f64;
+        let s2 = sigma * sigma;
+        let white = ErrorTerm::White { sigma };
+        let ar1 = |phi: f64, innovation_variance: f64| ErrorTerm::Ar1 {
+            phi,
+            innovation_variance,
+        };
+        let mut qn = Truth::new("wn+qn", vec![s2, 1e-5], vec![white]);
+        qn.q2 = 1e-5;
+        vec![
+            Truth::new("wn", vec![s2], vec![white]),
+            Truth::new(
+                "wn+gm",
+                vec![s2, 0.999, 1e-9],
+                vec![white, ar1(0.999, 1e-9)],
             ),
-            (
-                "wn+rw+dr",
-                vec![
-                    ErrorTerm::White { sigma },
-                    ErrorTerm::RandomWalk { gamma },
-                    ErrorTerm::Drift { slope: omega2 },
-                ],
-                vec![sigma * sigma, gamma * gamma, omega2],
+            Truth::new(
+                "wn+gm+gm",
+                vec![s2, 0.99, 1e-8, 0.9999, 1e-10],
+                vec![white, ar1(0.99, 1e-8), ar1(0.9999, 1e-10)],
             ),
-            (
+            Truth::new(
                 "wn+rw",
+                vec![s2, 1e-12],
+                vec![white, ErrorTerm::RandomWalk { gamma: 1e-6 }],
+            ),
+            qn,
+            Truth::new(
+                "wn+dr",
+                vec![s2, 1e-9],
+                vec![white, ErrorTerm::Drift { slope: 1e-9 }],
+            ),
+            Truth::new(
+                "wn+rw+dr",
+                vec![s2, 1e-10, 5e-8],
                 vec![
-                    ErrorTerm::White { sigma },
-                    ErrorTerm::RandomWalk { gamma: 1e-6 },
+                    white,
+                    ErrorTerm::RandomWalk { gamma: 1e-5 },
+                    ErrorTerm::Drift { slope: 5e-8 },
                 ],
-                vec![sigma * sigma, 1e-12],
             ),
         ]
     }
@@ -449,56 +456,113 @@ mod tests {
         assert!(old[0] > 0.5, "{old:?}");
     }
 
+    /// The reported χ² is calibrated on true models, with and without a drift: over 60 records
+    /// of 10⁵ samples each, p ≤ 0.05 in at most 10 and p ≤ 0.5 in 18 … 42 (30 ± 3 SD). On records
+    /// this short the χ² law itself has a heavier tail (the top scales have few degrees of
+    /// freedom): at the true parameters `(ν̂ − ν)ᵀV⁻¹(ν̂ − ν)` gave p ≤ 0.05 in 7.7 % (`wn+dr`)
+    /// and 7.0 % (`wn+rw`) of 300 seeds, the reported statistic 8.0 % and 7.3 %; with 60 seeds
+    /// at 8 %, P(≥ 11) ≈ 0.005. Here: 8 and 2 of 60. For `wn + dr` (ω = 1e-8, the top three
+    /// scales drift-dominated) the former `rᵀV⁻¹r` on J − p dof gave 34 of 60.
+    #[test]
+    fn reported_chi_square_is_calibrated_with_and_without_drift() {
+        let sigma = 2e-3_f64;
+        let settings = GmwmSettings {
+            draws: 40,
+            refine: 2,
+            ..GmwmSettings::default()
+        };
+        let cases = [
+            Truth::new(
+                "wn+dr",
+                vec![sigma * sigma, 1e-8],
+                vec![ErrorTerm::White { sigma }, ErrorTerm::Drift { slope: 1e-8 }],
+            ),
+            Truth::new(
+                "wn+rw",
+                vec![sigma * sigma, 1e-10],
+                vec![
+                    ErrorTerm::White { sigma },
+                    ErrorTerm::RandomWalk { gamma: 1e-5 },
+                ],
+            ),
+        ];
+        for truth in cases {
+            let spec = ModelSpec::parse(truth.spec).unwrap();
+            let (mut reported, mut former) = (Vec::new(), Vec::new());
+            for seed in 0..60 {
+                let x = truth.series(100_000, 7000 + seed);
+                let wv = wavelet_variance(&x, &WaveletSettings::default(), &mut |_| {}).unwrap();
+                let f = fit(&wv, &spec, &settings, &mut |_| {}).unwrap();
+                assert_eq!(f.dof, wv.len() as i64 - truth.theta.len() as i64);
+                reported.push(f.p_value.unwrap());
+                let v = covariance::gaussian_covariance(&f.model, &wv.tau, wv.samples);
+                let r = DVector::from_iterator(
+                    wv.len(),
+                    (0..wv.len()).map(|i| wv.variance[i] - f.fitted[i]),
+                );
+                former.push(chi_square_sf(quadratic(&r, &v).unwrap(), f.dof as f64).unwrap());
+            }
+            let count = |ps: &[f64], x: f64| ps.iter().filter(|&&p| p <= x).count();
+            eprintln!(
+                "{}: p <= 0.05 in {} of 60 (former statistic {}), p <= 0.5 in {}",
+                truth.spec,
+                count(&reported, 0.05),
+                count(&former, 0.05),
+                count(&reported, 0.5)
+            );
+            assert!(count(&reported, 0.05) <= 10, "{}", truth.spec);
+            assert!((18..=42).contains(&count(&reported, 0.5)), "{}", truth.spec);
+        }
+    }
+
     /// The figures of docs/noise.md: for each true model, fits of `DLKF_MC_SEEDS` (300) records
-    /// of `DLKF_MC_N` (10⁶) samples; p-values of the χ² at the truth (χ²(J), V with and without
-    /// the drift term), of the reported χ² and of the residual statistic `rᵀΣ⁺r`; interval
-    /// coverage and mean SE / SD of each parameter.
+    /// of `DLKF_MC_N` (10⁶) samples; fractions of p-values ≤ 0.05, 0.1, 0.5 of the χ² at the
+    /// truth (`(ν̂ − ν)ᵀV⁻¹(ν̂ − ν)`, χ²(J)), of the former statistic `rᵀV⁻¹r` (χ²(J − p)) and of
+    /// the reported one `rᵀΣ⁺r` (χ²(rank Σ)); interval coverage and mean SE / SD of each
+    /// parameter. `DLKF_MC_MODELS=wn,wn+dr` selects models.
     /// `cargo test -p dlkf-noise --release --lib chi_square_survey -- --ignored --nocapture`
     #[test]
-    #[ignore = "Monte Carlo survey, about a minute per 100 seeds"]
+    #[ignore = "Monte Carlo survey, about a minute per 100 seeds and model"]
     fn chi_square_survey() {
         let n = env("DLKF_MC_N", 1_000_000) as usize;
         let seeds = env("DLKF_MC_SEEDS", 300);
-        for (spec, terms, truth) in true_models() {
-            let spec = ModelSpec::parse(spec).unwrap();
-            let generator = ErrorModel::new(terms);
-            let true_model = spec.model(&truth);
-            let mut noise = true_model.clone();
-            noise.terms.retain(|t| t.kind() != TermKind::Drift);
-            let mut p: [Vec<f64>; 4] = Default::default();
-            let mut covered = vec![0; truth.len()];
-            let mut estimates = vec![Vec::new(); truth.len()];
-            let mut ses = vec![Vec::new(); truth.len()];
+        let only = std::env::var("DLKF_MC_MODELS").ok();
+        for truth in true_models() {
+            if only
+                .as_ref()
+                .is_some_and(|o| !o.split(',').any(|m| m == truth.spec))
+            {
+                continue;
+            }
+            let started = std::time::Instant::now();
+            let spec = ModelSpec::parse(truth.spec).unwrap();
+            let true_model = spec.model(&truth.theta);
+            let mut p: [Vec<f64>; 3] = Default::default();
+            let mut dofs = Vec::new();
+            let mut covered = vec![0; truth.theta.len()];
+            let mut estimates = vec![Vec::new(); truth.theta.len()];
+            let mut ses = vec![Vec::new(); truth.theta.len()];
             for s in 0..seeds {
-                let x = generator.series(n, 1000 + s);
+                let x = truth.series(n, 1000 + s);
                 let wv = wavelet_variance(&x, &WaveletSettings::default(), &mut |_| {}).unwrap();
                 let j = wv.len();
                 let e = DVector::from_iterator(
                     j,
                     (0..j).map(|i| wv.variance[i] - true_model.wavelet_variance(wv.tau[i] as f64)),
                 );
-                for (k, m) in [&true_model, &noise].into_iter().enumerate() {
-                    let v = covariance::gaussian_covariance(m, &wv.tau, wv.samples);
-                    p[k].push(chi_square_sf(quadratic(&e, &v).unwrap(), j as f64).unwrap());
-                }
+                let v = covariance::gaussian_covariance(&true_model, &wv.tau, wv.samples);
+                p[0].push(chi_square_sf(quadratic(&e, &v).unwrap(), j as f64).unwrap());
                 let f = fit(&wv, &spec, &GmwmSettings::default(), &mut |_| {}).unwrap();
-                let dof = f.dof as f64;
-                // The reported statistic, whether or not `chi_square_defined` lets it through.
                 let v_hat = covariance::gaussian_covariance(&f.model, &wv.tau, wv.samples);
                 let r = DVector::from_iterator(j, (0..j).map(|i| wv.variance[i] - f.fitted[i]));
                 if let Some(x) = quadratic(&r, &v_hat) {
-                    p[2].push(chi_square_sf(x, dof).unwrap());
+                    p[1].push(chi_square_sf(x, (j - truth.theta.len()) as f64).unwrap());
                 }
-                let omega: Vec<f64> = wv
-                    .ci_high
-                    .iter()
-                    .zip(&wv.ci_low)
-                    .map(|(h, l)| 1.0 / (h - l).powi(2))
-                    .collect();
-                if let Some(x) = residual_statistic(&r, &v_hat, &f.model, &wv, &omega) {
-                    p[3].push(chi_square_sf(x, dof).unwrap());
+                if let Some(pv) = f.p_value {
+                    p[2].push(pv);
+                    dofs.push(f.dof as usize + truth.theta.len() == j);
                 }
-                for (k, &t) in truth.iter().enumerate() {
+                for (k, &t) in truth.theta.iter().enumerate() {
                     let q = &f.parameters[k];
                     estimates[k].push(q.estimate);
                     if let Some(se) = q.std_error {
@@ -509,12 +573,17 @@ mod tests {
                     }
                 }
             }
-            eprintln!("{} N={n} seeds={seeds}", spec.to_model_string());
+            let full = dofs.iter().filter(|&&d| d).count();
+            eprintln!(
+                "{} N={n} seeds={seeds} ({:.0} s); dof = J − p in {full} of {} fits",
+                spec.to_model_string(),
+                started.elapsed().as_secs_f64(),
+                dofs.len()
+            );
             for (name, ps) in [
-                "truth, V with the drift term",
-                "truth, V without it",
-                "fit, reported rᵀV⁻¹r",
-                "fit, rᵀΣ⁺r",
+                "truth, χ²(J)",
+                "fit, former rᵀV⁻¹r, χ²(J−p)",
+                "fit, reported rᵀΣ⁺r",
             ]
             .iter()
             .zip(&p)
@@ -525,7 +594,7 @@ mod tests {
                     ps.len()
                 );
             }
-            for k in 0..truth.len() {
+            for k in 0..truth.theta.len() {
                 let m = estimates[k].iter().sum::<f64>() / seeds as f64;
                 let sd = (estimates[k].iter().map(|e| (e - m).powi(2)).sum::<f64>()
                     / (seeds - 1) as f64)
