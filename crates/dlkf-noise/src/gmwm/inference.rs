@@ -94,53 +94,20 @@ const RANK_CUT: f64 = 0.5;
 /// be trusted (a very oblique projector or an ill-conditioned V) and no statistic is given.
 const ZERO_CUT: f64 = 1e-6;
 
-/// Sweep cap of the one-sided Jacobi SVD (it converges quadratically, in well under 20 sweeps
-/// for the matrices here).
-const JACOBI_SWEEPS: usize = 60;
-
-/// One-sided Jacobi (Hestenes) orthogonalisation of the columns of `x`: plane rotations `R`
-/// with `x R` of orthogonal columns, returned with `R`. The singular values of `x` are the
-/// column norms of `x R`, its right singular vectors the columns of `R`. (nalgebra 0.35's
-/// `svd` gave a singular value 1.106 for the 2 × 2 projector `½[[1, −1], [−1, 1]]` perturbed
-/// in the last bit; Jacobi is simple and accurate to rounding in every singular value.) `None`
-/// if it does not converge or meets a non-finite value.
-fn jacobi(mut x: DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
-    let k = x.ncols();
-    let mut r = DMatrix::identity(k, k);
-    // LAPACK dgesvj's threshold: columns count as orthogonal at |cos| ≤ √rows ε
-    let tol = (x.nrows().max(1) as f64).sqrt() * f64::EPSILON;
-    for _ in 0..JACOBI_SWEEPS {
-        let mut rotated = false;
-        for i in 0..k {
-            for l in i + 1..k {
-                let alpha = x.column(i).norm_squared();
-                let beta = x.column(l).norm_squared();
-                let gamma = x.column(i).dot(&x.column(l));
-                if !(alpha.is_finite() && beta.is_finite() && gamma.is_finite()) {
-                    return None;
-                }
-                if gamma == 0.0 || gamma.abs() <= tol * (alpha.sqrt() * beta.sqrt()) {
-                    continue;
-                }
-                rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                for m in [&mut x, &mut r] {
-                    for row in 0..m.nrows() {
-                        let (a, b) = (m[(row, i)], m[(row, l)]);
-                        m[(row, i)] = c * a - s * b;
-                        m[(row, l)] = s * a + c * b;
-                    }
-                }
-            }
-        }
-        if !rotated {
-            return Some((x, r));
-        }
-    }
-    None
+/// The thin SVD `x = U S Vᵀ` (nalgebra's): the left singular vectors (columns of `U`) with their
+/// singular values, `None` unless finite.
+fn left_singular(x: DMatrix<f64>) -> Option<Vec<(DVector<f64>, f64)>> {
+    let svd = x.svd(true, false);
+    let u = svd.u?;
+    let pairs: Vec<(DVector<f64>, f64)> = u
+        .column_iter()
+        .zip(svd.singular_values.iter())
+        .map(|(c, s)| (c.into_owned(), *s))
+        .collect();
+    pairs
+        .iter()
+        .all(|(c, s)| s.is_finite() && c.iter().all(|x| x.is_finite()))
+        .then_some(pairs)
 }
 
 /// `(rᵀ Σ⁺ r, rank Σ)` for the fit's residual `r = ν̂ − ν(θ̂)`, with `Σ = (I − AB) V (I − AB)ᵀ`,
@@ -151,13 +118,13 @@ fn jacobi(mut x: DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
 /// 1. rescale by `D = diag(V)^−½`: `V → DVD` (the correlation matrix), `r → Dr`, `A → DA`,
 ///    `Ω → D⁻¹ΩD⁻¹` (`AB → D AB D⁻¹`, the statistic does not change);
 /// 2. `AB = Ω^−½ P Ω^½` with `P = U Uᵀ` the orthogonal projector onto the columns of `Ω^½A`
-///    (Jacobi SVD of it with columns normalised; directions below [`COLLINEAR`] are dropped, so
+///    (SVD of it with columns normalised; directions below [`COLLINEAR`] are dropped, so
 ///    `p_eff = rank(Ω^½A)`);
 /// 3. whiten with the Cholesky factor `V = LLᵀ`: `y = L⁻¹r`, `Q = L⁻¹(I − AB)L`, so that
 ///    `L⁻¹ΣL⁻ᵀ = QQᵀ`. `Q` is a projector (oblique unless Ω ∝ V⁻¹), hence its singular values
 ///    are exactly 0 (p_eff of them) or ≥ 1: `rank Σ` is the number above [`RANK_CUT`] = ½, and
 ///    every other one must lie below [`ZERO_CUT`] = 1e-6 and the rank must be `J − p_eff`;
-/// 4. with `Q = Σ_k s_k u_k w_kᵀ` (Jacobi SVD): `rᵀΣ⁺r = Σ_{s_k > ½} (u_kᵀ y)² / s_k²` (for `r` in the range
+/// 4. with `Q = Σ_k s_k u_k w_kᵀ` (SVD): `rᵀΣ⁺r = Σ_{s_k > ½} (u_kᵀ y)² / s_k²` (for `r` in the range
 ///    of Σ, which the fit's stationarity `AᵀΩr = 0` ensures, this equals `rᵀΣ⁻r` for any
 ///    generalised inverse and so does not depend on the scaling; the part of `r` outside the
 ///    range, an optimiser's unfinished step, is left out).
@@ -203,14 +170,12 @@ pub(crate) fn residual_chi_square(
     let mut projector = DMatrix::zeros(j, j);
     let mut p_eff = 0;
     if g.ncols() > 0 {
-        // G R = U S: the columns of G R with norm above COLLINEAR × the largest span col(G)
-        let (gr, _) = jacobi(g)?;
-        let norms: Vec<f64> = gr.column_iter().map(|c| c.norm()).collect();
-        let s_max = norms.iter().fold(0.0_f64, |m, &x| m.max(x));
-        for (k, &s) in norms.iter().enumerate() {
-            if s > COLLINEAR * s_max {
-                let u = gr.column(k) / s;
-                projector += &u * u.transpose();
+        // the left singular vectors of G above COLLINEAR × the largest span col(G)
+        let pairs = left_singular(g)?;
+        let s_max = pairs.iter().fold(0.0_f64, |m, (_, s)| m.max(*s));
+        for (u, s) in &pairs {
+            if *s > COLLINEAR * s_max {
+                projector += u * u.transpose();
                 p_eff += 1;
             }
         }
@@ -234,14 +199,11 @@ pub(crate) fn residual_chi_square(
     if !finite(&q) || y.iter().any(|x| !x.is_finite()) {
         return None;
     }
-    // Qᵀ R = W S, so Q = R S Wᵀ: the left singular vectors of Q are the columns of R
-    let (qr, rot) = jacobi(q.transpose())?;
     let mut statistic = 0.0;
     let mut rank = 0;
-    for k in 0..j {
-        let s = qr.column(k).norm();
+    for (u, s) in left_singular(q)? {
         if s > RANK_CUT {
-            statistic += rot.column(k).dot(&y).powi(2) / (s * s);
+            statistic += u.dot(&y).powi(2) / (s * s);
             rank += 1;
         } else if s >= ZERO_CUT {
             return None;
