@@ -810,7 +810,13 @@ mod tests {
         poses: &[[f64; 3]],
         change: impl Fn(&mut dlkf_sim::Sample),
     ) -> PathBuf {
-        let sc = dlkf_sim::Scenario::from_toml_str(&scenario(poses)).unwrap();
+        write_simulated(dir, &scenario(poses), change)
+    }
+
+    /// `rec.csv` in `dir`: the scenario `toml` simulated (seed 1), every sample changed by
+    /// `change`.
+    fn write_simulated(dir: &Path, toml: &str, change: impl Fn(&mut dlkf_sim::Sample)) -> PathBuf {
+        let sc = dlkf_sim::Scenario::from_toml_str(toml).unwrap();
         let path = dir.join("rec.csv");
         let mut f = std::fs::File::create(&path).unwrap();
         let samples = sc.simulate(1).unwrap().map(|r| {
@@ -836,17 +842,7 @@ mod tests {
         edit: impl Fn(String) -> String,
         change: impl Fn(&mut dlkf_sim::Sample),
     ) -> PathBuf {
-        let sc = dlkf_sim::Scenario::from_toml_str(&edit(scenario(&poses()))).unwrap();
-        let path = dir.join("rec.csv");
-        let mut f = std::fs::File::create(&path).unwrap();
-        let samples = sc.simulate(1).unwrap().map(|r| {
-            r.map(|mut s| {
-                change(&mut s);
-                s
-            })
-        });
-        dlkf_sim::write_csv(&mut f, samples).unwrap();
-        path
+        write_simulated(dir, &edit(scenario(&poses())), change)
     }
 
     /// The magnetometer's z reading negated (a left-handed magnetometer: the dip is negated).
