@@ -38,6 +38,14 @@ impl ModelSpec {
             }
             kinds.push(kind);
         }
+        if kinds.iter().all(|k| *k == TermKind::Drift) {
+            // the wavelet variance of a drift alone has no scatter (V = 0): nothing to weigh the
+            // fit by, and every interval would have zero width
+            return Err(invalid(
+                "a drift alone is no noise model (expected at least one of wn, qn, rw, ar1 or gm with it)"
+                    .to_string(),
+            ));
+        }
         let spec = Self { kinds };
         if spec.parameter_count() > Self::MAX_PARAMETERS {
             return Err(invalid(format!(
@@ -133,6 +141,12 @@ mod tests {
             Err(NoiseError::InvalidModel { .. })
         ));
         assert!(ModelSpec::parse("wn+wn").is_err());
+        let drift_alone = ModelSpec::parse("dr").unwrap_err().to_string();
+        assert!(
+            drift_alone.contains("a drift alone is no noise model"),
+            "{drift_alone}"
+        );
+        assert!(ModelSpec::parse("wn+dr").is_ok());
         assert!(ModelSpec::parse("").is_err());
     }
 

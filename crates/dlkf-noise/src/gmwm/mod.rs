@@ -460,7 +460,8 @@ mod tests {
     /// of 10⁵ samples each, p ≤ 0.05 in at most 10 and p ≤ 0.5 in 18 … 42 (30 ± 3 SD). On records
     /// this short the χ² law itself has a heavier tail (the top scales have few degrees of
     /// freedom): at the true parameters `(ν̂ − ν)ᵀV⁻¹(ν̂ − ν)` gave p ≤ 0.05 in 7.7 % (`wn+dr`)
-    /// and 7.0 % (`wn+rw`) of 300 seeds, the reported statistic 8.0 % and 7.3 %; with 60 seeds
+    /// and 7.0 % (`wn+rw`) of 300 seeds (this test's models, run once), the reported statistic
+    /// 8.0 % and 7.3 %; with 60 seeds
     /// at 8 %, P(≥ 11) ≈ 0.005. Here: 8 and 2 of 60. For `wn + dr` (ω = 1e-8, the top three
     /// scales drift-dominated) the former `rᵀV⁻¹r` on J − p dof gave 34 of 60.
     #[test]
@@ -515,6 +516,32 @@ mod tests {
         }
     }
 
+    /// A parameter the data do not inform (here the φ and σ² of Gauss–Markov terms that white
+    /// noise leaves pinned) is no degree of freedom spent: `dof` = scales − informed
+    /// parameters, where the informed ones are exactly those with a standard error.
+    #[test]
+    fn uninformed_parameters_spend_no_degree_of_freedom() {
+        let truth = Truth::new("wn", vec![1.0], vec![ErrorTerm::White { sigma: 1.0 }]);
+        let spec = ModelSpec::parse("gm+gm+gm+gm").unwrap();
+        let x = truth.series(5000, 3);
+        let wv = wavelet_variance(&x, &WaveletSettings::default(), &mut |_| {}).unwrap();
+        let f = fit(&wv, &spec, &GmwmSettings::default(), &mut |_| {}).unwrap();
+        let informed = f
+            .parameters
+            .iter()
+            .filter(|p| p.std_error.is_some())
+            .count();
+        eprintln!(
+            "J {} p {} informed {informed} dof {} chi2 {:?}",
+            wv.len(),
+            f.parameters.len(),
+            f.dof,
+            f.chi_square
+        );
+        assert!(informed < f.parameters.len() && informed > 0);
+        assert_eq!(f.dof, (wv.len() - informed) as i64);
+    }
+
     /// The figures of docs/noise.md: for each true model, fits of `DLKF_MC_SEEDS` (300) records
     /// of `DLKF_MC_N` (10⁶) samples; fractions of p-values ≤ 0.05, 0.1, 0.5 of the χ² at the
     /// truth (`(ν̂ − ν)ᵀV⁻¹(ν̂ − ν)`, χ²(J)), of the former statistic `rᵀV⁻¹r` (χ²(J − p)) and of
@@ -522,7 +549,7 @@ mod tests {
     /// parameter. `DLKF_MC_MODELS=wn,wn+dr` selects models.
     /// `cargo test -p dlkf-noise --release --lib chi_square_survey -- --ignored --nocapture`
     #[test]
-    #[ignore = "Monte Carlo survey, about a minute per 100 seeds and model"]
+    #[ignore = "Monte Carlo survey, about 4 minutes (wn+dr alone 13 s)"]
     fn chi_square_survey() {
         let n = env("DLKF_MC_N", 1_000_000) as usize;
         let seeds = env("DLKF_MC_SEEDS", 300);
