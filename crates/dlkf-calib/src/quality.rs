@@ -122,15 +122,13 @@ pub const OUTLIER_RATIO: f64 = 10.0;
 /// The first reading whose magnitude is more than [`OUTLIER_RATIO`] times the median magnitude
 /// of `samples`, as [`CalibError::Outlier`] with its index in `samples`.
 pub fn find_outlier(sensor: Sensor, samples: &[Vec3<f64>]) -> Result<(), CalibError> {
-    let mut norms: Vec<f64> = samples.iter().map(norm).collect();
-    norms.sort_by(f64::total_cmp);
-    let Some(&median) = norms.get(norms.len() / 2) else {
+    let norms: Vec<f64> = samples.iter().map(norm).collect();
+    let mut sorted = norms.clone();
+    sorted.sort_by(f64::total_cmp);
+    let Some(&median) = sorted.get(sorted.len() / 2) else {
         return Ok(());
     };
-    match samples
-        .iter()
-        .position(|v| norm(v) > OUTLIER_RATIO * median)
-    {
+    match norms.iter().position(|n| *n > OUTLIER_RATIO * median) {
         Some(index) => {
             let v = samples[index];
             let axis = (0..3)

@@ -153,9 +153,7 @@ impl StaticDetector {
         }
         Ok(segs)
     }
-}
 
-impl StaticDetector {
     /// Whether each row is static: covered by a window of `w` rows in which every axis of every
     /// sensor is at or below its threshold.
     fn still_rows(&self, samples: &[ImuSample], w: usize) -> Vec<bool> {

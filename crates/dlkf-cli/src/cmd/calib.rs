@@ -167,8 +167,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         min_duration_s: args.static_min_duration,
     };
     out!("static detector: {}", detector.describe());
-    // printed once the fit has succeeded: a glitch that refuses the fit is named by its error
-    let spikes = spike_warning(&args.input, &samples, &detector, &lines, &options.columns);
     let (section, figure) = match choice {
         Choice::Mag(model) => calibrate_mag(
             &samples,
@@ -189,7 +187,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         anyhow::Error::new(e).context(what)
     })?;
-    if let Some(w) = spikes {
+    // after the fit: a glitch that refuses the fit is named by its error instead
+    if let Some(w) = spike_warning(&args.input, &samples, &detector, &lines, &options.columns) {
         eprintln!("dlkf: warning: {w}");
     }
     // both outputs are made before either is moved into place

@@ -54,19 +54,19 @@ pub(crate) fn informed(a: &DMatrix<f64>, omega: &[f64]) -> Vec<usize> {
         .collect()
 }
 
-/// Covariance `Ψ` of the natural parameters from `A = ∂ν/∂u` ([`jacobian`]). Parameters whose
-/// column of `A` is negligible ([`informed`]) are left out of the inversion and get NaN
-/// rows/columns; `None` if the rest is still singular.
+/// Covariance `Ψ` of the natural parameters from `A = ∂ν/∂u` ([`jacobian`]). Only the
+/// parameters `keep` (those [`informed`]) enter the inversion, the others get NaN rows/columns;
+/// `None` if the kept ones are still singular.
 pub(crate) fn parameter_covariance(
     a_full: &DMatrix<f64>,
+    keep: &[usize],
     u: &[f64],
     mask: &[bool],
     omega: &[f64],
     v: &DMatrix<f64>,
 ) -> Option<DMatrix<f64>> {
     let w = DMatrix::from_diagonal(&DVector::from_column_slice(omega));
-    let keep = informed(a_full, omega);
-    let a = a_full.select_columns(&keep);
+    let a = a_full.select_columns(keep);
     let at_w = a.transpose() * &w;
     let b = (&at_w * &a).try_inverse()? * at_w;
     let psi_kept = &b * v * b.transpose();

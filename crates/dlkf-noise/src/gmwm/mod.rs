@@ -256,18 +256,19 @@ fn summarise(
 ) -> GmwmFit {
     let nu = |u: &[f64]| model_wv(spec, mask, &wv.tau, u);
     let fitted = nu(&u);
-    let model = spec.model(&natural(&u, mask));
+    let theta = natural(&u, mask);
+    let model = spec.model(&theta);
     let v = covariance::gaussian_covariance(&model, &wv.tau, wv.samples);
     let a = inference::jacobian(&nu, &u, wv.len());
-    let psi = inference::parameter_covariance(&a, &u, mask, omega, &v);
-    let theta = natural(&u, mask);
+    let keep = inference::informed(&a, omega);
+    let psi = inference::parameter_covariance(&a, &keep, &u, mask, omega, &v);
     let residual: Vec<f64> = wv
         .variance
         .iter()
         .zip(&fitted)
         .map(|(e, f)| e - f)
         .collect();
-    let a_informed = a.select_columns(&inference::informed(&a, omega));
+    let a_informed = a.select_columns(&keep);
     let gof = inference::residual_chi_square(&residual, &a_informed, omega, &v);
     let chi_square = gof.map(|g| g.0);
     let dof = gof.map_or(wv.len() as i64 - theta.len() as i64, |g| g.1 as i64);
