@@ -403,6 +403,15 @@ fn plot_writes_png_and_svg() {
         );
         assert!(!dir.path().join("b.svg").exists());
     }
+    // an estimate with no quaternion at all (a filter that never initialised) is refused: it
+    // drew empty panels
+    let empty = write(dir.path(), "empty.csv", "t,qw,qx,qy,qz\n0,,,,\n1,,,,\n");
+    let err = stderr(&plot(&empty, "e.png").assert().failure());
+    assert!(
+        err.trim_end().ends_with("empty.csv: no estimate to plot, expected at least one row with finite qw,qx,qy,qz (every row's are empty or NaN)"),
+        "{err}"
+    );
+    assert!(!dir.path().join("e.png").exists());
     // an estimate with no time in common with the truth is refused, as by eval (it drew an
     // empty error panel)
     let shifted = write(
@@ -1628,6 +1637,26 @@ fn eval_warns_about_a_tilt_only_estimate_and_different_frames() {
         err.contains("tilt.csv: the estimate's yaw is 0° (NED) or 90° (ENU) on every row"),
         "{err}"
     );
+    // as `dlkf filter --no-mag` writes them: 9 decimals, any tilt (pitch near 90° too), either
+    // frame
+    let attitudes = [(150.0, -20.0), (-5.0, 89.99), (0.0, 0.0), (60.0, 45.0)];
+    for (frame, turn) in [
+        ("ned", Quaternion::new(1.0, 0.0, 0.0, 0.0)),
+        ("enu", Quaternion::new(0.0, h, h, 0.0)),
+    ] {
+        let mut text = String::from("t,qw,qx,qy,qz\n");
+        for (k, (roll, pitch)) in attitudes.iter().enumerate() {
+            let q = (turn * Quaternion::from_euler(EulerAngles::from_degrees(*roll, *pitch, 0.0)))
+                .canonical();
+            text += &format!("{k},{:.9},{:.9},{:.9},{:.9}\n", q.w, q.x, q.y, q.z);
+        }
+        let file = write(dir.path(), &format!("tilt-{frame}.csv"), &text);
+        let err = eval(&file);
+        assert!(
+            err.contains("the estimate's yaw is 0° (NED) or 90° (ENU)"),
+            "{frame}: {err}"
+        );
+    }
     let err = eval(&enu);
     assert!(err.contains("enu.csv: an inclination RMSE of"), "{err}");
     assert!(eval(&truth).is_empty());

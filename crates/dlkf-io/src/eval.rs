@@ -322,7 +322,7 @@ pub enum EvalError {
     },
     /// A series to be joined or drawn on time has a timestamp that is not finite or not later
     /// than the previous one (the rows are joined by walking both files in time order).
-    #[error("{file}: {}: column `t`: timestamp {t} s, expected finite timestamps that increase strictly", .line.map_or(format!("data row {row}"), |l| format!("line {l}")))]
+    #[error("{file}: {}: column `t`: timestamp {} s, expected finite timestamps that increase strictly", .line.map_or(format!("data row {row}"), |l| format!("line {l}")), crate::Shortest(*.t))]
     UnsortedTimes {
         /// The series' file name.
         file: String,
@@ -672,6 +672,10 @@ mod tests {
         let repeated = read("t,qw,qx,qy,qz\n\n0,1,0,0,0\n0,1,0,0,0\n").unwrap();
         let e = repeated.check_times().unwrap_err().to_string();
         assert_eq!(e, "f: line 4: column `t`: timestamp 0 s, expected finite timestamps that increase strictly".replace("f:", &format!("{}:", repeated.file)));
+        // a huge time in its shortest form, not three hundred digits
+        let huge = read("t,qw,qx,qy,qz\n1e300,1,0,0,0\n-1e300,1,0,0,0\n").unwrap();
+        let e = huge.check_times().unwrap_err().to_string();
+        assert!(e.ends_with("line 3: column `t`: timestamp -1e300 s, expected finite timestamps that increase strictly"), "{e}");
     }
 
     #[test]

@@ -24,6 +24,10 @@
 //!   determinant +1 the orientation integrated from `Pω` is `P R Pᵀ` (`R` integrated from `ω`),
 //!   and for determinant −1 it is `−P R₋ (−P)ᵀ` (`R₋` integrated from `−ω`), so the sum of the
 //!   rotated readings under every map follows from the sums `Σ R_ij f_k` of those two.
+//! - **Time.** An IMU samples at 1 Hz or faster: most time steps longer than [`LONG_STEP`] are
+//!   timestamps in milliseconds, microseconds or nanoseconds ([`UnitProblem::TimeSteps`]),
+//!   whatever the motion; the gyro's check names milliseconds above 1 kHz, where their steps are
+//!   shorter.
 
 use crate::{four_decimals, ImuSample};
 use dlkf::{Quaternion, STANDARD_GRAVITY};
@@ -44,12 +48,22 @@ const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
 /// integrated over the windows (a static record's bias of a few °/s): it is not flagged.
 /// Every `STRIDE`-th accelerometer sample enters the gyro check; the gyro's turns in between are
 /// summed (to first order, exact enough for the turns of a few rows) and integrated once, which
-/// keeps the check's cost in `dlkf filter` at about 3.5 % of the command's instructions (callgrind,
-/// the `magnetic-disturbance` record: 14.1 million of 399 million, with the 47 axis maps).
+/// keeps the check's cost in `dlkf filter` at about 3.7 % of the command's instructions (callgrind,
+/// the `magnetic-disturbance` record: 14.6 million of 399 million, with the 47 axis maps).
 const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.
 const MAX_TURN: f64 = 1e6;
+/// A time step longer than this is implausible for an IMU, s (see [`UnitProblem::TimeSteps`]).
+pub const LONG_STEP: f64 = 1.0;
+/// The time units [`UnitProblem::TimeSteps`] names, and the step (in them) above which most
+/// steps point to each: an IMU sampled at 1 Hz … 1 kHz has steps of 1 … 1000 ms, 1e3 … 1e6 µs,
+/// 1e6 … 1e9 ns (a hint: at the ends of those ranges the units overlap).
+const TIME_UNITS: [(&str, f64); 3] = [
+    ("milliseconds", LONG_STEP),
+    ("microseconds", 1e3),
+    ("nanoseconds", 1e6),
+];
 /// Coherence below which the readings as given are called incoherent: on the recordings of
 /// `tests/units_check.rs` (BROAD's eleven trials and the simulator's scenarios, in their right
 /// units) it is at least 0.93.
@@ -69,6 +83,17 @@ const INCOHERENCE_RATIO: f64 = 0.25;
 /// 0.008 more coherent), so the margin is 0.02. With 10 °/s the same motion is flagged, wrongly
 /// (0.969 against 0.999): `tests/units_check.rs`, `a_gyro_bias_is_no_axis_mistake`.
 const CLOSE_MARGIN: f64 = 0.02;
+/// Readings as given are also flagged, however coherent, when another reading leaves at most
+/// this fraction of their incoherence (it explains nearly all of it) and is at least
+/// [`EXPLAINED_MARGIN`] more coherent: one gyro axis negated on the simulator's
+/// turntable-dynamic and magnetic-disturbance scenarios left 0.984–0.996 as given against
+/// 0.999996 for the map that undoes it (a ratio of 0.00025–0.0009), too close for
+/// [`CLOSE_MARGIN`]; a gyro bias leaves about 0.028 of the incoherence whatever its size (the
+/// pitch sinusoid of [`CLOSE_MARGIN`], 0.2–20 °/s), and the recordings of
+/// `tests/units_check.rs` in their right units at least 0.6.
+const EXPLAINED_RATIO: f64 = 0.005;
+/// See [`EXPLAINED_RATIO`]: above the rounding of coherences near 1.
+const EXPLAINED_MARGIN: f64 = 0.002;
 /// Readings within this much of the most coherent one make a recording tilted (see
 /// [`UnitCheck::problem`]).
 const TIE: f64 = 0.01;
@@ -185,7 +210,8 @@ pub enum Reading {
     GyroInDegrees,
     /// The gyro's values are rad/s read as °/s (scaled by 180/π).
     GyroInRadians,
-    /// `t` is in milliseconds (the time steps scaled by 1/1000).
+    /// `t` is in milliseconds (the time steps scaled by 1/1000): at a rate above 1 kHz, where
+    /// the steps do not show it ([`UnitProblem::TimeSteps`]).
     TimeInMilliseconds,
     /// The gyro's columns in another order or with other signs than the accelerometer's (never
     /// [`AxisMap::IDENTITY`], which is [`Reading::AsGiven`]).
@@ -222,6 +248,16 @@ impl Reading {
 /// A unit mistake that the recording shows.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum UnitProblem {
+    /// Most time steps are longer than [`LONG_STEP`]: an IMU samples at 1 Hz or faster.
+    TimeSteps {
+        /// The time steps longer than [`LONG_STEP`].
+        long: u64,
+        /// All time steps.
+        steps: u64,
+        /// The unit most of the steps point to (`"milliseconds"`, `"microseconds"` or
+        /// `"nanoseconds"`).
+        unit: &'static str,
+    },
     /// Most of the accelerometer's readings are far from gravity (beyond `g/3 … 3g`).
     AccelMagnitude {
         /// Mean norm of the readings, in the unit the reader was told (m/s²).
@@ -267,6 +303,10 @@ impl core::fmt::Display for UnitProblem {
                     ": check the accelerometer's unit"
                 })
             }
+            Self::TimeSteps { long, steps, unit } => write!(
+                f,
+                "{long} of the {steps} time steps are longer than {LONG_STEP} s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (`t` must be in seconds)"
+            ),
             Self::Gyro {
                 as_given,
                 best,
@@ -352,12 +392,23 @@ impl Integration {
     }
 }
 
-/// The factors of `ω·dt` of the five integrations: as given, the three of [`SCALED`], and all
-/// axes reversed (whose orientations give the axis maps that are reflections).
-const FACTORS: [f64; 5] = [1.0, SCALED[0].1, SCALED[1].1, SCALED[2].1, -1.0];
+/// How many integrations run side by side: as given, those of [`SCALED`], and all axes reversed.
+const INTEGRATIONS: usize = SCALED.len() + 2;
+/// The factors of `ω·dt` of the integrations: as given, those of [`SCALED`], and all axes
+/// reversed (whose orientations give the axis maps that are reflections).
+const FACTORS: [f64; INTEGRATIONS] = {
+    let mut f = [1.0; INTEGRATIONS];
+    let mut k = 0;
+    while k < SCALED.len() {
+        f[k + 1] = SCALED[k].1;
+        k += 1;
+    }
+    f[REVERSED] = -1.0;
+    f
+};
 /// The integrations of [`FACTORS`] whose sums `Σ R_ij f_k` give the axis maps.
 const AS_GIVEN: usize = 0;
-const REVERSED: usize = 4;
+const REVERSED: usize = INTEGRATIONS - 1;
 
 /// `Σ R_ij f_k` over a window's readings near gravity (`R`: one integration's orientation).
 type Moments = [[[f64; 3]; 3]; 3];
@@ -374,7 +425,7 @@ pub struct UnitCheck {
     norm_count: u64,
     /// One integration per factor of [`FACTORS`] over the current window (which closes at
     /// every [`WINDOW`]-th accelerometer sample), and the window's sum of the norms near gravity.
-    window: [Integration; 5],
+    window: [Integration; INTEGRATIONS],
     window_norm_sum: f64,
     /// `Σ R_ij f_k` over the current window for the integrations as given and reversed.
     window_moments: [Moments; 2],
@@ -382,13 +433,16 @@ pub struct UnitCheck {
     window_sum: [f64; 3],
     /// `Σ |Σ R·f|` over the completed windows: per reading of [`SCALED`], and per
     /// [`AxisMap`] (indexed by `AxisMap::index`, the readings as given first).
-    scaled_sum: [f64; 3],
+    scaled_sum: [f64; SCALED.len()],
     axes_sum: [f64; AxisMap::COUNT],
     /// `Σ |Σ f|` (not rotated) and `Σ Σ |f|` over the completed windows.
     unrotated_sum: f64,
     norm_sum_of_windows: f64,
     /// Readings whose norm lies within `g/3 … 3g`.
     plausible_count: u64,
+    /// Time steps, and those longer than each step of [`TIME_UNITS`].
+    steps: u64,
+    long_steps: [u64; TIME_UNITS.len()],
     previous_t: Option<f64>,
     /// The gyro's turn since the integrations' last step, rad, body axes (summed over rows).
     pending_turn: [f64; 3],
@@ -401,15 +455,17 @@ impl UnitCheck {
             gravity,
             norm_sum: 0.0,
             norm_count: 0,
-            window: [Integration::START; 5],
+            window: [Integration::START; INTEGRATIONS],
             window_norm_sum: 0.0,
             window_moments: [[[[0.0; 3]; 3]; 3]; 2],
             window_sum: [0.0; 3],
-            scaled_sum: [0.0; 3],
+            scaled_sum: [0.0; SCALED.len()],
             axes_sum: [0.0; AxisMap::COUNT],
             unrotated_sum: 0.0,
             norm_sum_of_windows: 0.0,
             plausible_count: 0,
+            steps: 0,
+            long_steps: [0; TIME_UNITS.len()],
             previous_t: None,
             pending_turn: [0.0; 3],
         }
@@ -421,6 +477,12 @@ impl UnitCheck {
     /// or zero.
     pub fn add(&mut self, s: &ImuSample) {
         let dt = self.previous_t.map_or(0.0, |p| s.t - p);
+        if self.previous_t.is_some() {
+            self.steps += 1;
+            for (count, (_, step)) in self.long_steps.iter_mut().zip(TIME_UNITS) {
+                *count += u64::from(dt > step);
+            }
+        }
         let v = s.gyro.map(|w| w * dt);
         if !v.iter().all(|x| x.abs() <= MAX_TURN) {
             return; // not finite, or a glitch: the row is left out, the next one's step spans it
@@ -495,7 +557,8 @@ impl UnitCheck {
     /// starts the next one.
     fn close_window(&mut self) {
         let length = |[x, y, z]: [f64; 3]| (x * x + y * y + z * z).sqrt();
-        let scaled: [f64; 3] = core::array::from_fn(|k| length(self.window[k + 1].rotated_sum));
+        let scaled: [f64; SCALED.len()] =
+            core::array::from_fn(|k| length(self.window[k + 1].rotated_sum));
         let axes: [f64; AxisMap::COUNT] =
             core::array::from_fn(|k| length(self.mapped_sum(AxisMap::nth(k))));
         let finite = scaled.iter().chain(&axes).all(|l| l.is_finite());
@@ -509,7 +572,7 @@ impl UnitCheck {
             self.unrotated_sum += length(self.window_sum);
             self.norm_sum_of_windows += self.window_norm_sum;
         }
-        self.window = [Integration::START; 5];
+        self.window = [Integration::START; INTEGRATIONS];
         self.window_moments = [[[[0.0; 3]; 3]; 3]; 2];
         self.window_sum = [0.0; 3];
         self.window_norm_sum = 0.0;
@@ -537,7 +600,9 @@ impl UnitCheck {
     }
 
     /// The unit mistake the recording shows, if any: the accelerometer's first (its check needs
-    /// no motion, and a wrong accelerometer unit is a mistake whatever the gyro shows).
+    /// no motion, and a wrong accelerometer unit is a mistake whatever the gyro shows), then
+    /// long time steps (integrated over them, the gyro scatters the readings whatever its axes),
+    /// then the gyro's.
     pub fn problem(&self) -> Option<UnitProblem> {
         if let Some(mean_norm) = self.accel_mean_norm() {
             // most readings outside g/3…3g, not their mean: one glitch of 1e9 is no unit
@@ -546,6 +611,23 @@ impl UnitCheck {
                 return Some(UnitProblem::AccelMagnitude { mean_norm, gravity });
             }
         }
+        self.time_problem().or_else(|| self.gyro_problem())
+    }
+
+    /// [`UnitProblem::TimeSteps`], when most steps are long, with the unit of the longest steps
+    /// that most of them reach.
+    fn time_problem(&self) -> Option<UnitProblem> {
+        let most = |count: u64| 2 * count > self.steps;
+        let k = self.long_steps.iter().rposition(|c| most(*c))?;
+        Some(UnitProblem::TimeSteps {
+            long: self.long_steps[0],
+            steps: self.steps,
+            unit: TIME_UNITS[k].0,
+        })
+    }
+
+    /// [`UnitProblem::Gyro`], when the recording shows it.
+    fn gyro_problem(&self) -> Option<UnitProblem> {
         let as_given = self.coherence(Reading::AsGiven)?;
         let others = || {
             Reading::all()
@@ -556,9 +638,12 @@ impl UnitCheck {
         let unrotated = self.unrotated_sum / self.norm_sum_of_windows;
         let tilted = unrotated < best - TIE;
         let incoherent = as_given < INCOHERENT && best >= as_given + MARGIN;
-        let far_less_incoherent =
-            1.0 - best <= INCOHERENCE_RATIO * (1.0 - as_given) && best >= as_given + CLOSE_MARGIN;
-        if !(tilted && (incoherent || far_less_incoherent)) {
+        let leaves = |ratio: f64, margin: f64| {
+            1.0 - best <= ratio * (1.0 - as_given) && best >= as_given + margin
+        };
+        let far_less_incoherent = leaves(INCOHERENCE_RATIO, CLOSE_MARGIN);
+        let explained = leaves(EXPLAINED_RATIO, EXPLAINED_MARGIN);
+        if !(tilted && (incoherent || far_less_incoherent || explained)) {
             return None;
         }
         let mut likely = [None; NAMED];

@@ -2,7 +2,8 @@
 //! (the coherence as given stays above 0.93, clear of the 0.85 it flags, and no other reading
 //! leaves less than 0.6 of its incoherence, clear of the 0.25 it flags), and it finds the
 //! accelerometer read in the wrong unit on every recording, and the gyro in °/s read as rad/s,
-//! the gyro's axes reversed and its x and y columns swapped exactly on the recordings listed
+//! the gyro's axes reversed, its x and y columns swapped and each of its axes negated alone
+//! exactly on the recordings listed
 //! (those that tilt enough between moments of small linear acceleration; docs/cli.md, "Units"). `SaturationCheck` finds the
 //! gyro axis that the pedestrian scenarios clip on purpose, and nothing else.
 //!
@@ -28,6 +29,8 @@ struct Checks {
     accel_in_g: UnitCheck,
     reversed: UnitCheck,
     swapped: UnitCheck,
+    /// One gyro axis negated: x, y, z.
+    negated: [UnitCheck; 3],
     saturation: SaturationCheck,
 }
 
@@ -40,6 +43,7 @@ impl Checks {
             accel_in_g: UnitCheck::new(g),
             reversed: UnitCheck::new(g),
             swapped: UnitCheck::new(g),
+            negated: core::array::from_fn(|_| UnitCheck::new(g)),
             saturation: SaturationCheck::new(),
         }
     }
@@ -63,12 +67,19 @@ impl Checks {
             gyro: SWAP_XY.apply(s.gyro),
             ..*s
         });
+        for (axis, check) in self.negated.iter_mut().enumerate() {
+            check.add(&ImuSample {
+                gyro: negated(axis).apply(s.gyro),
+                ..*s
+            });
+        }
     }
 
     /// Asserts what the module promises for a recording called `name`; `tilts`: whether the
     /// °/s mistake is found, `reverses`: whether the reversed axes are, `swaps`: whether the
-    /// gyro's x and y columns swapped are, and named (docs/cli.md, "Units").
-    fn assert(&self, name: &str, tilts: bool, reverses: bool, swaps: bool) {
+    /// gyro's x and y columns swapped are, and named, `negates`: whether each of its axes
+    /// negated alone is, and the map that undoes it named first (docs/cli.md, "Units").
+    fn assert(&self, name: &str, tilts: bool, reverses: bool, swaps: bool, negates: [bool; 3]) {
         assert_eq!(self.right.problem(), None, "{name}");
         // the pedestrian scenarios' ±450 °/s gyro range clips the foot's swing, on purpose
         let clipped: Vec<(&str, f64)> = if name.starts_with("pedestrian-") {
@@ -122,7 +133,22 @@ impl Checks {
             let undo = self.swapped.coherence(Reading::GyroAxes(SWAP_XY)).unwrap();
             assert!(undo >= best - 0.01, "{name}: {undo} {found:?}");
         }
+        for (axis, (check, expected)) in self.negated.iter().zip(negates).enumerate() {
+            let found = check.problem();
+            assert_eq!(found.is_some(), expected, "{name}: axis {axis}: {found:?}");
+            if let Some(UnitProblem::Gyro { likely, .. }) = found {
+                let undo = Some(Reading::GyroAxes(negated(axis)));
+                assert_eq!(likely[0], undo, "{name}: axis {axis}: {found:?}");
+            }
+        }
     }
+}
+
+/// The gyro's axis `axis` negated.
+fn negated(axis: usize) -> AxisMap {
+    let mut map = AxisMap::IDENTITY;
+    map.negated[axis] = true;
+    map
 }
 
 /// The gyro's x and y columns swapped.
@@ -142,7 +168,8 @@ fn check_trials(files: &[PathBuf]) {
         let among = |list: &[&str]| list.iter().any(|p| name.starts_with(p));
         let tilts = among(&["01_", "04_", "07_", "24_", "29_", "33_"]);
         let reverses = among(&["01_", "04_", "07_", "24_", "33_"]);
-        checks.assert(&name, tilts, reverses, among(&["01_", "04_", "24_", "33_"]));
+        let swaps = among(&["01_", "04_", "24_", "33_"]);
+        checks.assert(&name, tilts, reverses, swaps, [swaps; 3]);
     }
 }
 
@@ -192,24 +219,29 @@ fn simulated_scenarios() {
             "paper-sinusoidal-pitch",
             "turntable-dynamic",
         ];
-        checks.assert(
-            name,
-            tilts.contains(&name),
-            tilts.contains(&name),
-            tilts.contains(&name),
-        );
+        let t = tilts.contains(&name);
+        // the sinusoidal pitch turns about y only: x or z negated changes nothing
+        let negates = match name {
+            "paper-sinusoidal-pitch" => [false, true, false],
+            _ => [t; 3],
+        };
+        checks.assert(name, t, t, t, negates);
     }
 }
 
 /// A sensor tumbling at a constant body rate of (0.5, 0.2, 0.1) rad/s for 30 s at 100 Hz, with
 /// no linear acceleration and no noise (FRD body, NED: the specific force is `−g` down).
 fn tumbling() -> Vec<ImuSample> {
-    let rate: [f64; 3] = [0.5, 0.2, 0.1];
+    tumbling_at(100, [0.5, 0.2, 0.1])
+}
+
+/// [`tumbling`] at `hz` and the body rate `rate` (rad/s).
+fn tumbling_at(hz: u32, rate: [f64; 3]) -> Vec<ImuSample> {
     let speed = (rate[0] * rate[0] + rate[1] * rate[1] + rate[2] * rate[2]).sqrt();
     let axis = rate.map(|w| w / speed);
-    (0..3000)
+    (0..30 * hz)
         .map(|k| {
-            let t = f64::from(k) * 0.01;
+            let t = f64::from(k) / f64::from(hz);
             let q = Quaternion::from_axis_angle(axis, speed * t);
             let f = q.conjugate().rotate([0.0, 0.0, -dlkf::STANDARD_GRAVITY]);
             ImuSample {
@@ -223,7 +255,9 @@ fn tumbling() -> Vec<ImuSample> {
 }
 
 /// Each mistake is found on a tumbling sensor and told what to correct; the right units show
-/// nothing.
+/// nothing. Timestamps in milliseconds at 2 kHz (steps of 0.5, below `LONG_STEP`, so that the
+/// gyro, not the steps, shows them; a tumble ten times faster, so that a window of 512 samples
+/// tilts).
 #[test]
 fn each_mistake_is_named() {
     let record = tumbling();
@@ -238,7 +272,7 @@ fn each_mistake_is_named() {
     assert_eq!(right.problem(), None);
     assert!(right.coherence(Reading::AsGiven).unwrap() > 0.999);
     type Mistake = fn(&ImuSample) -> ImuSample;
-    let mistakes: [(Mistake, Reading, &str); 4] = [
+    let mistakes: [(Mistake, Reading, &str); 3] = [
         (
             |s| ImuSample {
                 gyro: s.gyro.map(f64::to_degrees),
@@ -254,11 +288,6 @@ fn each_mistake_is_named() {
             },
             Reading::GyroInRadians,
             "--gyro-unit rad/s",
-        ),
-        (
-            |s| ImuSample { t: s.t * 1e3, ..*s },
-            Reading::TimeInMilliseconds,
-            "milliseconds",
         ),
         (
             |s| ImuSample {
@@ -285,6 +314,75 @@ fn each_mistake_is_named() {
         let text = problem.unwrap().to_string();
         assert!(text.contains(advice), "{reading:?}: {text}");
     }
+    let mut ms = UnitCheck::new(dlkf::STANDARD_GRAVITY);
+    for s in tumbling_at(2000, [5.0, 2.0, 1.0]) {
+        ms.add(&ImuSample { t: s.t * 1e3, ..s });
+    }
+    let problem = ms.problem();
+    let Some(UnitProblem::Gyro { likely, .. }) = problem else {
+        panic!("milliseconds at 2 kHz: {problem:?}");
+    };
+    assert_eq!(likely[0], Some(Reading::TimeInMilliseconds), "{problem:?}");
+    assert!(problem
+        .unwrap()
+        .to_string()
+        .contains("timestamps in milliseconds?"));
+}
+
+/// A sensor that does not tilt cannot show which unit its timestamps are in, but time steps of
+/// more than a second on most rows (milliseconds, microseconds or nanoseconds read as seconds)
+/// are a unit mistake; a few long steps (gaps) are not.
+#[test]
+fn long_time_steps_are_a_unit_mistake() {
+    let check = |scale: f64, gap_every: Option<u32>| {
+        let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
+        let mut t = 0.0;
+        for k in 0..5000 {
+            t += if gap_every.is_some_and(|n| k % n == 0) {
+                5.0
+            } else {
+                0.01 * scale
+            };
+            check.add(&ImuSample {
+                t,
+                gyro: [1e-3, -2e-3, 0.0],
+                accel: Some([0.0, 0.0, -dlkf::STANDARD_GRAVITY]),
+                mag: None,
+            });
+        }
+        check.problem()
+    };
+    assert_eq!(check(1.0, None), None);
+    assert_eq!(check(1.0, Some(3)), None, "a gap on a third of the rows");
+    for (scale, unit) in [(1e3, "milli"), (1e6, "micro"), (1e9, "nano")] {
+        let p = check(scale, None);
+        let unit = match p {
+            Some(UnitProblem::TimeSteps {
+                long: 4999,
+                steps: 4999,
+                unit: u,
+            }) if u == format!("{unit}seconds") => u,
+            _ => panic!("{scale}: {p:?}"),
+        };
+        let text = p.unwrap().to_string();
+        assert_eq!(text, format!("4999 of the 4999 time steps are longer than 1 s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (`t` must be in seconds)"));
+    }
+    // and on a tilting sensor, before the gyro's scattered readings are blamed on its axes
+    let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
+    for s in tumbling() {
+        check.add(&ImuSample { t: s.t * 1e6, ..s });
+    }
+    let p = check.problem();
+    assert!(
+        matches!(
+            p,
+            Some(UnitProblem::TimeSteps {
+                unit: "microseconds",
+                ..
+            })
+        ),
+        "{p:?}"
+    );
 }
 
 /// A sensor turning about each of its axes in turn and about two oblique axes, 1 s each, at

@@ -72,17 +72,30 @@ impl<T: Real> Estimate<T> {
         EulerAngles::from_rotation_matrix(&self.tilt_matrix()).pitch
     }
 
-    /// Yaw, rad: the heading (magnetic, plus the declination setting) in the chosen frame's ZYX
-    /// convention (NED: clockwise from north; ENU: counter-clockwise from east). `None` when the
-    /// magnetic stage is off or not initialised, or the field is vertical.
-    pub fn heading(&self) -> Option<T> {
+    /// Yaw, rad, in `(−π, π]`: the ZYX Euler angle in the chosen frame (NED: the heading,
+    /// clockwise from north; ENU: counter-clockwise from east, `π/2 −` [`Self::heading`]).
+    /// `None` when the magnetic stage is off or not initialised, or the field is vertical.
+    pub fn yaw(&self) -> Option<T> {
         self.full_matrix().map(|c| c[1][0].atan2(c[0][0]))
     }
 
-    /// Roll, pitch and yaw together; yaw is 0 when there is no heading (see [`Self::heading`]).
+    /// Heading, rad, in `(−π, π]`: the azimuth of the body x axis, clockwise from north
+    /// (magnetic, plus the declination setting: true north when it is set), whatever the chosen
+    /// frame; in NED it is [`Self::yaw`]. `None` when [`Self::yaw`] is.
+    pub fn heading(&self) -> Option<T> {
+        let c = self.full_matrix()?;
+        // column 0 is the body x axis in navigation axes: (north, east, down) or (east, north, up)
+        Some(match self.frame {
+            NavigationFrame::Ned => c[1][0].atan2(c[0][0]),
+            NavigationFrame::Enu => c[0][0].atan2(c[1][0]),
+        })
+    }
+
+    /// Roll, pitch and yaw together: the Euler angles of [`Self::best_quaternion`], so without
+    /// heading those of the tilt-only attitude (yaw 0 in NED, `π/2` in ENU).
     pub fn euler(&self) -> EulerAngles<T> {
-        let tilt = EulerAngles::from_rotation_matrix(&self.tilt_matrix());
-        EulerAngles::new(tilt.roll, tilt.pitch, self.heading().unwrap_or(T::zero()))
+        let c = self.full_matrix().unwrap_or_else(|| self.tilt_matrix());
+        EulerAngles::from_rotation_matrix(&c)
     }
 
     /// The full orientation, body → navigation (Hamilton, w first), from both vectors (TRIAD).

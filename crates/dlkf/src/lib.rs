@@ -94,3 +94,9 @@ pub use state::{
 };
 pub use vector::{Mat3, Vec3};
 pub use zhu::{Zhu, ZhuSettings, ZhuTransition};
+
+/// The README's Rust example, compiled and run with the crate's doctests (`cargo test --doc`),
+/// so that the first code a user copies cannot drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeExample;

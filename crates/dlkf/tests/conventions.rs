@@ -85,6 +85,17 @@ fn estimate_at(
     f.estimate().unwrap()
 }
 
+/// The estimate of a filter that has seen the accelerometer only (no heading).
+fn tilt_only_estimate(q: &Quaternion<f64>, frame: NavigationFrame) -> dlkf::Estimate<f64> {
+    let mut f = Dlkf::new(Settings {
+        frame,
+        ..Settings::default()
+    })
+    .unwrap();
+    f.update([0.0; 3], accel_at_rest(q), None, 0.01);
+    f.estimate().unwrap()
+}
+
 #[test]
 fn ned_estimate_matches_the_paper_eq12_with_atan2() {
     let q = q_deg(17.19, 11.46, -63.0);
@@ -117,11 +128,49 @@ fn enu_and_ned_describe_the_same_physical_orientation() {
     assert!(close(f_enu, [f_ned[1], f_ned[0], -f_ned[2]], 1e-9));
     // and the NED estimate is the truth
     assert!(ned.angle_to(&q) < 1e-9);
-    // in ENU a heading of 123° (clockwise from north) is a yaw of 90° − 123° = −33°
-    let yaw_enu = estimate_at(&q_deg(0.0, 0.0, 123.0), NavigationFrame::Enu, 0.0)
-        .heading()
-        .unwrap();
-    assert!((yaw_enu.to_degrees() + 33.0).abs() < 1e-9);
+    // in ENU a heading of 123° (clockwise from north) is a yaw of 90° − 123° = −33°; the
+    // heading is the same in both frames
+    for (roll, pitch) in [(0.0, 0.0), (-25.0, 40.0), (150.0, -70.0)] {
+        let q = q_deg(roll, pitch, 123.0);
+        let enu = estimate_at(&q, NavigationFrame::Enu, 0.0);
+        let ned = estimate_at(&q, NavigationFrame::Ned, 0.0);
+        assert!((enu.yaw().unwrap().to_degrees() + 33.0).abs() < 1e-9);
+        assert!((ned.yaw().unwrap().to_degrees() - 123.0).abs() < 1e-9);
+        for e in [enu, ned] {
+            assert!((e.heading().unwrap().to_degrees() - 123.0).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn euler_angles_are_those_of_the_best_quaternion() {
+    for frame in [NavigationFrame::Ned, NavigationFrame::Enu] {
+        let e = estimate_at(&q_deg(150.0, -20.0, 60.0), frame, 0.0);
+        let tilt = tilt_only_estimate(&q_deg(150.0, -20.0, 60.0), frame);
+        for e in [e, tilt] {
+            let want = e.best_quaternion().to_euler();
+            let got = e.euler();
+            let d = [
+                got.roll - want.roll,
+                got.pitch - want.pitch,
+                got.yaw - want.yaw,
+            ];
+            assert!(
+                d.iter().all(|x| x.sin().abs() < 1e-9),
+                "{frame:?}: {got:?} {want:?}"
+            );
+        }
+        // without heading, the tilt-only attitude's yaw: 0 in NED, 90° in ENU
+        let yaw = tilt_only_estimate(&q_deg(150.0, -20.0, 60.0), frame)
+            .euler()
+            .yaw;
+        let want = if frame == NavigationFrame::Ned {
+            0.0
+        } else {
+            90.0
+        };
+        assert!((yaw.to_degrees() - want).abs() < 1e-9, "{frame:?}: {yaw}");
+    }
 }
 
 #[test]

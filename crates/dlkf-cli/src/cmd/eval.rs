@@ -158,24 +158,37 @@ fn warnings(est: &Orientations, truth: &Orientations, rmse: &Rmse) -> Vec<String
     out
 }
 
-/// `true` when every finite row of `o` (at least two) has the yaw of a tilt-only quaternion:
-/// 0° (NED) or 90° (ENU), within 1e-6°.
+/// `true` when every finite row of `o` (at least two) is a tilt-only quaternion of the same
+/// frame: the body x axis turned to north (NED yaw 0: its east component
+/// `C₂₁ = 2(xy + wz)` is zero and its north component `C₁₁ = 1 − 2(y² + z²)` not negative) or to
+/// east (ENU yaw 90°: `C₁₁` zero, `C₂₁` not negative), within [`TILT_ONLY_TOLERANCE`]. Tested on
+/// the matrix, not on the yaw angle, which near ±90° pitch amplifies the output's rounding.
 fn tilt_only(o: &Orientations) -> bool {
-    let mut yaws =
+    let mut rows =
         o.q.iter()
             .filter(|q| [q.w, q.x, q.y, q.z].iter().all(|v| v.is_finite()))
-            .map(|q| q.normalized().to_euler().yaw.to_degrees());
-    let Some(first) = yaws.next() else {
+            .map(|q| {
+                let q = q.normalized();
+                let north = 1.0 - 2.0 * (q.y * q.y + q.z * q.z);
+                let east = 2.0 * (q.x * q.y + q.w * q.z);
+                let zero_yaw = |along: f64, across: f64| {
+                    across.abs() < TILT_ONLY_TOLERANCE && along > -TILT_ONLY_TOLERANCE
+                };
+                [zero_yaw(north, east), zero_yaw(east, north)]
+            });
+    let Some(first) = rows.next() else {
         return false;
     };
-    let fixed = |y: f64| [0.0, 90.0].iter().any(|f| (y - f).abs() < 1e-6);
-    let mut count = 1;
-    yaws.all(|y| {
-        count += 1;
-        fixed(y) && (y - first).abs() < 1e-6
-    }) && fixed(first)
-        && count >= 2
+    let (mut ned, mut enu, mut count) = (first[0], first[1], 1);
+    for [n, e] in rows {
+        (ned, enu, count) = (ned && n, enu && e, count + 1);
+    }
+    (ned || enu) && count >= 2
 }
+
+/// How far from zero a tilt-only quaternion's matrix entry may be: `dlkf filter` writes 9
+/// decimals, which leave up to about 1e-9.
+const TILT_ONLY_TOLERANCE: f64 = 1e-7;
 
 /// The human-readable table: one row per file and the mean.
 fn table(s: &Summary) -> String {

@@ -159,7 +159,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         previous_t = Some(sample.t);
         let estimate = filter.estimate();
         estimated += u64::from(estimate.is_some());
-        headed += u64::from(estimate.as_ref().is_some_and(|e| e.heading().is_some()));
+        headed += u64::from(estimate.as_ref().is_some_and(|e| e.yaw().is_some()));
         format_row(&mut line, sample.t, estimate.as_ref(), used);
         gone = reader_gone(output.write_line(line.as_bytes()))?;
     }
@@ -362,7 +362,7 @@ fn format_row(line: &mut String, t: f64, estimate: Option<&Estimate<f64>>, used:
                 line.push(',');
                 push_fixed(line, v, 9);
             }
-            for v in [Some(e.roll()), Some(e.pitch()), e.heading()] {
+            for v in [Some(e.roll()), Some(e.pitch()), e.yaw()] {
                 line.push(',');
                 if let Some(v) = v {
                     push_fixed(line, v.to_degrees(), 4);

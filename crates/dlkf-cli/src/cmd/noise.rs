@@ -120,6 +120,11 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(plot) = &args.plot {
         crate::figure::FigureFormat::of(plot)?;
     }
+    if args.columns.iter().flatten().any(|c| c.trim() == "t") {
+        return Err(super::usage::usage(
+            "--columns: `t` is the time column (it gives the sample rate), expected sensor columns such as gx,gy,gz",
+        ));
+    }
     let models = parse_models(&args.model)?;
     let Record {
         names,
@@ -130,8 +135,11 @@ pub fn run(args: Args) -> Result<()> {
         check_settings_columns(&names, &args.input)?;
     }
     convert_units(&names, &mut data, args.gyro_unit, args.accel_unit);
-    check_accel_unit(&names, &data, &args)?;
-    check_static(&names, &data, &args)?;
+    // the unit check assumes a static record (its mean reading is gravity): a moving one
+    // (a tumble's mean is short) is reported as moving, not as a unit mistake
+    if !check_static(&names, &data, &args)? {
+        check_accel_unit(&names, &data, &args)?;
+    }
     let (rate, doubt) = sample_rate(
         args.rate,
         times.as_ref().map(|t| t.t.as_slice()),
@@ -251,7 +259,7 @@ fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<
         dlkf_io::UnitProblem::AccelMagnitude { mean_norm, gravity } => {
             present == 3 || mean_norm > gravity
         }
-        dlkf_io::UnitProblem::Gyro { .. } => false,
+        dlkf_io::UnitProblem::Gyro { .. } | dlkf_io::UnitProblem::TimeSteps { .. } => false,
     };
     let Some(problem) = check.problem().filter(shows) else {
         if present < 3 && args.settings_out.is_some() {
@@ -274,8 +282,9 @@ const STATIC_STD_MAX: [f64; 2] = [0.1, 1.0];
 
 /// A noise record must be static: a gyro or accelerometer column whose standard deviation
 /// exceeds [`STATIC_STD_MAX`] records motion, whose figures are not the sensor's noise. An
-/// error when `--settings-out` would write them as the sensor's noise, a warning otherwise.
-fn check_static(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<()> {
+/// error when `--settings-out` would write them as the sensor's noise, a warning otherwise;
+/// `Ok(true)` after that warning.
+fn check_static(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<bool> {
     let [gyro_max, accel_max] = STATIC_STD_MAX;
     let moving = names.iter().zip(data).find_map(|(name, x)| {
         let (max, unit) = if GYRO_COLUMNS.contains(&name.as_str()) {
@@ -297,10 +306,12 @@ fn check_static(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<()> 
     });
     match moving {
         Some(message) if args.settings_out.is_some() => bail!("{message}"),
-        Some(message) => eprintln!("dlkf: warning: {message}"),
-        None => {}
+        Some(message) => {
+            eprintln!("dlkf: warning: {message}");
+            Ok(true)
+        }
+        None => Ok(false),
     }
-    Ok(())
 }
 
 fn parse_models(given: &[String]) -> Result<Vec<ModelSpec>> {
@@ -937,8 +948,18 @@ fn settings_file(
     path: &Path,
 ) -> Result<dlkf_io::TempPath> {
     let s = derived_settings(results, rate).with_context(|| input.display().to_string())?;
+    let defaults = unmeasured_settings(results);
+    let mut note = String::new();
+    if !defaults.is_empty() {
+        let list = defaults.join(", ");
+        eprintln!(
+            "dlkf: warning: {}: --settings-out: {list} not measured (their columns were not analysed): the file keeps their defaults",
+            input.display()
+        );
+        note = format!("# Not measured (their columns were not analysed), so defaults: {list}.\n");
+    }
     let text = format!(
-        "# Filter settings from `dlkf noise` (white-noise part of the static record at {} Hz).\n{}",
+        "# Filter settings from `dlkf noise` (white-noise part of the static record at {} Hz).\n{note}{}",
         dlkf_io::Shortest((rate * 1e6).round() / 1e6),
         dlkf_io::settings_toml(&dlkf_io::FilterSettings {
             settings: s,
@@ -946,6 +967,28 @@ fn settings_file(
         })
     );
     Ok(dlkf_io::staged_file(path, text.as_bytes())?)
+}
+
+/// The noise settings that [`derived_settings`] leaves at their defaults, because none of the
+/// columns they come from was analysed.
+fn unmeasured_settings(results: &[ColumnResult]) -> Vec<String> {
+    let analysed = |names: &[&str]| results.iter().any(|c| names.contains(&c.name.as_str()));
+    let mut out: Vec<String> = GYRO_COLUMNS
+        .iter()
+        .enumerate()
+        .filter(|(_, name)| !analysed(&[name]))
+        .map(|(axis, name)| format!("gyro_noise_density[{axis}] ({name})"))
+        .collect();
+    for (setting, names) in [
+        ("rest_bias.measurement_std (gx,gy,gz)", &GYRO_COLUMNS[..]),
+        ("accel_noise_std (ax,ay,az)", &ACCEL_COLUMNS[..]),
+        ("mag_noise_std (mx,my,mz)", &["mx", "my", "mz"][..]),
+    ] {
+        if !analysed(names) {
+            out.push(setting.into());
+        }
+    }
+    out
 }
 
 /// The default filter settings with the noise of the analysed columns (docs/noise.md).
@@ -1081,6 +1124,21 @@ mod tests {
             ..white_noise_args(&moving, &out, AccelUnit::MetrePerSecondSquared)
         };
         run(no_out).unwrap();
+        // a tumble (half the time on one face, half on the other: a mean reading near zero) is
+        // motion, not an accelerometer in g
+        let mut tumble = String::from("t,gx,gy,gz,ax,ay,az\n");
+        for k in 0..20_000 {
+            let t = k as f64 * 0.01;
+            let az = if k < 10_000 { 9.81 } else { -9.81 };
+            tumble.push_str(&format!("{t},{},0,0,0,0,{az}\n", 0.5 * (t * 3.0).sin()));
+        }
+        let tumble = write(&dir, "tumble.csv", &tumble);
+        let args = white_noise_args(&tumble, &out, AccelUnit::MetrePerSecondSquared);
+        let msg = run(args).unwrap_err().to_string();
+        assert!(
+            msg.contains("tumble.csv: column `gx`: standard deviation"),
+            "{msg}"
+        );
         let still = write(&dir, "still.csv", &still);
         run(white_noise_args(
             &still,
@@ -1557,6 +1615,10 @@ mod tests {
         assert!(msg.contains("white.csv: --settings-out: none of the analysed columns (wx) is one of gx,gy,gz,ax,ay,az,mx,my,mz, so nothing could be derived for the settings file"), "{msg}");
         assert!(!out.exists());
         run(with("wn", "gx")).unwrap();
-        assert!(out.exists());
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains("# Not measured (their columns were not analysed), so defaults: gyro_noise_density[1] (gy), gyro_noise_density[2] (gz), accel_noise_std (ax,ay,az), mag_noise_std (mx,my,mz).\n"), "{text}");
+        // the time column is no sensor column
+        let msg = format!("{:#}", run(with("wn", "t")).unwrap_err());
+        assert!(msg.contains("--columns: `t` is the time column"), "{msg}");
     }
 }

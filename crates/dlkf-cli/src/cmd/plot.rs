@@ -42,6 +42,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let est = Orientations::read(&args.estimate, None)?;
     est.check_times()?; // the time axis
+    let finite = |q: &dlkf::Quaternion<f64>| [q.w, q.x, q.y, q.z].iter().all(|v| v.is_finite());
+    if !est.q.iter().any(finite) {
+        anyhow::bail!(
+            "{}: no estimate to plot, expected at least one row with finite qw,qx,qy,qz (every row's are empty or NaN)",
+            args.estimate.display()
+        );
+    }
     let truth = args
         .truth
         .as_deref()
