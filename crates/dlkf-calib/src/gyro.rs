@@ -31,7 +31,11 @@ pub struct GyroFit {
     /// correlated up to the window length; the white-noise value `noise_std/√N` when fewer than
     /// two batches exist.
     pub bias_std_error: Vec3<f64>,
-    /// Sample standard deviation per axis of the static samples, rad/s.
+    /// Noise standard deviation per axis, rad/s: pooled over the batches of
+    /// [`Self::bias_std_error`], each less its own straight-line trend (so that the slow start of
+    /// a motion at a segment's end, which the detector lets in, is not taken for noise: on a
+    /// simulated tumble with σ = 0.002 rad/s the plain standard deviation of the static samples
+    /// was 0.006); the plain standard deviation when fewer than two batches exist.
     pub noise_std: Vec3<f64>,
     /// The static segments used.
     pub segments: Vec<Segment>,
@@ -61,22 +65,29 @@ pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFi
         .collect();
     let n = values.len();
     let bias = mean(&values);
-    let noise_std: Vec3<f64> = core::array::from_fn(|k| {
+    let plain_std: Vec3<f64> = core::array::from_fn(|k| {
         let ss: f64 = values.iter().map(|v| (v[k] - bias[k]).powi(2)).sum();
         (ss / (n.max(2) - 1) as f64).sqrt()
     });
     check_agreement(
         samples,
         &segments,
-        &noise_std,
+        &plain_std,
         settings.detector.gyro_std_max,
     )?;
     let constant_axes = core::array::from_fn(|k| values.iter().all(|v| v[k] == values[0][k]));
     let batch_len = settings.detector.window_len(samples)?;
-    let batches: Vec<Vec3<f64>> = segments
-        .iter()
-        .flat_map(|s| gyro[s.start..s.end].chunks_exact(batch_len).map(mean))
-        .collect();
+    let batched = || {
+        segments
+            .iter()
+            .flat_map(|s| gyro[s.start..s.end].chunks_exact(batch_len))
+    };
+    let batches: Vec<Vec3<f64>> = batched().map(mean).collect();
+    let noise_std = if batches.len() >= 2 {
+        detrended_std(batched())
+    } else {
+        plain_std
+    };
     let bias_std_error = if batches.len() >= 2 {
         let nb = batches.len() as f64;
         let bm = mean(&batches);
@@ -96,6 +107,33 @@ pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFi
         static_samples: n,
         constant_axes,
     })
+}
+
+/// The pooled standard deviation per axis of the residuals of each batch about its own
+/// least-squares straight line in the sample index (`n − 2` degrees of freedom per batch).
+fn detrended_std<'a>(batches: impl Iterator<Item = &'a [Vec3<f64>]>) -> Vec3<f64> {
+    let (mut ss, mut dof) = ([0.0; 3], 0.0);
+    for b in batches {
+        let n = b.len() as f64;
+        let centre = (n - 1.0) / 2.0;
+        let sxx: f64 = (0..b.len()).map(|i| (i as f64 - centre).powi(2)).sum();
+        let m = mean(b);
+        for (k, ss_k) in ss.iter_mut().enumerate() {
+            let sxy: f64 = b
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (i as f64 - centre) * (v[k] - m[k]))
+                .sum();
+            let slope = sxy / sxx;
+            *ss_k += b
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (v[k] - m[k] - slope * (i as f64 - centre)).powi(2))
+                .sum::<f64>();
+        }
+        dof += n - 2.0;
+    }
+    ss.map(|s| (s / dof).sqrt())
 }
 
 /// [`CalibError::SegmentsDisagree`] when, on some axis, two segments' mean rates differ by more

@@ -271,6 +271,42 @@ fn gyro_bias_and_uncertainty() {
     }
 }
 
+/// Slow moves between the poses (random poses, 8 s moves): the detector lets in the slow start of
+/// each move at a segment's ends, which the plain standard deviation of the static samples
+/// takes for noise; the reported noise, pooled about each batch's own trend, stays the
+/// sensor's (it was 2–3 times too large on such a record).
+#[test]
+fn gyro_noise_is_not_the_slow_start_of_a_move() {
+    let e = Errors::typical();
+    let (samples, _) = record(&random_poses(20, 31), 2.5, 5.0, &e, 32);
+    let fit = fit_gyro(&samples, &GyroSettings::default()).expect("fit");
+    for k in 0..3 {
+        let static_rows: Vec<f64> = fit
+            .segments
+            .iter()
+            .flat_map(|s| samples[s.start..s.end].iter().map(move |x| x.gyro[k]))
+            .collect();
+        let n = static_rows.len() as f64;
+        let m = static_rows.iter().sum::<f64>() / n;
+        let plain = (static_rows.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let ratio = fit.noise_std[k] / e.sigma_gyro;
+        let bias_error = (fit.bias[k] - e.gyro_b[k]) / fit.bias_std_error[k];
+        println!(
+            "axis {k}: noise std {ratio:.3} σ, plain std {:.3} σ, bias error {bias_error:.2} SE",
+            plain / e.sigma_gyro
+        );
+        assert!(
+            plain > 1.3 * e.sigma_gyro,
+            "axis {k}: the moves do not show: {plain}"
+        );
+        assert!((ratio - 1.0).abs() < 0.1, "axis {k}: {ratio}");
+        assert!(
+            bias_error.abs() < 4.0,
+            "axis {k}: bias error {bias_error} SE"
+        );
+    }
+}
+
 /// A recording in constant motion has no static segment: a typed error naming the detector.
 #[test]
 fn no_static_segment_is_reported() {
