@@ -63,10 +63,12 @@ pub enum SettingsFileError {
         error: SettingsError,
     },
     /// A calibration that is not usable (non-finite or singular).
-    #[error("{file}: {error}")]
+    #[error("{file}: {location}{error}")]
     Calibration {
         /// The file name.
         file: String,
+        /// `line N: ` of the line that sets the refused entry, when known.
+        location: String,
         /// What is wrong.
         error: dlkf::ImuCalibrationError,
     },
@@ -180,7 +182,8 @@ fn check_types(table: &Table, file: &str, text: &str) -> Result<(), SettingsFile
 
 /// The innermost setting (a dotted path) inside `value`, the value of `path`, whose own value
 /// fails to deserialise (`error` of a path and a value), with its error; `path` and its error
-/// `e` when no single entry of a table fails alone (an error of their combination).
+/// `e` when no single entry of a table fails alone (an error of their combination, such as a
+/// required field left out: every entry alone misses it, so that error is the table's).
 fn failing_setting(
     path: &str,
     value: &Value,
@@ -190,7 +193,9 @@ fn failing_setting(
     if let Value::Table(t) = value {
         for (k, v) in t {
             let inner = format!("{path}.{k}");
-            if let Some(e) = error(&inner, v.clone()) {
+            let own =
+                error(&inner, v.clone()).filter(|e| !e.message().starts_with("missing field"));
+            if let Some(e) = own {
                 return failing_setting(&inner, v, &e, error);
             }
         }
@@ -400,9 +405,26 @@ pub fn load_calibration(path: &Path) -> Result<ImuCalibration<f64>, SettingsFile
     cal.validate()
         .map_err(|error| SettingsFileError::Calibration {
             file: file.clone(),
+            location: line_of(&text, &calibration_key(&error))
+                .map_or(String::new(), |l| format!("line {l}: ")),
             error,
         })?;
     Ok(cal)
+}
+
+/// The key (a dotted path, for [`line_of`]) of the entry a calibration error refuses.
+fn calibration_key(e: &dlkf::ImuCalibrationError) -> String {
+    use dlkf::{CalibrationEntry as Entry, CalibrationError as Error};
+    let name = match e.error {
+        Error::NonFinite(Entry::Offset { .. }) => "offset",
+        Error::NonFinite(Entry::Matrix { .. }) | Error::SingularMatrix => "matrix",
+        Error::NonFinite(Entry::FieldNorm) | Error::FieldNorm => "field_norm",
+        Error::NonFinite(Entry::Dip) | Error::DipAngle => "dip",
+    };
+    match e.section {
+        Some(section) => format!("{}.{name}", section.name()),
+        None => name.to_string(),
+    }
 }
 
 /// The warnings about a calibration `cal` read from `file` that is valid but suspect: one line
@@ -776,6 +798,12 @@ mod tests {
                 "[mag_gate]\nnorm_threshold = \"wide\"\n",
                 "s.toml: line 2: setting `mag_gate.norm_threshold`: invalid type: string \"wide\"",
             ),
+            // a required field left out is the table's error, at its header (it named the
+            // table's one given field)
+            (
+                "gravity = 9.8\n[rest_bias]\nfilter_time = 1.0\n",
+                "s.toml: line 2: setting `rest_bias`: missing field `",
+            ),
         ] {
             let e = FilterSettings::parse(text, "s.toml")
                 .unwrap_err()
@@ -930,8 +958,9 @@ mod tests {
         .unwrap();
         let e = load_calibration(&p).unwrap_err();
         assert!(
-            e.to_string()
-                .ends_with("[mag] calibration matrix is singular, expected an invertible one"),
+            e.to_string().ends_with(
+                "c.toml: line 2: [mag] calibration matrix is singular, expected an invertible one"
+            ),
             "{e}"
         );
         for (text, expected) in [
@@ -940,16 +969,22 @@ mod tests {
                 "[gyro]\nmatrix = [[1.0,0,0],[0,1,0],[0,0,1]]\nofset = [0.5, 0, 0]\n",
                 "unknown field `ofset`",
             ),
-            ("field_norm = -50.0\n", "calibration field_norm must be > 0"),
-            ("dip = 7\n", "calibration dip must lie within ±π/2 rad"),
+            (
+                "field_norm = -50.0\n",
+                "c.toml: line 1: calibration field_norm must be > 0",
+            ),
+            (
+                "field_norm = 50.0\ndip = 7\n",
+                "c.toml: line 2: calibration dip must lie within ±π/2 rad",
+            ),
             // a non-finite entry is named (TOML has `nan` and `inf`)
             (
                 "[accel]\nmatrix = [[1.0,0,0],[0,1,inf],[0,0,1]]\noffset = [0.0,0,0]\n",
-                "c.toml: [accel] calibration matrix[1][2] is not finite, expected a number",
+                "c.toml: line 2: [accel] calibration matrix[1][2] is not finite, expected a number",
             ),
             (
                 "[gyro]\nmatrix = [[1.0,0,0],[0,1,0],[0,0,1]]\noffset = [0.0,nan,0]\n",
-                "[gyro] calibration offset[1] is not finite",
+                "line 3: [gyro] calibration offset[1] is not finite",
             ),
             ("field_norm = inf\n", "calibration field_norm is not finite"),
             // the error's line: the misspelt key, the short array

@@ -11,12 +11,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
     /// The TOML text does not parse into a scenario.
-    #[error("line {line}, column {column}: {message}")]
+    #[error("{}{message}", .location.map_or(String::new(), |(l, c)| format!("line {l}, column {c}: ")))]
     Parse {
-        /// 1-based line of the problem.
-        line: usize,
-        /// 1-based column of the problem.
-        column: usize,
+        /// 1-based line and column of the problem; `None` for the whole text (a top-level
+        /// field left out, such as `motion`).
+        location: Option<(usize, usize)>,
         /// What was expected.
         message: String,
     },
@@ -176,13 +175,13 @@ pub fn builtin_toml(name: &str) -> Option<&'static str> {
 impl Scenario {
     /// Parses and validates a scenario from TOML text.
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
-        let scenario: Self = toml::from_str(text).map_err(|e| {
-            let (line, column) = e.span().map_or((0, 0), |s| line_column(text, s.start));
-            ScenarioError::Parse {
-                line,
-                column,
-                message: e.message().trim().to_owned(),
-            }
+        let scenario: Self = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            location: e
+                .span()
+                // a top-level field left out: an empty span at the start (or the whole text)
+                .filter(|s| !(s.start == 0 && (s.end == 0 || s.end >= text.len())))
+                .map(|s| line_column(text, s.start)),
+            message: e.message().trim().to_owned(),
         })?;
         scenario.validate()?;
         Ok(scenario)

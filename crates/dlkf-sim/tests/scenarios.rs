@@ -489,9 +489,18 @@ fn a_slower_accelerometer_leaves_empty_fields_between_its_readings() {
 fn parse_errors_name_line_and_column() {
     let text = "name = \"x\"\nsample_rate_hz = 100.0\nduration_s = 1.0\n[motion]\ntype = \"tracks\"\n[motion.attitude_deg]\ntype = \"functions\"\n[gyro]\nrange_deg_s = \"fast\"\n";
     match Scenario::from_toml_str(text) {
-        Err(ScenarioError::Parse { line, column, .. }) => assert_eq!((line, column), (9, 15)),
+        Err(ScenarioError::Parse { location, .. }) => assert_eq!(location, Some((9, 15))),
         other => panic!("expected a parse error, got {other:?}"),
     }
+    // a top-level table left out has no place in the text (it said line 1, column 1)
+    let e = Scenario::from_toml_str("name = \"x\"\nsample_rate_hz = 100.0\n").unwrap_err();
+    assert_eq!(e.to_string(), "missing field `motion`");
+    let e = Scenario::from_toml_str(&text.replace(
+        "[gyro]\nrange_deg_s = \"fast\"\n",
+        "[gyro.errors]\nnoise = [{ type = \"white\" }]\n",
+    ))
+    .unwrap_err();
+    assert!(e.to_string().starts_with("line 9, column "), "{e}");
     let bad = text.replace("\"fast\"", "-1.0");
     assert!(matches!(
         Scenario::from_toml_str(&bad),

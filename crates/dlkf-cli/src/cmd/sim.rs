@@ -119,13 +119,12 @@ fn scenario_text(name: &str) -> Result<(String, String)> {
     Ok((text, path.display().to_string()))
 }
 
-/// One line: `origin: line N: column M: message` for parse errors (as for every other input
-/// file), `origin: message` otherwise.
+/// One line: `origin: line N: column M: message` for parse errors with a place (as for every
+/// other input file), `origin: message` otherwise.
 fn describe(origin: &str, e: ScenarioError) -> anyhow::Error {
     match e {
         ScenarioError::Parse {
-            line,
-            column,
+            location: Some((line, column)),
             message,
         } => {
             anyhow::anyhow!("{origin}: line {line}: column {column}: {message}")
