@@ -54,15 +54,16 @@ const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.
 const MAX_TURN: f64 = 1e6;
-/// A time step longer than this is implausible for an IMU, s (see [`UnitProblem::TimeSteps`]).
-pub const LONG_STEP: f64 = 1.0;
+/// A time step longer than this is implausible for an IMU, s (see [`UnitProblem::TimeSteps`]):
+/// an IMU samples at 1 Hz or faster, and a 1 Hz log's jitter must not make half its steps long.
+pub const LONG_STEP: f64 = 1.5;
 /// The time units [`UnitProblem::TimeSteps`] names, and the step (in them) above which most
-/// steps point to each: an IMU sampled at 1 Hz … 1 kHz has steps of 1 … 1000 ms, 1e3 … 1e6 µs,
-/// 1e6 … 1e9 ns (a hint: at the ends of those ranges the units overlap).
+/// steps point to each: an IMU sampled at 10 Hz … 10 kHz has steps of 0.1 … 100 ms,
+/// 100 … 1e5 µs, 1e5 … 1e8 ns (a hint: below 10 Hz and at 10 kHz the units overlap).
 const TIME_UNITS: [(&str, f64); 3] = [
     ("milliseconds", LONG_STEP),
-    ("microseconds", 1e3),
-    ("nanoseconds", 1e6),
+    ("microseconds", 100.0),
+    ("nanoseconds", 1e5),
 ];
 /// Coherence below which the readings as given are called incoherent: on the recordings of
 /// `tests/units_check.rs` (BROAD's eleven trials and the simulator's scenarios, in their right
@@ -313,9 +314,11 @@ impl core::fmt::Display for UnitProblem {
                 likely,
                 more,
             } => {
+                // four decimals where two would show the same figure twice
+                let d = if best - as_given < 0.01 { 4 } else { 2 };
                 write!(
                     f,
-                    "the gyro does not turn the accelerometer's readings with the sensor (coherence {as_given:.2} as given, {best:.2} read otherwise, expected near 1): "
+                    "the gyro does not turn the accelerometer's readings with the sensor (coherence {as_given:.d$} as given, {best:.d$} read otherwise, expected near 1): "
                 )?;
                 let mut first = true;
                 let mut or = |f: &mut core::fmt::Formatter<'_>| {
@@ -472,9 +475,11 @@ impl UnitCheck {
     }
 
     /// Adds one sample (its gyro reading applied over the time step since the previous sample,
-    /// as [`crate::step`] does). A row whose gyro reading or time step is not finite is left out
-    /// (the next row's time step spans it); so are accelerometer readings that are not finite
-    /// or zero.
+    /// as [`crate::step`] does). A row whose turn (gyro reading times time step) is not finite
+    /// or above [`MAX_TURN`] is left out: with a gyro reading that is not finite the next row's
+    /// step spans it, otherwise (a jump of the clock, or a finite glitch of the gyro) the next
+    /// row's step starts at it, so that one jump does not spoil every later step. Accelerometer
+    /// readings that are not finite or zero are left out too.
     pub fn add(&mut self, s: &ImuSample) {
         let dt = self.previous_t.map_or(0.0, |p| s.t - p);
         if self.previous_t.is_some() {
@@ -483,11 +488,13 @@ impl UnitCheck {
                 *count += u64::from(dt > step);
             }
         }
+        if s.t.is_finite() && s.gyro.iter().all(|w| w.is_finite()) {
+            self.previous_t = Some(s.t);
+        }
         let v = s.gyro.map(|w| w * dt);
         if !v.iter().all(|x| x.abs() <= MAX_TURN) {
-            return; // not finite, or a glitch: the row is left out, the next one's step spans it
+            return; // not finite, or a glitch: the row is left out
         }
-        self.previous_t = Some(s.t);
         for (p, x) in self.pending_turn.iter_mut().zip(v) {
             *p += x;
         }

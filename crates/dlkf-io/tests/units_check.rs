@@ -330,18 +330,21 @@ fn each_mistake_is_named() {
 }
 
 /// A sensor that does not tilt cannot show which unit its timestamps are in, but time steps of
-/// more than a second on most rows (milliseconds, microseconds or nanoseconds read as seconds)
-/// are a unit mistake; a few long steps (gaps) are not.
+/// more than 1.5 s on most rows (milliseconds, microseconds or nanoseconds read as seconds)
+/// are a unit mistake, named by the size of the steps from 10 Hz to 10 kHz; a few long steps
+/// (gaps), a 1 Hz log with jitter and a jump of the clock are not.
 #[test]
 fn long_time_steps_are_a_unit_mistake() {
-    let check = |scale: f64, gap_every: Option<u32>| {
+    // `rows` steps of `step` (jittered by ±`jitter` of it), every `gap_every`-th one 5 s long
+    let check = |step: f64, jitter: f64, gap_every: Option<u32>| {
         let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
         let mut t = 0.0;
-        for k in 0..5000 {
+        for k in 0..2000 {
+            let wobble = jitter * if k % 2 == 0 { 1.0 } else { -1.0 };
             t += if gap_every.is_some_and(|n| k % n == 0) {
                 5.0
             } else {
-                0.01 * scale
+                step * (1.0 + wobble)
             };
             check.add(&ImuSample {
                 t,
@@ -352,20 +355,30 @@ fn long_time_steps_are_a_unit_mistake() {
         }
         check.problem()
     };
-    assert_eq!(check(1.0, None), None);
-    assert_eq!(check(1.0, Some(3)), None, "a gap on a third of the rows");
-    for (scale, unit) in [(1e3, "milli"), (1e6, "micro"), (1e9, "nano")] {
-        let p = check(scale, None);
-        let unit = match p {
-            Some(UnitProblem::TimeSteps {
-                long: 4999,
-                steps: 4999,
-                unit: u,
-            }) if u == format!("{unit}seconds") => u,
-            _ => panic!("{scale}: {p:?}"),
-        };
-        let text = p.unwrap().to_string();
-        assert_eq!(text, format!("4999 of the 4999 time steps are longer than 1 s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (`t` must be in seconds)"));
+    assert_eq!(check(0.01, 0.0, None), None);
+    assert_eq!(
+        check(0.01, 0.0, Some(3)),
+        None,
+        "a gap on a third of the rows"
+    );
+    assert_eq!(check(1.0, 0.05, None), None, "1 Hz with ±5 % jitter");
+    for hz in [10.0, 100.0, 1000.0, 2000.0] {
+        for (scale, unit) in [(1e3, "milli"), (1e6, "micro"), (1e9, "nano")] {
+            if hz * 1e3 >= scale * 1.5 {
+                continue; // milliseconds above 666 Hz: steps below 1.5, left to the gyro
+            }
+            let p = check(scale / hz, 0.0, None);
+            let unit = match p {
+                Some(UnitProblem::TimeSteps {
+                    long: 1999,
+                    steps: 1999,
+                    unit: u,
+                }) if u == format!("{unit}seconds") => u,
+                _ => panic!("{hz} Hz, {scale}: {p:?}"),
+            };
+            let text = p.unwrap().to_string();
+            assert_eq!(text, format!("1999 of the 1999 time steps are longer than 1.5 s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (`t` must be in seconds)"));
+        }
     }
     // and on a tilting sensor, before the gyro's scattered readings are blamed on its axes
     let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
@@ -383,6 +396,15 @@ fn long_time_steps_are_a_unit_mistake() {
         ),
         "{p:?}"
     );
+    // a clock that jumps once (a placeholder 0 before Unix times) is no unit mistake, and the
+    // gyro's check goes on after it (the step after the jump starts at it)
+    let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
+    for (k, s) in tumbling().iter().enumerate() {
+        let t = if k == 0 { 0.0 } else { 1.7e9 + s.t };
+        check.add(&ImuSample { t, ..*s });
+    }
+    assert_eq!(check.problem(), None);
+    assert!(check.coherence(Reading::AsGiven).unwrap() > 0.999);
 }
 
 /// A sensor turning about each of its axes in turn and about two oblique axes, 1 s each, at

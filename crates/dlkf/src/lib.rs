@@ -96,7 +96,8 @@ pub use vector::{Mat3, Vec3};
 pub use zhu::{Zhu, ZhuSettings, ZhuTransition};
 
 /// The README's Rust example, compiled and run with the crate's doctests (`cargo test --doc`),
-/// so that the first code a user copies cannot drift from the API.
+/// so that the first code a user copies cannot drift from the API. `crates/dlkf/README.md` is a
+/// link to the workspace's README, so that the packaged crate holds it too.
 #[cfg(doctest)]
-#[doc = include_str!("../../../README.md")]
+#[doc = include_str!("../README.md")]
 struct ReadmeExample;

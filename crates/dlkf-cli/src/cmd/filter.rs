@@ -185,6 +185,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(p) = progress {
         p.finish_and_clear();
     }
+    // first: a unit mistake is the likely cause of the rejections and failures below
+    if let Some(p) = unit_problem {
+        super::imu_input::warn(reader.file(), &p);
+    }
     if let Some(first) = reader.first_skipped() {
         eprintln!(
             "dlkf: warning: {}: skipped {} row(s) with NaN or infinite values (first: {first}; use --strict to reject them)",
@@ -211,9 +215,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "dlkf: warning: {}: no row has a heading: the magnetometer was never used, expected finite, non-zero readings (or --no-mag)",
             reader.file()
         );
-    }
-    if let Some(p) = unit_problem {
-        super::imu_input::warn(reader.file(), &p);
     }
     for s in saturation.findings() {
         eprintln!("dlkf: warning: {}: {s}", reader.file());

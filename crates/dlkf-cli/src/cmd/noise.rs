@@ -135,11 +135,8 @@ pub fn run(args: Args) -> Result<()> {
         check_settings_columns(&names, &args.input)?;
     }
     convert_units(&names, &mut data, args.gyro_unit, args.accel_unit);
-    // the unit check assumes a static record (its mean reading is gravity): a moving one
-    // (a tumble's mean is short) is reported as moving, not as a unit mistake
-    if !check_static(&names, &data, &args)? {
-        check_accel_unit(&names, &data, &args)?;
-    }
+    check_accel_unit(&names, &data, &args)?;
+    check_static(&names, &data, &args)?;
     let (rate, doubt) = sample_rate(
         args.rate,
         times.as_ref().map(|t| t.t.as_slice()),
@@ -232,27 +229,26 @@ fn convert_units(names: &[String], data: &mut [Vec<f64>], gyro: GyroUnit, accel:
     }
 }
 
-/// A static record's mean specific force is gravity: with `ax, ay, az` analysed, a mean far
-/// from it is a unit mistake (dlkf_io::UnitProblem), an error when `--settings-out` would write
-/// the accelerometer's noise in the wrong unit and a warning otherwise. With only some of the
-/// three, only a mean beyond 3g shows (the missing axes may hold the rest of g), and
-/// `--settings-out` warns that the unit was not checked.
+/// The accelerometer's readings are mostly near gravity (as in `dlkf filter`: their magnitudes,
+/// row by row, so that a tumble, whose mean reading is short of g, passes): with `ax, ay, az`
+/// analysed, most magnitudes beyond g/3 … 3g are a unit mistake (dlkf_io::UnitProblem), an
+/// error when `--settings-out` would write the accelerometer's noise in the wrong unit and a
+/// warning otherwise. With only some of the three, only magnitudes beyond 3g show (the missing
+/// axes may hold the rest of g), and `--settings-out` warns that the unit was not checked.
 fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<()> {
-    let mean = |name: &str| {
-        let k = names.iter().position(|n| n == name)?;
-        Some(data[k].iter().sum::<f64>() / data[k].len() as f64)
-    };
-    let axes = ACCEL_COLUMNS.map(mean);
-    let present = axes.iter().flatten().count();
+    let columns = ACCEL_COLUMNS.map(|name| names.iter().position(|n| n == name));
+    let present = columns.iter().flatten().count();
     if present == 0 {
         return Ok(());
     }
     let mut check = dlkf_io::UnitCheck::new(dlkf::STANDARD_GRAVITY);
-    check.add(&dlkf_io::ImuSample {
-        t: 0.0,
-        gyro: [0.0; 3],
-        accel: Some(axes.map(|a| a.unwrap_or(0.0))),
-        mag: None,
+    (0..data[0].len()).for_each(|row| {
+        check.add(&dlkf_io::ImuSample {
+            t: 0.0,
+            gyro: [0.0; 3],
+            accel: Some(columns.map(|k| k.map_or(0.0, |k| data[k][row]))),
+            mag: None,
+        })
     });
     let file = args.input.display().to_string();
     let shows = |p: &dlkf_io::UnitProblem| match *p {
@@ -267,8 +263,6 @@ fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<
         }
         return Ok(());
     };
-    // the mean reading of a static record, whose magnitude is the problem's "mean magnitude"
-    let file = format!("{file} (its mean reading)");
     if args.settings_out.is_some() {
         bail!("{file}: {problem}");
     }
@@ -282,9 +276,8 @@ const STATIC_STD_MAX: [f64; 2] = [0.1, 1.0];
 
 /// A noise record must be static: a gyro or accelerometer column whose standard deviation
 /// exceeds [`STATIC_STD_MAX`] records motion, whose figures are not the sensor's noise. An
-/// error when `--settings-out` would write them as the sensor's noise, a warning otherwise;
-/// `Ok(true)` after that warning.
-fn check_static(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<bool> {
+/// error when `--settings-out` would write them as the sensor's noise, a warning otherwise.
+fn check_static(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<()> {
     let [gyro_max, accel_max] = STATIC_STD_MAX;
     let moving = names.iter().zip(data).find_map(|(name, x)| {
         let (max, unit) = if GYRO_COLUMNS.contains(&name.as_str()) {
@@ -306,12 +299,10 @@ fn check_static(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<bool
     });
     match moving {
         Some(message) if args.settings_out.is_some() => bail!("{message}"),
-        Some(message) => {
-            eprintln!("dlkf: warning: {message}");
-            Ok(true)
-        }
-        None => Ok(false),
+        Some(message) => eprintln!("dlkf: warning: {message}"),
+        None => {}
     }
+    Ok(())
 }
 
 fn parse_models(given: &[String]) -> Result<Vec<ModelSpec>> {
@@ -953,10 +944,10 @@ fn settings_file(
     if !defaults.is_empty() {
         let list = defaults.join(", ");
         eprintln!(
-            "dlkf: warning: {}: --settings-out: {list} not measured (their columns were not analysed): the file keeps their defaults",
+            "dlkf: warning: {}: --settings-out: {list} not measured (their columns are not in the file or not in --columns): the file keeps their defaults",
             input.display()
         );
-        note = format!("# Not measured (their columns were not analysed), so defaults: {list}.\n");
+        note = format!("# Not measured (their columns are not in the file or not in --columns), so defaults: {list}.\n");
     }
     let text = format!(
         "# Filter settings from `dlkf noise` (white-noise part of the static record at {} Hz).\n{note}{}",
@@ -1303,6 +1294,28 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(msg.contains("(--accel-unit m/s2)"), "{msg}");
+        // in mg: the noise of 3 "m/s²" looks like motion, but the unit is the mistake
+        let mut mg = String::from("t,ax,ay,az\n");
+        for k in 0..20_000 {
+            let t = f64::from(k) * 0.01;
+            let z = 3.0 * noise() - 1000.0;
+            mg.push_str(&format!("{t},{},{},{z}\n", 3.0 * noise(), 3.0 * noise()));
+        }
+        let mg = write(&dir, "mg.csv", &mg);
+        let msg = run(white_noise_args(
+            &mg,
+            &out,
+            AccelUnit::MetrePerSecondSquared,
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(
+            msg.starts_with(&format!(
+                "{}: the accelerometer's readings have a mean magnitude of 1000.",
+                mg.display()
+            )),
+            "{msg}"
+        );
     }
 
     /// `--model MODEL` on INPUT, the other options at their defaults.
@@ -1616,7 +1629,7 @@ mod tests {
         assert!(!out.exists());
         run(with("wn", "gx")).unwrap();
         let text = std::fs::read_to_string(&out).unwrap();
-        assert!(text.contains("# Not measured (their columns were not analysed), so defaults: gyro_noise_density[1] (gy), gyro_noise_density[2] (gz), accel_noise_std (ax,ay,az), mag_noise_std (mx,my,mz).\n"), "{text}");
+        assert!(text.contains("# Not measured (their columns are not in the file or not in --columns), so defaults: gyro_noise_density[1] (gy), gyro_noise_density[2] (gz), accel_noise_std (ax,ay,az), mag_noise_std (mx,my,mz).\n"), "{text}");
         // the time column is no sensor column
         let msg = format!("{:#}", run(with("wn", "t")).unwrap_err());
         assert!(msg.contains("--columns: `t` is the time column"), "{msg}");
