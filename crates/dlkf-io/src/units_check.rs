@@ -476,7 +476,7 @@ impl UnitCheck {
 
     /// Adds one sample (its gyro reading applied over the time step since the previous sample,
     /// as [`crate::step`] does). A row whose turn (gyro reading times time step) is not finite
-    /// or above [`MAX_TURN`] is left out: with a gyro reading that is not finite the next row's
+    /// or above 1e6 rad is left out: with a gyro reading that is not finite the next row's
     /// step spans it, otherwise (a jump of the clock, or a finite glitch of the gyro) the next
     /// row's step starts at it, so that one jump does not spoil every later step. Accelerometer
     /// readings that are not finite or zero are left out too.
