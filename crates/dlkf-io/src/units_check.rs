@@ -26,8 +26,8 @@
 //!   rotated readings under every map follows from the sums `Σ R_ij f_k` of those two.
 //! - **Time.** An IMU samples at 1 Hz or faster: most time steps longer than [`LONG_STEP`] are
 //!   timestamps in milliseconds, microseconds or nanoseconds ([`UnitProblem::TimeSteps`]),
-//!   whatever the motion; the gyro's check names milliseconds above 1 kHz, where their steps are
-//!   shorter.
+//!   whatever the motion; the gyro's check names milliseconds above about 670 Hz, where their
+//!   steps are shorter.
 
 use crate::{four_decimals, ImuSample};
 use dlkf::{Quaternion, STANDARD_GRAVITY};
@@ -211,8 +211,9 @@ pub enum Reading {
     GyroInDegrees,
     /// The gyro's values are rad/s read as °/s (scaled by 180/π).
     GyroInRadians,
-    /// `t` is in milliseconds (the time steps scaled by 1/1000): at a rate above 1 kHz, where
-    /// the steps do not show it ([`UnitProblem::TimeSteps`]).
+    /// `t` is in milliseconds (the time steps scaled by 1/1000): at a rate above about 670 Hz,
+    /// where the steps are shorter than [`LONG_STEP`] and do not show it
+    /// ([`UnitProblem::TimeSteps`]).
     TimeInMilliseconds,
     /// The gyro's columns in another order or with other signs than the accelerometer's (never
     /// [`AxisMap::IDENTITY`], which is [`Reading::AsGiven`]).
@@ -399,16 +400,7 @@ impl Integration {
 const INTEGRATIONS: usize = SCALED.len() + 2;
 /// The factors of `ω·dt` of the integrations: as given, those of [`SCALED`], and all axes
 /// reversed (whose orientations give the axis maps that are reflections).
-const FACTORS: [f64; INTEGRATIONS] = {
-    let mut f = [1.0; INTEGRATIONS];
-    let mut k = 0;
-    while k < SCALED.len() {
-        f[k + 1] = SCALED[k].1;
-        k += 1;
-    }
-    f[REVERSED] = -1.0;
-    f
-};
+const FACTORS: [f64; INTEGRATIONS] = [1.0, SCALED[0].1, SCALED[1].1, SCALED[2].1, -1.0];
 /// The integrations of [`FACTORS`] whose sums `Σ R_ij f_k` give the axis maps.
 const AS_GIVEN: usize = 0;
 const REVERSED: usize = INTEGRATIONS - 1;
