@@ -124,10 +124,12 @@ impl FilterSettings {
         check_finite(&table, "", file, text)?;
         let zhu = match table.remove("zhu") {
             Some(v) => v.clone().try_into().map_err(|e| {
-                let (key, e) = failing_setting("zhu", &v, &e, &|path, value| {
+                // every field of `[zhu]` has a default: none is missing
+                let error = |path: &str, value| {
                     let inner = path.strip_prefix("zhu.").unwrap_or(path);
                     nested(inner, value).try_into::<ZhuOptions>().err()
-                });
+                };
+                let (key, e) = failing_setting("zhu", &v, &e, &error, &Table::new());
                 setting_error(file, text, &key, &e)
             })?,
             None => ZhuOptions::default(),
@@ -135,7 +137,7 @@ impl FilterSettings {
         let defaults = Table::try_from(Settings::<f64>::default()).expect("settings serialise");
         let mut switched_off = Vec::new();
         let typed = without_switches(&table, &defaults, "", &mut switched_off);
-        check_types(&typed, file, text)?;
+        check_types(&typed, &defaults, file, text)?;
         // Deserialised through JSON, where a switched-off setting is `null` (= `None`).
         let json = to_json_with_nulls(&table, &defaults);
         let settings: Settings<f64> =
@@ -168,12 +170,18 @@ impl FilterSettings {
 }
 
 /// Deserialises each setting on its own (inside a table too: [`failing_setting`]), so a type
-/// error names its setting and line.
-fn check_types(table: &Table, file: &str, text: &str) -> Result<(), SettingsFileError> {
+/// error names its setting and line. `defaults`: the default settings as a table, which tells
+/// whose a missing field is.
+fn check_types(
+    table: &Table,
+    defaults: &Table,
+    file: &str,
+    text: &str,
+) -> Result<(), SettingsFileError> {
     let error = |path: &str, value: Value| nested(path, value).try_into::<Settings<f64>>().err();
     for (k, v) in table {
         if let Some(e) = error(k, v.clone()) {
-            let (key, e) = failing_setting(k, v, &e, &error);
+            let (key, e) = failing_setting(k, v, &e, &error, defaults);
             return Err(setting_error(file, text, &key, &e));
         }
     }
@@ -182,25 +190,49 @@ fn check_types(table: &Table, file: &str, text: &str) -> Result<(), SettingsFile
 
 /// The innermost setting (a dotted path) inside `value`, the value of `path`, whose own value
 /// fails to deserialise (`error` of a path and a value), with its error; `path` and its error
-/// `e` when no single entry of a table fails alone (an error of their combination, such as a
-/// required field left out: every entry alone misses it, so that error is the table's).
+/// `e` when no single entry of a table fails alone (an error of their combination). A required
+/// field left out is every entry's error: it is the error of the innermost table whose default
+/// (in `defaults`, the default settings as a table) has that field, else of `path`.
 fn failing_setting(
     path: &str,
     value: &Value,
     e: &toml::de::Error,
     error: &dyn Fn(&str, Value) -> Option<toml::de::Error>,
+    defaults: &Table,
 ) -> (String, toml::de::Error) {
     if let Value::Table(t) = value {
         for (k, v) in t {
             let inner = format!("{path}.{k}");
-            let own =
-                error(&inner, v.clone()).filter(|e| !e.message().starts_with("missing field"));
+            let own = error(&inner, v.clone()).filter(|e| match missing_field(e) {
+                None => true,
+                Some(field) => v.is_table() && has_default(defaults, &inner, field),
+            });
             if let Some(e) = own {
-                return failing_setting(&inner, v, &e, error);
+                return failing_setting(&inner, v, &e, error, defaults);
             }
         }
     }
     (path.to_string(), e.clone())
+}
+
+/// The field a serde "missing field `name`" error names.
+fn missing_field(e: &toml::de::Error) -> Option<&str> {
+    e.message()
+        .strip_prefix("missing field `")?
+        .split('`')
+        .next()
+}
+
+/// Whether the table at the dotted `path` of `defaults` has the key `field`.
+fn has_default(defaults: &Table, path: &str, field: &str) -> bool {
+    let mut table = defaults;
+    for key in path.split('.') {
+        match table.get(key) {
+            Some(Value::Table(t)) => table = t,
+            _ => return false,
+        }
+    }
+    table.contains_key(field)
 }
 
 /// A table holding `value` at the dotted `path`.
@@ -799,10 +831,14 @@ mod tests {
                 "s.toml: line 2: setting `mag_gate.norm_threshold`: invalid type: string \"wide\"",
             ),
             // a required field left out is the table's error, at its header (it named the
-            // table's one given field)
+            // table's one given field), the inner table's when the field is its own
             (
                 "gravity = 9.8\n[rest_bias]\nfilter_time = 1.0\n",
                 "s.toml: line 2: setting `rest_bias`: missing field `",
+            ),
+            (
+                "gravity = 9.8\n[magnetic_model]\n[magnetic_model.heading]\nprocess_noise = 1e-8\n",
+                "s.toml: line 3: setting `magnetic_model.heading`: missing field `",
             ),
         ] {
             let e = FilterSettings::parse(text, "s.toml")
