@@ -138,13 +138,32 @@ impl FilterSettings {
         let mut switched_off = Vec::new();
         let typed = without_switches(&table, &defaults, "", &mut switched_off);
         check_types(&typed, &defaults, file, text)?;
-        // Deserialised through JSON, where a switched-off setting is `null` (= `None`).
-        let json = to_json_with_nulls(&table, &defaults);
-        let settings: Settings<f64> =
-            serde_json::from_value(json).map_err(|_| SettingsFileError::NotOptional {
-                file: file.to_string(),
-                key: switched_off.join(", "),
-            })?;
+        // Deserialised through JSON, where a switched-off setting is `null` (= `None`), over the
+        // defaults (serde leaves an optional part out of the file off; here it keeps its default)
+        let mut json =
+            serde_json::to_value(Settings::<f64>::default()).expect("settings serialise");
+        if let (Some(all), serde_json::Value::Object(given)) =
+            (json.as_object_mut(), to_json_with_nulls(&table, &defaults))
+        {
+            all.extend(given);
+        }
+        let settings: Settings<f64> = serde_json::from_value(json).map_err(|e| {
+            match e
+                .to_string()
+                .strip_prefix("unknown field `")
+                .and_then(|r| r.split('`').next())
+            {
+                Some(key) => SettingsFileError::Unknown {
+                    file: file.to_string(),
+                    location: line_of(text, key).map_or(String::new(), |l| format!("line {l}: ")),
+                    key: key.to_string(),
+                },
+                None => SettingsFileError::NotOptional {
+                    file: file.to_string(),
+                    key: switched_off.join(", "),
+                },
+            }
+        })?;
         check_round_trip(&table, &settings, file, text)?;
         let out = Self { settings, zhu };
         let invalid = |error: SettingsError, key: String| SettingsFileError::Invalid {
@@ -180,7 +199,9 @@ fn check_types(
 ) -> Result<(), SettingsFileError> {
     let error = |path: &str, value: Value| nested(path, value).try_into::<Settings<f64>>().err();
     for (k, v) in table {
-        if let Some(e) = error(k, v.clone()) {
+        // an unknown setting is named as such when the whole file is read
+        let own = error(k, v.clone()).filter(|e| !e.message().starts_with("unknown field"));
+        if let Some(e) = own {
             let (key, e) = failing_setting(k, v, &e, &error, defaults);
             return Err(setting_error(file, text, &key, &e));
         }
@@ -882,6 +903,31 @@ mod tests {
             e.to_string().starts_with("s.toml: line 2: column 7: "),
             "{e}"
         );
+    }
+
+    /// The core types' own serde form (not the settings file's, which keeps omitted parts at
+    /// their defaults) reads back what it wrote: an optional part left out is off (it read back
+    /// the default's, so the paper preset came back with rest bias, start-up and low-pass), and
+    /// an unknown field is an error.
+    #[test]
+    fn settings_serialised_with_serde_read_back_the_same() {
+        let zhu = ZhuSettings::<f64> {
+            base: Settings::paper(),
+            ..ZhuSettings::default()
+        };
+        for s in [Settings::<f64>::paper(), Settings::default()] {
+            let back: Settings<f64> = toml::from_str(&toml::to_string(&s).unwrap()).unwrap();
+            assert_eq!(back, s);
+        }
+        let back: ZhuSettings<f64> = toml::from_str(&toml::to_string(&zhu).unwrap()).unwrap();
+        assert_eq!(back, zhu);
+        let e = toml::from_str::<Settings<f64>>("accel_noise_stdd = 0.05\n").unwrap_err();
+        assert!(
+            e.message().starts_with("unknown field `accel_noise_stdd`"),
+            "{e}"
+        );
+        let e = toml::from_str::<ZhuSettings<f64>>("lambda = 0.9\n").unwrap_err();
+        assert!(e.message().starts_with("unknown field `lambda`"), "{e}");
     }
 
     #[test]

@@ -175,9 +175,12 @@ impl MagneticSpec {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), MagneticError> {
         let base = [self.field_ut, self.inclination_deg, self.declination_deg];
-        if !base.iter().all(|v| v.is_finite()) || self.field_ut < 0.0 {
+        if !base.iter().all(|v| v.is_finite())
+            || self.field_ut < 0.0
+            || self.inclination_deg.abs() > 90.0
+        {
             return Err(MagneticError(
-                "field_ut, inclination_deg and declination_deg must be finite, field_ut ≥ 0".into(),
+                "field_ut, inclination_deg and declination_deg must be finite, field_ut ≥ 0 and inclination_deg within ±90".into(),
             ));
         }
         for (i, d) in self.disturbances.iter().enumerate() {
@@ -231,6 +234,17 @@ impl MagneticSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_inclination_beyond_90_degrees_is_refused() {
+        for (inclination_deg, ok) in [(90.0, true), (-90.0, true), (90.5, false), (-100.0, false)] {
+            let m = MagneticSpec {
+                inclination_deg,
+                ..MagneticSpec::default()
+            };
+            assert_eq!(m.validate().is_ok(), ok, "{inclination_deg}");
+        }
+    }
 
     #[test]
     fn field_components_from_inclination_and_declination() {

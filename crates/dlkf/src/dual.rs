@@ -132,7 +132,8 @@ impl<T: Real> Dlkf<T> {
         self.state.bias = bias;
     }
 
-    /// The gyro bias estimate, rad/s per body axis (zero when bias estimation is off).
+    /// The gyro bias estimate, rad/s per body axis, subtracted from every gyro sample: zero when
+    /// bias estimation is off, unless set with [`Self::set_bias`].
     pub fn bias(&self) -> Vec3<T> {
         self.state.bias.bias
     }
@@ -143,8 +144,11 @@ impl<T: Real> Dlkf<T> {
     }
 
     /// Sets the gyro bias (rad/s) and its one-sigma uncertainty (rad/s), e.g. restored from
-    /// non-volatile memory. Refuses non-finite or negative values, and a `std` whose square
-    /// (the variance kept in the state) overflows.
+    /// non-volatile memory or measured by `dlkf calib gyro`; it is subtracted from every gyro
+    /// sample, also when bias estimation ([`Settings::rest_bias`]) is off, and it is not clipped
+    /// to [`crate::RestBias::clip`] (which bounds only the filter's own updates at rest). Refuses
+    /// non-finite or negative values, and a `std` whose square (the variance kept in the state)
+    /// overflows.
     pub fn set_bias(&mut self, bias: Vec3<T>, std: T) -> Result<(), StateError> {
         if !(all_finite(&bias) && (std * std).is_finite() && std >= T::zero()) {
             return Err(StateError);

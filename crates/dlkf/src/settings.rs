@@ -249,11 +249,21 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 /// [`Settings::default`] is the recommended configuration; [`Settings::paper`] is the filter as
 /// printed in the paper (with its errors corrected, method-notes §8). Units: SI (rad, s, m/s²);
 /// magnetometer quantities in whatever unit the magnetometer samples use (µT in the CLI).
+///
+/// With the `serde` feature, a field left out takes [`Settings::default`]'s value, but an
+/// optional part left out is off (`None`, which serialisation leaves out), so that serialised
+/// settings read back the same in any format; an unknown field is an error. (The CLI's settings
+/// files, read by `dlkf_io::FilterSettings`, keep an omitted part at its default instead and
+/// switch it off with `name = false`.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
-    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+    serde(
+        default,
+        deny_unknown_fields,
+        bound(deserialize = "T: Real + serde::Deserialize<'de>")
+    )
 )]
 pub struct Settings<T> {
     /// Navigation frame of the outputs (quaternion, Euler angles). Default [`NavigationFrame::Ned`].
@@ -275,6 +285,7 @@ pub struct Settings<T> {
     /// widest range of common MEMS parts, reads at most 4000·√3 ≈ 6,930 °/s (BROAD's fastest
     /// trial reaches 1,450 °/s). For a faster sensor, set it above its range times √3. At
     /// least 2 rad/s (the smallest range of common gyros, ±125 °/s, is 2.2 rad/s).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub gyro_max_rate: Option<T>,
     /// How `Q` is discretised (Eq 17). Default [`ProcessNoiseModel::Discretised`].
     pub process_noise: ProcessNoiseModel,
@@ -292,25 +303,31 @@ pub struct Settings<T> {
     /// (paper): no limit. Default 32: a ±16 g accelerometer, the widest range of common MEMS parts, reads at
     /// most 16√3 ≈ 27.7 g (BROAD's tapping trial reaches 16.2 g). For a wider-range sensor, set
     /// it above its range times √3. At least 1.5 (the largest magnitude that initialises).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub accel_max_g: Option<T>,
     /// Adaptive accelerometer covariance on the norm deviation (method-notes §3); `None`: always
     /// `R_a = σ_a²·I`. Paper: `Some` with the [`AccelAdaptation`] defaults. Default `None`
     /// (the low-pass below handles linear accelerations better).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub accel_adaptation: Option<AccelAdaptation<T>>,
     /// Time constant of the accelerometer low-pass in the gyro-propagated frame, s: the gravity
     /// stage is corrected with `a_f ← Φa_f + (dt/τ)(z₁ − Φa_f)` instead of the raw sample, so a
     /// linear acceleration (whose mean over τ is bounded by Δv/τ) is averaged out while rotation
     /// is not smeared. `None` (paper): raw samples. Default 2 s (its error is
     /// `accel_consistency.lowpass_std`, or `accel_noise_std` without `accel_consistency`).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub accel_lowpass_time: Option<T>,
     /// Consistent samples bypass the low-pass, which is then used with its own error; a norm
     /// gate after consistent phases. `None` (paper): off. Default `Some` with the
     /// [`AccelConsistency`] defaults.
+    #[cfg_attr(feature = "serde", serde(default))]
     pub accel_consistency: Option<AccelConsistency<T>>,
     /// Innovation gate with bounded gyro-only time. `None` (paper and default): off.
+    #[cfg_attr(feature = "serde", serde(default))]
     pub accel_innovation_gate: Option<AccelInnovationGate<T>>,
     /// Gyro bias estimation at rest. `None` (paper): the gyro is used as it comes.
     /// Default `Some` with the [`RestBias`] defaults.
+    #[cfg_attr(feature = "serde", serde(default))]
     pub rest_bias: Option<RestBias<T>>,
     /// Magnetometer noise, one sigma per axis per sample, magnetometer units. `R_m = σ_m²·I`.
     /// Paper 0.5, default 0.7 (µT).
@@ -321,6 +338,7 @@ pub struct Settings<T> {
     /// The magnetometer gate; `None`: every finite non-zero sample is used. Paper: Eq 14 only
     /// (5 % of the first sample's norm); default: norm and dip against a reference learned online
     /// from a low-passed field, with new-field acceptance (the [`MagGate`] defaults).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub mag_gate: Option<MagGate<T>>,
     /// Skip a magnetometer sample that is bit-identical to the previous one (a sensor that
     /// repeats its last value between readings delivers no new measurement). Paper `false`,
@@ -328,6 +346,7 @@ pub struct Settings<T> {
     pub skip_repeated_mag: bool,
     /// Fast start-up. `None` (paper): initial covariances as below. Default `Some` with the
     /// [`Startup`] defaults.
+    #[cfg_attr(feature = "serde", serde(default))]
     pub startup: Option<Startup<T>>,
     /// Magnetic declination added to the magnetic heading to give true heading, rad, positive
     /// east, within ±π. Default 0 (magnetic heading).

@@ -36,11 +36,18 @@ pub enum ZhuTransition {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
-    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+    serde(
+        default,
+        deny_unknown_fields,
+        bound(deserialize = "T: Real + serde::Deserialize<'de>")
+    )
 )]
 pub struct ZhuSettings<T> {
     /// Noise, frame, gravity, declination and accelerometer adaptation settings shared with
-    /// Method A (its extensions and magnetometer gates are not used by Method B). Default
+    /// Method A (its extensions and magnetometer gates are not used by Method B, nor
+    /// [`crate::MagGate::glitch_ratio`]: a magnetometer glitch is taken in, and since Method B's
+    /// joint state couples the field to gravity, it can tilt the attitude, as in the paper's
+    /// Table 2 comparison; the gyro's and accelerometer's glitch limits apply). Default
     /// [`Settings::paper`].
     pub base: Settings<T>,
     /// Forgetting factor `λ ∈ [0.5, 1]`: `P⁻ = ΦPΦᵀ/λ + Q`; 1 is the ordinary Kalman filter.
