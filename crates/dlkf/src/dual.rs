@@ -7,7 +7,7 @@ use crate::magnetic::Context;
 use crate::real::{all_finite, checked_gyro, checked_vector};
 use crate::rest::{growing_memory_gain, lowpass_gain};
 use crate::stage::{transition, StageState, VectorKf};
-use crate::state::{BiasState, GravityState, MagneticState, RestState, State};
+use crate::state::{BiasState, FieldState, GravityState, MagneticState, RestState, State};
 use crate::vector::{cov_to_na, from_na, product, to_na};
 use crate::{
     AccelConsistency, Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real,
@@ -42,7 +42,7 @@ impl core::error::Error for StateError {}
 impl core::fmt::Display for StateError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(
-            "state has a non-finite value or a covariance that is not symmetric positive definite",
+            "state has a non-finite value, a covariance that is not symmetric positive definite, a vector without a direction, or a magnetic stage the settings do not have (another model, or the stage switched off)",
         )
     }
 }
@@ -114,10 +114,19 @@ impl<T: Real> Dlkf<T> {
         &self.state
     }
 
-    /// Restores a state saved with [`Dlkf::state`]. Refuses (and changes nothing) when a value is
-    /// not finite or a covariance is not symmetric positive definite.
+    /// Restores a state saved with [`Dlkf::state`]. Refuses (and changes nothing) when it is not
+    /// [`State::is_valid`] or does not fit the settings: a magnetic stage of the other
+    /// [`MagneticModel`], or one while [`Settings::magnetic_stage`] is off.
     pub fn set_state(&mut self, state: &State<T>) -> Result<(), StateError> {
-        if !state.is_valid() {
+        let fits = state.magnetic.is_none_or(|m| {
+            self.settings.magnetic_stage
+                && matches!(
+                    (&m.field, &self.settings.magnetic_model),
+                    (FieldState::Vector(_), MagneticModel::Vector)
+                        | (FieldState::Heading { .. }, MagneticModel::Heading(_))
+                )
+        });
+        if !(state.is_valid() && fits) {
             return Err(StateError);
         }
         self.state = *state;

@@ -220,20 +220,26 @@ impl<T: Real> RestState<T> {
 impl<T: Real> State<T> {
     /// `true` when every number in the state is finite, every time and count is ≥ 0, every
     /// covariance is symmetric positive definite, every stage's vector has a direction (a
-    /// squared length that neither vanishes nor overflows) and the magnetometer gate's reference
-    /// magnitude is positive.
+    /// squared length that neither vanishes nor overflows), the heading variance is not negative,
+    /// the magnetometer gate's reference magnitude is positive, its dip angles lie within ±π/2,
+    /// and a magnetic stage comes with a gravity stage.
     pub fn is_valid(&self) -> bool {
         let gravity_ok = self
             .gravity
             .is_none_or(|g| g.is_finite() && crate::stage::valid_stage_state(&g.kf));
+        let dip_ok = |d: T| d.abs() <= T::frac_pi_2();
         let magnetic_ok = self.magnetic.is_none_or(|m| {
             m.is_finite()
+                && self.gravity.is_some()
                 && m.reference_norm > T::zero()
+                && dip_ok(m.reference_dip)
+                && dip_ok(m.candidate.dip)
                 && match m.field {
                     FieldState::Vector(s) => crate::stage::valid_stage_state(&s),
                     FieldState::Heading {
-                        heading_variance, ..
-                    } => heading_variance >= T::zero(),
+                        vector,
+                        heading_variance,
+                    } => crate::stage::has_direction(&vector) && heading_variance >= T::zero(),
                 }
         });
         let bias_ok = finite(&self.bias.bias)

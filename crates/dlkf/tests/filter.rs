@@ -475,6 +475,13 @@ fn state_can_be_saved_and_restored() {
                 s.gravity.as_mut().unwrap().kf.covariance = [[f64::MAX; 3]; 3]
             },
             |s: &mut dlkf::State<f64>| s.magnetic.as_mut().unwrap().reference_norm = -1.0,
+            |s: &mut dlkf::State<f64>| s.magnetic.as_mut().unwrap().reference_dip = 10.0,
+            |s: &mut dlkf::State<f64>| s.gravity = None, // a field without gravity
+            // the heading model's field vector too (it was accepted, and heading never came back)
+            |s: &mut dlkf::State<f64>| match &mut s.magnetic.as_mut().unwrap().field {
+                FieldState::Vector(k) => k.vector = [0.0; 3],
+                FieldState::Heading { vector, .. } => *vector = [0.0; 3],
+            },
         ] {
             let mut bad = saved;
             broken(&mut bad);
@@ -491,6 +498,18 @@ fn state_can_be_saved_and_restored() {
             assert!(f.set_state(&bad).is_err());
             assert!(s.covariance != indefinite);
         }
+        // a state that does not fit the settings: the other magnetic model, or the stage off
+        let other = if preset.magnetic_model == dlkf::MagneticModel::Vector {
+            Settings::default()
+        } else {
+            Settings::paper()
+        };
+        assert!(dlkf::Dlkf::new(other).unwrap().set_state(&saved).is_err());
+        let off = Settings {
+            magnetic_stage: false,
+            ..preset
+        };
+        assert!(dlkf::Dlkf::new(off).unwrap().set_state(&saved).is_err());
         // a bias std whose variance overflows
         assert!(f.set_bias([0.0; 3], 1e200).is_err());
         assert!(f.set_bias([0.0; 3], 1e100).is_ok());
