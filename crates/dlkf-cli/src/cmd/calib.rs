@@ -352,7 +352,7 @@ fn calibrate_mag(
         out!("using the accelerometer calibration of the output file for the alignment");
     }
     let fit = dlkf_calib::fit_mag(samples, accel, &settings)?;
-    print_mag(&fit, hemisphere);
+    print_mag(&fit, hemisphere, accel.is_some());
     let raw: Vec<Vec3<f64>> = samples.iter().filter_map(|s| s.mag).collect();
     let fig = sphere_figure(
         "Magnetometer",
@@ -563,7 +563,7 @@ fn print_quality(q: &FitQuality, unit: &str, coverage_of: &str) {
     out!("condition number: {:.2}", q.condition);
 }
 
-fn print_mag(fit: &MagFit, hemisphere: Option<Hemisphere>) {
+fn print_mag(fit: &MagFit, hemisphere: Option<Hemisphere>, accel_calibrated: bool) {
     if let Some(why) = &fit.fallback {
         eprintln!(
             "dlkf: warning: ellipsoid fit refused, fell back to the sphere (hard iron only): {why}"
@@ -600,9 +600,39 @@ fn print_mag(fit: &MagFit, hemisphere: Option<Hemisphere>) {
         }
     }
     print_quality(&fit.quality, MAG_UNIT, "72 equal-area cells");
+    let scatter = dip_scatter_warning(fit, accel_calibrated);
     mag_warnings(fit, hemisphere)
         .iter()
+        .chain(&scatter)
         .for_each(|w| eprintln!("dlkf: warning: {w}"));
+}
+
+/// The scatter of the per-pose dips above which the alignment is suspect, rad: 0.5°, where the
+/// simulated records with a calibrated accelerometer scatter by about 0.03° and an uncalibrated
+/// one (2.6 % norm spread) by about 1.3°.
+const DIP_SCATTER_MAX: f64 = 0.5 * core::f64::consts::PI / 180.0;
+
+/// The warning about per-pose dips that scatter beyond [`DIP_SCATTER_MAX`], naming the likely
+/// cause: with `accel_calibrated` false, the accelerometer's own errors.
+fn dip_scatter_warning(fit: &MagFit, accel_calibrated: bool) -> Option<String> {
+    let Alignment::Aligned {
+        dip_residual_std, ..
+    } = fit.alignment
+    else {
+        return None;
+    };
+    let cause = if accel_calibrated {
+        "a field disturbed during the recording, or poses that were not still"
+    } else {
+        "the accelerometer is not calibrated (no [accel] section in the output file): run `dlkf calib accel` into it first, then `dlkf calib mag` again"
+    };
+    (dip_residual_std > DIP_SCATTER_MAX).then(|| {
+        format!(
+            "the per-pose dips scatter by {:.2}°, more than {:.1}°: the alignment and the dip are doubtful; {cause}",
+            dip_residual_std.to_degrees(),
+            DIP_SCATTER_MAX.to_degrees()
+        )
+    })
 }
 
 /// The warnings about a magnetometer fit that was returned: a negative dip with the hemisphere
@@ -943,6 +973,37 @@ mod tests {
                 && w[0].contains("°: right in the southern hemisphere; in the northern, a magnetometer axis is reversed"),
             "{w:?}"
         );
+    }
+
+    /// Per-pose dips that scatter (an accelerometer with 1–2 % scale errors and 0.15–0.3 m/s²
+    /// biases, not calibrated: 1.8°) are a warning that says to calibrate the accelerometer first; without those errors
+    /// they do not scatter.
+    #[test]
+    fn a_scattered_dip_asks_for_the_accelerometer_first() {
+        let dir = tempfile::tempdir().unwrap();
+        let fit = mag_fit(&write_record(dir.path(), &poses()));
+        let w = dip_scatter_warning(&fit, false).unwrap();
+        assert!(
+            w.starts_with("the per-pose dips scatter by 1.")
+                && w.ends_with("run `dlkf calib accel` into it first, then `dlkf calib mag` again"),
+            "{w}"
+        );
+        assert!(dip_scatter_warning(&fit, true)
+            .unwrap()
+            .contains("a field disturbed"));
+        let exact = write_scenario_with(
+            dir.path(),
+            |s| {
+                // no scale factors, no biases (the gyro's are 0.01, -0.02, 0.005)
+                s.replace("[0.02, -0.015, 0.01]", "[0.0, 0.0, 0.0]")
+                    .replace("bias = 0.15 ", "bias = 0.0 ")
+                    .replace("bias = -0.25 ", "bias = 0.0 ")
+                    .replace("bias = 0.3 ", "bias = 0.0 ")
+            },
+            |_| {},
+        );
+        let fit = mag_fit(&exact);
+        assert_eq!(dip_scatter_warning(&fit, false), None);
     }
 
     /// A glitch row is named by the file, its line and its column; a clipped axis by its column;
