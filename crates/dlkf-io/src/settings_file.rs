@@ -199,12 +199,19 @@ fn check_types(
 ) -> Result<(), SettingsFileError> {
     let error = |path: &str, value: Value| nested(path, value).try_into::<Settings<f64>>().err();
     for (k, v) in table {
-        // an unknown setting is named as such when the whole file is read
-        let own = error(k, v.clone()).filter(|e| !e.message().starts_with("unknown field"));
-        if let Some(e) = own {
-            let (key, e) = failing_setting(k, v, &e, &error, defaults);
-            return Err(setting_error(file, text, &key, &e));
+        let Some(e) = error(k, v.clone()) else {
+            continue;
+        };
+        if e.message().starts_with("unknown field") {
+            // the first unknown setting in the file's order
+            return Err(SettingsFileError::Unknown {
+                file: file.to_string(),
+                location: line_of(text, k).map_or(String::new(), |l| format!("line {l}: ")),
+                key: k.clone(),
+            });
         }
+        let (key, e) = failing_setting(k, v, &e, &error, defaults);
+        return Err(setting_error(file, text, &key, &e));
     }
     Ok(())
 }
@@ -823,6 +830,13 @@ mod tests {
         assert!(
             e.to_string()
                 .starts_with("s.toml: line 1: unknown setting `gravty`"),
+            "{e}"
+        );
+        // several: the first in the file
+        let e = FilterSettings::parse("foo = 1\nbar = 2\n", "s.toml").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("s.toml: line 1: unknown setting `foo`"),
             "{e}"
         );
         let e = FilterSettings::parse(

@@ -116,7 +116,9 @@ impl<T: Real> Dlkf<T> {
 
     /// Restores a state saved with [`Dlkf::state`]. Refuses (and changes nothing) when it is not
     /// [`State::is_valid`] or does not fit the settings: a magnetic stage of the other
-    /// [`MagneticModel`], or one while [`Settings::magnetic_stage`] is off.
+    /// [`MagneticModel`], or one while [`Settings::magnetic_stage`] is off (as it is now: a
+    /// filter built with it off takes a state with a magnetic stage after
+    /// `set_magnetic_stage(true)`).
     pub fn set_state(&mut self, state: &State<T>) -> Result<(), StateError> {
         let fits = state.magnetic.is_none_or(|m| {
             self.settings.magnetic_stage

@@ -252,9 +252,12 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 ///
 /// With the `serde` feature, a field left out takes [`Settings::default`]'s value, but an
 /// optional part left out is off (`None`, which serialisation leaves out), so that serialised
-/// settings read back the same in any format; an unknown field is an error. (The CLI's settings
-/// files, read by `dlkf_io::FilterSettings`, keep an omitted part at its default instead and
-/// switch it off with `name = false`.)
+/// settings read back the same in any format; an unknown field is an error. Deserialising a
+/// partial description therefore leaves the optional parts it does not name off, not at their
+/// defaults. The CLI's settings files (`dlkf_io::FilterSettings`) follow the other rule: an
+/// omitted part keeps its default and `name = false` switches it off, so write them with
+/// `dlkf settings --print-default` or `--print-paper` (or `dlkf_io::settings_toml`), not with
+/// a serde serialiser, which leaves switched-off parts out.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(

@@ -271,13 +271,6 @@ fn symmetric_adjugate<T: Real>(s: &Matrix3<T>) -> (Matrix3<T>, T) {
     (adjugate, det)
 }
 
-/// `true` when `v` has a direction: a finite squared length that does not vanish (at least the
-/// smallest normal float).
-pub(crate) fn has_direction<T: Real>(v: &Vec3<T>) -> bool {
-    let x2 = to_na(*v).norm_squared();
-    x2.is_finite() && x2 >= T::MIN_POSITIVE
-}
-
 /// `true` when `s` can be restored: its vector is finite with a squared length that neither
 /// overflows nor vanishes (a zero vector has no direction), and its covariance is finite,
 /// symmetric (to 1e-6 relative) and positive definite. Positive definiteness is tested on the
@@ -287,8 +280,8 @@ pub(crate) fn has_direction<T: Real>(v: &Vec3<T>) -> bool {
 /// propagation.
 pub(crate) fn valid_stage_state<T: Real>(s: &StageState<T>) -> bool {
     let p = mat_to_na(&s.covariance);
-    let size = p.norm();
-    let sized = has_direction(&s.vector) && size.is_finite();
+    let (x2, size) = (to_na(s.vector).norm_squared(), p.norm());
+    let sized = x2.is_finite() && x2 >= T::MIN_POSITIVE && size.is_finite();
     let symmetric = (p - p.transpose()).norm() <= T::lit(1e-6) * size;
     if !(sized && symmetric && (0..3).all(|i| p[(i, i)] > T::zero())) {
         return false;

@@ -220,14 +220,17 @@ impl<T: Real> RestState<T> {
 impl<T: Real> State<T> {
     /// `true` when every number in the state is finite, every time and count is ≥ 0, every
     /// covariance is symmetric positive definite, every stage's vector has a direction (a
-    /// squared length that neither vanishes nor overflows), the heading variance is not negative,
+    /// squared length that neither vanishes nor overflows; the heading model's field vector: not
+    /// zero), the heading variance is not negative,
     /// the magnetometer gate's reference magnitude is positive, its dip angles lie within ±π/2,
     /// and a magnetic stage comes with a gravity stage.
     pub fn is_valid(&self) -> bool {
         let gravity_ok = self
             .gravity
             .is_none_or(|g| g.is_finite() && crate::stage::valid_stage_state(&g.kf));
-        let dip_ok = |d: T| d.abs() <= T::frac_pi_2();
+        // within rounding: the gate's low-passes of dips may end one step beyond ±π/2
+        let eps = T::default_epsilon();
+        let dip_ok = |d: T| d.abs() <= T::frac_pi_2() * (T::one() + T::lit(4.0) * eps);
         let magnetic_ok = self.magnetic.is_none_or(|m| {
             m.is_finite()
                 && self.gravity.is_some()
@@ -239,7 +242,11 @@ impl<T: Real> State<T> {
                     FieldState::Heading {
                         vector,
                         heading_variance,
-                    } => crate::stage::has_direction(&vector) && heading_variance >= T::zero(),
+                    } => {
+                        // not zero, but its square may overflow: the filter's heading updates
+                        // can lengthen a huge field (1e154 in f64) beyond that
+                        vector.iter().any(|x| *x != T::zero()) && heading_variance >= T::zero()
+                    }
                 }
         });
         let bias_ok = finite(&self.bias.bias)

@@ -498,6 +498,20 @@ fn state_can_be_saved_and_restored() {
             assert!(f.set_state(&bad).is_err());
             assert!(s.covariance != indefinite);
         }
+        // a huge field (its square overflows) that the filter itself lengthened is no error
+        if preset.magnetic_model != dlkf::MagneticModel::Vector {
+            let mut g = dlkf::Dlkf::new(preset).unwrap();
+            g.update_accel([0.0, 0.0, 9.81]);
+            g.update_mag([1.2e154, 0.0, 0.0]);
+            g.update_gyro([0.0; 3], 0.01);
+            g.update_accel([0.0, 0.0, 9.81]);
+            g.update_mag([0.0, 1.2e154, 0.0]);
+            assert!(g.state().is_valid());
+            assert!(dlkf::Dlkf::new(preset)
+                .unwrap()
+                .set_state(g.state())
+                .is_ok());
+        }
         // a state that does not fit the settings: the other magnetic model, or the stage off
         let other = if preset.magnetic_model == dlkf::MagneticModel::Vector {
             Settings::default()
