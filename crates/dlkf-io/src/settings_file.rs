@@ -147,28 +147,21 @@ impl FilterSettings {
         {
             all.extend(given);
         }
-        let settings: Settings<f64> = serde_json::from_value(json).map_err(|e| {
-            match e
-                .to_string()
-                .strip_prefix("unknown field `")
-                .and_then(|r| r.split('`').next())
-            {
-                Some(key) => SettingsFileError::Unknown {
-                    file: file.to_string(),
-                    location: line_of(text, key).map_or(String::new(), |l| format!("line {l}: ")),
-                    key: key.to_string(),
-                },
-                None => SettingsFileError::NotOptional {
-                    file: file.to_string(),
-                    key: switched_off.join(", "),
-                },
-            }
-        })?;
+        let settings: Settings<f64> =
+            serde_json::from_value(json).map_err(|e| {
+                match named_field(&e.to_string(), "unknown field") {
+                    Some(key) => unknown(file, text, key),
+                    None => SettingsFileError::NotOptional {
+                        file: file.to_string(),
+                        key: switched_off.join(", "),
+                    },
+                }
+            })?;
         check_round_trip(&table, &settings, file, text)?;
         let out = Self { settings, zhu };
         let invalid = |error: SettingsError, key: String| SettingsFileError::Invalid {
             file: file.to_string(),
-            location: line_of(text, &key).map_or(String::new(), |l| format!("line {l}: ")),
+            location: location(text, &key),
             key,
             error,
         };
@@ -202,13 +195,8 @@ fn check_types(
         let Some(e) = error(k, v.clone()) else {
             continue;
         };
-        if e.message().starts_with("unknown field") {
-            // the first unknown setting in the file's order
-            return Err(SettingsFileError::Unknown {
-                file: file.to_string(),
-                location: line_of(text, k).map_or(String::new(), |l| format!("line {l}: ")),
-                key: k.clone(),
-            });
+        if named_field(e.message(), "unknown field").is_some() {
+            return Err(unknown(file, text, k)); // the first unknown setting in the file's order
         }
         let (key, e) = failing_setting(k, v, &e, &error, defaults);
         return Err(setting_error(file, text, &key, &e));
@@ -231,9 +219,11 @@ fn failing_setting(
     if let Value::Table(t) = value {
         for (k, v) in t {
             let inner = format!("{path}.{k}");
-            let own = error(&inner, v.clone()).filter(|e| match missing_field(e) {
-                None => true,
-                Some(field) => v.is_table() && has_default(defaults, &inner, field),
+            let own = error(&inner, v.clone()).filter(|e| {
+                match named_field(e.message(), "missing field") {
+                    None => true,
+                    Some(field) => v.is_table() && has_default(defaults, &inner, field),
+                }
             });
             if let Some(e) = own {
                 return failing_setting(&inner, v, &e, error, defaults);
@@ -243,12 +233,28 @@ fn failing_setting(
     (path.to_string(), e.clone())
 }
 
-/// The field a serde "missing field `name`" error names.
-fn missing_field(e: &toml::de::Error) -> Option<&str> {
-    e.message()
-        .strip_prefix("missing field `")?
+/// The field a serde error `message` of the `kind` "missing field" or "unknown field" names
+/// (``missing field `name` ``).
+fn named_field<'a>(message: &'a str, kind: &str) -> Option<&'a str> {
+    message
+        .strip_prefix(kind)?
+        .strip_prefix(" `")?
         .split('`')
         .next()
+}
+
+/// [`SettingsFileError::Unknown`] for the setting `key` of `file`.
+fn unknown(file: &str, text: &str, key: &str) -> SettingsFileError {
+    SettingsFileError::Unknown {
+        file: file.to_string(),
+        location: location(text, key),
+        key: key.to_string(),
+    }
+}
+
+/// `line N: ` of the line that sets `key` ([`line_of`]), or nothing.
+fn location(text: &str, key: &str) -> String {
+    line_of(text, key).map_or(String::new(), |l| format!("line {l}: "))
 }
 
 /// Whether the table at the dotted `path` of `defaults` has the key `field`.
@@ -310,7 +316,7 @@ fn check_finite(
 fn located(file: &str, text: &str, key: &str, message: &str) -> SettingsFileError {
     SettingsFileError::Syntax {
         file: file.to_string(),
-        location: line_of(text, key).map_or(String::new(), |l| format!("line {l}: ")),
+        location: location(text, key),
         message: format!("setting `{key}`: {}", message.replace('\n', " ").trim()),
     }
 }
@@ -400,13 +406,7 @@ fn check_round_trip(
     text: &str,
 ) -> Result<(), SettingsFileError> {
     let back = Table::try_from(*settings).expect("settings serialise");
-    first_missing(user, &back, "").map_or(Ok(()), |key| {
-        Err(SettingsFileError::Unknown {
-            file: file.to_string(),
-            location: line_of(text, &key).map_or(String::new(), |l| format!("line {l}: ")),
-            key,
-        })
-    })
+    first_missing(user, &back, "").map_or(Ok(()), |key| Err(unknown(file, text, &key)))
 }
 
 fn first_missing(user: &Table, back: &Table, prefix: &str) -> Option<String> {
@@ -465,8 +465,7 @@ pub fn load_calibration(path: &Path) -> Result<ImuCalibration<f64>, SettingsFile
     cal.validate()
         .map_err(|error| SettingsFileError::Calibration {
             file: file.clone(),
-            location: line_of(&text, &calibration_key(&error))
-                .map_or(String::new(), |l| format!("line {l}: ")),
+            location: location(&text, &calibration_key(&error)),
             error,
         })?;
     Ok(cal)
