@@ -29,6 +29,8 @@ use crate::figure::{Axis, Figure, Panel, Series};
 /// convert (and `--settings-out` reads).
 const GYRO_COLUMNS: [&str; 3] = ["gx", "gy", "gz"];
 const ACCEL_COLUMNS: [&str; 3] = ["ax", "ay", "az"];
+/// The magnetometer's standard columns.
+const MAG_COLUMNS: [&str; 3] = ["mx", "my", "mz"];
 /// Columns analysed by default (those present in the file).
 const DEFAULT_COLUMNS: [&str; 9] = ["gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz"];
 /// Default models: the paper's Models 1–3 (white noise, one GM, three GMs).
@@ -942,12 +944,15 @@ fn settings_file(
     let defaults = unmeasured_settings(results);
     let mut note = String::new();
     if !defaults.is_empty() {
-        let list = defaults.join(", ");
+        let (list, why) = (
+            defaults.join(", "),
+            "their columns are not in the file or not in --columns",
+        );
         eprintln!(
-            "dlkf: warning: {}: --settings-out: {list} not measured (their columns are not in the file or not in --columns): the file keeps their defaults",
+            "dlkf: warning: {}: --settings-out: {list} not measured ({why}): the file keeps their defaults",
             input.display()
         );
-        note = format!("# Not measured (their columns are not in the file or not in --columns), so defaults: {list}.\n");
+        note = format!("# Not measured ({why}), so defaults: {list}.\n");
     }
     let text = format!(
         "# Filter settings from `dlkf noise` (white-noise part of the static record at {} Hz).\n{note}{}",
@@ -973,7 +978,7 @@ fn unmeasured_settings(results: &[ColumnResult]) -> Vec<String> {
     for (setting, names) in [
         ("rest_bias.measurement_std (gx,gy,gz)", &GYRO_COLUMNS[..]),
         ("accel_noise_std (ax,ay,az)", &ACCEL_COLUMNS[..]),
-        ("mag_noise_std (mx,my,mz)", &["mx", "my", "mz"][..]),
+        ("mag_noise_std (mx,my,mz)", &MAG_COLUMNS[..]),
     ] {
         if !analysed(names) {
             out.push(setting.into());
@@ -1000,7 +1005,7 @@ fn derived_settings(results: &[ColumnResult], rate: f64) -> Result<dlkf::Setting
     if let Some(v) = mean_std(results, &ACCEL_COLUMNS, rate)? {
         s.accel_noise_std = v;
     }
-    if let Some(v) = mean_std(results, &["mx", "my", "mz"], rate)? {
+    if let Some(v) = mean_std(results, &MAG_COLUMNS, rate)? {
         s.mag_noise_std = v;
     }
     s.validate()
