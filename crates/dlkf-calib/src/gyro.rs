@@ -77,26 +77,15 @@ pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFi
     )?;
     let constant_axes = core::array::from_fn(|k| values.iter().all(|v| v[k] == values[0][k]));
     let batch_len = settings.detector.window_len(samples)?;
-    let batched = || {
-        segments
-            .iter()
-            .flat_map(|s| gyro[s.start..s.end].chunks_exact(batch_len))
-    };
-    let batches: Vec<Vec3<f64>> = batched().map(mean).collect();
-    let noise_std = if batches.len() >= 2 {
-        detrended_std(batched())
+    let batches: Vec<&[Vec3<f64>]> = segments
+        .iter()
+        .flat_map(|s| gyro[s.start..s.end].chunks_exact(batch_len))
+        .collect();
+    // the batch statistics need two batches; with fewer, the white-noise values of all samples
+    let (noise_std, bias_std_error) = if batches.len() >= 2 {
+        (detrended_std(&batches), batch_means_std_error(&batches))
     } else {
-        plain_std
-    };
-    let bias_std_error = if batches.len() >= 2 {
-        let nb = batches.len() as f64;
-        let bm = mean(&batches);
-        core::array::from_fn(|k| {
-            let ss: f64 = batches.iter().map(|v| (v[k] - bm[k]).powi(2)).sum();
-            (ss / (nb - 1.0) / nb).sqrt()
-        })
-    } else {
-        noise_std.map(|s| s / (n as f64).sqrt())
+        (plain_std, plain_std.map(|s| s / (n as f64).sqrt()))
     };
     Ok(GyroFit {
         calibration: Calibration::offset_only(bias),
@@ -109,9 +98,20 @@ pub fn fit_gyro(samples: &[ImuSample], settings: &GyroSettings) -> Result<GyroFi
     })
 }
 
+/// The standard error per axis of the mean of all batches from the scatter of the batch means.
+fn batch_means_std_error(batches: &[&[Vec3<f64>]]) -> Vec3<f64> {
+    let means: Vec<Vec3<f64>> = batches.iter().map(|b| mean(b)).collect();
+    let nb = means.len() as f64;
+    let bm = mean(&means);
+    core::array::from_fn(|k| {
+        let ss: f64 = means.iter().map(|v| (v[k] - bm[k]).powi(2)).sum();
+        (ss / (nb - 1.0) / nb).sqrt()
+    })
+}
+
 /// The pooled standard deviation per axis of the residuals of each batch about its own
 /// least-squares straight line in the sample index (`n − 2` degrees of freedom per batch).
-fn detrended_std<'a>(batches: impl Iterator<Item = &'a [Vec3<f64>]>) -> Vec3<f64> {
+fn detrended_std(batches: &[&[Vec3<f64>]]) -> Vec3<f64> {
     let (mut ss, mut dof) = ([0.0; 3], 0.0);
     for b in batches {
         let n = b.len() as f64;
