@@ -271,18 +271,23 @@ fn symmetric_adjugate<T: Real>(s: &Matrix3<T>) -> (Matrix3<T>, T) {
     (adjugate, det)
 }
 
-/// `true` when `s` can be restored: its vector is finite with a squared length that neither
-/// overflows nor vanishes (a zero vector has no direction), and its covariance is finite,
-/// symmetric (to 1e-6 relative) and positive definite. Positive definiteness is tested on the
-/// correlations `ρᵢⱼ = Pᵢⱼ/√(PᵢᵢPⱼⱼ)` (a positive diagonal, `|ρᵢⱼ| ≤ 1`, and a correlation
-/// determinant `1 + 2ρ₀₁ρ₀₂ρ₁₂ − ρ₀₁² − ρ₀₂² − ρ₁₂²` of at least −1e-5), which does not depend
-/// on the covariance's scale and tolerates the large condition numbers of a long gyro-only
-/// propagation.
+/// `true` when `s` can be restored: its vector is not zero (a zero vector has no direction) and
+/// has a finite squared length (the time update's `Q` grows with it), and its covariance is
+/// finite with room for the time update (`ΦPΦᵀ` sums nine products of its entries with those of
+/// `Φ`, at most 1: sixteen times its largest entry must be finite), symmetric (to 1e-6 of its
+/// largest entry) and positive definite. Positive definiteness
+/// is tested on the correlations `ρᵢⱼ = Pᵢⱼ/√(PᵢᵢPⱼⱼ)` (a positive diagonal, `|ρᵢⱼ| ≤ 1`, and a
+/// correlation determinant `1 + 2ρ₀₁ρ₀₂ρ₁₂ − ρ₀₁² − ρ₀₂² − ρ₁₂²` of at least −1e-5), which does
+/// not depend on the covariance's scale and tolerates the large condition numbers of a long
+/// gyro-only propagation. Nothing here is squared but the vector, so every state the filter
+/// makes passes: a covariance of 5e290 units² (from a field of 1e150), a vector whose square is
+/// subnormal (a field of 1.5e-154 after a correction).
 pub(crate) fn valid_stage_state<T: Real>(s: &StageState<T>) -> bool {
     let p = mat_to_na(&s.covariance);
-    let (x2, size) = (to_na(s.vector).norm_squared(), p.norm());
-    let sized = x2.is_finite() && x2 >= T::MIN_POSITIVE && size.is_finite();
-    let symmetric = (p - p.transpose()).norm() <= T::lit(1e-6) * size;
+    let (x, size) = (to_na(s.vector), p.amax());
+    let sized =
+        x.norm_squared().is_finite() && x != Vector3::zeros() && (size * T::lit(16.0)).is_finite();
+    let symmetric = (p - p.transpose()).amax() <= T::lit(1e-6) * size;
     if !(sized && symmetric && (0..3).all(|i| p[(i, i)] > T::zero())) {
         return false;
     }

@@ -219,9 +219,10 @@ impl<T: Real> RestState<T> {
 
 impl<T: Real> State<T> {
     /// `true` when every number in the state is finite, every time and count is ≥ 0, every
-    /// covariance is symmetric positive definite, every stage's vector has a direction (a
-    /// squared length that neither vanishes nor overflows; the heading model's field vector: not
-    /// zero), the heading variance is not negative,
+    /// covariance is symmetric positive definite with room for the time update (sixteen times its
+    /// largest entry finite), every stage's vector has a direction (not zero, with a squared
+    /// length that does not overflow; the heading model's field vector: not zero), the heading
+    /// variance is not negative,
     /// the magnetometer gate's reference magnitude is positive, its dip angles lie within ±π/2,
     /// and a magnetic stage comes with a gravity stage.
     pub fn is_valid(&self) -> bool {

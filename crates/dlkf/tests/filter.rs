@@ -512,6 +512,28 @@ fn state_can_be_saved_and_restored() {
                 .set_state(g.state())
                 .is_ok());
         }
+        // every state the filter makes from a huge or a tiny field can be restored (the vector
+        // model's covariance reaches 4.65e290 with a field of 1e150, whose square overflowed in
+        // the check; a field of 1.5e-154 is corrected to a vector whose square is subnormal)
+        for size in [1e150, 1.5e-154] {
+            let mut g = dlkf::Dlkf::new(preset).unwrap();
+            for k in 0..200 {
+                let turn = if k % 2 == 0 {
+                    [0.0, 0.0, 0.01]
+                } else {
+                    [0.02, -0.01, 0.0]
+                };
+                g.update(
+                    turn,
+                    [0.0, 0.0, 9.81],
+                    Some([size, 0.3 * size, 0.8 * size]),
+                    0.01,
+                );
+                assert!(g.state().is_valid(), "{size}: {:?}", g.state().magnetic);
+                let restored = dlkf::Dlkf::new(preset).unwrap().set_state(g.state());
+                assert!(restored.is_ok(), "{size}: {:?}", g.state().magnetic);
+            }
+        }
         // a state that does not fit the settings: the other magnetic model, or the stage off
         let other = if preset.magnetic_model == dlkf::MagneticModel::Vector {
             Settings::default()
