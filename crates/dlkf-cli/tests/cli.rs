@@ -686,6 +686,33 @@ fn glitches_are_reported_or_rejected_with_strict() {
     );
 }
 
+/// A finite reading whose square overflows (1e200: beyond every glitch limit, but not a
+/// comparison the filter can make) is a glitch too: it was dropped without a word.
+#[test]
+fn readings_too_large_for_the_filter_are_reported_or_rejected_with_strict() {
+    let text = rest_rows(10)
+        .replacen(
+            "0.06,0.001,-0.002,0.0005,0.01,-0.02,-9.80665",
+            "0.06,0.001,-0.002,0.0005,1e200,-0.02,-9.80665",
+            1,
+        )
+        .replacen(",20.0,0.1,45.0", ",20.0,-1e155,45.0", 2);
+    let (err, _) = filter_succeeds("large.csv", &text);
+    assert_eq!(err.lines().count(), 2, "{err}");
+    for (sensor, n, line) in [("accelerometer", 1, 8), ("magnetometer", 2, 2)] {
+        assert!(
+            err.contains(&format!("{n} {sensor} reading(s) too large for the filter (beyond about 1e154: the square overflows) were skipped as glitches (first: "))
+                && err.contains(&format!("large.csv: line {line}; use --strict")),
+            "{err}"
+        );
+    }
+    let msg = filter_fails("large.csv", text.as_bytes(), &["--strict"]);
+    assert!(
+        msg.contains("large.csv: line 2: columns mx, my, mz: the magnetometer reading is too large for the filter (beyond about 1e154: the square overflows), expected one a sensor can report"),
+        "{msg}"
+    );
+}
+
 #[test]
 fn measurement_updates_that_fail_numerically_are_reported() {
     let dir = tempfile::tempdir().unwrap();

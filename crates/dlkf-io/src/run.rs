@@ -28,6 +28,12 @@ pub struct Used {
     /// field, or less than the field divided by it: a glitch, skipped
     /// ([`Rejection::MagneticRange`]).
     pub mag_glitch: bool,
+    /// This row's accelerometer reading, finite, was so large that its square overflows (beyond
+    /// about 1e154): skipped ([`Rejection::NonFinite`]; a glitch too, whatever the limits).
+    pub accel_too_large: bool,
+    /// This row's magnetometer reading, finite, was so large that its square overflows: skipped
+    /// ([`Rejection::NonFinite`]).
+    pub mag_too_large: bool,
 }
 
 /// Whether a measurement report is a numerical failure.
@@ -76,6 +82,10 @@ pub fn step(
         accel_glitch: accel
             .is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::AccelerationRange)),
         mag_glitch: mag.is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::MagneticRange)),
+        // the sample's values are finite (`ImuReader` skips the others): the square overflowed
+        accel_too_large: accel
+            .is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::NonFinite)),
+        mag_too_large: mag.is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::NonFinite)),
     }
 }
 

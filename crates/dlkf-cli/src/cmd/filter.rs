@@ -107,7 +107,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut previous_t = None;
     let mut gyro_rejected = (0_u64, None);
     let mut numerical = (0_u64, None);
-    let mut glitches: [(u64, Option<String>); 2] = Default::default();
+    let mut glitches: [(u64, Option<String>); 4] = Default::default();
     let (mut estimated, mut headed) = (0_u64, 0_u64);
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity);
     let mut saturation = dlkf_io::SaturationCheck::new();
@@ -131,7 +131,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
             gyro_rejected.0 += 1;
         }
-        for (k, glitch) in [used.accel_glitch, used.mag_glitch].into_iter().enumerate() {
+        let skipped = [
+            used.accel_glitch,
+            used.mag_glitch,
+            used.accel_too_large,
+            used.mag_too_large,
+        ];
+        for (k, glitch) in skipped.into_iter().enumerate() {
             if !glitch {
                 continue;
             }
@@ -239,10 +245,10 @@ struct GlitchLimit {
     expected: &'static str,
 }
 
-/// The sensors whose glitches `filter` counts, in the order of [`dlkf_io::Used`]'s
-/// `accel_glitch` and `mag_glitch`. The magnetometer's limits are relative to the field of the
-/// readings before (the first reading sets it), so a glitch can be in those.
-const GLITCH_LIMITS: [GlitchLimit; 2] = [
+/// The glitches `filter` counts, in the order of [`dlkf_io::Used`]'s `accel_glitch`,
+/// `mag_glitch`, `accel_too_large` and `mag_too_large`. The magnetometer's limits are relative
+/// to the field of the readings before (the first reading sets it), so a glitch can be in those.
+const GLITCH_LIMITS: [GlitchLimit; 4] = [
     GlitchLimit {
         sensor: "accelerometer",
         columns: ["ax", "ay", "az"],
@@ -254,6 +260,18 @@ const GLITCH_LIMITS: [GlitchLimit; 2] = [
         columns: ["mx", "my", "mz"],
         beyond: "outside mag_gate.glitch_ratio's limits",
         expected: "one within that factor of the field of the readings before it (the glitch is in this reading, or in those that set the field: the first reading, or a run of a second)",
+    },
+    GlitchLimit {
+        sensor: "accelerometer",
+        columns: ["ax", "ay", "az"],
+        beyond: "too large for the filter (beyond about 1e154: the square overflows)",
+        expected: "one a sensor can report",
+    },
+    GlitchLimit {
+        sensor: "magnetometer",
+        columns: ["mx", "my", "mz"],
+        beyond: "too large for the filter (beyond about 1e154: the square overflows)",
+        expected: "one a sensor can report",
     },
 ];
 
