@@ -1649,16 +1649,17 @@ fn eval_warns_about_a_tilt_only_estimate_and_different_frames() {
         "enu.csv",
         &rows(Quaternion::new(0.0, h, h, 0.0) * truth_q),
     );
-    let eval = |est: &Path| {
+    let eval_against = |est: &Path, truth: &Path| {
         let a = dlkf()
             .args(["eval", "--estimate"])
             .arg(est)
             .arg("--truth")
-            .arg(&truth)
+            .arg(truth)
             .assert()
             .success();
         stderr(&a)
     };
+    let eval = |est: &Path| eval_against(est, &truth);
     let err = eval(&tilt);
     assert!(
         err.contains("tilt.csv: the estimate's yaw is 0° (NED) or 90° (ENU) on every row"),
@@ -1684,6 +1685,25 @@ fn eval_warns_about_a_tilt_only_estimate_and_different_frames() {
             "{frame}: {err}"
         );
     }
+    // a level truth of yaw 0° (NED) is tilt-only in NED, not in ENU: an ENU tilt-only estimate
+    // against it is warned about (the truth's "tilt-only" look silenced the warning), an NED one
+    // not (its yaw errors are the truth's, 0°)
+    let level = write(
+        dir.path(),
+        "level.csv",
+        &rows(Quaternion::new(1.0, 0.0, 0.0, 0.0)),
+    );
+    let level_enu = write(
+        dir.path(),
+        "level-enu.csv",
+        &rows(Quaternion::new(0.0, h, h, 0.0)),
+    );
+    let err = eval_against(&level_enu, &level);
+    assert!(
+        err.contains("the estimate's yaw is 0° (NED) or 90° (ENU)"),
+        "{err}"
+    );
+    assert!(eval_against(&level, &level).is_empty());
     let err = eval(&enu);
     assert!(err.contains("enu.csv: an inclination RMSE of"), "{err}");
     assert!(eval(&truth).is_empty());

@@ -146,7 +146,9 @@ fn warnings(est: &Orientations, truth: &Orientations, rmse: &Rmse) -> Vec<String
             rmse.unestimated + rmse.samples
         ));
     }
-    if tilt_only(est) && !tilt_only(truth) {
+    // a truth of constant yaw 0° (NED) says nothing against an ENU tilt-only estimate (90°)
+    let (est_frames, truth_frames) = (tilt_only(est), tilt_only(truth));
+    if (0..2).any(|k| est_frames[k] && !truth_frames[k]) {
         out.push("the estimate's yaw is 0° (NED) or 90° (ENU) on every row, as in a tilt-only estimate (`dlkf filter --no-mag`): its yaw, total and heading errors are the truth's heading; roll, pitch and inclination are meaningful".into());
     }
     if rmse.inclination > 90.0 {
@@ -158,12 +160,12 @@ fn warnings(est: &Orientations, truth: &Orientations, rmse: &Rmse) -> Vec<String
     out
 }
 
-/// `true` when every finite row of `o` (at least two) is a tilt-only quaternion of the same
-/// frame: the body x axis turned to north (NED yaw 0: its east component
+/// For NED and ENU: whether every finite row of `o` (at least two) is a tilt-only quaternion of
+/// that frame: the body x axis turned to north (NED yaw 0: its east component
 /// `C₂₁ = 2(xy + wz)` is zero and its north component `C₁₁ = 1 − 2(y² + z²)` not negative) or to
 /// east (ENU yaw 90°: `C₁₁` zero, `C₂₁` not negative), within [`TILT_ONLY_TOLERANCE`]. Tested on
 /// the matrix, not on the yaw angle, which near ±90° pitch amplifies the output's rounding.
-fn tilt_only(o: &Orientations) -> bool {
+fn tilt_only(o: &Orientations) -> [bool; 2] {
     let mut rows =
         o.q.iter()
             .filter(|q| [q.w, q.x, q.y, q.z].iter().all(|v| v.is_finite()))
@@ -177,13 +179,13 @@ fn tilt_only(o: &Orientations) -> bool {
                 [zero_yaw(north, east), zero_yaw(east, north)]
             });
     let Some(first) = rows.next() else {
-        return false;
+        return [false; 2];
     };
     let (mut ned, mut enu, mut count) = (first[0], first[1], 1);
     for [n, e] in rows {
         (ned, enu, count) = (ned && n, enu && e, count + 1);
     }
-    (ned || enu) && count >= 2
+    [ned && count >= 2, enu && count >= 2]
 }
 
 /// How far from zero a tilt-only quaternion's matrix entry may be: `dlkf filter` writes 9
