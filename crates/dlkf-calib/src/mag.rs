@@ -519,6 +519,24 @@ mod tests {
         assert!((dip - 60f64.to_radians()).abs() < 1e-9);
     }
 
+    /// A magnetometer in other axes than the accelerometer's (an MPU-9250's AK8963 reads
+    /// `(y, x, −z)` of the accelerometer's axes: a half turn, determinant +1) is aligned as any
+    /// rotation: docs/calibration.md, "A magnetometer in other axes".
+    #[test]
+    fn alignment_recovers_a_permutation_of_the_axes() {
+        let ak8963 = Matrix3::new(0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0);
+        let mis = Rotation3::from_matrix_unchecked(ak8963);
+        let Alignment::Aligned { rotation, dip, .. } =
+            align(&poses(&rotations(12, true), &mis), &MagSettings::default()).unwrap()
+        else {
+            panic!("not aligned");
+        };
+        // entry by entry: the angle between two equal half turns rounds to acos(1 + ε), NaN
+        let error = (na(&rotation) - ak8963).amax();
+        assert!(error < 1e-9, "{error}");
+        assert!((dip - 60f64.to_radians()).abs() < 1e-9);
+    }
+
     /// Heading changes only (gravity fixed in the body): the alignment is undetermined.
     #[test]
     fn heading_only_poses_are_ill_conditioned() {

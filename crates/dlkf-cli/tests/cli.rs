@@ -542,6 +542,166 @@ fn live_pipe_answers_each_line_before_the_next_is_sent() {
     reader.join().unwrap();
 }
 
+/// A serial port's stream, joined after its header went by (`--header`), with the lines such a
+/// stream has: a truncated first line, a boot banner and a repeated header after the sender
+/// restarted, a trailing comma, bytes that are not text, a duplicate timestamp. With
+/// `--skip-bad-rows` each is skipped and counted (the first said at once), and the restarted
+/// clock starts a new time base; without it the first ends the command.
+#[test]
+fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
+    let rows: Vec<String> = rest_rows(20).lines().skip(1).map(str::to_string).collect();
+    let mut text = b"0.001,-0.002\n".to_vec(); // the tail of a line cut by joining
+    for (k, row) in rows.iter().enumerate() {
+        match k {
+            5 => text.extend_from_slice(format!("{row},\n").as_bytes()), // trailing comma
+            8 => text.extend_from_slice(b"\xff\xfe0.08,1,2\n"),
+            10 => {
+                // the sender restarts: banner, header, its clock from 0 again
+                text.extend_from_slice(format!("IMU v1.2 ready\n{HEADER9}\n").as_bytes());
+            }
+            _ => {}
+        }
+        let row = if k >= 10 {
+            let (t, rest) = row.split_once(',').unwrap();
+            let t: f64 = t.parse().unwrap();
+            format!("{},{rest}", dlkf_io::Shortest(t - 0.1))
+        } else {
+            row.clone()
+        };
+        text.extend_from_slice(format!("{row}\n").as_bytes());
+        if k == 14 {
+            text.extend_from_slice(format!("{row}\n").as_bytes()); // a duplicate timestamp
+        }
+    }
+    let header = HEADER9;
+    let a = dlkf()
+        .args([
+            "filter",
+            "-i",
+            "-",
+            "-o",
+            "-",
+            "--skip-bad-rows",
+            "--header",
+            header,
+        ])
+        .write_stdin(text.clone())
+        .assert()
+        .success();
+    let err = stderr(&a);
+    let out = String::from_utf8(a.get_output().stdout.clone()).unwrap();
+    // the 20 rows, each once, all with an estimate
+    assert_eq!(out.lines().count(), 1 + 20);
+    assert!(out.lines().all(|l| !l.contains(",,,,,,")));
+    let expected = [
+        "dlkf: warning: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2: row skipped (--skip-bad-rows; later ones are counted)",
+        "dlkf: warning: <stdin>: line 16: the timestamp went back from 0.09 s to 0 s: taken as the sender's clock restarting: no time step across it (later ones are counted)",
+        "dlkf: warning: <stdin>: skipped 6 row(s) that could not be read (first: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2)",
+        "dlkf: warning: the timestamps went back 1 time(s), each taken as the sender's clock restarting: no time step across it (first: <stdin>: line 16: the timestamp went back from 0.09 s to 0 s)",
+    ];
+    assert_eq!(err.lines().collect::<Vec<_>>(), expected, "{err}");
+    // without the option the first bad line ends the command, with one line
+    let a = dlkf()
+        .args(["filter", "-i", "-", "-o", "-", "--header", header])
+        .write_stdin(text)
+        .assert()
+        .failure();
+    assert_eq!(
+        stderr(&a).trim_end(),
+        "dlkf: error: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2"
+    );
+}
+
+/// Timestamps in milliseconds read with `--time-unit ms` (exactly: 10 ms is the `f64` 0.01);
+/// without it they are named as the mistake.
+#[test]
+fn timestamps_in_milliseconds_are_read_with_time_unit() {
+    let (mut ms, mut seconds) = (format!("{HEADER9}\n"), format!("{HEADER9}\n"));
+    for row in rest_rows(400).lines().skip(1) {
+        let (t, rest) = row.split_once(',').unwrap();
+        let t_ms = (t.parse::<f64>().unwrap() * 1e3).round();
+        ms += &format!("{t_ms},{rest}\n");
+        seconds += &format!("{},{rest}\n", dlkf_io::Shortest(t_ms / 1e3));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "ms.csv", &ms);
+    let out = dir.path().join("o.csv");
+    let a = filter(&input, &out)
+        .args(["--time-unit", "ms"])
+        .assert()
+        .success();
+    assert_eq!(stderr(&a), "");
+    let s_out = std::fs::read_to_string(&out).unwrap();
+    let (_, in_seconds) = filter_succeeds("s.csv", &seconds);
+    assert!(s_out == in_seconds && s_out.contains("\n2.51,"));
+    let (err, _) = filter_succeeds("ms.csv", &ms);
+    assert!(
+        err.contains("timestamps in milliseconds? (--time-unit ms)"),
+        "{err}"
+    );
+}
+
+/// A gap in the timestamps is said: the filter propagated across it with one gyro reading.
+#[test]
+fn a_gap_in_the_timestamps_is_a_warning() {
+    let mut text = format!("{HEADER9}\n");
+    for (k, row) in rest_rows(300).lines().skip(1).enumerate() {
+        let (t, rest) = row.split_once(',').unwrap();
+        let t: f64 = t.parse::<f64>().unwrap() + if k >= 100 { 100.0 } else { 0.0 };
+        text += &format!("{},{rest}\n", dlkf_io::Shortest(t));
+    }
+    let (err, _) = filter_succeeds("gap.csv", &text);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("dlkf: warning: 1 gap(s) in the timestamps longer than 1.5 s (first: ")
+            && err.contains("gap.csv: line 102: a gap of 100.0100 s after 0.99 s): at each, the orientation was propagated across it with the one gyro reading after it"),
+        "{err}"
+    );
+}
+
+/// On a live input a unit mistake is said while the stream is still open (a serial port's
+/// stream never ends), and again, as an error, at its end.
+#[test]
+fn a_live_stream_hears_of_a_unit_mistake_before_it_ends() {
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+        .args(["filter", "--input", "-", "--output", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines() {
+            if tx.send(line.unwrap()).is_err() {
+                break;
+            }
+        }
+    });
+    // readings in g read as m/s²
+    let in_g = rest_rows(300).replace(",-9.80665,", ",-1.0,");
+    stdin.write_all(in_g.as_bytes()).unwrap();
+    stdin.flush().unwrap();
+    let line = rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("a warning while the input is still open");
+    assert!(
+        line.starts_with("dlkf: warning: <stdin> (so far, 256 rows): the accelerometer's readings have a mean magnitude of")
+            && line.ends_with("readings in g? (--accel-unit g)"),
+        "{line}"
+    );
+    drop(stdin);
+    assert!(!child.wait().unwrap().success());
+    let end = rx.recv_timeout(Duration::from_secs(10)).unwrap();
+    assert!(
+        end.starts_with("dlkf: error: <stdin>: the accelerometer's"),
+        "{end}"
+    );
+    reader.join().unwrap();
+}
+
 #[test]
 fn non_finite_rows_are_skipped_with_a_warning_or_rejected_with_strict() {
     let mut text = rest_rows(10);

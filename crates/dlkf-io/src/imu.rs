@@ -72,6 +72,46 @@ impl FromStr for AccelUnit {
     }
 }
 
+/// The unit of the time column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum TimeUnit {
+    /// Seconds (`s`, the default).
+    #[default]
+    Second,
+    /// Milliseconds (`ms`: a microcontroller's `millis()`).
+    Millisecond,
+    /// Microseconds (`us` or `µs`: `micros()`).
+    Microsecond,
+    /// Nanoseconds (`ns`).
+    Nanosecond,
+}
+
+impl TimeUnit {
+    /// How many of this unit make a second: a time is divided by it (a correctly rounded
+    /// division, so `12` ms reads as exactly the `f64` nearest 0.012 s).
+    pub fn per_second(self) -> f64 {
+        match self {
+            Self::Second => 1.0,
+            Self::Millisecond => 1e3,
+            Self::Microsecond => 1e6,
+            Self::Nanosecond => 1e9,
+        }
+    }
+}
+
+impl FromStr for TimeUnit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "s" => Ok(Self::Second),
+            "ms" => Ok(Self::Millisecond),
+            "us" | "µs" => Ok(Self::Microsecond),
+            "ns" => Ok(Self::Nanosecond),
+            _ => Err(format!("unknown time unit `{s}`, expected s, ms, us or ns")),
+        }
+    }
+}
+
 /// The logical columns of an IMU log, in order.
 pub const IMU_COLUMNS: [&str; 10] = ["t", "gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz"];
 
@@ -177,11 +217,21 @@ pub struct ImuReaderOptions {
     pub gyro_unit: GyroUnit,
     /// Unit of the accelerometer columns. Default m/s².
     pub accel_unit: AccelUnit,
+    /// Unit of the time column. Default s.
+    pub time_unit: TimeUnit,
     /// Ignore magnetometer columns even when present. Default false.
     pub ignore_magnetometer: bool,
     /// Reject rows with NaN or infinite values instead of skipping (and counting) them.
     /// Default false.
     pub strict: bool,
+    /// Skip (and count, [`ImuReader::bad_rows`]) the rows that cannot be read instead of
+    /// failing: a wrong number of fields, a field that is not a number (garbage, a repeated
+    /// header), an empty time or gyro field, a partly empty sensor, a line too long, a
+    /// timestamp equal to the previous one; and return a row whose timestamp is earlier than the
+    /// previous one (the sender's clock restarted: the caller starts a new time base there)
+    /// instead of failing. For a live stream (a serial port), where such lines are usual.
+    /// Default false.
+    pub skip_bad_rows: bool,
 }
 
 /// One IMU sample.
@@ -202,7 +252,8 @@ pub struct ImuSample {
 /// Streams [`ImuSample`]s from a CSV log in constant memory.
 ///
 /// Timestamps must increase strictly. Rows with a NaN or infinite value are skipped and counted
-/// ([`ImuReader::skipped`]), or rejected in strict mode.
+/// ([`ImuReader::skipped`]), or rejected in strict mode; rows that cannot be read are an error,
+/// or skipped and counted with [`ImuReaderOptions::skip_bad_rows`] ([`ImuReader::bad_rows`]).
 pub struct ImuReader {
     csv: CsvReader,
     /// Indices of t, gx, gy, gz, ax, ay, az.
@@ -210,11 +261,17 @@ pub struct ImuReader {
     mag_idx: Option<[usize; 3]>,
     gyro_scale: f64,
     accel_scale: f64,
+    /// Time units per second.
+    time_divisor: f64,
     strict: bool,
+    skip_bad_rows: bool,
     last_t: Option<f64>,
     skipped: u64,
     /// Why the first skipped row was skipped: the error strict mode would have raised.
     first_skipped: Option<InputError>,
+    bad_rows: u64,
+    /// Why the first bad row was skipped: the error it would have been.
+    first_bad_row: Option<InputError>,
 }
 
 impl ImuReader {
@@ -249,10 +306,14 @@ impl ImuReader {
             mag_idx,
             gyro_scale: options.gyro_unit.to_rad_per_second(),
             accel_scale: options.accel_unit.to_metre_per_second_squared(),
+            time_divisor: options.time_unit.per_second(),
             strict: options.strict,
+            skip_bad_rows: options.skip_bad_rows,
             last_t: None,
             skipped: 0,
             first_skipped: None,
+            bad_rows: 0,
+            first_bad_row: None,
         })
     }
 
@@ -282,10 +343,30 @@ impl ImuReader {
         self.first_skipped.as_ref()
     }
 
+    /// The number of rows skipped so far because they could not be read
+    /// ([`ImuReaderOptions::skip_bad_rows`]).
+    pub fn bad_rows(&self) -> u64 {
+        self.bad_rows
+    }
+
+    /// Why the first bad row was skipped: the error it would have been without
+    /// [`ImuReaderOptions::skip_bad_rows`].
+    pub fn first_bad_row(&self) -> Option<&InputError> {
+        self.first_bad_row.as_ref()
+    }
+
     /// The next valid sample, or `None` at the end of the file. An error in gzip input from a
     /// file is reported as the gzip corruption behind it, if any ([`CsvReader::diagnose`]).
     pub fn next_sample(&mut self) -> Result<Option<ImuSample>, InputError> {
-        self.read_sample().map_err(|e| self.csv.diagnose(e))
+        loop {
+            match self.read_sample() {
+                Err(e) if self.skip_bad_rows && is_bad_row(&e.kind) => {
+                    self.bad_rows += 1;
+                    self.first_bad_row.get_or_insert(e);
+                }
+                other => return other.map_err(|e| self.csv.diagnose(e)),
+            }
+        }
     }
 
     fn read_sample(&mut self) -> Result<Option<ImuSample>, InputError> {
@@ -313,8 +394,15 @@ impl ImuReader {
                     continue;
                 }
             };
+            let sample = ImuSample {
+                t: sample.t / self.time_divisor,
+                ..sample
+            };
             if let Some(prev) = self.last_t {
-                row.check_later(self.idx[0], prev, sample.t)?;
+                let restarted = self.skip_bad_rows && sample.t < prev;
+                if !restarted {
+                    row.check_later(self.idx[0], prev, sample.t)?;
+                }
             }
             self.last_t = Some(sample.t);
             return Ok(Some(sample));
@@ -327,6 +415,24 @@ impl Iterator for ImuReader {
     fn next(&mut self) -> Option<Self::Item> {
         self.next_sample().transpose()
     }
+}
+
+/// Whether an error of this kind is one row's, which [`ImuReaderOptions::skip_bad_rows`]
+/// skips (not the input's: a read error, a missing column).
+fn is_bad_row(kind: &InputErrorKind) -> bool {
+    use InputErrorKind as K;
+    matches!(
+        kind,
+        K::FieldCount { .. }
+            | K::ExtraFields { .. }
+            | K::Truncated { .. }
+            | K::LineTooLong
+            | K::NotNumeric { .. }
+            | K::EmptyField
+            | K::PartialAccelerometer
+            | K::PartialMagnetometer
+            | K::DuplicateTimestamp { .. }
+    )
 }
 
 /// A parsed row: a sample with finite values, or the first column holding NaN/infinity.
@@ -406,6 +512,39 @@ mod tests {
     }
 
     const HEADER: &str = "t,gx,gy,gz,ax,ay,az,mx,my,mz,extra\n";
+
+    #[test]
+    fn bad_rows_are_skipped_and_a_restarted_clock_returned_with_skip_bad_rows() {
+        let text = "t,gx,gy,gz,ax,ay,az\n\
+                    5,0,0,0,0,0,1\n\
+                    oops\n\
+                    6,0,0,0,0,0,1,\n\
+                    6,0,0,0,0,0,1\n\
+                    6,0,0,0,0,0,1\n\
+                    7,0,0,0,x,0,1\n\
+                    0,0,0,0,0,0,1\n\
+                    1,0,0,0,0,0,1\n";
+        let skip = ImuReaderOptions {
+            skip_bad_rows: true,
+            time_unit: TimeUnit::Millisecond,
+            ..Default::default()
+        };
+        let csv = CsvReader::from_reader("imu.csv", text.as_bytes()).unwrap();
+        let mut r = ImuReader::new(csv, &skip).unwrap();
+        let times: Vec<f64> = r.by_ref().map(|s| s.unwrap().t).collect();
+        assert_eq!(times, [0.005, 0.006, 0.0, 0.001]);
+        assert_eq!(r.bad_rows(), 4);
+        let first = r.first_bad_row().unwrap().to_string();
+        assert_eq!(
+            first,
+            "imu.csv: line 3: column `gx`: expected 7 fields as in the header, found 1"
+        );
+        // without the option the first is the error
+        assert!(read(text, &ImuReaderOptions::default()).is_err());
+        assert_eq!("us".parse(), Ok(TimeUnit::Microsecond));
+        assert!("min".parse::<TimeUnit>().is_err());
+        assert!("t,,gx".parse::<crate::Header>().is_err());
+    }
 
     #[test]
     fn reads_samples_with_and_without_magnetometer() {

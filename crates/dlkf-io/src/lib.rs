@@ -19,7 +19,7 @@ pub use eval::{
     evaluate, pair_rows, sample_errors, EvalError, Join, Orientations, Rmse, RmseAccumulator,
     SampleErrors,
 };
-pub use imu::{AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample};
+pub use imu::{AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample, TimeUnit};
 pub use output::{
     check_not_input, remove_temporary_files, staged_file, write_file, AtomicFile, LineOutput,
     OutputError, TempPath,
@@ -32,5 +32,5 @@ pub use settings_file::{
     MAX_TEXT_FILE_BYTES,
 };
 pub use shortest::{four_decimals, Shortest};
-pub use table::{CsvReader, Row};
+pub use table::{CsvReader, Header, Row};
 pub use units_check::{AxisMap, Reading, UnitCheck, UnitProblem};

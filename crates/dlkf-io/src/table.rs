@@ -34,6 +34,8 @@ pub struct CsvReader {
     buf: Vec<u8>,
     fields: Vec<(usize, usize)>,
     header: Vec<String>,
+    /// The header came from [`Header::Given`], not from line 1.
+    header_given: bool,
     line: u64,
     rows: u64,
     /// The input is gzip from a regular file, whose end can be read (see
@@ -41,11 +43,42 @@ pub struct CsvReader {
     gzip_file: bool,
 }
 
+/// Where a table's column names come from.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum Header {
+    /// The first line (the default).
+    #[default]
+    FirstLine,
+    /// These names: the input has no header line, its first line is data (a stream joined
+    /// after its header went by).
+    Given(Vec<String>),
+}
+
+impl std::str::FromStr for Header {
+    type Err = String;
+    /// Names as a header line gives them (`t,gx,gy,gz,ax,ay,az`: separated by commas, trimmed,
+    /// quoted if they hold a comma).
+    fn from_str(s: &str) -> Result<Self, String> {
+        let names = header_names(s).map_err(|kind| format!("{kind}"))?;
+        if names.iter().any(String::is_empty) {
+            return Err(format!(
+                "`{s}`: expected column names separated by commas, found an empty name"
+            ));
+        }
+        Ok(Self::Given(names))
+    }
+}
+
 impl CsvReader {
     /// Opens a file (gzip or plain), or standard input for `-`, and reads the header.
     pub fn open(path: &Path) -> Result<Self, InputError> {
+        Self::open_with(path, Header::FirstLine)
+    }
+
+    /// [`Self::open`] with the column names from `header`.
+    pub fn open_with(path: &Path, header: Header) -> Result<Self, InputError> {
         if path.as_os_str() == "-" {
-            return Self::from_reader(STDIN_NAME, io::stdin());
+            return Self::with_source(STDIN_NAME, io::stdin(), false, header);
         }
         let name = path.display().to_string();
         let file = File::open(path).map_err(|e| InputError {
@@ -54,32 +87,34 @@ impl CsvReader {
             column: None,
             kind: InputErrorKind::Open(e),
         })?;
-        Self::from_file(&name, file, |f| f)
+        Self::from_file(&name, file, |f| f, header)
     }
 
     /// Reads from any byte source (gzip recognised by its magic bytes); `name` is used in messages.
     /// Errors are not traced back to gzip corruption ([`Self::diagnose`]): the source may be a
     /// stream without an end.
     pub fn from_reader(name: &str, input: impl Read + Send + 'static) -> Result<Self, InputError> {
-        Self::with_source(name, input, false)
+        Self::with_source(name, input, false, Header::FirstLine)
     }
 
-    /// Reads the opened `file` through `wrap` (a progress-bar reader, say; `|f| f` for none): as
-    /// [`Self::from_reader`], and, when `file` is a regular file, with errors in gzip input traced
-    /// back to corruption ([`Self::diagnose`]).
+    /// Reads the opened `file` through `wrap` (a progress-bar reader, say; `|f| f` for none),
+    /// with the column names from `header`: as [`Self::from_reader`], and, when `file` is a
+    /// regular file, with errors in gzip input traced back to corruption ([`Self::diagnose`]).
     pub fn from_file<R: Read + Send + 'static>(
         name: &str,
         file: File,
         wrap: impl FnOnce(File) -> R,
+        header: Header,
     ) -> Result<Self, InputError> {
         let regular = file.metadata().is_ok_and(|m| m.is_file());
-        Self::with_source(name, wrap(file), regular)
+        Self::with_source(name, wrap(file), regular, header)
     }
 
     fn with_source(
         name: &str,
         input: impl Read + Send + 'static,
         regular_file: bool,
+        header: Header,
     ) -> Result<Self, InputError> {
         let mut raw = BufReader::with_capacity(BUFFER_BYTES, input);
         let gzip = match raw.fill_buf() {
@@ -100,11 +135,15 @@ impl CsvReader {
             buf: Vec::with_capacity(256),
             fields: Vec::with_capacity(32),
             header: Vec::new(),
+            header_given: false,
             line: 0,
             rows: 0,
             gzip_file: gzip && regular_file,
         };
-        r.read_header().map_err(|e| r.diagnose(e))?;
+        match header {
+            Header::FirstLine => r.read_header().map_err(|e| r.diagnose(e))?,
+            Header::Given(names) => (r.header, r.header_given) = (names, true),
+        }
         Ok(r)
     }
 
@@ -134,7 +173,7 @@ impl CsvReader {
         let logical = logical.filter(|l| *l != name).map(str::to_string);
         let err = |kind| InputError {
             file: self.file.clone(),
-            line: Some(1),
+            line: (!self.header_given).then_some(1),
             column: Some(name.to_string()),
             kind,
         };
@@ -542,7 +581,8 @@ mod tests {
         let at = good.windows(4).position(|w| w == b"1,2\n").unwrap();
         let read = |data: Vec<u8>, regular_file: bool| {
             let data = std::io::Cursor::new(data);
-            let mut r = CsvReader::with_source("x.csv.gz", data, regular_file).unwrap();
+            let mut r =
+                CsvReader::with_source("x.csv.gz", data, regular_file, Header::FirstLine).unwrap();
             let mut values = Vec::new();
             r.for_each_row(|row| {
                 values.push(row.required(1)?);

@@ -60,10 +60,11 @@ pub const LONG_STEP: f64 = 1.5;
 /// The time units [`UnitProblem::TimeSteps`] names, and the step (in them) above which most
 /// steps point to each: an IMU sampled at 10 Hz … 10 kHz has steps of 0.1 … 100 ms,
 /// 100 … 1e5 µs, 1e5 … 1e8 ns (a hint: below 10 Hz and at 10 kHz the units overlap).
-const TIME_UNITS: [(&str, f64); 3] = [
-    ("milliseconds", LONG_STEP),
-    ("microseconds", 100.0),
-    ("nanoseconds", 1e5),
+/// Each with the value of `--time-unit` that reads it.
+const TIME_UNITS: [(&str, f64, &str); 3] = [
+    ("milliseconds", LONG_STEP, "ms"),
+    ("microseconds", 100.0, "us"),
+    ("nanoseconds", 1e5, "ns"),
 ];
 /// Coherence below which the readings as given are called incoherent: on the recordings of
 /// `tests/units_check.rs` (BROAD's eleven trials and the simulator's scenarios, in their right
@@ -242,7 +243,7 @@ impl Reading {
             Self::AsGiven | Self::GyroAxes(_) => "the units are as given",
             Self::GyroInDegrees => "gyro readings in °/s? (--gyro-unit deg/s)",
             Self::GyroInRadians => "gyro readings in rad/s read as °/s? (--gyro-unit rad/s)",
-            Self::TimeInMilliseconds => "timestamps in milliseconds? (`t` must be in seconds)",
+            Self::TimeInMilliseconds => "timestamps in milliseconds? (--time-unit ms)",
         }
     }
 }
@@ -305,10 +306,13 @@ impl core::fmt::Display for UnitProblem {
                     ": check the accelerometer's unit"
                 })
             }
-            Self::TimeSteps { long, steps, unit } => write!(
-                f,
-                "{long} of the {steps} time steps are longer than {LONG_STEP} s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (`t` must be in seconds)"
-            ),
+            Self::TimeSteps { long, steps, unit } => {
+                let option = TIME_UNITS.iter().find(|u| u.0 == unit).map_or("s", |u| u.2);
+                write!(
+                    f,
+                    "{long} of the {steps} time steps are longer than {LONG_STEP} s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (--time-unit {option})"
+                )
+            }
             Self::Gyro {
                 as_given,
                 best,
@@ -473,10 +477,13 @@ impl UnitCheck {
     /// row's step starts at it, so that one jump does not spoil every later step. Accelerometer
     /// readings that are not finite or zero are left out too.
     pub fn add(&mut self, s: &ImuSample) {
-        let dt = self.previous_t.map_or(0.0, |p| s.t - p);
-        if self.previous_t.is_some() {
+        // a time earlier than the previous one (a restarted clock, `ImuReaderOptions::
+        // skip_bad_rows`) starts a new time base: no step
+        let previous = self.previous_t.filter(|p| s.t > *p);
+        let dt = previous.map_or(0.0, |p| s.t - p);
+        if previous.is_some() {
             self.steps += 1;
-            for (count, (_, step)) in self.long_steps.iter_mut().zip(TIME_UNITS) {
+            for (count, (_, step, _)) in self.long_steps.iter_mut().zip(TIME_UNITS) {
                 *count += u64::from(dt > step);
             }
         }
@@ -739,7 +746,7 @@ mod tests {
             "{text}"
         );
         assert!(
-            text.ends_with("gyro readings in °/s? (--gyro-unit deg/s) or timestamps in milliseconds? (`t` must be in seconds)"),
+            text.ends_with("gyro readings in °/s? (--gyro-unit deg/s) or timestamps in milliseconds? (--time-unit ms)"),
             "{text}"
         );
         // axis maps are named in one question, after the units, with the ties not named

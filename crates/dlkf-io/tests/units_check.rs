@@ -363,7 +363,11 @@ fn long_time_steps_are_a_unit_mistake() {
     );
     assert_eq!(check(1.0, 0.05, None), None, "1 Hz with ±5 % jitter");
     for hz in [10.0, 100.0, 1000.0, 2000.0] {
-        for (scale, unit) in [(1e3, "milli"), (1e6, "micro"), (1e9, "nano")] {
+        for (scale, unit, option) in [
+            (1e3, "milli", "ms"),
+            (1e6, "micro", "us"),
+            (1e9, "nano", "ns"),
+        ] {
             if hz * 1e3 >= scale * 1.5 {
                 continue; // milliseconds above 666 Hz: steps below 1.5, left to the gyro
             }
@@ -377,7 +381,7 @@ fn long_time_steps_are_a_unit_mistake() {
                 _ => panic!("{hz} Hz, {scale}: {p:?}"),
             };
             let text = p.unwrap().to_string();
-            assert_eq!(text, format!("1999 of the 1999 time steps are longer than 1.5 s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (`t` must be in seconds)"));
+            assert_eq!(text, format!("1999 of the 1999 time steps are longer than 1.5 s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (--time-unit {option})"));
         }
     }
     // and on a tilting sensor, before the gyro's scattered readings are blamed on its axes

@@ -77,8 +77,19 @@ pub struct Args {
     /// rad/s, or a glitch above `gyro_max_rate`) and accelerometer and magnetometer glitches
     /// (above `accel_max_g`, outside `mag_gate.glitch_ratio`'s limits), instead of skipping them
     /// with a warning.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "skip_bad_rows")]
     pub strict: bool,
+    /// Skip the rows that cannot be read (a wrong number of fields, garbage, a repeated header,
+    /// a duplicate timestamp), with a warning, instead of stopping; a timestamp earlier than the
+    /// previous one is the sender's clock restarting (no time step across it). For a live
+    /// stream such as a serial port.
+    #[arg(long)]
+    pub skip_bad_rows: bool,
+    /// The input has no header line: these are its column names, comma-separated (e.g.
+    /// `t,gx,gy,gz,ax,ay,az,mx,my,mz`), and its first line is data (a stream joined after its
+    /// header went by).
+    #[arg(long, value_name = "NAMES")]
+    pub header: Option<dlkf_io::Header>,
 }
 
 /// Runs `dlkf filter`.
@@ -98,8 +109,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .transpose()?;
     let settings = settings(&args, calibration.as_ref())?;
     let mut filter = new_filter(args.method, &settings)?;
-    let options = args.input_columns.reader_options(args.no_mag, args.strict);
-    let (csv, progress) = open_input(&args.input)?;
+    let options = dlkf_io::ImuReaderOptions {
+        skip_bad_rows: args.skip_bad_rows,
+        ..args.input_columns.reader_options(args.no_mag, args.strict)
+    };
+    let header = args.header.clone().unwrap_or_default();
+    let (csv, progress) = open_input(&args.input, header)?;
+    let live = is_live(&args.input);
     let mut reader = ImuReader::new(csv, &options)?;
     let mut output = LineOutput::open(&args.output)?;
     let mut gone = reader_gone(output.write_line(OUTPUT_HEADER.as_bytes()))?;
@@ -111,6 +127,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (mut estimated, mut headed) = (0_u64, 0_u64);
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity);
     let mut saturation = dlkf_io::SaturationCheck::new();
+    let mut notes = StreamNotes::new(live);
     while !gone {
         let Some(raw) = reader.next_sample()? else {
             break;
@@ -120,6 +137,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         saturation.add(&raw);
         let sample = calibrate(raw, calibration.as_ref());
         units.add(&sample);
+        notes.see(&reader, &units, previous_t, sample.t);
+        if previous_t.is_some_and(|p| sample.t < p) {
+            previous_t = None; // a restarted clock: no time step across it
+        }
         let used = step(filter.as_mut(), &sample, previous_t);
         if let Some(reason) = used.gyro_rejected {
             if args.strict || gyro_rejected.1.is_none() {
@@ -195,6 +216,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(p) = unit_problem {
         super::imu_input::warn(reader.file(), &p);
     }
+    notes.summarise(&reader, unit_problem.as_ref());
     if let Some(first) = reader.first_skipped() {
         eprintln!(
             "dlkf: warning: {}: skipped {} row(s) with NaN or infinite values (first: {first}; use --strict to reject them)",
@@ -231,6 +253,129 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// What `filter` says about the stream itself: the rows it could not read
+/// (`--skip-bad-rows`), restarts of the sender's clock and gaps in the timestamps, each counted
+/// with the first's place; on a live input (standard input, a pipe) the first of each, and a
+/// unit mistake, as soon as seen, since a stream may never end.
+struct StreamNotes {
+    live: bool,
+    bad_row_told: bool,
+    unit_told: bool,
+    rows: u64,
+    /// Timestamps earlier than the previous row's.
+    restarts: (u64, Option<String>),
+    /// Time steps longer than [`dlkf_io::units_check::LONG_STEP`].
+    gaps: (u64, Option<String>),
+}
+
+/// On a live input the unit check is asked every this many rows until it finds a mistake.
+const LIVE_UNIT_CHECK_ROWS: u64 = 256;
+const RESTART: &str = "taken as the sender's clock restarting: no time step across it";
+const GAP: &str = "the orientation was propagated across it with the one gyro reading after it, so the estimate (and its tilt_std_deg and heading_std_deg) can be wrong for a while after it";
+
+impl StreamNotes {
+    fn new(live: bool) -> Self {
+        Self {
+            live,
+            bad_row_told: false,
+            unit_told: false,
+            rows: 0,
+            restarts: (0, None),
+            gaps: (0, None),
+        }
+    }
+
+    /// Notes the row just read (time `t`, after `previous`).
+    fn see(
+        &mut self,
+        reader: &ImuReader,
+        units: &dlkf_io::UnitCheck,
+        previous: Option<f64>,
+        t: f64,
+    ) {
+        self.rows += 1;
+        let at = || format!("{}: line {}", reader.file(), reader.line());
+        if let Some(p) = previous {
+            let (s, p) = (dlkf_io::Shortest(t), dlkf_io::Shortest(p));
+            if t < p.0 {
+                let first = format!("{}: the timestamp went back from {p} s to {s} s", at());
+                self.count(Kind::Restart, first);
+            } else if t - p.0 > dlkf_io::units_check::LONG_STEP {
+                let first = format!(
+                    "{}: a gap of {} s after {p} s",
+                    at(),
+                    dlkf_io::four_decimals(t - p.0)
+                );
+                self.count(Kind::Gap, first);
+            }
+        }
+        if !self.live {
+            return;
+        }
+        if let (false, Some(first)) = (self.bad_row_told, reader.first_bad_row()) {
+            eprintln!(
+                "dlkf: warning: {first}: row skipped (--skip-bad-rows; later ones are counted)"
+            );
+            self.bad_row_told = true;
+        }
+        if !self.unit_told && self.rows % LIVE_UNIT_CHECK_ROWS == 0 {
+            if let Some(p) = units.problem() {
+                eprintln!(
+                    "dlkf: warning: {} (so far, {} rows): {p}",
+                    reader.file(),
+                    self.rows
+                );
+                self.unit_told = true;
+            }
+        }
+    }
+
+    fn count(&mut self, kind: Kind, first: String) {
+        let (counter, what) = match kind {
+            Kind::Restart => (&mut self.restarts, RESTART),
+            Kind::Gap => (&mut self.gaps, GAP),
+        };
+        counter.0 += 1;
+        if counter.1.is_none() && self.live {
+            eprintln!("dlkf: warning: {first}: {what} (later ones are counted)");
+        }
+        counter.1.get_or_insert(first);
+    }
+
+    /// The warnings at the end of the input. Gaps are not repeated when most steps are long
+    /// (`problem`: a time unit mistake, said instead).
+    fn summarise(&self, reader: &ImuReader, problem: Option<&dlkf_io::UnitProblem>) {
+        if let Some(first) = reader.first_bad_row() {
+            eprintln!(
+                "dlkf: warning: {}: skipped {} row(s) that could not be read (first: {first})",
+                reader.file(),
+                reader.bad_rows()
+            );
+        }
+        if let (n, Some(first)) = &self.restarts {
+            eprintln!("dlkf: warning: the timestamps went back {n} time(s), each {RESTART} (first: {first})");
+        }
+        let time_unit = matches!(problem, Some(dlkf_io::UnitProblem::TimeSteps { .. }));
+        if let (false, (n, Some(first))) = (time_unit, &self.gaps) {
+            eprintln!(
+                "dlkf: warning: {n} gap(s) in the timestamps longer than {} s (first: {first}): at each, {GAP}",
+                dlkf_io::units_check::LONG_STEP
+            );
+        }
+    }
+}
+
+/// What [`StreamNotes::count`] counts.
+enum Kind {
+    Restart,
+    Gap,
+}
+
+/// Whether `path` is read as it arrives (standard input, a pipe, a FIFO), not a file.
+fn is_live(path: &Path) -> bool {
+    path.as_os_str() == "-" || std::fs::metadata(path).is_ok_and(|m| !m.is_file())
 }
 
 /// A sensor whose glitches `filter` counts, and how its messages describe them.
@@ -339,10 +484,13 @@ fn new_filter(
 
 /// Opens the input, with a progress bar (by bytes read) when stderr is a terminal and the input
 /// is a file.
-fn open_input(path: &Path) -> anyhow::Result<(CsvReader, Option<ProgressBar>)> {
+fn open_input(
+    path: &Path,
+    header: dlkf_io::Header,
+) -> anyhow::Result<(CsvReader, Option<ProgressBar>)> {
     let is_file = path.as_os_str() != "-";
     if !(is_file && std::io::stderr().is_terminal()) {
-        return Ok((CsvReader::open(path)?, None));
+        return Ok((CsvReader::open_with(path, header)?, None));
     }
     let name = path.display().to_string();
     let file = std::fs::File::open(path).with_context(|| format!("{name}: cannot open"))?;
@@ -351,7 +499,7 @@ fn open_input(path: &Path) -> anyhow::Result<(CsvReader, Option<ProgressBar>)> {
         ProgressStyle::with_template("{bar:40} {percent:>3}% {bytes}/{total_bytes} {elapsed}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let csv = CsvReader::from_file(&name, file, |f| bar.wrap_read(f))?;
+    let csv = CsvReader::from_file(&name, file, |f| bar.wrap_read(f), header)?;
     Ok((csv, Some(bar)))
 }
 

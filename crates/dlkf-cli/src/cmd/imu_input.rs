@@ -1,7 +1,7 @@
 //! The options that say how to read an IMU recording's columns, shared by `dlkf filter` and
 //! `dlkf calib`, the unit check both run on what they read, and the calibration file both read.
 
-use dlkf_io::{AccelUnit, ColumnMap, GyroUnit, ImuReaderOptions, UnitProblem};
+use dlkf_io::{AccelUnit, ColumnMap, GyroUnit, ImuReaderOptions, TimeUnit, UnitProblem};
 
 /// Units and column names of an IMU recording.
 #[derive(clap::Args, Clone, Debug, Default)]
@@ -12,6 +12,9 @@ pub struct ImuColumns {
     /// Unit of the accelerometer columns: m/s2 or g.
     #[arg(long, default_value = "m/s2")]
     pub accel_unit: AccelUnit,
+    /// Unit of the time column: s, ms, us or ns (a microcontroller's millis() or micros()).
+    #[arg(long, default_value = "s")]
+    pub time_unit: TimeUnit,
     /// Column names when they differ from t,gx,...,mz: e.g. `gx=gyro_x,gy=gyro_y,gz=gyro_z`.
     #[arg(long)]
     pub columns: Option<ColumnMap>,
@@ -24,8 +27,10 @@ impl ImuColumns {
             columns: self.columns.clone().unwrap_or_default(),
             gyro_unit: self.gyro_unit,
             accel_unit: self.accel_unit,
+            time_unit: self.time_unit,
             ignore_magnetometer,
             strict,
+            skip_bad_rows: false,
         }
     }
 }
