@@ -139,41 +139,55 @@ fn errors_deg(est: &Orientations, truth: &Orientations, pairs: &[(usize, usize)]
     out
 }
 
-/// A series built from at most [`MAX_POINTS`] points: for each bucket of consecutive samples, its
-/// minimum and maximum in time order (NaN buckets stay NaN, so gaps are kept).
+/// A series built from at most about [`MAX_POINTS`] points ([`decimate`]).
 fn decimated(make: fn(&str, &[f64], &[f64]) -> Series, name: &str, x: &[f64], y: &[f64]) -> Series {
+    let (xs, ys) = decimate(x, y);
+    make(name, &xs, &ys)
+}
+
+/// The points drawn for `(x, y)`: all of them up to [`MAX_POINTS`]; beyond, for each bucket of
+/// consecutive samples and each run of finite values in it, the run's minimum and maximum in
+/// time order, and a NaN for each break (a gap, a masked row, an angle's ±180° wrap), so that no
+/// line joins the two sides of a break (a bucket with a wrap joined −179° to 179°: a line across
+/// the whole panel). A bucket with `k` runs gives at most `3k` points.
+fn decimate(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let n = x.len().min(y.len());
     if n <= MAX_POINTS {
-        return make(name, &x[..n], &y[..n]);
+        return (x[..n].to_vec(), y[..n].to_vec());
     }
     let bucket = n.div_ceil(MAX_POINTS / 2);
     let (mut xs, mut ys) = (
         Vec::with_capacity(MAX_POINTS),
         Vec::with_capacity(MAX_POINTS),
     );
-    for start in (0..n).step_by(bucket) {
-        let end = (start + bucket).min(n);
-        let finite: Vec<usize> = (start..end).filter(|&i| y[i].is_finite()).collect();
-        if finite.len() < end - start {
-            xs.push(x[start]);
-            ys.push(f64::NAN);
-        }
-        let lo = finite
-            .iter()
-            .copied()
-            .min_by(|&a, &b| y[a].total_cmp(&y[b]));
-        let hi = finite
-            .iter()
-            .copied()
-            .max_by(|&a, &b| y[a].total_cmp(&y[b]));
-        if let (Some(a), Some(b)) = (lo, hi) {
-            for i in if a <= b { [a, b] } else { [b, a] } {
+    let mut i = 0;
+    while i < n {
+        let end = (i - i % bucket + bucket).min(n);
+        if !y[i].is_finite() {
+            if ys.last().is_none_or(|v: &f64| v.is_finite()) {
                 xs.push(x[i]);
-                ys.push(y[i]);
+                ys.push(f64::NAN);
             }
+            i += 1;
+            continue;
         }
+        let run_end = (i..end).find(|&k| !y[k].is_finite()).unwrap_or(end);
+        let by_value = |a: &usize, b: &usize| y[*a].total_cmp(&y[*b]);
+        let (lo, hi) = (
+            (i..run_end).min_by(by_value).unwrap_or(i),
+            (i..run_end).max_by(by_value).unwrap_or(i),
+        );
+        let (first, last) = (lo.min(hi), lo.max(hi));
+        for k in [first, last]
+            .into_iter()
+            .take(if first == last { 1 } else { 2 })
+        {
+            xs.push(x[k]);
+            ys.push(y[k]);
+        }
+        i = run_end;
     }
-    make(name, &xs, &ys)
+    (xs, ys)
 }
 
 #[cfg(test)]
@@ -186,6 +200,30 @@ mod tests {
         let mut v = vec![170.0, 179.0, -179.0, -170.0];
         break_wraps(&mut v);
         assert!(v[2].is_nan() && v[3] == -170.0);
+    }
+
+    /// A yaw turning through ±180° many times, decimated: no two points drawn joined by a line
+    /// lie more than 180° apart (a bucket holding a wrap drew one across the panel).
+    #[test]
+    fn decimation_keeps_the_breaks_of_wraps() {
+        let n = 100_000;
+        let x: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+        let mut y: Vec<f64> = x
+            .iter()
+            .map(|t| (t * 37.0 + 180.0) % 360.0 - 180.0)
+            .collect();
+        break_wraps(&mut y);
+        let (xs, ys) = decimate(&x, &y);
+        assert!(
+            xs.len() == ys.len() && ys.len() < 2 * MAX_POINTS,
+            "{}",
+            ys.len()
+        );
+        assert!(ys.iter().filter(|v| v.is_nan()).count() > 50);
+        for w in ys.windows(2) {
+            assert!(!((w[1] - w[0]).abs() > 180.0), "{w:?}");
+        }
+        assert!(xs.windows(2).all(|w| w[0] < w[1]));
     }
 
     #[test]
