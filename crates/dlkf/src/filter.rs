@@ -7,6 +7,11 @@ use crate::{Estimate, Real, Report, UpdateReport, Vec3};
 pub trait OrientationFilter<T: Real> {
     /// Propagates the estimate with one gyro sample `gyro` (rad/s, body axes), the mean rate
     /// over the interval of length `dt` (s, > 0) that ends now (Eq 11).
+    ///
+    /// Every positive finite `dt` is taken as it is: after a gap in the data (dropped samples,
+    /// a wrapped timer difference) the estimate is turned by this one reading over the whole
+    /// gap, and the uncertainties do not know that the motion in between was not measured. A
+    /// caller with gaps decides what they mean (`dlkf filter` warns of steps above 1.5 s).
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T>;
 
     /// Corrects the gravity estimate with one accelerometer sample: the specific force as the

@@ -221,7 +221,9 @@ mod tests {
         );
         assert!(ys.iter().filter(|v| v.is_nan()).count() > 50);
         for w in ys.windows(2) {
-            assert!(!((w[1] - w[0]).abs() > 180.0), "{w:?}");
+            // a NaN on either side is a break: nothing drawn
+            let jump = (w[1] - w[0]).abs();
+            assert!(jump.is_nan() || jump <= 180.0, "{w:?}");
         }
         assert!(xs.windows(2).all(|w| w[0] < w[1]));
     }
