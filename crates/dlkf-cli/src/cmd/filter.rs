@@ -390,6 +390,9 @@ struct GlitchLimit {
     expected: &'static str,
 }
 
+/// Where a finite reading that the filter cannot square lies.
+const TOO_LARGE: &str = "too large for the filter (beyond about 1e154: the square overflows)";
+
 /// The glitches `filter` counts, in the order of [`dlkf_io::Used`]'s `accel_glitch`,
 /// `mag_glitch`, `accel_too_large` and `mag_too_large`. The magnetometer's limits are relative
 /// to the field of the readings before (the first reading sets it), so a glitch can be in those.
@@ -409,13 +412,13 @@ const GLITCH_LIMITS: [GlitchLimit; 4] = [
     GlitchLimit {
         sensor: "accelerometer",
         columns: ["ax", "ay", "az"],
-        beyond: "too large for the filter (beyond about 1e154: the square overflows)",
+        beyond: TOO_LARGE,
         expected: "one a sensor can report",
     },
     GlitchLimit {
         sensor: "magnetometer",
         columns: ["mx", "my", "mz"],
-        beyond: "too large for the filter (beyond about 1e154: the square overflows)",
+        beyond: TOO_LARGE,
         expected: "one a sensor can report",
     },
 ];
