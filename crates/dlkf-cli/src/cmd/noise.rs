@@ -603,15 +603,22 @@ fn analyse(
     })
 }
 
-/// A parameter's 95% interval, clipped to the parameter's range (a variance's at 0, a φ's at 0
-/// and 1) and then marked.
-fn fmt_ci(p: &ParameterEstimate) -> String {
+/// A parameter's 95% interval as `dlkf noise` prints it (with `decimals` decimals of
+/// scientific notation): clipped to the parameter's range (a variance's at 0, a φ's at 0 and 1)
+/// and then marked; `dlkf reproduce` prints its Table 1 intervals with it too.
+pub(crate) fn fmt_ci(p: &ParameterEstimate, decimals: usize) -> String {
     let Some([l, h]) = p.clipped_interval() else {
         return "(not identifiable)".to_string();
     };
     let clipped = p.ci_low != Some(l) || p.ci_high != Some(h);
     let mark = if clipped { " clipped at the edge" } else { "" };
-    format!("({l:.6e}; {h:.6e}){mark}")
+    format!("({l:.decimals$e}; {h:.decimals$e}){mark}")
+}
+
+/// A parameter's 95% interval as `--json` writes it (`ci95`): clipped as [`fmt_ci`] prints it,
+/// both ends `None` when the parameter is not identifiable.
+pub(crate) fn ci95(p: &ParameterEstimate) -> [Option<f64>; 2] {
+    p.clipped_interval().map_or([None; 2], |ci| ci.map(Some))
 }
 
 /// The physical form of term `i` of a fit; `None` when one of its parameters is not
@@ -769,7 +776,7 @@ fn print_tables(results: &[ColumnResult], rate: f64) {
                     format!("{}{}", p.kind.name(), p.term + 1),
                     p.name,
                     p.estimate,
-                    fmt_ci(p)
+                    fmt_ci(p, 6)
                 );
             }
             for (i, t) in fit.model.terms.iter().enumerate() {
@@ -789,7 +796,7 @@ fn fit_json(spec: &ModelSpec, fit: &GmwmFit, rate: f64) -> Value {
         .parameters
         .iter()
         .map(|p| {
-            let [low, high] = p.clipped_interval().map_or([None; 2], |ci| ci.map(Some));
+            let [low, high] = ci95(p);
             json!({"term": p.term, "kind": p.kind.name(), "name": p.name, "estimate": p.estimate,
                    "std_error": p.std_error, "ci95": [low, high]})
         })
@@ -1491,18 +1498,18 @@ mod tests {
     fn intervals_and_physical_terms_stay_meaningful() {
         let phi = parameter("phi", TermKind::Ar1, Some((0.9667, 1.0155)));
         assert_eq!(
-            fmt_ci(&phi),
+            fmt_ci(&phi, 6),
             "(9.667000e-1; 1.000000e0) clipped at the edge"
         );
         let var = parameter("sigma2", TermKind::White, Some((-5.36e-6, 8.72e-6)));
         assert_eq!(
-            fmt_ci(&var),
+            fmt_ci(&var, 6),
             "(0.000000e0; 8.720000e-6) clipped at the edge"
         );
         let inside = parameter("sigma2", TermKind::White, Some((1.0, 2.0)));
-        assert_eq!(fmt_ci(&inside), "(1.000000e0; 2.000000e0)");
+        assert_eq!(fmt_ci(&inside, 6), "(1.000000e0; 2.000000e0)");
         let loose = parameter("phi", TermKind::Ar1, None);
-        assert_eq!(fmt_ci(&loose), "(not identifiable)");
+        assert_eq!(fmt_ci(&loose, 6), "(not identifiable)");
         let spec = ModelSpec::parse("ar1").unwrap();
         let mut fit = GmwmFit {
             model: spec.model(&[1.0 - 1e-15, 1e-12]),

@@ -3,6 +3,7 @@
 
 use super::common::{table, thin};
 use super::{Ctx, Report};
+use crate::cmd::noise;
 use crate::figure::{Axis, Colour, Figure, Legend, Panel, Series};
 use anyhow::{Context, Result};
 use dlkf_noise::gmwm::{self, GmwmFit, GmwmSettings};
@@ -60,11 +61,6 @@ const TABLE1: [(&str, &str, &[PaperParameter]); 3] = [
     ),
 ];
 
-fn sci(v: Option<f64>) -> String {
-    v.filter(|v| v.is_finite())
-        .map_or("–".into(), |v| format!("{v:.4e}"))
-}
-
 /// Runs the experiment and writes its section.
 pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
     let mut scenario = Scenario::builtin("static")?;
@@ -107,7 +103,10 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
          analysed exactly as `dlkf noise` does: mean removed, Haar wavelet variance at τ = 2¹…2^{levels} \
          samples with 95 % intervals, GMWM fits (seed 0) of Model 1 (`wn`), Model 2 (`gm`) and \
          Model 3 (`gm+gm+gm`). Parameters are per sample at 100 Hz, σ² in (rad/s)²; the paper's \
-         \"β\" is the AR(1) coefficient φ. dlkf's intervals are two-sided 95 % (± 1.96 SE).\n\n{table}\n\
+         \"β\" is the AR(1) coefficient φ. dlkf's intervals are two-sided 95 % (± 1.96 SE), \
+         printed as `dlkf noise` prints them: clipped to the parameter's range (a variance's at \
+         0, a φ's at 0 and 1) and then marked `clipped at the edge`, or `(not identifiable)` \
+         where the fit gives no standard error (docs/noise.md).\n\n{table}\n\
          {recovery}\n\nRerun:\n\n```sh\n\
          dlkf sim --scenario {file} --seed {seed} -o static.csv\n\
          dlkf noise --input static.csv --columns gx --plot wv.png\n```\n",
@@ -126,7 +125,7 @@ fn recovery(fit: &GmwmFit, samples: u64) -> String {
     let missed: Vec<&str> = truth
         .iter()
         .zip(&fit.parameters)
-        .filter(|(t, e)| !matches!((e.ci_low, e.ci_high), (Some(lo), Some(hi)) if lo <= t.estimate && t.estimate <= hi))
+        .filter(|(t, e)| !matches!(e.clipped_interval(), Some([lo, hi]) if lo <= t.estimate && t.estimate <= hi))
         .map(|(t, _)| t.name)
         .collect();
     let head = format!(
@@ -142,7 +141,7 @@ fn recovery(fit: &GmwmFit, samples: u64) -> String {
          components (φ = 0.99906 and 0.99999, correlation times 10.7 s and 719 s) show only at \
          scales near the record length, where the wavelet variance has few degrees of freedom, so \
          a record of {} samples cannot separate them from each other or from a random walk (an \
-         interval is missing where φ reaches its bound). The paper's zero-width β intervals show \
+         interval is \"not identifiable\" where φ reaches its bound). The paper's zero-width β intervals show \
          the same degeneracy. The paper's Model 1 and 2 values are fits of its real record, not \
          truths; on this record the fitted white part should be close to Model 3's third \
          component (σ² = 4.66e-6, β = 0.033).",
@@ -164,11 +163,12 @@ fn table_rows(fits: &[GmwmFit]) -> (Vec<Vec<String>>, Vec<serde_json::Value>) {
                 format!("{:.4e}", pp.estimate),
                 format!("({:.4e}; {:.4e})", pp.ci.0, pp.ci.1),
                 format!("{:.4e}", est.estimate),
-                format!("({}; {})", sci(est.ci_low), sci(est.ci_high)),
+                noise::fmt_ci(est, 4),
             ]);
+            let [ci_low, ci_high] = noise::ci95(est);
             params.push(json!({
                 "name": est.name, "paper_name": pp.name, "paper_estimate": pp.estimate,
-                "estimate": est.estimate, "ci_low": est.ci_low, "ci_high": est.ci_high,
+                "estimate": est.estimate, "ci_low": ci_low, "ci_high": ci_high,
             }));
         }
         json_fits.push(json!({"model": model, "parameters": params, "chi_square": fit.chi_square, "dof": fit.dof}));
