@@ -458,21 +458,39 @@ pub const DEFAULT_VS_PAPER: &str = "### Default and paper preset on the simulati
 `Settings::default()` is chosen once for real recordings (section 7); these simulations' sensors \
 have exactly the noise the paper preset assumes. The default uses the paper's gyro noise density, \
 and its accelerometer low-pass stands aside (`accel_consistency`) whenever the samples agree with \
-the predicted gravity within their noise, so on smooth motions it runs as the paper's filter does; \
-in the foot-mounted walk, the stairs and the vehicle its roll and pitch are better. Where a table \
-below (one seed) shows the default worse, the difference is within the seed-to-seed scatter: \
-`crates/dlkf-sim/tests/default_vs_paper.rs` checks every built-in scenario over four seeds.\n\n";
+the predicted gravity within their noise, so on smooth motions it runs as the paper's filter does. \
+Under each table below, every cell (every column shown, compared to four decimals) where the \
+default is worse than the paper preset is listed with the difference. These are one seed; \
+`crates/dlkf-sim/tests/default_vs_paper.rs` checks every built-in scenario over four seeds (roll, \
+pitch and heading RMSE of the default within 10 % + 0.002° of the paper preset's, mean over the \
+seeds).\n\n";
 
-/// A note listing where `Settings::default()` is worse than `Settings::paper()` on a simulated
-/// paper scenario, with the reason; `items` are (what, paper value, default value). Empty when
-/// the default is nowhere worse.
-pub fn default_worse(items: &[(String, f64, f64)]) -> String {
+/// One cell of a table compared between the presets: what it is, the paper preset's value and
+/// the default's (degrees).
+pub type Cell = (String, f64, f64);
+
+/// A column of an RMSE table: its name and its value in an [`Rmse`].
+pub type Column = (&'static str, fn(&Rmse) -> f64);
+
+/// The cells of one table row pair (`what`, paper preset `paper`, default `default`), one per
+/// column.
+pub fn cells(what: &str, columns: &[Column], paper: &Rmse, default: &Rmse) -> Vec<Cell> {
+    columns
+        .iter()
+        .map(|(name, get)| (format!("{what} {name}"), get(paper), get(default)))
+        .collect()
+}
+
+/// A note listing every cell where `Settings::default()` is worse than `Settings::paper()` on a
+/// simulated paper scenario, by how much (to five decimals), compared to four decimals (so a
+/// difference that shows in the fourth decimal is listed); it says so when there is none.
+pub fn default_worse(items: &[Cell]) -> String {
     let worse: Vec<String> = items
         .iter()
         .filter(|(_, p, d)| deg(*d, 4) != deg(*p, 4) && d > p)
         .map(|(what, p, d)| {
             format!(
-                "{what}: {} with the default against {} with the paper preset ({:+.4}°)",
+                "{what} {}° against {}° ({:+.5}°)",
                 deg(*d, 4),
                 deg(*p, 4),
                 d - p
@@ -480,11 +498,77 @@ pub fn default_worse(items: &[(String, f64, f64)]) -> String {
         })
         .collect();
     if worse.is_empty() {
-        return "\n`Settings::default()` is nowhere worse than `Settings::paper()` in this table.\n".into();
+        return format!(
+            "\n`Settings::default()` is nowhere worse than `Settings::paper()` in this table (all \
+             {} compared cells, to four decimals).\n",
+            items.len()
+        );
     }
     format!(
-        "\n**`Settings::default()` is worse than `Settings::paper()` here**: {}. Why: see \
-         \"Default and paper preset on the simulations\" at the top of the report.\n",
+        "\n**`Settings::default()` is worse than `Settings::paper()` in {} of the {} compared \
+         cells** (default against paper preset, to four decimals): {}. See \"Default and paper \
+         preset on the simulations\" at the top of the report.\n",
+        worse.len(),
+        items.len(),
         worse.join("; ")
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every worse cell is listed, even one that shows only in the fourth decimal; equal cells,
+    /// better cells and differences below the fourth decimal are not.
+    #[test]
+    fn default_worse_lists_every_worse_cell() {
+        let cells: Vec<Cell> = vec![
+            ("a yaw RMSE".into(), 0.0738, 0.0819),
+            ("a roll RMSE".into(), 0.0210, 0.0221),
+            ("b pitch RMSE".into(), 0.01500, 0.01501),
+            ("b roll RMSE".into(), 0.0300, 0.0200),
+            ("c pitch RMSE".into(), 0.5, 0.5),
+        ];
+        let note = default_worse(&cells);
+        assert!(note.contains("in 2 of the 5 compared cells"), "{note}");
+        assert!(
+            note.contains("a yaw RMSE 0.0819° against 0.0738° (+0.00810°)"),
+            "{note}"
+        );
+        assert!(
+            note.contains("a roll RMSE 0.0221° against 0.0210° (+0.00110°)"),
+            "{note}"
+        );
+        assert!(
+            !note.contains("b pitch") && !note.contains("b roll"),
+            "{note}"
+        );
+        let none = default_worse(&cells[2..]);
+        assert!(none.contains("nowhere worse"), "{none}");
+        assert!(none.contains("all 3 compared cells"), "{none}");
+    }
+
+    /// One cell per column, named by the row and the column.
+    #[test]
+    fn cells_cover_every_column() {
+        let r = |v: f64| Rmse {
+            samples: 1,
+            unestimated: 0,
+            roll: v,
+            pitch: 2.0 * v,
+            yaw: f64::NAN,
+            total: f64::NAN,
+            heading: f64::NAN,
+            inclination: f64::NAN,
+        };
+        let columns: [Column; 2] = [("roll RMSE", |e| e.roll), ("pitch RMSE", |e| e.pitch)];
+        let c = cells("walk", &columns, &r(1.0), &r(3.0));
+        assert_eq!(
+            c,
+            vec![
+                ("walk roll RMSE".to_string(), 1.0, 3.0),
+                ("walk pitch RMSE".to_string(), 2.0, 6.0)
+            ]
+        );
+    }
 }

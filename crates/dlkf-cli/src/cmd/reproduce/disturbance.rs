@@ -3,7 +3,8 @@
 //! both on the 31,120-sample `magnetic-disturbance` record.
 
 use super::common::{
-    default_worse, deg, dual, errors, rmse, run, run_with, table, zhu, Preset, Record, Run,
+    cells, default_worse, deg, dual, errors, rmse, run, run_with, table, zhu, Column, Preset,
+    Record, Run,
 };
 use super::{Ctx, Report};
 use crate::figure::{Axis, Colour, Figure, Panel, Series};
@@ -25,6 +26,14 @@ const PAPER_B_S: f64 = 11.45;
 fn attitude(r: &Rmse) -> f64 {
     0.5 * (r.roll + r.pitch)
 }
+
+/// The RMSE columns of Table 2, in order.
+const COLUMNS: [Column; 4] = [
+    ("roll RMSE", |e| e.roll),
+    ("pitch RMSE", |e| e.pitch),
+    ("attitude", attitude),
+    ("yaw RMSE", |e| e.yaw),
+];
 
 fn record(ctx: &Ctx) -> Result<(Scenario, String, Record)> {
     let scenario = Scenario::builtin("magnetic-disturbance")?;
@@ -84,6 +93,7 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
     let mut rows = Vec::new();
     let mut json = serde_json::Map::new();
     let mut runs: Vec<(String, Run)> = Vec::new();
+    let mut a_rmse = Vec::new();
     for preset in Preset::BOTH {
         let r = run(&mut dual(preset.settings())?, &record);
         let e = rmse(&r, &record)?;
@@ -95,6 +105,7 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
         ));
         json.insert(format!("method_a_{}", preset.key()), attitude_json(&e));
         runs.push((format!("Method A, {}", preset.label()), r));
+        a_rmse.push(e);
     }
     let mut b_rmse = None;
     for l in [lambda, 1.0, 0.99] {
@@ -127,12 +138,7 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
         }
     }
     let b = b_rmse.map_or(f64::NAN, |e| attitude(&e));
-    let a = json["method_a_paper"]["attitude_deg"]
-        .as_f64()
-        .unwrap_or(f64::NAN);
-    let a_default = json["method_a_default"]["attitude_deg"]
-        .as_f64()
-        .unwrap_or(f64::NAN);
+    let a = attitude(&a_rmse[0]);
     let reduction = 100.0 * (b - a) / b;
     let n_runs = if ctx.quick { 3 } else { 10 };
     ctx.status("§6.2 timing");
@@ -178,7 +184,7 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
         n = record.len(),
         windows = windows(&scenario),
         table = table(&["method", "roll RMSE", "pitch RMSE", "attitude", "yaw RMSE", "rerun"], &rows),
-        compare = compare(a, b) + &default_worse(&[("Method A attitude RMSE".into(), a, a_default)]),
+        compare = compare(a, b) + &default_worse(&cells("Method A", &COLUMNS, &a_rmse[0], &a_rmse[1])),
         ta_ms = ta * 1e3,
         tb_ms = tb * 1e3,
     ));

@@ -2,7 +2,8 @@
 //! with the adaptive accelerometer covariance on and off.
 
 use super::common::{
-    angle_figure, default_worse, deg, rmse_json, run_variants, table, Preset, Record, Run, Variant,
+    angle_figure, cells, default_worse, deg, rmse_json, run_variants, table, Column, Preset,
+    Record, Run, Variant,
 };
 use super::{Ctx, Report};
 use anyhow::Result;
@@ -18,6 +19,14 @@ const SCENARIOS: [(&str, &str, &str); 3] = [
     ),
     ("pedestrian-walk", "15", "§6.3.3 foot-mounted walking"),
     ("pedestrian-stairs", "17", "§6.3.3 stair climbing"),
+];
+
+/// The RMSE columns of the table, in order.
+const COLUMNS: [Column; 4] = [
+    ("pitch RMSE", |e| e.pitch),
+    ("roll RMSE", |e| e.roll),
+    ("yaw RMSE", |e| e.yaw),
+    ("inclination RMSE", |e| e.inclination),
 ];
 
 /// JSON keys of the four configurations of [`variants`], in order.
@@ -85,9 +94,7 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
             per.insert(key.to_string(), rmse_json(e));
         }
         json.insert(name.into(), per.into());
-        let (p, d) = (&results[0].1, &results[2].1);
-        worse.push((format!("{name} pitch RMSE"), p.pitch, d.pitch));
-        worse.push((format!("{name} roll RMSE"), p.roll, d.roll));
+        worse.extend(cells(name, &COLUMNS, &results[0].1, &results[2].1));
         let shown: Vec<(&str, &Run)> = [0, 2]
             .iter()
             .map(|&i| (variants[i].label.as_str(), &results[i].0))

@@ -1,7 +1,7 @@
 //! §4, Figures 3–5: the sinusoidal pitch trajectory with the gyro corrupted by Table 1 Models
 //! 1, 2 and 3, filtered with both presets.
 
-use super::common::{default_worse, deg, errors, rmse, run_dual, table, Preset, Record};
+use super::common::{default_worse, deg, errors, rmse, run_dual, table, Cell, Preset, Record};
 use super::{Ctx, Report};
 use crate::figure::{Axis, Colour, Figure, Panel, Series};
 use anyhow::Result;
@@ -93,23 +93,7 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
             seed = ctx.seed
         ));
     }
-    let worse: Vec<(String, f64, f64)> = MODELS
-        .iter()
-        .map(|(_, key, label)| {
-            let get = |p: Preset| {
-                results
-                    .iter()
-                    .find(|r| r.0 == *key && r.1 == p)
-                    .map_or(f64::NAN, |r| r.2.rmse)
-            };
-            (
-                format!("{label}, pitch RMSE"),
-                get(Preset::Paper),
-                get(Preset::Default),
-            )
-        })
-        .collect();
-    let verdict = verdict(&results) + &default_worse(&worse);
+    let verdict = verdict(&results) + &default_worse(&worse_cells(&results));
     report
         .summary
         .insert("sinusoidal_pitch".into(), json.into());
@@ -128,16 +112,50 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
     figures(ctx, report, &time, &truth_pitch, &estimated, &results)
 }
 
+/// `f` of the outcome of model `key` with `preset`; NaN when there is none.
+fn value(
+    results: &[(&str, Preset, Outcome)],
+    key: &str,
+    preset: Preset,
+    f: fn(&Outcome) -> f64,
+) -> f64 {
+    results
+        .iter()
+        .find(|r| r.0 == key && r.1 == preset)
+        .map_or(f64::NAN, |r| f(&r.2))
+}
+
+/// A column of the table: its header and its value in an [`Outcome`].
+type OutcomeColumn = (&'static str, fn(&Outcome) -> f64);
+
+/// The table's two error columns.
+const COLUMNS: [OutcomeColumn; 2] = [
+    ("mean abs. pitch error", |o| o.mae),
+    ("pitch RMSE", |o| o.rmse),
+];
+
+/// Both columns of the table (mean absolute and RMS pitch error) for every model, paper preset
+/// against default.
+fn worse_cells(results: &[(&str, Preset, Outcome)]) -> Vec<Cell> {
+    MODELS
+        .iter()
+        .flat_map(|(_, key, label)| {
+            COLUMNS.map(|(name, f)| {
+                (
+                    format!("{label}, {name}"),
+                    value(results, key, Preset::Paper, f),
+                    value(results, key, Preset::Default, f),
+                )
+            })
+        })
+        .collect()
+}
+
 /// The paper's claim, checked: white noise best, Gauss–Markov close to it.
 fn verdict(results: &[(&str, Preset, Outcome)]) -> String {
     let mut out = String::new();
     for preset in Preset::BOTH {
-        let mae = |k: &str| {
-            results
-                .iter()
-                .find(|(m, p, _)| *m == k && *p == preset)
-                .map_or(f64::NAN, |r| r.2.mae)
-        };
+        let mae = |k: &str| value(results, k, preset, |o| o.mae);
         let (m1, m2, m3) = (mae("model1"), mae("model2"), mae("model3"));
         let best = m1 <= m2 && m1 <= m3;
         out.push_str(&format!(

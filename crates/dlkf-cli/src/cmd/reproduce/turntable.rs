@@ -1,11 +1,19 @@
 //! §6.3.1, Table 3 and Figures 9–10: the turntable's static steps and dynamic motion.
 
 use super::common::{
-    angle_figure, default_worse, deg, rmse_json, run_variants, table, Preset, Record, Variant,
+    angle_figure, cells, default_worse, deg, rmse_json, run_variants, table, Column, Preset,
+    Record, Variant,
 };
 use super::{Ctx, Report};
 use anyhow::Result;
 use dlkf_sim::Scenario;
+
+/// The RMSE columns of the table, in order.
+const COLUMNS: [Column; 3] = [
+    ("pitch RMSE", |e| e.pitch),
+    ("roll RMSE", |e| e.roll),
+    ("yaw RMSE", |e| e.yaw),
+];
 
 /// The paper's Table 3: (test, scenario, pitch, roll, yaw RMSE in degrees, figure).
 const TABLE3: [(&str, &str, [f64; 3], &str); 2] = [
@@ -55,14 +63,7 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
             per.insert(preset.key().into(), rmse_json(e));
         }
         json.insert(test.into(), per.into());
-        let (p, d) = (&results[0].1, &results[1].1);
-        for (axis, pv, dv) in [
-            ("pitch", p.pitch, d.pitch),
-            ("roll", p.roll, d.roll),
-            ("yaw", p.yaw, d.yaw),
-        ] {
-            worse.push((format!("{test} {axis} RMSE"), pv, dv));
-        }
+        worse.extend(cells(test, &COLUMNS, &results[0].1, &results[1].1));
         let runs: Vec<(&str, &super::common::Run)> = variants
             .iter()
             .zip(&results)
