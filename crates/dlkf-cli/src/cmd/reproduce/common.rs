@@ -514,6 +514,12 @@ pub fn default_worse(items: &[Cell]) -> String {
     )
 }
 
+/// The `dlkf eval` command that prints the figures of a table line to the report's precision:
+/// `--json`, with the fields named in a comment (`eval`'s table rounds to 2 decimals).
+pub fn eval_command(estimate: &str, truth: &str, fields: &str) -> String {
+    format!("dlkf eval --estimate {estimate} --truth {truth} --json   # {fields}\n")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

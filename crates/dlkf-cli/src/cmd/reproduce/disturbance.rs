@@ -3,8 +3,8 @@
 //! both on the 31,120-sample `magnetic-disturbance` record.
 
 use super::common::{
-    cells, default_worse, deg, dual, errors, rmse, run, run_with, table, zhu, Column, Preset,
-    Record, Run,
+    cells, default_worse, deg, dual, errors, eval_command, rmse, run, run_with, table, zhu, Column,
+    Preset, Record, Run,
 };
 use super::{Ctx, Report};
 use crate::figure::{Axis, Colour, Figure, Panel, Series};
@@ -179,7 +179,9 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
          Rerun one line:\n\n```sh\ndlkf sim --scenario {file} --seed {seed} -o dist.csv\n\
          dlkf filter -i dist.csv -o a.csv --settings settings/paper.toml --method dual\n\
          dlkf filter -i dist.csv -o b.csv --settings settings/paper.toml --method zhu   # λ from the [zhu] table\n\
-         dlkf eval --estimate a.csv --truth dist.csv --estimate b.csv --truth dist.csv\n```\n",
+         {eval_a}{eval_b}```\n",
+        eval_a = eval_command("a.csv", "dist.csv", "rmse_deg: roll, pitch, yaw; attitude = (roll + pitch) / 2"),
+        eval_b = eval_command("b.csv", "dist.csv", "the same for Method B"),
         seed = ctx.seed,
         n = record.len(),
         windows = windows(&scenario),

@@ -2,8 +2,8 @@
 //! with the adaptive accelerometer covariance on and off.
 
 use super::common::{
-    angle_figure, cells, default_worse, deg, rmse_json, run_variants, table, Column, Preset,
-    Record, Run, Variant,
+    angle_figure, cells, default_worse, deg, eval_command, rmse_json, run_variants, table, Column,
+    Preset, Record, Run, Variant,
 };
 use super::{Ctx, Report};
 use anyhow::Result;
@@ -106,9 +106,13 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
         ));
         commands.push_str(&format!(
             "dlkf sim --scenario {file} --seed {seed} -o {name}.csv\n\
-             dlkf filter -i {name}.csv -o {name}-est.csv --settings settings/paper-no-adaptation.toml\n\
-             dlkf eval --estimate {name}-est.csv --truth {name}.csv\n",
-            seed = ctx.seed
+             dlkf filter -i {name}.csv -o {name}-est.csv --settings settings/paper-no-adaptation.toml\n{eval}",
+            seed = ctx.seed,
+            eval = eval_command(
+                &format!("{name}-est.csv"),
+                &format!("{name}.csv"),
+                "rmse_deg: pitch, roll, yaw, inclination"
+            ),
         ));
     }
     report

@@ -1,7 +1,9 @@
 //! §4, Figures 3–5: the sinusoidal pitch trajectory with the gyro corrupted by Table 1 Models
 //! 1, 2 and 3, filtered with both presets.
 
-use super::common::{default_worse, deg, errors, rmse, run_dual, table, Cell, Preset, Record};
+use super::common::{
+    default_worse, deg, errors, eval_command, rmse, run_dual, table, Cell, Preset, Record,
+};
 use super::{Ctx, Report};
 use crate::figure::{Axis, Colour, Figure, Panel, Series};
 use anyhow::Result;
@@ -88,9 +90,13 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
         json.insert(key.into(), per_preset.into());
         commands.push_str(&format!(
             "dlkf sim --scenario {file} --seed {seed} -o {key}.csv\n\
-             dlkf filter -i {key}.csv -o {key}-paper.csv --settings settings/paper.toml\n\
-             dlkf eval --estimate {key}-paper.csv --truth {key}.csv   # pitch column\n",
-            seed = ctx.seed
+             dlkf filter -i {key}.csv -o {key}-paper.csv --settings settings/paper.toml\n{eval}",
+            seed = ctx.seed,
+            eval = eval_command(
+                &format!("{key}-paper.csv"),
+                &format!("{key}.csv"),
+                "pitch RMSE: rmse_deg.pitch"
+            ),
         ));
     }
     let verdict = verdict(&results) + &default_worse(&worse_cells(&results));
@@ -104,7 +110,12 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
          the gyro noise replaced by Table 1 Model 1, 2 or 3 (`scenarios/paper-sinusoidal-pitch-model*.toml`), \
          seed {seed}. Each record is filtered with both presets; the pitch error is the ZYX pitch \
          of the estimate minus the true one over all samples (roll and yaw are undefined at ±90°).\n\n{table}\n\
-         {verdict}\n\nRerun (paper preset; use `settings/default.toml` for the other preset):\n\n```sh\n{commands}```\n",
+         {verdict}\n\nRerun (paper preset; use `settings/default.toml` for the other preset):\n\n```sh\n{commands}```\n\n\
+         `dlkf eval` does not print the mean absolute pitch error: it is the mean over all rows \
+         with an estimate of |pitch of the estimate − pitch of the truth| (ZYX Euler pitch from \
+         the quaternions, the per-row error whose RMSE is eval's `rmse_deg.pitch`), i.e. the mean \
+         of |`pitch_deg` of `model1-paper.csv` − `pitch_deg` of `model1.csv`| row by row, to the \
+         files' rounding.\n",
         n = time.len(),
         seed = ctx.seed,
         table = table(&["gyro noise", "settings", "mean abs. pitch error", "pitch RMSE"], &rows),
