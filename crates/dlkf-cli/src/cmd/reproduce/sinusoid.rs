@@ -7,7 +7,7 @@ use super::common::{
 use super::{Ctx, Report};
 use crate::figure::{Axis, Colour, Figure, Panel, Series};
 use anyhow::Result;
-use dlkf_sim::error_models::Table1Model;
+use dlkf_sim::error_models::{ErrorModel, ErrorTerm, Table1Model};
 use dlkf_sim::sensors::TermSpec;
 use dlkf_sim::Scenario;
 use serde_json::json;
@@ -55,6 +55,8 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
     let mut time = Vec::new();
     let mut truth_pitch = Vec::new();
     let mut estimated = Vec::new();
+    let mut first: Option<Record> = None;
+    let mut shared = true;
     for (model, key, label) in MODELS {
         let mut scenario = base.clone();
         scenario.name = format!("paper-sinusoidal-pitch-{key}");
@@ -98,8 +100,12 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
                 "pitch RMSE: rmse_deg.pitch"
             ),
         ));
+        match &first {
+            None => first = Some(record),
+            Some(f) => shared &= same_accel_and_mag(f, &record),
+        }
     }
-    let verdict = verdict(&results) + &default_worse(&worse_cells(&results));
+    let verdict = verdict(&results, shared) + &default_worse(&worse_cells(&results));
     report
         .summary
         .insert("sinusoidal_pitch".into(), json.into());
@@ -121,6 +127,13 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
         table = table(&["gyro noise", "settings", "mean abs. pitch error", "pitch RMSE"], &rows),
     ));
     figures(ctx, report, &time, &truth_pitch, &estimated, &results)
+}
+
+/// `true` when the two records have bit-identical accelerometer and magnetometer columns.
+fn same_accel_and_mag(a: &Record, b: &Record) -> bool {
+    let bits = |v: &Option<dlkf::Vec3<f64>>| v.map(|v| v.map(f64::to_bits));
+    let column = |r: &Record| r.accel.iter().chain(&r.mag).map(bits).collect::<Vec<_>>();
+    column(a) == column(b)
 }
 
 /// `f` of the outcome of model `key` with `preset`; NaN when there is none.
@@ -162,8 +175,53 @@ fn worse_cells(results: &[(&str, Preset, Outcome)]) -> Vec<Cell> {
         .collect()
 }
 
+/// The gyro noise power at frequencies well below the sample rate, per sample in (rad/s)²:
+/// `σ²` of a white term, `σ_e²/(1 − φ)²` of an AR(1) term (its spectral density at zero);
+/// `None` for a model with any other term.
+fn low_frequency_power(model: &ErrorModel) -> Option<f64> {
+    model
+        .terms
+        .iter()
+        .map(|t| match *t {
+            ErrorTerm::White { sigma } => Some(sigma * sigma),
+            ErrorTerm::Ar1 {
+                phi,
+                innovation_variance,
+            } => Some(innovation_variance / ((1.0 - phi) * (1.0 - phi))),
+            _ => None,
+        })
+        .sum()
+}
+
+/// How the three records differ, stated from the run: `shared` tells whether their
+/// accelerometer and magnetometer columns came out bit-identical.
+fn how_records_differ(shared: bool) -> String {
+    let aux = if shared {
+        "The three records share the seed and the scenario except for the gyro noise: their \
+         accelerometer and magnetometer columns are bit-identical (compared here bit for bit), so \
+         only the gyro noise differs."
+    } else {
+        "The three records share the seed, but their accelerometer or magnetometer columns \
+         differ (compared here bit for bit)."
+    };
+    let power = |m| low_frequency_power(&ErrorModel::table1(m)).unwrap_or(f64::NAN);
+    let ratio = power(Table1Model::Model2) / power(Table1Model::Model1);
+    format!(
+        "{aux} Model 2's Gauss–Markov term is driven by the same sequence of normal draws as \
+         Model 1's white noise, offset by one sample (the simulator's first draw starts the AR(1) \
+         state), so Model 2's gyro noise is Model 1's passed through the AR(1) recursion: the two \
+         pitch-error curves nearly coincide (Figure 4) and Model 2's excess over Model 1 is \
+         systematic, not run-to-run scatter. Its source is Model 2's larger low-frequency noise \
+         power, {ratio:.3} times Model 1's (σ_e²/(1 − φ)² against σ² with Table 1's values), which \
+         is what the integrated attitude sees. Model 3 draws three values per sample, so its gyro \
+         noise is a different realisation: its difference from Model 1 combines its slow \
+         bias-like components with run-to-run scatter (rerun with another `--seed` to see the \
+         scatter).\n"
+    )
+}
+
 /// The paper's claim, checked: white noise best, Gauss–Markov close to it.
-fn verdict(results: &[(&str, Preset, Outcome)]) -> String {
+fn verdict(results: &[(&str, Preset, Outcome)], shared: bool) -> String {
     let mut out = String::new();
     for preset in Preset::BOTH {
         let mae = |k: &str| value(results, k, preset, |o| o.mae);
@@ -183,10 +241,8 @@ fn verdict(results: &[(&str, Preset, Outcome)]) -> String {
     }
     format!(
         "The paper's claim is that white noise gives the best estimate and the Gauss–Markov model \
-         is close to it:\n\n{out}\nThe three records share the seed but not the noise samples, so \
-         differences of a few per cent are within the run-to-run scatter (rerun with another \
-         `--seed` to see it); Model 3's slow bias-like components are the only systematic \
-         difference between the models.\n"
+         is close to it:\n\n{out}\n{}",
+        how_records_differ(shared)
     )
 }
 
@@ -220,19 +276,12 @@ fn figures(
             Panel::new(Axis::new("time (s)"), Axis::new("pitch error (°)")).title(preset.label());
         let mut p5 =
             Panel::new(Axis::new("time (s)"), Axis::new("|pitch error| (°)")).title(preset.label());
-        for (i, (model, _, o)) in results.iter().filter(|r| r.1 == preset).enumerate() {
-            let label = MODELS.iter().find(|m| m.1 == *model).map_or("", |m| m.2);
+        // Model 3 first, then Model 2 wide and Model 1 thin on top: Models 1 and 2 nearly
+        // coincide, and in the palette's order Model 2 would hide Model 1
+        for (model, _, o) in results.iter().filter(|r| r.1 == preset).rev() {
             let abs: Vec<f64> = o.error.iter().map(|e| e.abs()).collect();
-            p4 = p4.series(
-                Series::line(label, t, &o.error)
-                    .colour(Colour::palette(i))
-                    .width(1),
-            );
-            p5 = p5.series(
-                Series::line(label, t, &abs)
-                    .colour(Colour::palette(i))
-                    .width(1),
-            );
+            p4 = p4.series(error_series(model, t, &o.error));
+            p5 = p5.series(error_series(model, t, &abs));
         }
         fig4 = fig4.panel(p4);
         fig5 = fig5.panel(p5);
@@ -241,12 +290,51 @@ fn figures(
         ctx,
         fig4,
         "fig4-pitch-error.png",
-        "Figure 4: pitch error over time for the three gyro noise models",
+        "Figure 4: pitch error over time for the three gyro noise models (Model 1 thin, on top of \
+         the wider Model 2, whose curve it nearly covers)",
     )?;
     report.figure(
         ctx,
         fig5,
         "fig5-abs-pitch-error.png",
-        "Figure 5: absolute pitch error for the three gyro noise models",
+        "Figure 5: absolute pitch error for the three gyro noise models (drawn as in Figure 4)",
     )
+}
+
+/// One model's pitch-error curve for Figures 4 and 5: Model 2 drawn wide, so that Model 1's
+/// thin curve, drawn over it, stays visible where the two coincide.
+fn error_series(model: &str, t: &[f64], y: &[f64]) -> Series {
+    let (i, (_, key, label)) = MODELS
+        .iter()
+        .enumerate()
+        .find(|(_, m)| m.1 == model)
+        .map_or((0, MODELS[0]), |(i, m)| (i, *m));
+    let (name, width) = match key {
+        "model1" => (format!("{label}, thin"), 1),
+        "model2" => (format!("{label}, wide, under Model 1"), 3),
+        _ => (label.to_string(), 1),
+    };
+    Series::line(&name, t, y)
+        .colour(Colour::palette(i))
+        .width(width)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Model 2's low-frequency power against Model 1's, from Table 1: σ_e²/(1 − φ)² over σ².
+    #[test]
+    fn low_frequency_power_of_table1_models() {
+        let power = |m| low_frequency_power(&ErrorModel::table1(m));
+        let m1 = power(Table1Model::Model1).unwrap();
+        let m2 = power(Table1Model::Model2).unwrap();
+        assert!((m1 - 4.654064e-6).abs() < 1e-15, "{m1}");
+        let expected = 4.653360e-6 / ((1.0 - 5.342647e-2) * (1.0 - 5.342647e-2));
+        assert!((m2 / expected - 1.0).abs() < 1e-9, "{m2}");
+        let flicker = ErrorModel::new(vec![ErrorTerm::Flicker {
+            bias_instability: 1e-4,
+        }]);
+        assert_eq!(low_frequency_power(&flicker), None);
+    }
 }
