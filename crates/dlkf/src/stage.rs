@@ -271,8 +271,9 @@ fn symmetric_adjugate<T: Real>(s: &Matrix3<T>) -> (Matrix3<T>, T) {
     (adjugate, det)
 }
 
-/// `true` when `s` can be restored: its vector is not zero (a zero vector has no direction) and
-/// has a finite squared length (the time update's `Q` grows with it), and its covariance is
+/// `true` when `s` can be restored: its vector's squared length is neither zero (a vector of
+/// 1e-170, whose square underflows to zero, has no direction the filter can compute) nor
+/// infinite (the time update's `Q` grows with it), and its covariance is
 /// finite with room for the time update (`ΦPΦᵀ` sums nine products of its entries with those of
 /// `Φ`, at most 1: sixteen times its largest entry must be finite), symmetric (to 1e-6 of its
 /// largest entry) and positive definite. Positive definiteness
@@ -281,12 +282,11 @@ fn symmetric_adjugate<T: Real>(s: &Matrix3<T>) -> (Matrix3<T>, T) {
 /// not depend on the covariance's scale and tolerates the large condition numbers of a long
 /// gyro-only propagation. Nothing here is squared but the vector, so every state the filter
 /// makes passes: a covariance of 5e290 units² (from a field of 1e150), a vector whose square is
-/// subnormal (a field of 1.5e-154 after a correction).
+/// subnormal (a field of 1.5e-154 after a correction, or 1e-160).
 pub(crate) fn valid_stage_state<T: Real>(s: &StageState<T>) -> bool {
     let p = mat_to_na(&s.covariance);
-    let (x, size) = (to_na(s.vector), p.amax());
-    let sized =
-        x.norm_squared().is_finite() && x != Vector3::zeros() && (size * T::lit(16.0)).is_finite();
+    let (x2, size) = (to_na(s.vector).norm_squared(), p.amax());
+    let sized = x2.is_finite() && x2 > T::zero() && (size * T::lit(16.0)).is_finite();
     let symmetric = (p - p.transpose()).amax() <= T::lit(1e-6) * size;
     if !(sized && symmetric && (0..3).all(|i| p[(i, i)] > T::zero())) {
         return false;

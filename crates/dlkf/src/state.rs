@@ -220,8 +220,9 @@ impl<T: Real> RestState<T> {
 impl<T: Real> State<T> {
     /// `true` when every number in the state is finite, every time and count is ≥ 0, every
     /// covariance is symmetric positive definite with room for the time update (sixteen times its
-    /// largest entry finite), every stage's vector has a direction (not zero, with a squared
-    /// length that does not overflow; the heading model's field vector: not zero), the heading
+    /// largest entry finite), every stage's vector has a direction (a squared length neither zero
+    /// nor overflowing; the heading model's field vector: a square that is not zero, but may
+    /// overflow), the heading
     /// variance is not negative,
     /// the magnetometer gate's reference magnitude is positive, its dip angles lie within ±π/2,
     /// and a magnetic stage comes with a gravity stage.
@@ -244,9 +245,11 @@ impl<T: Real> State<T> {
                         vector,
                         heading_variance,
                     } => {
-                        // not zero, but its square may overflow: the filter's heading updates
-                        // can lengthen a huge field (1e154 in f64) beyond that
-                        vector.iter().any(|x| *x != T::zero()) && heading_variance >= T::zero()
+                        // a square that is not zero (1e-170 underflows to zero: the heading
+                        // never came back) but may overflow: the filter's heading updates can
+                        // lengthen a huge field (1e154 in f64) beyond that
+                        crate::vector::to_na(vector).norm_squared() > T::zero()
+                            && heading_variance >= T::zero()
                     }
                 }
         });

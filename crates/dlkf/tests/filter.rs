@@ -467,6 +467,8 @@ fn state_can_be_saved_and_restored() {
         for broken in [
             |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().kf.vector = [0.0; 3],
             |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().kf.vector[2] = f64::MAX,
+            // its square underflows to zero: no direction the filter can compute
+            |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().kf.vector = [1e-170, 0.0, 0.0],
             |s: &mut dlkf::State<f64>| {
                 s.gravity.as_mut().unwrap().kf.covariance =
                     [[1.0, 0.9, 0.9], [0.9, 1.0, -0.9], [0.9, -0.9, 1.0]]
@@ -481,6 +483,11 @@ fn state_can_be_saved_and_restored() {
             |s: &mut dlkf::State<f64>| match &mut s.magnetic.as_mut().unwrap().field {
                 FieldState::Vector(k) => k.vector = [0.0; 3],
                 FieldState::Heading { vector, .. } => *vector = [0.0; 3],
+            },
+            // or one whose square underflows to zero (the heading never came back either)
+            |s: &mut dlkf::State<f64>| match &mut s.magnetic.as_mut().unwrap().field {
+                FieldState::Vector(k) => k.vector = [1e-170, 0.0, 0.0],
+                FieldState::Heading { vector, .. } => *vector = [1e-170, 0.0, 0.0],
             },
         ] {
             let mut bad = saved;
