@@ -639,6 +639,24 @@ fn timestamps_in_milliseconds_are_read_with_time_unit() {
         err.contains("timestamps in milliseconds? (--time-unit ms)"),
         "{err}"
     );
+    // the hint is relative to the unit given: microseconds read as milliseconds
+    let us: String = ms
+        .lines()
+        .map(|l| match l.split_once(',') {
+            Some((t, rest)) if t != "t" => format!("{},{rest}\n", t.parse::<f64>().unwrap() * 1e3),
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    let input = write(dir.path(), "us.csv", &us);
+    let a = filter(&input, &out)
+        .args(["--time-unit", "ms"])
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert!(
+        err.contains("timestamps in microseconds? (--time-unit us)"),
+        "{err}"
+    );
 }
 
 /// A gap in the timestamps is said: the filter propagated across it with one gyro reading.

@@ -99,15 +99,52 @@ impl TimeUnit {
     }
 }
 
+impl TimeUnit {
+    /// The unit a thousand times finer (`None` below nanoseconds).
+    pub fn finer(self) -> Option<Self> {
+        match self {
+            Self::Second => Some(Self::Millisecond),
+            Self::Millisecond => Some(Self::Microsecond),
+            Self::Microsecond => Some(Self::Nanosecond),
+            Self::Nanosecond => None,
+        }
+    }
+
+    /// The unit's name, plural (`"milliseconds"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Second => "seconds",
+            Self::Millisecond => "milliseconds",
+            Self::Microsecond => "microseconds",
+            Self::Nanosecond => "nanoseconds",
+        }
+    }
+
+    /// The value of `--time-unit` that reads it (`"ms"`).
+    pub fn option(self) -> &'static str {
+        match self {
+            Self::Second => "s",
+            Self::Millisecond => "ms",
+            Self::Microsecond => "us",
+            Self::Nanosecond => "ns",
+        }
+    }
+}
+
 impl FromStr for TimeUnit {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
-            "s" => Ok(Self::Second),
-            "ms" => Ok(Self::Millisecond),
-            "us" | "µs" => Ok(Self::Microsecond),
-            "ns" => Ok(Self::Nanosecond),
-            _ => Err(format!("unknown time unit `{s}`, expected s, ms, us or ns")),
+            "µs" => Ok(Self::Microsecond),
+            _ => [
+                Self::Second,
+                Self::Millisecond,
+                Self::Microsecond,
+                Self::Nanosecond,
+            ]
+            .into_iter()
+            .find(|u| u.option() == s)
+            .ok_or_else(|| format!("unknown time unit `{s}`, expected s, ms, us or ns")),
         }
     }
 }

@@ -29,7 +29,7 @@
 //!   whatever the motion; the gyro's check names milliseconds above about 670 Hz, where their
 //!   steps are shorter.
 
-use crate::{four_decimals, ImuSample};
+use crate::{four_decimals, ImuSample, TimeUnit};
 use dlkf::{Quaternion, STANDARD_GRAVITY};
 
 /// Accelerometer samples per window of the gyro check: long enough for linear accelerations to
@@ -57,15 +57,11 @@ const MAX_TURN: f64 = 1e6;
 /// A time step longer than this is implausible for an IMU, s (see [`UnitProblem::TimeSteps`]):
 /// an IMU samples at 1 Hz or faster, and a 1 Hz log's jitter must not make half its steps long.
 pub const LONG_STEP: f64 = 1.5;
-/// The time units [`UnitProblem::TimeSteps`] names, and the step (in them) above which most
-/// steps point to each: an IMU sampled at 10 Hz … 10 kHz has steps of 0.1 … 100 ms,
-/// 100 … 1e5 µs, 1e5 … 1e8 ns (a hint: below 10 Hz and at 10 kHz the units overlap).
-/// Each with the value of `--time-unit` that reads it.
-const TIME_UNITS: [(&str, f64, &str); 3] = [
-    ("milliseconds", LONG_STEP, "ms"),
-    ("microseconds", 100.0, "us"),
-    ("nanoseconds", 1e5, "ns"),
-];
+/// The steps (in the unit the reader was told, as seconds) above which most steps point to a
+/// time column 1000, 10⁶ and 10⁹ times finer than that unit, which [`UnitProblem::TimeSteps`]
+/// names: an IMU sampled at 10 Hz … 10 kHz has steps of 0.1 … 100 ms, 100 … 1e5 µs,
+/// 1e5 … 1e8 ns (a hint: below 10 Hz and at 10 kHz the units overlap).
+const TIME_STEPS: [f64; 3] = [LONG_STEP, 100.0, 1e5];
 /// Coherence below which the readings as given are called incoherent: on the recordings of
 /// `tests/units_check.rs` (BROAD's eleven trials and the simulator's scenarios, in their right
 /// units) it is at least 0.93.
@@ -237,14 +233,24 @@ impl Reading {
     }
 
     /// What the user is to check or change for a reading other than an axis map (those are
-    /// named together, [`UnitProblem`]'s `Display`).
-    fn advice(self) -> &'static str {
+    /// named together, [`UnitProblem`]'s `Display`); `time_unit` is the time column's unit the
+    /// reader was told.
+    fn advice(self, time_unit: TimeUnit) -> String {
         match self {
-            Self::AsGiven | Self::GyroAxes(_) => "the units are as given",
-            Self::GyroInDegrees => "gyro readings in °/s? (--gyro-unit deg/s)",
-            Self::GyroInRadians => "gyro readings in rad/s read as °/s? (--gyro-unit rad/s)",
-            Self::TimeInMilliseconds => "timestamps in milliseconds? (--time-unit ms)",
+            Self::AsGiven | Self::GyroAxes(_) => "the units are as given".into(),
+            Self::GyroInDegrees => "gyro readings in °/s? (--gyro-unit deg/s)".into(),
+            Self::GyroInRadians => "gyro readings in rad/s read as °/s? (--gyro-unit rad/s)".into(),
+            Self::TimeInMilliseconds => time_hint(time_unit.finer()),
         }
+    }
+}
+
+/// The question naming the time unit the timestamps are likely in (`None`: finer than
+/// nanoseconds).
+fn time_hint(unit: Option<TimeUnit>) -> String {
+    match unit {
+        Some(u) => format!("timestamps in {}? (--time-unit {})", u.name(), u.option()),
+        None => "timestamps in a unit finer than nanoseconds? (check the time column)".into(),
     }
 }
 
@@ -257,9 +263,9 @@ pub enum UnitProblem {
         long: u64,
         /// All time steps.
         steps: u64,
-        /// The unit most of the steps point to (`"milliseconds"`, `"microseconds"` or
-        /// `"nanoseconds"`).
-        unit: &'static str,
+        /// The unit most of the steps point to, the unit the reader was told made 1000, 10⁶ or
+        /// 10⁹ times finer; `None` when that is finer than nanoseconds.
+        unit: Option<TimeUnit>,
     },
     /// Most of the accelerometer's readings are far from gravity (beyond `g/3 … 3g`).
     AccelMagnitude {
@@ -281,6 +287,9 @@ pub enum UnitProblem {
         likely: [Option<Reading>; NAMED],
         /// How many more readings are as coherent as `best`.
         more: usize,
+        /// The unit of the time column the reader was told (which
+        /// [`Reading::TimeInMilliseconds`] makes 1000 times finer).
+        time_unit: TimeUnit,
     },
 }
 
@@ -306,18 +315,17 @@ impl core::fmt::Display for UnitProblem {
                     ": check the accelerometer's unit"
                 })
             }
-            Self::TimeSteps { long, steps, unit } => {
-                let option = TIME_UNITS.iter().find(|u| u.0 == unit).map_or("s", |u| u.2);
-                write!(
-                    f,
-                    "{long} of the {steps} time steps are longer than {LONG_STEP} s, expected the steps of a sensor sampled at 1 Hz or faster: timestamps in {unit}? (--time-unit {option})"
-                )
-            }
+            Self::TimeSteps { long, steps, unit } => write!(
+                f,
+                "{long} of the {steps} time steps are longer than {LONG_STEP} s, expected the steps of a sensor sampled at 1 Hz or faster: {}",
+                time_hint(unit)
+            ),
             Self::Gyro {
                 as_given,
                 best,
                 likely,
                 more,
+                time_unit,
             } => {
                 // four decimals where two would show the same figure twice
                 let d = if best - as_given < 0.01 { 4 } else { 2 };
@@ -340,7 +348,7 @@ impl core::fmt::Display for UnitProblem {
                 for reading in likely.iter().flatten() {
                     if !matches!(reading, Reading::GyroAxes(_)) {
                         or(f)?;
-                        f.write_str(reading.advice())?;
+                        f.write_str(&reading.advice(time_unit))?;
                     }
                 }
                 for (k, map) in maps().enumerate() {
@@ -439,16 +447,19 @@ pub struct UnitCheck {
     norm_sum_of_windows: f64,
     /// Readings whose norm lies within `g/3 … 3g`.
     plausible_count: u64,
-    /// Time steps, and those longer than each step of [`TIME_UNITS`].
+    /// Time steps, and those longer than each step of [`TIME_STEPS`].
     steps: u64,
-    long_steps: [u64; TIME_UNITS.len()],
+    long_steps: [u64; TIME_STEPS.len()],
+    /// The unit of the time column the reader was told (the hints are relative to it).
+    time_unit: TimeUnit,
     previous_t: Option<f64>,
     /// The gyro's turn since the integrations' last step, rad, body axes (summed over rows).
     pending_turn: [f64; 3],
 }
 
 impl UnitCheck {
-    /// An empty check for a place with gravity `gravity` (m/s²).
+    /// An empty check for a place with gravity `gravity` (m/s²), of a recording read with its
+    /// time column in seconds ([`Self::with_time_unit`] for another).
     pub fn new(gravity: f64) -> Self {
         Self {
             gravity,
@@ -464,9 +475,19 @@ impl UnitCheck {
             norm_sum_of_windows: 0.0,
             plausible_count: 0,
             steps: 0,
-            long_steps: [0; TIME_UNITS.len()],
+            long_steps: [0; TIME_STEPS.len()],
+            time_unit: TimeUnit::Second,
             previous_t: None,
             pending_turn: [0.0; 3],
+        }
+    }
+
+    /// The check of a recording whose time column was read in `unit` (then converted to
+    /// seconds): a unit mistake is named relative to it (milliseconds read as microseconds, say).
+    pub fn with_time_unit(self, unit: TimeUnit) -> Self {
+        Self {
+            time_unit: unit,
+            ..self
         }
     }
 
@@ -483,7 +504,7 @@ impl UnitCheck {
         let dt = previous.map_or(0.0, |p| s.t - p);
         if previous.is_some() {
             self.steps += 1;
-            for (count, (_, step, _)) in self.long_steps.iter_mut().zip(TIME_UNITS) {
+            for (count, step) in self.long_steps.iter_mut().zip(TIME_STEPS) {
                 *count += u64::from(dt > step);
             }
         }
@@ -625,10 +646,11 @@ impl UnitCheck {
     fn time_problem(&self) -> Option<UnitProblem> {
         let most = |count: u64| 2 * count > self.steps;
         let k = self.long_steps.iter().rposition(|c| most(*c))?;
+        let unit = (0..=k).try_fold(self.time_unit, |u, _| u.finer());
         Some(UnitProblem::TimeSteps {
             long: self.long_steps[0],
             steps: self.steps,
-            unit: TIME_UNITS[k].0,
+            unit,
         })
     }
 
@@ -666,6 +688,7 @@ impl UnitCheck {
             best,
             likely,
             more: count.saturating_sub(NAMED),
+            time_unit: self.time_unit,
         })
     }
 }
@@ -739,6 +762,7 @@ mod tests {
                 None,
             ],
             more: 0,
+            time_unit: TimeUnit::Second,
         };
         let text = p.to_string();
         assert!(
@@ -763,6 +787,7 @@ mod tests {
                 Some(Reading::GyroAxes(AxisMap::REVERSED)),
             ],
             more: 2,
+            time_unit: TimeUnit::Second,
         };
         assert_eq!(
             p.to_string(),

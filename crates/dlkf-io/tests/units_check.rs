@@ -16,7 +16,7 @@ mod common;
 
 use dlkf::Quaternion;
 use dlkf_io::{
-    AxisMap, ImuReader, ImuReaderOptions, ImuSample, Reading, SaturationCheck, UnitCheck,
+    AxisMap, ImuReader, ImuReaderOptions, ImuSample, Reading, SaturationCheck, TimeUnit, UnitCheck,
     UnitProblem,
 };
 use std::path::PathBuf;
@@ -364,9 +364,9 @@ fn long_time_steps_are_a_unit_mistake() {
     assert_eq!(check(1.0, 0.05, None), None, "1 Hz with ±5 % jitter");
     for hz in [10.0, 100.0, 1000.0, 2000.0] {
         for (scale, unit, option) in [
-            (1e3, "milli", "ms"),
-            (1e6, "micro", "us"),
-            (1e9, "nano", "ns"),
+            (1e3, TimeUnit::Millisecond, "ms"),
+            (1e6, TimeUnit::Microsecond, "us"),
+            (1e9, TimeUnit::Nanosecond, "ns"),
         ] {
             if hz * 1e3 >= scale * 1.5 {
                 continue; // milliseconds above 666 Hz: steps below 1.5, left to the gyro
@@ -377,7 +377,7 @@ fn long_time_steps_are_a_unit_mistake() {
                     long: 1999,
                     steps: 1999,
                     unit: u,
-                }) if u == format!("{unit}seconds") => u,
+                }) if u == Some(unit) => unit.name(),
                 _ => panic!("{hz} Hz, {scale}: {p:?}"),
             };
             let text = p.unwrap().to_string();
@@ -394,7 +394,7 @@ fn long_time_steps_are_a_unit_mistake() {
         matches!(
             p,
             Some(UnitProblem::TimeSteps {
-                unit: "microseconds",
+                unit: Some(TimeUnit::Microsecond),
                 ..
             })
         ),

@@ -154,7 +154,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .join(", ")
         );
     }
-    check_units(&args.input, &samples, args.gravity, &choice)?;
+    let check = dlkf_io::UnitCheck::new(args.gravity).with_time_unit(args.input_columns.time_unit);
+    check_units(&args.input, &samples, check, &choice)?;
     let existing = match &args.output {
         Some(p) if p.exists() => read_calibration(p, args.target)?,
         _ => ImuCalibration::default(),
@@ -439,16 +440,15 @@ fn model_name(m: ModelArg) -> String {
     format!("{m:?}").to_lowercase()
 }
 
-/// The recording's units checked (dlkf_io::UnitCheck): an accelerometer far from gravity is an
+/// The recording's units checked by `check` (a fresh dlkf_io::UnitCheck): an accelerometer far from gravity is an
 /// error for the accelerometer's calibration (its poses would be fitted to the wrong sphere)
 /// and a warning otherwise; a gyro that does not turn the readings is a warning.
 fn check_units(
     input: &Path,
     samples: &[ImuSample],
-    gravity: f64,
+    mut check: dlkf_io::UnitCheck,
     choice: &Choice,
 ) -> anyhow::Result<()> {
-    let mut check = dlkf_io::UnitCheck::new(gravity);
     for s in samples {
         check.add(&dlkf_io::ImuSample {
             t: s.t,

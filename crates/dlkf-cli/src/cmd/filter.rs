@@ -125,7 +125,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut numerical = (0_u64, None);
     let mut glitches: [(u64, Option<String>); 4] = Default::default();
     let (mut estimated, mut headed) = (0_u64, 0_u64);
-    let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity);
+    let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity)
+        .with_time_unit(args.input_columns.time_unit);
     let mut saturation = dlkf_io::SaturationCheck::new();
     let mut notes = StreamNotes::new(live);
     while !gone {
