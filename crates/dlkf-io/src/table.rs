@@ -36,6 +36,8 @@ pub struct CsvReader {
     header: Vec<String>,
     /// The header came from [`Header::Given`], not from line 1.
     header_given: bool,
+    /// The last line read was too long, and its rest is still to be passed over.
+    in_long_line: bool,
     line: u64,
     rows: u64,
     /// The input is gzip from a regular file, whose end can be read (see
@@ -136,6 +138,7 @@ impl CsvReader {
             fields: Vec::with_capacity(32),
             header: Vec::new(),
             header_given: false,
+            in_long_line: false,
             line: 0,
             rows: 0,
             gzip_file: gzip && regular_file,
@@ -280,6 +283,9 @@ impl CsvReader {
     /// [`MAX_LINE_BYTES`] is an error (memory stays bounded whatever the input).
     fn read_line(&mut self) -> Result<Option<bool>, InputError> {
         self.buf.clear();
+        if self.in_long_line {
+            self.pass_rest_of_long_line()?;
+        }
         let n = (&mut self.input)
             .take(MAX_LINE_BYTES + 1)
             .read_until(b'\n', &mut self.buf)
@@ -290,6 +296,7 @@ impl CsvReader {
         self.line += 1;
         let terminated = self.buf.last() == Some(&b'\n');
         if !terminated && n as u64 > MAX_LINE_BYTES {
+            self.in_long_line = true;
             return Err(self.error(None, InputErrorKind::LineTooLong));
         }
         if terminated {
@@ -299,6 +306,35 @@ impl CsvReader {
             self.buf.pop();
         }
         Ok(Some(terminated))
+    }
+
+    /// Reads past the rest of a line found too long, so that a reader that goes on (skipping
+    /// bad rows) starts at the next line and counts lines right: up to [`MAX_LINE_BYTES`] more
+    /// of it at a time, each another [`InputErrorKind::LineTooLong`] of the same line (an
+    /// endless line, `/dev/zero`, never ends).
+    fn pass_rest_of_long_line(&mut self) -> Result<(), InputError> {
+        let mut passed = 0;
+        while passed <= MAX_LINE_BYTES {
+            let (newline, len) = {
+                let buf =
+                    (self.input.fill_buf()).map_err(|e| read_error(&self.file, self.line, e))?;
+                (buf.iter().position(|&b| b == b'\n'), buf.len())
+            };
+            if len == 0 {
+                break; // the end of the input
+            }
+            if let Some(i) = newline {
+                self.input.consume(i + 1);
+                break;
+            }
+            self.input.consume(len);
+            passed += len as u64;
+        }
+        self.in_long_line = passed > MAX_LINE_BYTES;
+        if self.in_long_line {
+            return Err(self.error(None, InputErrorKind::LineTooLong));
+        }
+        Ok(())
     }
 
     fn read_header(&mut self) -> Result<(), InputError> {
@@ -627,6 +663,25 @@ mod tests {
             e.to_string(),
             "zero: line 2: line longer than 64 MiB, expected the lines of a CSV log"
         );
+        // a reader that goes on (skipping bad rows) starts at the next line, counted right,
+        // whether the long line's rest ends within another 64 MiB or takes longer
+        for rest in [10, MAX_LINE_BYTES + 10] {
+            let long = (&b"t,gx\n"[..])
+                .chain(io::repeat(b'x').take(MAX_LINE_BYTES + rest))
+                .chain(&b"\n0.5,7\n"[..]);
+            let mut r = CsvReader::from_reader("long", long).unwrap();
+            let mut errors = 0;
+            let row = loop {
+                match r.next_row() {
+                    Err(e) if e.kind.to_string().starts_with("line longer") => errors += 1,
+                    other => break other.unwrap().map(|row| (row.line(), row.required(1))),
+                }
+            };
+            let expected_errors = if rest > MAX_LINE_BYTES { 2 } else { 1 };
+            assert_eq!(errors, expected_errors, "rest {rest}");
+            let (line, value) = row.unwrap();
+            assert_eq!((line, value.unwrap()), (3, 7.0), "rest {rest}");
+        }
     }
 
     #[test]
