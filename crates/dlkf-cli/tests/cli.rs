@@ -544,9 +544,9 @@ fn live_pipe_answers_each_line_before_the_next_is_sent() {
 
 /// A serial port's stream, joined after its header went by (`--header`), with the lines such a
 /// stream has: a truncated first line, a boot banner and a repeated header after the sender
-/// restarted, a trailing comma, bytes that are not text, a duplicate timestamp. With
-/// `--skip-bad-rows` each is skipped and counted (the first said at once), and the restarted
-/// clock starts a new time base; without it the first ends the command.
+/// restarted, a trailing comma, bytes that are not text, a duplicate timestamp, a row out of
+/// order. With `--skip-bad-rows` each is skipped and counted (the first said at once), and the
+/// restarted clock starts a new time base; without it the first ends the command.
 #[test]
 fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
     let rows: Vec<String> = rest_rows(20).lines().skip(1).map(str::to_string).collect();
@@ -561,16 +561,14 @@ fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
             }
             _ => {}
         }
-        let row = if k >= 10 {
-            let (t, rest) = row.split_once(',').unwrap();
-            let t: f64 = t.parse().unwrap();
-            format!("{},{rest}", dlkf_io::Shortest(t - 0.1))
-        } else {
-            row.clone()
-        };
-        text.extend_from_slice(format!("{row}\n").as_bytes());
+        // the clock restarts 10 s back
+        let (t, rest) = row.split_once(',').unwrap();
+        let t: f64 = t.parse::<f64>().unwrap() + if k < 10 { 10.0 } else { -0.1 };
+        text.extend_from_slice(format!("{},{rest}\n", dlkf_io::Shortest(t)).as_bytes());
         if k == 14 {
-            text.extend_from_slice(format!("{row}\n").as_bytes()); // a duplicate timestamp
+            // a duplicate timestamp, and a row 5 ms back: out of order
+            text.extend_from_slice(format!("{},{rest}\n", dlkf_io::Shortest(t)).as_bytes());
+            text.extend_from_slice(format!("{},{rest}\n", dlkf_io::Shortest(t - 0.005)).as_bytes());
         }
     }
     let header = HEADER9;
@@ -595,9 +593,9 @@ fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
     assert!(out.lines().all(|l| !l.contains(",,,,,,")));
     let expected = [
         "dlkf: warning: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2: row skipped (--skip-bad-rows; later ones are counted)",
-        "dlkf: warning: <stdin>: line 16: the timestamp went back from 0.09 s to 0 s: taken as the sender's clock restarting: no time step across it (later ones are counted)",
-        "dlkf: warning: <stdin>: skipped 6 row(s) that could not be read (first: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2)",
-        "dlkf: warning: the timestamps went back 1 time(s), each taken as the sender's clock restarting: no time step across it (first: <stdin>: line 16: the timestamp went back from 0.09 s to 0 s)",
+        "dlkf: warning: <stdin>: line 16: the timestamp went back from 10.09 s to 0 s: taken as the sender's clock restarting: no time step across it (later ones are counted)",
+        "dlkf: warning: <stdin>: skipped 7 row(s) that could not be read (first: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2)",
+        "dlkf: warning: the timestamps went back 1 time(s), each taken as the sender's clock restarting: no time step across it (first: <stdin>: line 16: the timestamp went back from 10.09 s to 0 s)",
     ];
     assert_eq!(err.lines().collect::<Vec<_>>(), expected, "{err}");
     // without the option the first bad line ends the command, with one line
@@ -610,6 +608,65 @@ fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
         stderr(&a).trim_end(),
         "dlkf: error: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2"
     );
+    // a stream of nothing but bad rows: the error says what was skipped
+    let a = dlkf()
+        .args([
+            "filter",
+            "-i",
+            "-",
+            "-o",
+            "-",
+            "--skip-bad-rows",
+            "--header",
+            "t,gx,gy,gz,ax,ay,az",
+        ])
+        .write_stdin(rest_rows(3))
+        .assert()
+        .failure();
+    let err = stderr(&a);
+    assert!(
+        err.ends_with("dlkf: error: <stdin>: no row has an estimate (4 rows skipped as unreadable, first: <stdin>: line 1: expected 7 fields as in the header (the last `az`), found 15: 8 without a column): the filter never started, expected at least one accelerometer sample with a finite, non-zero reading\n"),
+        "{err}"
+    );
+    // with --header, a byte-order mark before the first row is dropped as from a header line
+    let bom = format!("\u{feff}{}", rest_rows(5).split_once('\n').unwrap().1);
+    dlkf()
+        .args(["filter", "-i", "-", "-o", "-", "--header", HEADER9])
+        .write_stdin(bom)
+        .assert()
+        .success();
+}
+
+/// On a live input the first skipped row is said at once, before any good row follows.
+#[test]
+fn a_live_stream_hears_of_a_skipped_row_at_once() {
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+        .args(["filter", "-i", "-", "-o", "-", "--skip-bad-rows"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines() {
+            if tx.send(line.unwrap()).is_err() {
+                break;
+            }
+        }
+    });
+    let first = rest_rows(2);
+    write!(stdin, "{first}garbage\n").unwrap();
+    stdin.flush().unwrap();
+    let line = rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("a warning while the input is still open");
+    assert_eq!(line, "dlkf: warning: <stdin>: line 4: column `gx`: expected 15 fields as in the header, found 1: row skipped (--skip-bad-rows; later ones are counted)");
+    drop(stdin);
+    assert!(child.wait().unwrap().success());
+    reader.join().unwrap();
 }
 
 /// Timestamps in milliseconds read with `--time-unit ms` (exactly: 10 ms is the `f64` 0.01);
@@ -1355,13 +1412,30 @@ fn corrupt_gzip() {
     let mut bad_data = good.clone();
     let at = n / 2 + good[n / 2..].iter().position(|&b| b == b',').unwrap();
     bad_data[at] = b';';
-    for data in [good[..n / 2].to_vec(), bad_crc, bad_data] {
+    for data in [good[..n / 2].to_vec(), bad_crc, bad_data.clone()] {
         let msg = filter_fails("bad.csv.gz", &data, &[]);
         assert!(
             msg.contains("bad.csv.gz: line ") && msg.contains("corrupt or truncated gzip data"),
             "{msg}"
         );
     }
+    // skipping bad rows, the corruption is still reported at its first symptom (the skipped
+    // row), not at the checksum after the last line
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("bad.csv.gz");
+    std::fs::write(&input, &bad_data).unwrap();
+    let a = filter(&input, "-")
+        .arg("--skip-bad-rows")
+        .assert()
+        .failure();
+    let err = stderr(&a);
+    let line = err.lines().last().unwrap();
+    assert!(
+        line.contains("corrupt or truncated gzip data")
+            && line.contains("which first showed here as: ")
+            && !line.contains("line 201"),
+        "{err}"
+    );
 }
 
 #[test]

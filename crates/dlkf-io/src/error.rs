@@ -282,7 +282,7 @@ impl std::error::Error for InputError {}
 
 /// Whether an I/O error came from the gzip decoder (flate2 reports corrupt data as
 /// `InvalidInput`/`InvalidData`, truncated streams as `UnexpectedEof`).
-fn is_gzip_error(e: &io::Error) -> bool {
+pub(crate) fn is_gzip_error(e: &io::Error) -> bool {
     e.get_ref().is_some_and(|inner| inner.is::<GzipMarker>())
 }
 

@@ -1,8 +1,9 @@
 //! IMU logs: CSV files with columns `t,gx,gy,gz,ax,ay,az[,mx,my,mz]` (any order, any further
 //! columns ignored), read one sample at a time with unit conversion and validation.
 
-use crate::error::{shorten, InputError, InputErrorKind};
+use crate::error::{is_gzip_error, shorten, InputError, InputErrorKind};
 use crate::table::{CsvReader, Row};
+use crate::units_check::LONG_STEP;
 use dlkf::STANDARD_GRAVITY;
 use std::fmt;
 use std::path::Path;
@@ -264,10 +265,10 @@ pub struct ImuReaderOptions {
     /// Skip (and count, [`ImuReader::bad_rows`]) the rows that cannot be read instead of
     /// failing: a wrong number of fields, a field that is not a number (garbage, a repeated
     /// header), an empty time or gyro field, a partly empty sensor, a line too long, a
-    /// timestamp equal to the previous one; and return a row whose timestamp is earlier than the
-    /// previous one (the sender's clock restarted: the caller starts a new time base there)
-    /// instead of failing. For a live stream (a serial port), where such lines are usual.
-    /// Default false.
+    /// timestamp equal to the previous one or at most [`LONG_STEP`] before it (a row out of
+    /// order); and return a row whose timestamp is further back (the sender's clock restarted:
+    /// the caller starts a new time base there) instead of failing. For a live stream (a serial
+    /// port), where such lines are usual. Default false.
     pub skip_bad_rows: bool,
 }
 
@@ -396,13 +397,35 @@ impl ImuReader {
     /// file is reported as the gzip corruption behind it, if any ([`CsvReader::diagnose`]).
     pub fn next_sample(&mut self) -> Result<Option<ImuSample>, InputError> {
         loop {
-            match self.read_sample() {
-                Err(e) if self.skip_bad_rows && is_bad_row(&e.kind) => {
-                    self.bad_rows += 1;
-                    self.first_bad_row.get_or_insert(e);
-                }
-                other => return other.map_err(|e| self.csv.diagnose(e)),
+            match self.next_read()? {
+                Some(ImuRead::Sample(s)) => return Ok(Some(s)),
+                Some(ImuRead::Skipped) => {}
+                None => return Ok(None),
             }
+        }
+    }
+
+    /// As [`Self::next_sample`], but with [`ImuReaderOptions::skip_bad_rows`] it returns after
+    /// each row it skips too, so that a caller reading a live stream can say so at once. Corrupt
+    /// gzip data in a file that shows only at the end (gzip's checksum) is then reported at the
+    /// first row skipped, as its first symptom.
+    pub fn next_read(&mut self) -> Result<Option<ImuRead>, InputError> {
+        match self.read_sample() {
+            Ok(sample) => Ok(sample.map(ImuRead::Sample)),
+            Err(e) if self.skip_bad_rows && is_bad_row(&e.kind) => {
+                self.bad_rows += 1;
+                self.first_bad_row.get_or_insert(e);
+                Ok(Some(ImuRead::Skipped))
+            }
+            Err(e) => Err(match (e.kind, self.first_bad_row.take()) {
+                (InputErrorKind::Read(io), Some(first)) if is_gzip_error(&io) => {
+                    first.caused_by_gzip_corruption(io)
+                }
+                (kind, first) => {
+                    self.first_bad_row = first;
+                    self.csv.diagnose(InputError { kind, ..e })
+                }
+            }),
         }
     }
 
@@ -436,7 +459,8 @@ impl ImuReader {
                 ..sample
             };
             if let Some(prev) = self.last_t {
-                let restarted = self.skip_bad_rows && sample.t < prev;
+                // back by more than a long step: a restart, not a row out of order
+                let restarted = self.skip_bad_rows && sample.t < prev - LONG_STEP;
                 if !restarted {
                     row.check_later(self.idx[0], prev, sample.t)?;
                 }
@@ -454,6 +478,16 @@ impl Iterator for ImuReader {
     }
 }
 
+/// What [`ImuReader::next_read`] read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ImuRead {
+    /// A valid sample.
+    Sample(ImuSample),
+    /// A row skipped as unreadable ([`ImuReaderOptions::skip_bad_rows`]; counted in
+    /// [`ImuReader::bad_rows`]).
+    Skipped,
+}
+
 /// Whether an error of this kind is one row's, which [`ImuReaderOptions::skip_bad_rows`]
 /// skips (not the input's: a read error, a missing column).
 fn is_bad_row(kind: &InputErrorKind) -> bool {
@@ -469,6 +503,7 @@ fn is_bad_row(kind: &InputErrorKind) -> bool {
             | K::PartialAccelerometer
             | K::PartialMagnetometer
             | K::DuplicateTimestamp { .. }
+            | K::NonMonotonicTimestamp { .. }
     )
 }
 
@@ -552,13 +587,15 @@ mod tests {
 
     #[test]
     fn bad_rows_are_skipped_and_a_restarted_clock_returned_with_skip_bad_rows() {
+        // in ms: a row 0.5 ms back is out of order (skipped), one 6 s back a restart
         let text = "t,gx,gy,gz,ax,ay,az\n\
-                    5,0,0,0,0,0,1\n\
+                    5000,0,0,0,0,0,1\n\
                     oops\n\
-                    6,0,0,0,0,0,1,\n\
-                    6,0,0,0,0,0,1\n\
-                    6,0,0,0,0,0,1\n\
-                    7,0,0,0,x,0,1\n\
+                    6000,0,0,0,0,0,1,\n\
+                    6000,0,0,0,0,0,1\n\
+                    6000,0,0,0,0,0,1\n\
+                    5999.5,0,0,0,0,0,1\n\
+                    7000,0,0,0,x,0,1\n\
                     0,0,0,0,0,0,1\n\
                     1,0,0,0,0,0,1\n";
         let skip = ImuReaderOptions {
@@ -568,9 +605,16 @@ mod tests {
         };
         let csv = CsvReader::from_reader("imu.csv", text.as_bytes()).unwrap();
         let mut r = ImuReader::new(csv, &skip).unwrap();
-        let times: Vec<f64> = r.by_ref().map(|s| s.unwrap().t).collect();
-        assert_eq!(times, [0.005, 0.006, 0.0, 0.001]);
-        assert_eq!(r.bad_rows(), 4);
+        let mut reads = Vec::new();
+        while let Some(read) = r.next_read().unwrap() {
+            reads.push(match read {
+                ImuRead::Sample(s) => Some(s.t),
+                ImuRead::Skipped => None,
+            });
+        }
+        let (n, t) = (None, Some);
+        assert_eq!(reads, [t(5.0), n, n, t(6.0), n, n, n, t(0.0), t(0.001)]);
+        assert_eq!(r.bad_rows(), 5);
         let first = r.first_bad_row().unwrap().to_string();
         assert_eq!(
             first,

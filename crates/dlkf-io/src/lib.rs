@@ -19,7 +19,9 @@ pub use eval::{
     evaluate, pair_rows, sample_errors, EvalError, Join, Orientations, Rmse, RmseAccumulator,
     SampleErrors,
 };
-pub use imu::{AccelUnit, ColumnMap, GyroUnit, ImuReader, ImuReaderOptions, ImuSample, TimeUnit};
+pub use imu::{
+    AccelUnit, ColumnMap, GyroUnit, ImuRead, ImuReader, ImuReaderOptions, ImuSample, TimeUnit,
+};
 pub use output::{
     check_not_input, remove_temporary_files, staged_file, write_file, AtomicFile, LineOutput,
     OutputError, TempPath,

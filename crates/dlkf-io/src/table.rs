@@ -239,6 +239,9 @@ impl CsvReader {
                 Some(t) => break t,
             }
         };
+        if self.header_given && self.rows == 0 {
+            self.check_first_line()?;
+        }
         self.rows += 1;
         let expected = self.header.len();
         let found = split_fields(&self.buf, &mut self.fields, expected + 1);
@@ -266,6 +269,19 @@ impl CsvReader {
             fields: &self.fields,
             header: &self.header,
         }))
+    }
+
+    /// The checks a header line gets, on the first line when the header was given
+    /// ([`Header::Given`]): a byte-order mark is dropped, and lines ended by a lone `\r` are an
+    /// error (they would read as one line of many fields).
+    fn check_first_line(&mut self) -> Result<(), InputError> {
+        if let Some(rest) = self.buf.strip_prefix("\u{feff}".as_bytes()) {
+            self.buf = rest.to_vec();
+        }
+        if self.buf.contains(&b'\r') {
+            return Err(self.error(None, InputErrorKind::CarriageReturnLines));
+        }
+        Ok(())
     }
 
     /// An error at the current line, in column `col` if given.

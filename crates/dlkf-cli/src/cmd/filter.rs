@@ -130,8 +130,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut saturation = dlkf_io::SaturationCheck::new();
     let mut notes = StreamNotes::new(live);
     while !gone {
-        let Some(raw) = reader.next_sample()? else {
-            break;
+        let raw = match reader.next_read()? {
+            Some(dlkf_io::ImuRead::Sample(s)) => s,
+            Some(dlkf_io::ImuRead::Skipped) => {
+                notes.skipped(&reader);
+                continue;
+            }
+            None => break,
         };
         // the raw readings: the calibration's M·(u − b) mixes the axes, so clipped runs would no
         // longer read one value
@@ -198,9 +203,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if !gone && estimated == 0 {
         // an output without a single orientation is no result: not moved into place
-        let skipped = match reader.skipped() {
-            0 => String::new(),
-            n => format!(" ({n} rows skipped for NaN or infinite values)"),
+        let mut skipped = Vec::new();
+        if reader.skipped() > 0 {
+            skipped.push(format!(
+                "{} rows skipped for NaN or infinite values",
+                reader.skipped()
+            ));
+        }
+        if let Some(first) = reader.first_bad_row() {
+            skipped.push(format!(
+                "{} rows skipped as unreadable, first: {first}",
+                reader.bad_rows()
+            ));
+        }
+        let skipped = if skipped.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", skipped.join("; "))
         };
         anyhow::bail!(
             "{}: no row has an estimate{skipped}: the filter never started, expected at least one accelerometer sample with a finite, non-zero reading",
@@ -259,11 +278,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// What `filter` says about the stream itself: the rows it could not read
 /// (`--skip-bad-rows`), restarts of the sender's clock and gaps in the timestamps, each counted
 /// with the first's place; on a live input (standard input, a pipe) the first of each, and a
-/// unit mistake, as soon as seen, since a stream may never end.
+/// unit mistake, as soon as seen, since a stream may never end. A gap is said live at the next
+/// unit check (every [`LIVE_UNIT_CHECK_ROWS`] rows) that finds no time unit mistake, which
+/// would explain it.
 struct StreamNotes {
     live: bool,
     bad_row_told: bool,
     unit_told: bool,
+    gap_told: bool,
     rows: u64,
     /// Timestamps earlier than the previous row's.
     restarts: (u64, Option<String>),
@@ -275,6 +297,7 @@ struct StreamNotes {
 const LIVE_UNIT_CHECK_ROWS: u64 = 256;
 const RESTART: &str = "taken as the sender's clock restarting: no time step across it";
 const GAP: &str = "the orientation was propagated across it with the one gyro reading after it, so the estimate (and its tilt_std_deg and heading_std_deg) can be wrong for a while after it";
+const LATER: &str = "later ones are counted";
 
 impl StreamNotes {
     fn new(live: bool) -> Self {
@@ -282,9 +305,18 @@ impl StreamNotes {
             live,
             bad_row_told: false,
             unit_told: false,
+            gap_told: false,
             rows: 0,
             restarts: (0, None),
             gaps: (0, None),
+        }
+    }
+
+    /// Notes a row skipped as unreadable: on a live input the first is said at once.
+    fn skipped(&mut self, reader: &ImuReader) {
+        if let (true, false, Some(first)) = (self.live, self.bad_row_told, reader.first_bad_row()) {
+            eprintln!("dlkf: warning: {first}: row skipped (--skip-bad-rows; {LATER})");
+            self.bad_row_told = true;
         }
     }
 
@@ -302,47 +334,37 @@ impl StreamNotes {
             let (s, p) = (dlkf_io::Shortest(t), dlkf_io::Shortest(p));
             if t < p.0 {
                 let first = format!("{}: the timestamp went back from {p} s to {s} s", at());
-                self.count(Kind::Restart, first);
+                if self.live && self.restarts.1.is_none() {
+                    eprintln!("dlkf: warning: {first}: {RESTART} ({LATER})");
+                }
+                count(&mut self.restarts, first);
             } else if t - p.0 > dlkf_io::units_check::LONG_STEP {
                 let first = format!(
                     "{}: a gap of {} s after {p} s",
                     at(),
                     dlkf_io::four_decimals(t - p.0)
                 );
-                self.count(Kind::Gap, first);
+                count(&mut self.gaps, first);
             }
         }
-        if !self.live {
-            return;
-        }
-        if let (false, Some(first)) = (self.bad_row_told, reader.first_bad_row()) {
-            eprintln!(
-                "dlkf: warning: {first}: row skipped (--skip-bad-rows; later ones are counted)"
-            );
-            self.bad_row_told = true;
-        }
-        if !self.unit_told && self.rows % LIVE_UNIT_CHECK_ROWS == 0 {
-            if let Some(p) = units.problem() {
-                eprintln!(
-                    "dlkf: warning: {} (so far, {} rows): {p}",
-                    reader.file(),
-                    self.rows
-                );
-                self.unit_told = true;
-            }
+        if self.live && self.rows % LIVE_UNIT_CHECK_ROWS == 0 {
+            self.check_live(reader, units);
         }
     }
 
-    fn count(&mut self, kind: Kind, first: String) {
-        let (counter, what) = match kind {
-            Kind::Restart => (&mut self.restarts, RESTART),
-            Kind::Gap => (&mut self.gaps, GAP),
-        };
-        counter.0 += 1;
-        if counter.1.is_none() && self.live {
-            eprintln!("dlkf: warning: {first}: {what} (later ones are counted)");
+    /// The live unit check, and a gap it does not explain.
+    fn check_live(&mut self, reader: &ImuReader, units: &dlkf_io::UnitCheck) {
+        let problem = units.problem();
+        if let (false, Some(p)) = (self.unit_told, &problem) {
+            let file = reader.file();
+            eprintln!("dlkf: warning: {file} (so far, {} rows): {p}", self.rows);
+            self.unit_told = true;
         }
-        counter.1.get_or_insert(first);
+        let time_unit = matches!(problem, Some(dlkf_io::UnitProblem::TimeSteps { .. }));
+        if let (false, false, Some(first)) = (self.gap_told, time_unit, &self.gaps.1) {
+            eprintln!("dlkf: warning: {first}: {GAP} ({LATER})");
+            self.gap_told = true;
+        }
     }
 
     /// The warnings at the end of the input. Gaps are not repeated when most steps are long
@@ -368,10 +390,10 @@ impl StreamNotes {
     }
 }
 
-/// What [`StreamNotes::count`] counts.
-enum Kind {
-    Restart,
-    Gap,
+/// Counts one more in `counter`, keeping the first's description.
+fn count(counter: &mut (u64, Option<String>), first: String) {
+    counter.0 += 1;
+    counter.1.get_or_insert(first);
 }
 
 /// Whether `path` is read as it arrives (standard input, a pipe, a FIFO), not a file.

@@ -149,7 +149,8 @@ fn decimated(make: fn(&str, &[f64], &[f64]) -> Series, name: &str, x: &[f64], y:
 /// consecutive samples and each run of finite values in it, the run's minimum and maximum in
 /// time order, and a NaN for each break (a gap, a masked row, an angle's ±180° wrap), so that no
 /// line joins the two sides of a break (a bucket with a wrap joined −179° to 179°: a line across
-/// the whole panel). A bucket with `k` runs gives at most `3k` points.
+/// the whole panel). A bucket broken into more than [`MAX_RUNS`] runs (a heading that wraps at
+/// every sample) is drawn as a gap: at most about `3·MAX_RUNS` points a bucket.
 fn decimate(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let n = x.len().min(y.len());
     if n <= MAX_POINTS {
@@ -160,34 +161,63 @@ fn decimate(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
         Vec::with_capacity(MAX_POINTS),
         Vec::with_capacity(MAX_POINTS),
     );
-    let mut i = 0;
-    while i < n {
-        let end = (i - i % bucket + bucket).min(n);
-        if !y[i].is_finite() {
-            if ys.last().is_none_or(|v: &f64| v.is_finite()) {
-                xs.push(x[i]);
-                ys.push(f64::NAN);
-            }
-            i += 1;
+    let mut point = |k: usize, v: f64| {
+        // one NaN for consecutive breaks
+        if v.is_finite() || ys.last().is_none_or(|l: &f64| l.is_finite()) {
+            xs.push(x[k]);
+            ys.push(v);
+        }
+    };
+    for start in (0..n).step_by(bucket) {
+        let end = (start + bucket).min(n);
+        let runs = finite_runs(&y[start..end]);
+        if runs.len() > MAX_RUNS {
+            point(start, f64::NAN);
             continue;
         }
-        let run_end = (i..end).find(|&k| !y[k].is_finite()).unwrap_or(end);
-        let by_value = |a: &usize, b: &usize| y[*a].total_cmp(&y[*b]);
-        let (lo, hi) = (
-            (i..run_end).min_by(by_value).unwrap_or(i),
-            (i..run_end).max_by(by_value).unwrap_or(i),
-        );
-        let (first, last) = (lo.min(hi), lo.max(hi));
-        for k in [first, last]
-            .into_iter()
-            .take(if first == last { 1 } else { 2 })
-        {
-            xs.push(x[k]);
-            ys.push(y[k]);
+        let mut next = start;
+        for (a, b) in runs.into_iter().map(|(a, b)| (start + a, start + b)) {
+            if a > next {
+                point(next, f64::NAN); // the break before this run
+            }
+            let by_value = |p: &usize, q: &usize| y[*p].total_cmp(&y[*q]);
+            let lo = (a..b).min_by(by_value).unwrap_or(a);
+            let hi = (a..b).max_by(by_value).unwrap_or(a);
+            let (first, last) = (lo.min(hi), lo.max(hi));
+            point(first, y[first]);
+            if last != first {
+                point(last, y[last]);
+            }
+            next = b;
         }
-        i = run_end;
+        if next < end {
+            point(next, f64::NAN); // a break at the bucket's end
+        }
     }
     (xs, ys)
+}
+
+/// The most runs of finite values a bucket of [`decimate`] is drawn with.
+const MAX_RUNS: usize = 3;
+
+/// The `[start, end)` index ranges of the runs of finite values of `y`.
+fn finite_runs(y: &[f64]) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut start = None;
+    for (k, v) in y.iter().enumerate() {
+        match (v.is_finite(), start) {
+            (true, None) => start = Some(k),
+            (false, Some(a)) => {
+                runs.push((a, k));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(a) = start {
+        runs.push((a, y.len()));
+    }
+    runs
 }
 
 #[cfg(test)]
@@ -219,6 +249,12 @@ mod tests {
             "{}",
             ys.len()
         );
+        // a heading that wraps at every sample stays bounded (it gave a point per sample)
+        let mut alternating: Vec<f64> = (0..n)
+            .map(|k| if k % 2 == 0 { 179.95 } else { -179.95 })
+            .collect();
+        break_wraps(&mut alternating);
+        assert!(decimate(&x, &alternating).0.len() <= MAX_POINTS);
         assert!(ys.iter().filter(|v| v.is_nan()).count() > 50);
         for w in ys.windows(2) {
             // a NaN on either side is a break: nothing drawn
