@@ -658,7 +658,7 @@ fn a_live_stream_hears_of_a_skipped_row_at_once() {
         }
     });
     let first = rest_rows(2);
-    write!(stdin, "{first}garbage\n").unwrap();
+    writeln!(stdin, "{first}garbage").unwrap();
     stdin.flush().unwrap();
     let line = rx
         .recv_timeout(Duration::from_secs(10))

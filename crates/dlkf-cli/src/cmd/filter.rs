@@ -80,9 +80,9 @@ pub struct Args {
     #[arg(long, conflicts_with = "skip_bad_rows")]
     pub strict: bool,
     /// Skip the rows that cannot be read (a wrong number of fields, garbage, a repeated header,
-    /// a duplicate timestamp), with a warning, instead of stopping; a timestamp earlier than the
-    /// previous one is the sender's clock restarting (no time step across it). For a live
-    /// stream such as a serial port.
+    /// a duplicate timestamp or one at most 1.5 s back), with a warning, instead of stopping; a
+    /// timestamp further back is the sender's clock restarting (no time step across it). For a
+    /// live stream such as a serial port.
     #[arg(long)]
     pub skip_bad_rows: bool,
     /// The input has no header line: these are its column names, comma-separated (e.g.
