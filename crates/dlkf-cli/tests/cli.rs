@@ -498,48 +498,83 @@ fn a_reader_that_stops_early_ends_the_filter_quietly() {
     assert!(status.success() && err.is_empty(), "{status:?}: {err}");
 }
 
+/// `dlkf` with `args` running on a pipe: its standard input, and the lines of its standard
+/// output (or, with `stderr`, of its standard error) as they arrive.
+struct Live {
+    child: std::process::Child,
+    stdin: std::process::ChildStdin,
+    lines: mpsc::Receiver<String>,
+    reader: std::thread::JoinHandle<()>,
+}
+
+impl Live {
+    fn spawn(args: &[&str], stderr: bool) -> Self {
+        let piped = || Stdio::piped();
+        let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
+            .args(args)
+            .stdin(piped())
+            .stdout(if stderr { Stdio::null() } else { piped() })
+            .stderr(if stderr { piped() } else { Stdio::null() })
+            .spawn()
+            .unwrap();
+        let stdin = child.stdin.take().unwrap();
+        let out: Box<dyn std::io::Read + Send> = if stderr {
+            Box::new(child.stderr.take().unwrap())
+        } else {
+            Box::new(child.stdout.take().unwrap())
+        };
+        let (tx, lines) = mpsc::channel();
+        let reader = std::thread::spawn(move || {
+            for line in BufReader::new(out).lines() {
+                if tx.send(line.unwrap()).is_err() {
+                    break;
+                }
+            }
+        });
+        Self {
+            child,
+            stdin,
+            lines,
+            reader,
+        }
+    }
+
+    /// The next line, waiting at most 10 s.
+    fn next(&self, what: &str) -> String {
+        self.lines
+            .recv_timeout(Duration::from_secs(10))
+            .expect(what)
+    }
+
+    /// Closes the input: whether the command succeeded, and the lines it wrote after those read.
+    fn finish(self) -> (bool, Vec<String>) {
+        drop(self.stdin);
+        let mut child = self.child;
+        let ok = child.wait().unwrap().success();
+        self.reader.join().unwrap();
+        (ok, self.lines.try_iter().collect())
+    }
+}
+
 #[test]
 fn live_pipe_answers_each_line_before_the_next_is_sent() {
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
-        .args(["filter", "--input", "-", "--output", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let stdout = child.stdout.take().unwrap();
-    let (tx, rx) = mpsc::channel();
-    let reader = std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines() {
-            if tx.send(line.unwrap()).is_err() {
-                break;
-            }
-        }
-    });
-    writeln!(stdin, "{HEADER9}").unwrap();
-    stdin.flush().unwrap();
-    let wait = Duration::from_secs(10);
+    let mut live = Live::spawn(&["filter", "--input", "-", "--output", "-"], false);
+    writeln!(live.stdin, "{HEADER9}").unwrap();
+    live.stdin.flush().unwrap();
     let first = rest_rows(5);
     for (k, line) in first.lines().skip(1).enumerate() {
-        writeln!(stdin, "{line}").unwrap();
-        stdin.flush().unwrap();
+        writeln!(live.stdin, "{line}").unwrap();
+        live.stdin.flush().unwrap();
         if k == 0 {
-            let header = rx
-                .recv_timeout(wait)
-                .expect("header before the first estimate");
+            let header = live.next("header before the first estimate");
             assert!(header.starts_with("t,qw"), "{header}");
         }
-        let out = rx
-            .recv_timeout(wait)
-            .expect("estimate arrives while input is still open");
+        let out = live.next("estimate arrives while input is still open");
         let t_out: f64 = out.split(',').next().unwrap().parse().unwrap();
         assert_eq!(t_out, k as f64 * 0.01);
         std::thread::sleep(Duration::from_millis(20));
     }
-    drop(stdin);
-    assert!(child.wait().unwrap().success());
-    reader.join().unwrap();
+    assert!(live.finish().0);
 }
 
 /// A serial port's stream, joined after its header went by (`--header`), with the lines such a
@@ -640,33 +675,13 @@ fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
 /// On a live input the first skipped row is said at once, before any good row follows.
 #[test]
 fn a_live_stream_hears_of_a_skipped_row_at_once() {
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
-        .args(["filter", "-i", "-", "-o", "-", "--skip-bad-rows"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let (tx, rx) = mpsc::channel();
-    let reader = std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines() {
-            if tx.send(line.unwrap()).is_err() {
-                break;
-            }
-        }
-    });
+    let mut live = Live::spawn(&["filter", "-i", "-", "-o", "-", "--skip-bad-rows"], true);
     let first = rest_rows(2);
-    writeln!(stdin, "{first}garbage").unwrap();
-    stdin.flush().unwrap();
-    let line = rx
-        .recv_timeout(Duration::from_secs(10))
-        .expect("a warning while the input is still open");
+    writeln!(live.stdin, "{first}garbage").unwrap();
+    live.stdin.flush().unwrap();
+    let line = live.next("a warning while the input is still open");
     assert_eq!(line, "dlkf: warning: <stdin>: line 4: column `gx`: expected 15 fields as in the header, found 1: row skipped (--skip-bad-rows; later ones are counted)");
-    drop(stdin);
-    assert!(child.wait().unwrap().success());
-    reader.join().unwrap();
+    assert!(live.finish().0);
 }
 
 /// Timestamps in milliseconds read with `--time-unit ms` (exactly: 10 ms is the `f64` 0.01);
@@ -738,43 +753,24 @@ fn a_gap_in_the_timestamps_is_a_warning() {
 /// stream never ends), and again, as an error, at its end.
 #[test]
 fn a_live_stream_hears_of_a_unit_mistake_before_it_ends() {
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("dlkf"))
-        .args(["filter", "--input", "-", "--output", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let (tx, rx) = mpsc::channel();
-    let reader = std::thread::spawn(move || {
-        for line in BufReader::new(stderr).lines() {
-            if tx.send(line.unwrap()).is_err() {
-                break;
-            }
-        }
-    });
+    let mut live = Live::spawn(&["filter", "--input", "-", "--output", "-"], true);
     // readings in g read as m/s²
     let in_g = rest_rows(300).replace(",-9.80665,", ",-1.0,");
-    stdin.write_all(in_g.as_bytes()).unwrap();
-    stdin.flush().unwrap();
-    let line = rx
-        .recv_timeout(Duration::from_secs(10))
-        .expect("a warning while the input is still open");
+    live.stdin.write_all(in_g.as_bytes()).unwrap();
+    live.stdin.flush().unwrap();
+    let line = live.next("a warning while the input is still open");
     assert!(
         line.starts_with("dlkf: warning: <stdin> (so far, 256 rows): the accelerometer's readings have a mean magnitude of")
             && line.ends_with("readings in g? (--accel-unit g)"),
         "{line}"
     );
-    drop(stdin);
-    assert!(!child.wait().unwrap().success());
-    let end = rx.recv_timeout(Duration::from_secs(10)).unwrap();
+    let (ok, end) = live.finish();
     assert!(
-        end.starts_with("dlkf: error: <stdin>: the accelerometer's"),
-        "{end}"
+        !ok && end
+            .concat()
+            .starts_with("dlkf: error: <stdin>: the accelerometer's"),
+        "{end:?}"
     );
-    reader.join().unwrap();
 }
 
 #[test]

@@ -520,6 +520,24 @@ pub fn eval_command(estimate: &str, truth: &str, fields: &str) -> String {
     format!("dlkf eval --estimate {estimate} --truth {truth} --json   # {fields}\n")
 }
 
+/// The commands that rerun one table line: simulate scenario `file` with `seed` into
+/// `{name}.csv`, filter it with `settings` into `{estimate}.csv` and evaluate it
+/// ([`eval_command`], naming `fields`).
+pub fn rerun_commands(
+    file: &str,
+    seed: u64,
+    name: &str,
+    estimate: &str,
+    settings: &str,
+    fields: &str,
+) -> String {
+    format!(
+        "dlkf sim --scenario {file} --seed {seed} -o {name}.csv\n\
+         dlkf filter -i {name}.csv -o {estimate}.csv --settings {settings}\n{}",
+        eval_command(&format!("{estimate}.csv"), &format!("{name}.csv"), fields)
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

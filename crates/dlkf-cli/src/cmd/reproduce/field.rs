@@ -2,8 +2,8 @@
 //! with the adaptive accelerometer covariance on and off.
 
 use super::common::{
-    angle_figure, cells, default_worse, deg, eval_command, rmse_json, run_variants, table, Column,
-    Preset, Record, Run, Variant,
+    angle_figure, cells, default_worse, deg, rerun_commands, rmse_json, run_variants, table,
+    Column, Preset, Record, Run, Variant,
 };
 use super::{Ctx, Report};
 use anyhow::Result;
@@ -104,15 +104,13 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
             format!("fig{fig}-{name}.png"),
             title,
         ));
-        commands.push_str(&format!(
-            "dlkf sim --scenario {file} --seed {seed} -o {name}.csv\n\
-             dlkf filter -i {name}.csv -o {name}-est.csv --settings settings/paper-no-adaptation.toml\n{eval}",
-            seed = ctx.seed,
-            eval = eval_command(
-                &format!("{name}-est.csv"),
-                &format!("{name}.csv"),
-                "rmse_deg: pitch, roll, yaw, inclination"
-            ),
+        commands.push_str(&rerun_commands(
+            &file,
+            ctx.seed,
+            name,
+            &format!("{name}-est"),
+            "settings/paper-no-adaptation.toml",
+            "rmse_deg: pitch, roll, yaw, inclination",
         ));
     }
     report

@@ -2,7 +2,7 @@
 //! 1, 2 and 3, filtered with both presets.
 
 use super::common::{
-    default_worse, deg, errors, eval_command, rmse, run_dual, table, Cell, Preset, Record,
+    default_worse, deg, errors, rerun_commands, rmse, run_dual, table, Cell, Preset, Record,
 };
 use super::{Ctx, Report};
 use crate::figure::{Axis, Colour, Figure, Panel, Series};
@@ -90,15 +90,13 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
             results.push((key, preset, o));
         }
         json.insert(key.into(), per_preset.into());
-        commands.push_str(&format!(
-            "dlkf sim --scenario {file} --seed {seed} -o {key}.csv\n\
-             dlkf filter -i {key}.csv -o {key}-paper.csv --settings settings/paper.toml\n{eval}",
-            seed = ctx.seed,
-            eval = eval_command(
-                &format!("{key}-paper.csv"),
-                &format!("{key}.csv"),
-                "pitch RMSE: rmse_deg.pitch"
-            ),
+        commands.push_str(&rerun_commands(
+            &file,
+            ctx.seed,
+            key,
+            &format!("{key}-paper"),
+            "settings/paper.toml",
+            "pitch RMSE: rmse_deg.pitch",
         ));
         match &first {
             None => first = Some(record),

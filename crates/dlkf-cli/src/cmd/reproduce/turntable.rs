@@ -1,8 +1,8 @@
 //! §6.3.1, Table 3 and Figures 9–10: the turntable's static steps and dynamic motion.
 
 use super::common::{
-    angle_figure, cells, default_worse, deg, eval_command, rmse_json, run_variants, table, Column,
-    Preset, Record, Variant,
+    angle_figure, cells, default_worse, deg, rerun_commands, rmse_json, run_variants, table,
+    Column, Preset, Record, Variant,
 };
 use super::{Ctx, Report};
 use anyhow::Result;
@@ -101,15 +101,13 @@ pub fn section(ctx: &Ctx, report: &mut Report) -> Result<()> {
     let commands: String = figures
         .iter()
         .map(|(_, _, file, test)| {
-            format!(
-                "dlkf sim --scenario {file} --seed {seed} -o {test}.csv\n\
-                 dlkf filter -i {test}.csv -o {test}-est.csv --settings settings/paper.toml\n{eval}",
-                seed = ctx.seed,
-                eval = eval_command(
-                    &format!("{test}-est.csv"),
-                    &format!("{test}.csv"),
-                    "rmse_deg: pitch, roll, yaw"
-                ),
+            rerun_commands(
+                file,
+                ctx.seed,
+                test,
+                &format!("{test}-est"),
+                "settings/paper.toml",
+                "rmse_deg: pitch, roll, yaw",
             )
         })
         .collect();
