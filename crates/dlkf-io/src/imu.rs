@@ -98,9 +98,7 @@ impl TimeUnit {
             Self::Nanosecond => 1e9,
         }
     }
-}
 
-impl TimeUnit {
     /// The unit a thousand times finer (`None` below nanoseconds).
     pub fn finer(self) -> Option<Self> {
         match self {
