@@ -601,7 +601,7 @@ fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
         let t: f64 = t.parse::<f64>().unwrap() + if k < 10 { 10.0 } else { -0.1 };
         text.extend_from_slice(format!("{},{rest}\n", dlkf_io::Shortest(t)).as_bytes());
         if k == 14 {
-            // a duplicate timestamp, and a row 5 ms back: out of order
+            // a duplicate timestamp (skipped), and a row 5 ms back: out of order, a new time base
             text.extend_from_slice(format!("{},{rest}\n", dlkf_io::Shortest(t)).as_bytes());
             text.extend_from_slice(format!("{},{rest}\n", dlkf_io::Shortest(t - 0.005)).as_bytes());
         }
@@ -623,14 +623,14 @@ fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
         .success();
     let err = stderr(&a);
     let out = String::from_utf8(a.get_output().stdout.clone()).unwrap();
-    // the 20 rows, each once, all with an estimate
-    assert_eq!(out.lines().count(), 1 + 20);
+    // the 20 rows, each once, and the one out of order, all with an estimate
+    assert_eq!(out.lines().count(), 1 + 21);
     assert!(out.lines().all(|l| !l.contains(",,,,,,")));
     let expected = [
         "dlkf: warning: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2: row skipped (--skip-bad-rows; later ones are counted)",
-        "dlkf: warning: <stdin>: line 16: the timestamp went back from 10.09 s to 0 s: taken as the sender's clock restarting: no time step across it (later ones are counted)",
-        "dlkf: warning: <stdin>: skipped 7 row(s) that could not be read (first: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2)",
-        "dlkf: warning: the timestamps went back 1 time(s), each taken as the sender's clock restarting: no time step across it (first: <stdin>: line 16: the timestamp went back from 10.09 s to 0 s)",
+        "dlkf: warning: <stdin>: line 16: the timestamp went back from 10.09 s to 0 s: taken as a new time base (the sender's clock restarted, or a row out of order): no time step across it (later ones are counted)",
+        "dlkf: warning: <stdin>: skipped 6 row(s) that could not be read (first: <stdin>: line 1: column `gy`: expected 15 fields as in the header, found 2)",
+        "dlkf: warning: the timestamps went back 2 time(s), each taken as a new time base (the sender's clock restarted, or a row out of order): no time step across it (first: <stdin>: line 16: the timestamp went back from 10.09 s to 0 s)",
     ];
     assert_eq!(err.lines().collect::<Vec<_>>(), expected, "{err}");
     // without the option the first bad line ends the command, with one line
@@ -663,13 +663,36 @@ fn a_live_stream_with_bad_lines_is_read_with_skip_bad_rows() {
         err.ends_with("dlkf: error: <stdin>: no row has an estimate (4 rows skipped as unreadable, first: <stdin>: line 1: expected 7 fields as in the header (the last `az`), found 15: 8 without a column): the filter never started, expected at least one accelerometer sample with a finite, non-zero reading\n"),
         "{err}"
     );
-    // with --header, a byte-order mark before the first row is dropped as from a header line
-    let bom = format!("\u{feff}{}", rest_rows(5).split_once('\n').unwrap().1);
+    // with --header, a byte-order mark before the first row is dropped as from a header line,
+    // lone carriage returns between records are an error, and a first line of garbage holding a
+    // carriage return is only a bad row
+    let rows = rest_rows(5).split_once('\n').unwrap().1.to_string();
     dlkf()
         .args(["filter", "-i", "-", "-o", "-", "--header", HEADER9])
-        .write_stdin(bom)
+        .write_stdin(format!("\u{feff}{rows}"))
         .assert()
         .success();
+    let a = dlkf()
+        .args(["filter", "-i", "-", "-o", "-", "--header", HEADER9])
+        .write_stdin(rows.replace('\n', "\r"))
+        .assert()
+        .failure();
+    assert!(stderr(&a).contains("line 1: lines end with a carriage return alone"));
+    let a = dlkf()
+        .args([
+            "filter",
+            "-i",
+            "-",
+            "-o",
+            "-",
+            "--header",
+            HEADER9,
+            "--skip-bad-rows",
+        ])
+        .write_stdin(format!("garb\rage\n{rows}"))
+        .assert()
+        .success();
+    assert!(stderr(&a).contains("skipped 1 row(s) that could not be read"));
 }
 
 /// On a live input the first skipped row is said at once, before any good row follows.
@@ -1415,8 +1438,8 @@ fn corrupt_gzip() {
             "{msg}"
         );
     }
-    // skipping bad rows, the corruption is still reported at its first symptom (the skipped
-    // row), not at the checksum after the last line
+    // skipping bad rows, the corruption (found at the checksum after the last line) is
+    // reported with the rows skipped before it
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("bad.csv.gz");
     std::fs::write(&input, &bad_data).unwrap();
@@ -1428,8 +1451,7 @@ fn corrupt_gzip() {
     let line = err.lines().last().unwrap();
     assert!(
         line.contains("corrupt or truncated gzip data")
-            && line.contains("which first showed here as: ")
-            && !line.contains("line 201"),
+            && line.contains("found at the end of the data; 1 row(s) before it were skipped as unreadable (some may be its garbage), the first at line "),
         "{err}"
     );
 }

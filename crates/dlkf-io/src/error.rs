@@ -133,6 +133,17 @@ pub enum InputErrorKind {
         /// The error the decoded text showed first (its column and what was expected).
         symptom: String,
     },
+    /// Corrupt gzip data found at the end of the data by a reader that skipped bad rows
+    /// ([`crate::ImuReaderOptions::skip_bad_rows`]): the rows it skipped may be the
+    /// corruption's garbage, or bad rows of their own.
+    CorruptGzipAfterSkipping {
+        /// The decoder's error.
+        error: io::Error,
+        /// How many rows were skipped before it.
+        skipped: u64,
+        /// The first skipped row's line, and its error (its column and what was expected).
+        first: (Option<u64>, String),
+    },
 }
 
 impl InputError {
@@ -143,6 +154,29 @@ impl InputError {
         Self {
             column: None,
             kind: InputErrorKind::CorruptGzip { error, symptom },
+            ..self
+        }
+    }
+
+    /// Whether this is corrupt gzip data the decoder reported.
+    pub(crate) fn is_gzip_corruption(&self) -> bool {
+        matches!(&self.kind, InputErrorKind::Read(e) if is_gzip_error(e))
+    }
+
+    /// This error, corrupt gzip data found at the end of the data ([`Self::is_gzip_corruption`];
+    /// any other is returned as it is), after `skipped` rows were skipped as unreadable, the
+    /// first with the error `first`.
+    pub(crate) fn after_skipping(self, skipped: u64, first: &Self) -> Self {
+        let InputErrorKind::Read(error) = self.kind else {
+            return self;
+        };
+        Self {
+            column: None,
+            kind: InputErrorKind::CorruptGzipAfterSkipping {
+                error,
+                skipped,
+                first: (first.line, first.what()),
+            },
             ..self
         }
     }
@@ -183,6 +217,20 @@ impl fmt::Display for InputErrorKind {
                 "corrupt or truncated gzip data, expected a valid .gz stream ({error}), which first \
                  showed here as: {symptom}"
             ),
+            CorruptGzipAfterSkipping {
+                error,
+                skipped,
+                first: (line, what),
+            } => {
+                write!(
+                    f,
+                    "corrupt or truncated gzip data, expected a valid .gz stream ({error}), found at the end of the data; {skipped} row(s) before it were skipped as unreadable (some may be its garbage), the first"
+                )?;
+                if let Some(l) = line {
+                    write!(f, " at line {l}")?;
+                }
+                write!(f, ": {what}")
+            }
             Empty => write!(f, "empty file, expected a header line of column names"),
             NoRows => write!(
                 f,
@@ -282,7 +330,7 @@ impl std::error::Error for InputError {}
 
 /// Whether an I/O error came from the gzip decoder (flate2 reports corrupt data as
 /// `InvalidInput`/`InvalidData`, truncated streams as `UnexpectedEof`).
-pub(crate) fn is_gzip_error(e: &io::Error) -> bool {
+fn is_gzip_error(e: &io::Error) -> bool {
     e.get_ref().is_some_and(|inner| inner.is::<GzipMarker>())
 }
 

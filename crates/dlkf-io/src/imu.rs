@@ -1,9 +1,8 @@
 //! IMU logs: CSV files with columns `t,gx,gy,gz,ax,ay,az[,mx,my,mz]` (any order, any further
 //! columns ignored), read one sample at a time with unit conversion and validation.
 
-use crate::error::{is_gzip_error, shorten, InputError, InputErrorKind};
+use crate::error::{shorten, InputError, InputErrorKind};
 use crate::table::{CsvReader, Row};
-use crate::units_check::LONG_STEP;
 use dlkf::STANDARD_GRAVITY;
 use std::fmt;
 use std::path::Path;
@@ -262,10 +261,10 @@ pub struct ImuReaderOptions {
     pub strict: bool,
     /// Skip (and count, [`ImuReader::bad_rows`]) the rows that cannot be read instead of
     /// failing: a wrong number of fields, a field that is not a number (garbage, a repeated
-    /// header), an empty time or gyro field, a partly empty sensor, a line too long, a
-    /// timestamp equal to the previous one or at most [`LONG_STEP`] before it (a row out of
-    /// order); and return a row whose timestamp is further back (the sender's clock restarted:
-    /// the caller starts a new time base there) instead of failing. For a live stream (a serial
+    /// header), an empty time or gyro field, a partly empty sensor, a line too long (counted
+    /// once), a timestamp equal to the previous one; and return a row whose timestamp is
+    /// earlier than the previous one (the sender's clock restarted, or a row out of order: the
+    /// caller starts a new time base there) instead of failing. For a live stream (a serial
     /// port), where such lines are usual. Default false.
     pub skip_bad_rows: bool,
 }
@@ -308,6 +307,8 @@ pub struct ImuReader {
     bad_rows: u64,
     /// Why the first bad row was skipped: the error it would have been.
     first_bad_row: Option<InputError>,
+    /// The line of the last bad row.
+    last_bad_line: Option<u64>,
 }
 
 impl ImuReader {
@@ -350,6 +351,7 @@ impl ImuReader {
             first_skipped: None,
             bad_rows: 0,
             first_bad_row: None,
+            last_bad_line: None,
         })
     }
 
@@ -405,24 +407,23 @@ impl ImuReader {
 
     /// As [`Self::next_sample`], but with [`ImuReaderOptions::skip_bad_rows`] it returns after
     /// each row it skips too, so that a caller reading a live stream can say so at once. Corrupt
-    /// gzip data in a file that shows only at the end (gzip's checksum) is then reported at the
-    /// first row skipped, as its first symptom.
+    /// gzip data that shows only at the end (gzip's checksum) is then reported with the rows
+    /// skipped before it ([`InputErrorKind::CorruptGzipAfterSkipping`]).
     pub fn next_read(&mut self) -> Result<Option<ImuRead>, InputError> {
         match self.read_sample() {
             Ok(sample) => Ok(sample.map(ImuRead::Sample)),
             Err(e) if self.skip_bad_rows && is_bad_row(&e.kind) => {
-                self.bad_rows += 1;
+                // a line over 64 MiB is read (and refused) 64 MiB at a time: one bad row
+                let same_long_line =
+                    matches!(e.kind, InputErrorKind::LineTooLong) && e.line == self.last_bad_line;
+                self.bad_rows += u64::from(!same_long_line);
+                self.last_bad_line = e.line;
                 self.first_bad_row.get_or_insert(e);
                 Ok(Some(ImuRead::Skipped))
             }
-            Err(e) => Err(match (e.kind, self.first_bad_row.take()) {
-                (InputErrorKind::Read(io), Some(first)) if is_gzip_error(&io) => {
-                    first.caused_by_gzip_corruption(io)
-                }
-                (kind, first) => {
-                    self.first_bad_row = first;
-                    self.csv.diagnose(InputError { kind, ..e })
-                }
+            Err(e) => Err(match &self.first_bad_row {
+                Some(first) if e.is_gzip_corruption() => e.after_skipping(self.bad_rows, first),
+                _ => self.csv.diagnose(e),
             }),
         }
     }
@@ -457,8 +458,8 @@ impl ImuReader {
                 ..sample
             };
             if let Some(prev) = self.last_t {
-                // back by more than a long step: a restart, not a row out of order
-                let restarted = self.skip_bad_rows && sample.t < prev - LONG_STEP;
+                // a new time base (a restarted clock, a row out of order): returned
+                let restarted = self.skip_bad_rows && sample.t < prev;
                 if !restarted {
                     row.check_later(self.idx[0], prev, sample.t)?;
                 }
@@ -501,7 +502,7 @@ fn is_bad_row(kind: &InputErrorKind) -> bool {
             | K::PartialAccelerometer
             | K::PartialMagnetometer
             | K::DuplicateTimestamp { .. }
-            | K::NonMonotonicTimestamp { .. }
+            | K::CarriageReturnLines
     )
 }
 
@@ -585,7 +586,7 @@ mod tests {
 
     #[test]
     fn bad_rows_are_skipped_and_a_restarted_clock_returned_with_skip_bad_rows() {
-        // in ms: a row 0.5 ms back is out of order (skipped), one 6 s back a restart
+        // in ms: a row out of order, 0.5 ms back, starts a new time base as a restart does
         let text = "t,gx,gy,gz,ax,ay,az\n\
                     5000,0,0,0,0,0,1\n\
                     oops\n\
@@ -611,8 +612,11 @@ mod tests {
             });
         }
         let (n, t) = (None, Some);
-        assert_eq!(reads, [t(5.0), n, n, t(6.0), n, n, n, t(0.0), t(0.001)]);
-        assert_eq!(r.bad_rows(), 5);
+        assert_eq!(
+            reads,
+            [t(5.0), n, n, t(6.0), n, t(5.9995), n, t(0.0), t(0.001)]
+        );
+        assert_eq!(r.bad_rows(), 4);
         let first = r.first_bad_row().unwrap().to_string();
         assert_eq!(
             first,

@@ -239,10 +239,10 @@ impl CsvReader {
                 Some(t) => break t,
             }
         };
-        if self.header_given && self.rows == 0 {
+        self.rows += 1;
+        if self.header_given && self.rows == 1 {
             self.check_first_line()?;
         }
-        self.rows += 1;
         let expected = self.header.len();
         let found = split_fields(&self.buf, &mut self.fields, expected + 1);
         if found > expected {
@@ -273,12 +273,20 @@ impl CsvReader {
 
     /// The checks a header line gets, on the first line when the header was given
     /// ([`Header::Given`]): a byte-order mark is dropped, and lines ended by a lone `\r` are an
-    /// error (they would read as one line of many fields).
+    /// error (they would read as one line of many fields; a bad row to a reader that skips
+    /// them).
     fn check_first_line(&mut self) -> Result<(), InputError> {
         if let Some(rest) = self.buf.strip_prefix("\u{feff}".as_bytes()) {
             self.buf = rest.to_vec();
         }
-        if self.buf.contains(&b'\r') {
+        // two records or more on one line, between lone carriage returns (not one `\r` of
+        // garbage, nor the `\r` of a `\n\r` line end that joining the stream cut)
+        let records = self
+            .buf
+            .split(|&b| b == b'\r')
+            .filter(|r| r.contains(&b','))
+            .count();
+        if records > 1 {
             return Err(self.error(None, InputErrorKind::CarriageReturnLines));
         }
         Ok(())

@@ -118,7 +118,10 @@ impl<T: Real> Dlkf<T> {
     /// [`State::is_valid`] or does not fit the settings: a magnetic stage of the other
     /// [`MagneticModel`], or one while [`Settings::magnetic_stage`] is off (as it is now: a
     /// filter built with it off takes a state with a magnetic stage after
-    /// `set_magnetic_stage(true)`).
+    /// `set_magnetic_stage(true)`); a vector the filter could not recover from: a gravity vector
+    /// shorter than a tenth of [`Settings::gravity`], or (with [`Settings::mag_gate`] on) a field
+    /// vector shorter than a thousandth of the gate's reference magnitude (a stage's uncertainty
+    /// is capped at its vector's length, so a vector too short never grows back).
     pub fn set_state(&mut self, state: &State<T>) -> Result<(), StateError> {
         let fits = state.magnetic.is_none_or(|m| {
             self.settings.magnetic_stage
@@ -127,8 +130,13 @@ impl<T: Real> Dlkf<T> {
                     (FieldState::Vector(_), MagneticModel::Vector)
                         | (FieldState::Heading { .. }, MagneticModel::Heading(_))
                 )
+                && (self.settings.mag_gate.is_none()
+                    || m.vector().norm() >= m.reference_norm * T::lit(1e-3))
         });
-        if !(state.is_valid() && fits) {
+        let gravity_long = state
+            .gravity
+            .is_none_or(|g| to_na(g.kf.vector).norm() >= self.settings.gravity * T::lit(0.1));
+        if !(state.is_valid() && fits && gravity_long) {
             return Err(StateError);
         }
         self.state = *state;

@@ -80,9 +80,9 @@ pub struct Args {
     #[arg(long, conflicts_with = "skip_bad_rows")]
     pub strict: bool,
     /// Skip the rows that cannot be read (a wrong number of fields, garbage, a repeated header,
-    /// a duplicate timestamp or one at most 1.5 s back), with a warning, instead of stopping; a
-    /// timestamp further back is the sender's clock restarting (no time step across it). For a
-    /// live stream such as a serial port.
+    /// a duplicate timestamp), with a warning, instead of stopping; a timestamp earlier than the
+    /// previous one starts a new time base (a restarted clock, a row out of order: no time step
+    /// across it). For a live stream such as a serial port.
     #[arg(long)]
     pub skip_bad_rows: bool,
     /// The input has no header line: these are its column names, comma-separated (e.g.
@@ -295,7 +295,8 @@ struct StreamNotes {
 
 /// On a live input the unit check is asked every this many rows until it finds a mistake.
 const LIVE_UNIT_CHECK_ROWS: u64 = 256;
-const RESTART: &str = "taken as the sender's clock restarting: no time step across it";
+const RESTART: &str =
+    "taken as a new time base (the sender's clock restarted, or a row out of order): no time step across it";
 const GAP: &str = "the orientation was propagated across it with the one gyro reading after it, so the estimate (and its tilt_std_deg and heading_std_deg) can be wrong for a while after it";
 const LATER: &str = "later ones are counted";
 

@@ -80,12 +80,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for (k, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
         let mut panel = Panel::new(Axis::new(time_label), Axis::new(&format!("{name} (°)")));
         if let Some((t, a)) = &truth_angles {
-            panel =
-                panel.series(decimated(Series::line, "reference", t, &a[k]).colour(Colour::BLACK));
+            panel = panel.series(angle_series("reference", t, &a[k]).colour(Colour::BLACK));
         }
-        panel = panel.series(
-            decimated(Series::line, "estimate", &time, &est_angles[k]).colour(Colour::palette(0)),
-        );
+        panel = panel
+            .series(angle_series("estimate", &time, &est_angles[k]).colour(Colour::palette(0)));
         figure = figure.panel(panel);
     }
     if let Some((t, e)) = &errors {
@@ -100,8 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     figure.size(1400, 300).save(&args.output)
 }
 
-/// Roll, pitch, yaw in degrees of the given rows, with NaN inserted at ±180° wraps so that no
-/// line is drawn across the plot.
+/// Roll, pitch, yaw in degrees of the given rows.
 fn euler_deg(o: &Orientations, rows: Vec<usize>) -> [Vec<f64>; 3] {
     let mut out: [Vec<f64>; 3] = Default::default();
     for i in rows {
@@ -111,19 +108,30 @@ fn euler_deg(o: &Orientations, rows: Vec<usize>) -> [Vec<f64>; 3] {
             v.push(a.to_degrees());
         }
     }
-    for v in &mut out {
-        break_wraps(v);
+    out
+}
+
+/// The angle `y` (degrees) at times `x` with a NaN point inserted between two samples more than
+/// 180° apart (the angle wrapping around), so that no line is drawn across the plot and no
+/// sample is lost (replacing the sample after a wrap lost every other one of a heading that
+/// wraps at each sample).
+fn break_wraps(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut out = (Vec::with_capacity(x.len()), Vec::with_capacity(y.len()));
+    for (i, (&xi, &yi)) in x.iter().zip(y).enumerate() {
+        if i > 0 && (yi - y[i - 1]).abs() > 180.0 {
+            out.0.push(0.5 * (x[i - 1] + xi));
+            out.1.push(f64::NAN);
+        }
+        out.0.push(xi);
+        out.1.push(yi);
     }
     out
 }
 
-/// Replaces by NaN the sample after a jump of more than 180° (an angle wrapping around).
-fn break_wraps(v: &mut [f64]) {
-    for i in 1..v.len() {
-        if (v[i] - v[i - 1]).abs() > 180.0 {
-            v[i] = f64::NAN;
-        }
-    }
+/// An angle's series: [`break_wraps`], then [`decimated`].
+fn angle_series(name: &str, x: &[f64], y: &[f64]) -> Series {
+    let (x, y) = break_wraps(x, y);
+    decimated(Series::line, name, &x, &y)
 }
 
 /// Total, heading and inclination errors in degrees for each pair (NaN where masked out).
@@ -149,8 +157,9 @@ fn decimated(make: fn(&str, &[f64], &[f64]) -> Series, name: &str, x: &[f64], y:
 /// consecutive samples and each run of finite values in it, the run's minimum and maximum in
 /// time order, and a NaN for each break (a gap, a masked row, an angle's ±180° wrap), so that no
 /// line joins the two sides of a break (a bucket with a wrap joined −179° to 179°: a line across
-/// the whole panel). A bucket broken into more than [`MAX_RUNS`] runs (a heading that wraps at
-/// every sample) is drawn as a gap: at most about `3·MAX_RUNS` points a bucket.
+/// the whole panel). A bucket broken into more than [`MAX_RUNS`] runs (a heading near ±180°
+/// that wraps every few samples) is drawn as the extent of its values below their midrange and
+/// of those above it, each a segment of its own: at most about `3·MAX_RUNS` points a bucket.
 fn decimate(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let n = x.len().min(y.len());
     if n <= MAX_POINTS {
@@ -172,6 +181,19 @@ fn decimate(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let end = (start + bucket).min(n);
         let runs = finite_runs(&y[start..end]);
         if runs.len() > MAX_RUNS {
+            // the values below and above their midrange, each a segment of its own
+            let finite: Vec<usize> = (start..end).filter(|&k| y[k].is_finite()).collect();
+            let Some((lo, hi)) = extremes(y, finite.iter().copied()) else {
+                continue;
+            };
+            let mid = 0.5 * (y[lo] + y[hi]);
+            let below = extremes(y, finite.iter().copied().filter(|&k| y[k] < mid));
+            let above = extremes(y, finite.iter().copied().filter(|&k| y[k] >= mid));
+            for (first, last) in below.into_iter().chain(above) {
+                point(start, f64::NAN);
+                point(first, y[first]);
+                point(last, y[last]);
+            }
             point(start, f64::NAN);
             continue;
         }
@@ -180,10 +202,7 @@ fn decimate(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
             if a > next {
                 point(next, f64::NAN); // the break before this run
             }
-            let by_value = |p: &usize, q: &usize| y[*p].total_cmp(&y[*q]);
-            let lo = (a..b).min_by(by_value).unwrap_or(a);
-            let hi = (a..b).max_by(by_value).unwrap_or(a);
-            let (first, last) = (lo.min(hi), lo.max(hi));
+            let (first, last) = extremes(y, a..b).unwrap_or((a, a));
             point(first, y[first]);
             if last != first {
                 point(last, y[last]);
@@ -195,6 +214,14 @@ fn decimate(x: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
         }
     }
     (xs, ys)
+}
+
+/// The indices of the smallest and the largest of `y` over `indices`, in time order.
+fn extremes(y: &[f64], indices: impl Iterator<Item = usize> + Clone) -> Option<(usize, usize)> {
+    let by_value = |p: &usize, q: &usize| y[*p].total_cmp(&y[*q]);
+    let lo = indices.clone().min_by(by_value)?;
+    let hi = indices.max_by(by_value)?;
+    Some((lo.min(hi), lo.max(hi)))
 }
 
 /// The most runs of finite values a bucket of [`decimate`] is drawn with.
@@ -227,9 +254,9 @@ mod tests {
 
     #[test]
     fn wraps_are_broken() {
-        let mut v = vec![170.0, 179.0, -179.0, -170.0];
-        break_wraps(&mut v);
-        assert!(v[2].is_nan() && v[3] == -170.0);
+        let (x, y) = break_wraps(&[0.0, 1.0, 2.0, 3.0], &[170.0, 179.0, -179.0, -170.0]);
+        assert_eq!(x, [0.0, 1.0, 1.5, 2.0, 3.0]);
+        assert!(y[2].is_nan() && y[3] == -179.0 && y[4] == -170.0);
     }
 
     /// A yaw turning through ±180° many times, decimated: no two points drawn joined by a line
@@ -238,23 +265,33 @@ mod tests {
     fn decimation_keeps_the_breaks_of_wraps() {
         let n = 100_000;
         let x: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
-        let mut y: Vec<f64> = x
+        let y: Vec<f64> = x
             .iter()
             .map(|t| (t * 37.0 + 180.0) % 360.0 - 180.0)
             .collect();
-        break_wraps(&mut y);
-        let (xs, ys) = decimate(&x, &y);
+        let (xb, yb) = break_wraps(&x, &y);
+        let (xs, ys) = decimate(&xb, &yb);
         assert!(
             xs.len() == ys.len() && ys.len() < 2 * MAX_POINTS,
             "{}",
             ys.len()
         );
         // a heading that wraps at every sample stays bounded (it gave a point per sample)
-        let mut alternating: Vec<f64> = (0..n)
+        let alternating: Vec<f64> = (0..n)
             .map(|k| if k % 2 == 0 { 179.95 } else { -179.95 })
             .collect();
-        break_wraps(&mut alternating);
-        assert!(decimate(&x, &alternating).0.len() <= MAX_POINTS);
+        let (xb, yb) = break_wraps(&x, &alternating);
+        let (xa, ya) = decimate(&xb, &yb);
+        // MAX_POINTS / 2 buckets of at most 3 · MAX_RUNS points and a break
+        let bound = (3 * MAX_RUNS + 1) * MAX_POINTS / 2;
+        assert!(xa.len() <= bound, "{}", xa.len());
+        // drawn on both sides, not as a gap: about half the points at each
+        let sides = |v: f64| ya.iter().filter(|y| (*y - v).abs() < 1e-9).count();
+        assert!(
+            sides(179.95) > 1000 && sides(-179.95) > 1000,
+            "{}",
+            sides(179.95)
+        );
         assert!(ys.iter().filter(|v| v.is_nan()).count() > 50);
         for w in ys.windows(2) {
             // a NaN on either side is a break: nothing drawn
