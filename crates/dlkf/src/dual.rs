@@ -42,7 +42,7 @@ impl core::error::Error for StateError {}
 impl core::fmt::Display for StateError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(
-            "state has a non-finite value, a covariance that is not symmetric positive definite, a vector without a direction, or a magnetic stage the settings do not have (another model, or the stage switched off)",
+            "state has a non-finite value, a covariance that is not symmetric positive definite, a vector without a direction or too short to grow back, or a magnetic stage the settings do not have (another model, or the stage switched off)",
         )
     }
 }

@@ -361,8 +361,9 @@ impl StreamNotes {
             eprintln!("dlkf: warning: {file} (so far, {} rows): {p}", self.rows);
             self.unit_told = true;
         }
-        let time_unit = matches!(problem, Some(dlkf_io::UnitProblem::TimeSteps { .. }));
-        if let (false, false, Some(first)) = (self.gap_told, time_unit, &self.gaps.1) {
+        if let (false, false, Some(first)) =
+            (self.gap_told, explains_gaps(problem.as_ref()), &self.gaps.1)
+        {
             eprintln!("dlkf: warning: {first}: {GAP} ({LATER})");
             self.gap_told = true;
         }
@@ -381,14 +382,19 @@ impl StreamNotes {
         if let (n, Some(first)) = &self.restarts {
             eprintln!("dlkf: warning: the timestamps went back {n} time(s), each {RESTART} (first: {first})");
         }
-        let time_unit = matches!(problem, Some(dlkf_io::UnitProblem::TimeSteps { .. }));
-        if let (false, (n, Some(first))) = (time_unit, &self.gaps) {
+        if let (false, (n, Some(first))) = (explains_gaps(problem), &self.gaps) {
             eprintln!(
                 "dlkf: warning: {n} gap(s) in the timestamps longer than {} s (first: {first}): at each, {GAP}",
                 dlkf_io::units_check::LONG_STEP
             );
         }
     }
+}
+
+/// Whether the unit check's `problem` explains long time steps: most steps are long (a time
+/// unit mistake, said instead of gaps).
+fn explains_gaps(problem: Option<&dlkf_io::UnitProblem>) -> bool {
+    matches!(problem, Some(dlkf_io::UnitProblem::TimeSteps { .. }))
 }
 
 /// Counts one more in `counter`, keeping the first's description.
