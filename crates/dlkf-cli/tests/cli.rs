@@ -854,6 +854,38 @@ fn a_saturated_gyro_is_named_in_a_warning() {
 }
 
 #[test]
+fn a_turn_the_gyro_missed_is_named_in_a_warning() {
+    // 3 s level, then turned over about x (roll 180°) with the gyro reading nothing
+    let mut input = rest_rows(300);
+    for k in 300..900 {
+        input.push_str(&format!(
+            "{},0,0,0,0.01,0.02,9.80665,20.0,-0.1,-45.0,0,1,0,0,1\n",
+            k as f64 * 0.01
+        ));
+    }
+    let (err, out) = filter_succeeds("flip.csv", &input);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    let prefix = "dlkf: warning: 1 row(s) started a stage again from their accelerometer or magnetometer reading, which lay on the far side of the estimate: the sensor turned without the gyro reporting it (saturated or lost? a wrong gyro axis, sign or unit?); the orientation jumps there (first: ";
+    let line: usize = err
+        .strip_prefix(prefix)
+        .and_then(|rest| rest.trim_end().strip_suffix(')'))
+        .and_then(|at| at.rsplit("flip.csv: line ").next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{err}"));
+    // within 4 s of the turn (the default's 2 s low-pass turns first, then a second of
+    // measurements in the other hemisphere)
+    assert!((302..702).contains(&line), "{err}");
+    let last = out.lines().last().unwrap();
+    let roll: f64 = last.split(',').nth(5).unwrap().parse().unwrap();
+    let heading: f64 = last.split(',').nth(7).unwrap().parse().unwrap();
+    // the field's 0.1 µT to the right puts the heading at −0.29° before and after the turn
+    assert!(
+        (roll.abs() - 180.0).abs() < 0.5 && heading.abs() < 1.0,
+        "{last}"
+    );
+}
+
+#[test]
 fn a_gyro_sample_the_filter_refuses_is_reported_or_rejected_with_strict() {
     let text = rest_rows(10).replacen("0.03,0.001", "0.03,1e300", 1);
     let (err, _) = filter_succeeds("huge.csv", &text);

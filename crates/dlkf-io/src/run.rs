@@ -34,6 +34,10 @@ pub struct Used {
     /// This row's magnetometer reading, finite, was so large that its square overflows: skipped
     /// ([`Rejection::NonFinite`]).
     pub mag_too_large: bool,
+    /// This row's accelerometer or magnetometer sample lay so far from its stage's estimate that
+    /// the stage started again from it ([`Outcome::Restarted`]): the sensor had turned over
+    /// without the gyro reporting it. The orientation jumps at this row.
+    pub restarted: bool,
 }
 
 /// Whether a measurement report is a numerical failure.
@@ -46,7 +50,7 @@ fn gyro_rejection(report: &Report<f64>) -> Option<Rejection> {
     match report.outcome {
         Outcome::Rejected(Rejection::NotInitialised) => None,
         Outcome::Rejected(reason) => Some(reason),
-        Outcome::Accepted | Outcome::Initialised => None,
+        Outcome::Accepted | Outcome::Initialised | Outcome::Restarted => None,
     }
 }
 
@@ -86,6 +90,10 @@ pub fn step(
         accel_too_large: accel
             .is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::NonFinite)),
         mag_too_large: mag.is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::NonFinite)),
+        restarted: accel
+            .iter()
+            .chain(mag.iter())
+            .any(|r| r.outcome == Outcome::Restarted),
     }
 }
 

@@ -42,6 +42,8 @@ fn vqf_total(trial: &str) -> f64 {
 }
 
 /// Filters one trial with the default settings in ENU and scores it with the movement mask.
+/// No stage ever starts again ([`dlkf::Outcome::Restarted`]): real motion never looks like a
+/// turn the gyro missed.
 fn score(path: &Path) -> Rmse {
     let settings = Settings {
         frame: NavigationFrame::Enu,
@@ -50,7 +52,13 @@ fn score(path: &Path) -> Rmse {
     let mut filter = Dlkf::new(settings).expect("default settings are valid");
     let mut previous_t = None;
     score_with(path, |s| {
-        step(&mut filter, s, previous_t);
+        let used = step(&mut filter, s, previous_t);
+        assert!(
+            !used.restarted,
+            "{}: a stage restarted at t = {} s",
+            path.display(),
+            s.t
+        );
         previous_t = Some(s.t);
         let e = dlkf::OrientationFilter::estimate(&filter).expect("initialised by the first row");
         e.best_quaternion()

@@ -6,7 +6,7 @@ use crate::frame::declination_sin_cos;
 use crate::magnetic::Context;
 use crate::real::{all_finite, checked_gyro, checked_vector};
 use crate::rest::{growing_memory_gain, lowpass_gain};
-use crate::stage::{transition, StageState, VectorKf};
+use crate::stage::{transition, Restart, StageState, VectorKf};
 use crate::state::{BiasState, FieldState, GravityState, MagneticState, RestState, State};
 use crate::vector::{cov_to_na, from_na, product, to_na};
 use crate::{
@@ -14,6 +14,16 @@ use crate::{
     Rejection, Report, Settings, SettingsError, Vec3,
 };
 use nalgebra::{Matrix3, Vector3};
+
+/// How long the gravity measurements must point into the other hemisphere than the predicted
+/// gravity before the gravity stage starts again from them, s (see [`Outcome::Restarted`]).
+///
+/// Gravity more than 90° from the accelerometer's specific force for a second takes an
+/// acceleration of more than `g` downwards for that long, which handheld and vehicle motion
+/// never has: the gyro has missed a turn (it was off, lost or saturated). A stage whose gain is
+/// small (the default's low-pass while the samples disagree with the prediction) would take tens
+/// of seconds to rotate its vector that far; a restart after this long mends it at once.
+pub const FAR_SIDE_RESTART_TIME: f64 = 1.0;
 
 /// Values derived once from [`Settings`] (VQF's "coefficients"): what the update equations use.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,7 +52,7 @@ impl core::error::Error for StateError {}
 impl core::fmt::Display for StateError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(
-            "state has a non-finite value, a covariance that is not symmetric positive definite, a vector without a direction or too short to grow back, or a magnetic stage the settings do not have (another model, or the stage switched off)",
+            "state has a non-finite value, a covariance that is not symmetric positive definite, a vector without a direction or too short to be an estimate, or a magnetic stage the settings do not have (another model, or the stage switched off)",
         )
     }
 }
@@ -120,8 +130,9 @@ impl<T: Real> Dlkf<T> {
     /// filter built with it off takes a state with a magnetic stage after
     /// `set_magnetic_stage(true)`); a vector the filter could not recover from: a gravity vector
     /// shorter than a tenth of [`Settings::gravity`], or (with [`Settings::mag_gate`] on) a field
-    /// vector shorter than a thousandth of the gate's reference magnitude (a stage's uncertainty
-    /// is capped at its vector's length, so a vector too short never grows back).
+    /// vector shorter than a thousandth of the gate's reference magnitude (no estimate: a stage's
+    /// uncertainty is capped at its vector's length, so such a vector could not be corrected,
+    /// only started again at a measurement, [`Outcome::Restarted`]).
     pub fn set_state(&mut self, state: &State<T>) -> Result<(), StateError> {
         let fits = state.magnetic.is_none_or(|m| {
             self.settings.magnetic_stage
@@ -309,22 +320,33 @@ impl<T: Real> Dlkf<T> {
         Ok((r, inside))
     }
 
+    /// How the gravity stage starts at the raw gravity sample `z`: with the start-up's
+    /// `gravity_std` when start-up is on, [`Settings::initial_gravity_std`] otherwise; at
+    /// initialisation, and again after a turn the gyro did not report.
+    fn gravity_restart(&self, z: &Vector3<T>) -> Restart<T> {
+        let s = &self.settings;
+        let std = s.startup.map_or(s.initial_gravity_std, |s| s.gravity_std);
+        Restart {
+            at: *z,
+            overdue: false,
+            length: s.gravity,
+            variance: std * std,
+        }
+    }
+
     fn init_gravity(&mut self, z: &Vector3<T>, accel: &Vector3<T>) -> Report<T> {
-        if !self.settings.initialises(z.norm()) {
+        if !self.settings.initialises(z.norm_squared()) {
             return Report::rejected(Rejection::AccelerationNorm);
         }
-        let std = self
-            .settings
-            .startup
-            .map_or(self.settings.initial_gravity_std, |s| s.gravity_std);
         self.state.gravity = Some(GravityState {
-            kf: VectorKf::new(*z, std * std).state(),
+            kf: VectorKf::new(*z, self.gravity_restart(z).variance).state(),
             filtered: from_na(z),
             samples: T::one(),
             gyro_only_time: T::zero(),
             consistent_time: T::zero(),
             since_consistent: None,
             since_sample: T::zero(),
+            far_side_time: T::zero(),
         });
         self.state.time = T::zero();
         if self.settings.rest_bias.is_some() {
@@ -356,9 +378,10 @@ fn gated<T: Real>(reason: Rejection, z: &Vector3<T>, x: &Vector3<T>) -> Report<T
     }
 }
 
-fn accepted<T: Real>(z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
+/// The report of a measurement used with `outcome` (accepted or restarted), with its innovation.
+fn used<T: Real>(outcome: Outcome, z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
     Report {
-        outcome: Outcome::Accepted,
+        outcome,
         innovation: Some(from_na(&(z - x))),
     }
 }
@@ -438,13 +461,38 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let report = match self.accel_variance(&g, &z, direct) {
             Err(reason) => gated(reason, &measurement, &before),
             Ok((r, inside)) => {
+                let far = measurement.dot(&before) < T::zero()
+                    && self.settings.initialises(measurement.norm_squared());
+                g.far_side_time = if far {
+                    g.far_side_time + g.since_sample
+                } else {
+                    T::zero()
+                };
                 let mut kf = VectorKf::from_state(&g.kf);
                 if kf.correct(&measurement, r) {
+                    let restart = Restart {
+                        overdue: g.far_side_time >= T::lit(FAR_SIDE_RESTART_TIME),
+                        ..self.gravity_restart(&z)
+                    };
+                    let outcome = restart.apply(&mut kf);
                     g.kf = kf.state();
-                    if inside {
+                    if outcome == Outcome::Restarted {
+                        g.filtered = from_na(&z); // a low-pass across the turn means nothing
+                        g.far_side_time = T::zero();
+                        // the field estimate, propagated by the same gyro, is as wrong: the
+                        // next magnetometer sample initialises the magnetic stage again. Now,
+                        // unless the check below will reject the sample (the low-pass is the
+                        // finite sample, and with no magnetic stage nothing is coupled)
+                        if self.settings.rest_bias.is_none()
+                            || rest.is_finite() && all_finite(&bias.bias)
+                        {
+                            self.state.magnetic = None;
+                        }
+                    }
+                    if inside || outcome == Outcome::Restarted {
                         g.gyro_only_time = T::zero();
                     }
-                    accepted(&measurement, &before)
+                    used(outcome, &measurement, &before)
                 } else {
                     gated(Rejection::Numerical, &measurement, &before)
                 }
@@ -527,7 +575,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             stage.since_sample = T::zero(); // this sample's time step has been taken in
         }
         match result {
-            Ok(()) => accepted(&m, &x),
+            Ok(outcome) => used(outcome, &m, &x),
             Err(reason) => gated(reason, &m, &x),
         }
     }

@@ -4,10 +4,10 @@
 use crate::estimate::FieldUncertainty;
 use crate::real::{all_finite, max, min};
 use crate::rest::{growing_memory_gain, lowpass_gain};
-use crate::stage::VectorKf;
+use crate::stage::{Restart, VectorKf};
 use crate::state::{FieldCandidate, FieldState, MagneticState};
 use crate::vector::{cov_to_na, from_na, product, to_na, unit, Vec3};
-use crate::{FieldReference, MagGate, MagneticModel, Real, Rejection, Settings};
+use crate::{FieldReference, MagGate, MagneticModel, Outcome, Real, Rejection, Settings};
 use nalgebra::{Matrix3, Vector3};
 
 /// How long a run of samples outside [`MagGate::glitch_ratio`]'s limits lasts before it is
@@ -98,21 +98,7 @@ fn gain<T: Real>(ctx: &Context<T>, tau: T, n: T) -> T {
 impl<T: Real> MagneticState<T> {
     /// A stage initialised to the sample `m` (field units) with gravity's down vector `down`.
     pub(crate) fn new(settings: &Settings<T>, m: &Vector3<T>, down: &Vector3<T>) -> Self {
-        let field = match settings.magnetic_model {
-            MagneticModel::Vector => {
-                let var = settings.initial_mag_std * settings.initial_mag_std;
-                FieldState::Vector(VectorKf::new(*m, var).state())
-            }
-            MagneticModel::Heading(_) => {
-                let horizontal = (m - down * m.dot(down)).norm();
-                let from_noise = settings.mag_noise_std / horizontal;
-                let std = settings.startup.map_or(from_noise, |s| s.heading_std);
-                FieldState::Heading {
-                    vector: from_na(m),
-                    heading_variance: std * std,
-                }
-            }
-        };
+        let field = initial_field(settings, m, down);
         let (norm, dip) = match settings.mag_gate.map(|g| g.reference) {
             Some(FieldReference::Known { norm, dip }) => {
                 (norm, dip.unwrap_or_else(|| dip_angle(m, down)))
@@ -405,22 +391,33 @@ impl<T: Real> MagneticState<T> {
         }
     }
 
-    /// The measurement update with an accepted sample `m`.
+    /// The measurement update with an accepted sample `m`: [`Outcome::Accepted`], or
+    /// [`Outcome::Restarted`] when the vector model's stage starts again at `m` (see
+    /// [`Restart`]; its usual length is the gate's reference magnitude, its variance
+    /// [`Settings::initial_mag_std`] squared).
     #[inline(always)]
     pub(crate) fn correct(
         &mut self,
         settings: &Settings<T>,
         m: &Vector3<T>,
         ctx: &Context<T>,
-    ) -> Result<(), Rejection> {
+    ) -> Result<Outcome, Rejection> {
         let r = settings.mag_noise_std * settings.mag_noise_std;
         match (&mut self.field, &settings.magnetic_model) {
             (FieldState::Vector(s), _) => {
+                let restart = Restart {
+                    at: *m,
+                    overdue: false,
+                    length: self.reference_norm,
+                    variance: settings.initial_mag_std * settings.initial_mag_std,
+                };
                 let mut kf = VectorKf::from_state(s);
                 if !kf.correct(m, r) {
                     return Err(Rejection::Numerical);
                 }
+                let outcome = restart.apply(&mut kf);
                 *s = kf.state();
+                Ok(outcome)
             }
             (
                 FieldState::Heading {
@@ -459,15 +456,69 @@ impl<T: Real> MagneticState<T> {
                 }
                 *vector = from_na(&next);
                 *heading_variance = variance;
+                Ok(Outcome::Accepted)
             }
         }
-        Ok(())
+    }
+}
+
+/// The field estimate a stage starts with at the sample `m` (field units), with gravity's down
+/// vector `down`: the vector model's `m` with [`Settings::initial_mag_std`], the heading
+/// model's heading with the start-up's `heading_std`, or the magnetometer noise's share of
+/// `m`'s horizontal part (at most π rad).
+fn initial_field<T: Real>(
+    settings: &Settings<T>,
+    m: &Vector3<T>,
+    down: &Vector3<T>,
+) -> FieldState<T> {
+    match settings.magnetic_model {
+        MagneticModel::Vector => {
+            let var = settings.initial_mag_std * settings.initial_mag_std;
+            FieldState::Vector(VectorKf::new(*m, var).state())
+        }
+        MagneticModel::Heading(_) => {
+            let horizontal = (m - down * m.dot(down)).norm();
+            // at most π: a field along the vertical (no horizontal part) says nothing of heading
+            let from_noise = min(settings.mag_noise_std / horizontal, T::pi());
+            let std = settings.startup.map_or(from_noise, |s| s.heading_std);
+            FieldState::Heading {
+                vector: from_na(m),
+                heading_variance: std * std,
+            }
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_vertical_first_field_starts_the_heading_model_with_a_finite_variance() {
+        // without start-up the heading's variance is the noise's share of the horizontal part,
+        // which a field along the vertical does not have: π², not infinity (an invalid state)
+        let settings = Settings::<f64> {
+            startup: None,
+            ..Settings::default()
+        };
+        let down = Vector3::new(0.0, 0.0, 1.0);
+        let stage = MagneticState::new(&settings, &Vector3::new(0.0, 0.0, 45.0), &down);
+        let FieldState::Heading {
+            heading_variance, ..
+        } = stage.field
+        else {
+            panic!("the default is the heading model")
+        };
+        assert_eq!(heading_variance, core::f64::consts::PI.powi(2));
+        let tilted = MagneticState::new(&settings, &Vector3::new(20.0, 0.0, 45.0), &down);
+        let FieldState::Heading {
+            heading_variance, ..
+        } = tilted.field
+        else {
+            panic!("the default is the heading model")
+        };
+        assert_eq!(heading_variance, (settings.mag_noise_std / 20.0).powi(2));
+    }
 
     #[test]
     fn dip_angles_known_by_hand() {

@@ -154,9 +154,26 @@ pub(crate) fn checked_vector<T: Real>(
     }
 }
 
+/// Whether a vector whose squared length is `norm_squared` is within half of `length` of it
+/// (`length/2 ≤ ‖v‖ ≤ 3·length/2`), tested on the squares: no square root.
+#[inline(always)]
+pub(crate) fn near_length<T: Real>(norm_squared: T, length: T) -> bool {
+    let l2 = length * length;
+    norm_squared >= l2 * T::lit(0.25) && norm_squared <= l2 * T::lit(2.25)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn near_length_is_within_half_of_the_length() {
+        // squared lengths against a length of 2: from 1 to 3 inclusive
+        for (norm_squared, near) in [(0.99, false), (1.0, true), (4.0, true), (9.0, true)] {
+            assert_eq!(near_length(norm_squared, 2.0_f64), near, "{norm_squared}");
+        }
+        assert!(!near_length(9.01, 2.0_f64) && !near_length(0.0, 2.0_f64));
+    }
 
     #[test]
     fn min_and_max_agree_with_the_float_methods() {

@@ -98,6 +98,16 @@ pub enum Outcome {
     Accepted,
     /// The input initialised its stage (its state is set to the measurement).
     Initialised,
+    /// The stage was set to the measurement again, as at initialisation, because the gyro
+    /// cannot have reported a turn (it was off, lost or saturated): the update would have left
+    /// less than half of the stage's vector (a measurement more than about 120° away), or the
+    /// gravity measurements have pointed more than 90° from the prediction for
+    /// [`crate::FAR_SIDE_RESTART_TIME`]. A gravity restart also drops the magnetic stage (the
+    /// field estimate, propagated by the same gyro, is as wrong): no heading is reported until
+    /// the next magnetometer sample initialises it again ([`Outcome::Initialised`]), as at the
+    /// start, learning the gate's reference again unless it is known. The orientation jumps
+    /// here.
+    Restarted,
     /// The input was not used by the estimate (see [`Rejection`] for what it may still feed).
     Rejected(Rejection),
 }

@@ -820,10 +820,10 @@ impl<T: Real> Settings<T> {
         (z_norm - self.gravity).abs()
     }
 
-    /// Whether an accelerometer sample of magnitude `z_norm` (m/s²) may initialise the gravity
-    /// stage: within `g/2` of `g` (see [`Settings::gravity`]).
-    pub(crate) fn initialises(&self, z_norm: T) -> bool {
-        self.norm_deviation(z_norm) <= self.gravity * T::lit(0.5)
+    /// Whether an accelerometer sample of squared magnitude `norm_squared` ((m/s²)²) may
+    /// initialise the gravity stage: within `g/2` of `g` (see [`Settings::gravity`]).
+    pub(crate) fn initialises(&self, norm_squared: T) -> bool {
+        crate::real::near_length(norm_squared, self.gravity)
     }
 
     /// [`Settings::accel_max_g`]'s test of an accelerometer sample whose squared magnitude

@@ -6,7 +6,7 @@ use crate::vector::{
     cov_from_na, cov_to_na, from_na, mat_to_na, product, product_transposed, symmetric_product,
     to_na, Mat3, Vec3,
 };
-use crate::Real;
+use crate::{Outcome, Real};
 use nalgebra::{Matrix3, Vector3};
 
 /// The inspectable, restorable state of one stage: the vector estimate and its covariance.
@@ -117,6 +117,50 @@ pub(crate) struct VectorKf<T: Real> {
     pub(crate) p: Matrix3<T>,
 }
 
+/// When a measurement update starts a stage again from the measurement instead.
+///
+/// A rotation keeps the vector's length, and a correction towards a measurement of about that
+/// length less than 120° away leaves more than half of it. Only a measurement far on the other
+/// side leaves less: the sensor turned over while the gyro did not report it (it was off, lost or
+/// saturated). The linear update then takes the vector through zero, where `Q` (which grows with
+/// its square, Eq 17) and the cap on `P⁻` (its squared length) vanish, and the gain with them:
+/// the stage would stay near zero length for minutes. So when the corrected vector is shorter
+/// than half of both [`Self::length`] and the raw sample [`Self::at`] (or the measurements have
+/// pointed away for too long: [`Self::overdue`]), the stage is set to that sample, with
+/// `variance·I`, as at initialisation ([`Self::apply`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Restart<T: Real> {
+    /// The raw sample to start from (the measurement itself, or the sample a low-pass
+    /// measurement was made of: a low-pass across the turn passes through zero too).
+    pub(crate) at: Vector3<T>,
+    /// Start again whatever the update gives: the measurements have pointed away from the vector
+    /// for too long ([`crate::FAR_SIDE_RESTART_TIME`]).
+    pub(crate) overdue: bool,
+    /// The vector's usual length (gravity: [`crate::Settings::gravity`]; the field: the gate's
+    /// reference magnitude), its units.
+    pub(crate) length: T,
+    /// The variance of each component after a restart, units².
+    pub(crate) variance: T,
+}
+
+impl<T: Real> Restart<T> {
+    /// After a correction of `kf`: starts it again at [`Self::at`] when that is of about the
+    /// usual length (within half of [`Self::length`], as a sample that initialises the gravity
+    /// stage) and the stage is [`Self::overdue`] or its vector shorter than half of both.
+    #[inline(always)]
+    pub(crate) fn apply(&self, kf: &mut VectorKf<T>) -> Outcome {
+        let x2 = kf.x.norm_squared() * T::lit(4.0);
+        let at2 = self.at.norm_squared();
+        let needed = self.overdue || x2 < self.length * self.length && x2 < at2;
+        if needed && crate::real::near_length(at2, self.length) {
+            *kf = VectorKf::new(self.at, self.variance);
+            Outcome::Restarted
+        } else {
+            Outcome::Accepted
+        }
+    }
+}
+
 impl<T: Real> VectorKf<T> {
     /// A stage initialised to the measurement `z` with covariance `variance·I`.
     pub(crate) fn new(z: Vector3<T>, variance: T) -> Self {
@@ -183,7 +227,8 @@ impl<T: Real> VectorKf<T> {
     /// `x = x⁻ + K(z − x⁻)`. Because `P⁻` and `P⁻ + rI` commute, `K` is symmetric (only its
     /// upper triangle is computed) and the Joseph form `(I−K)P⁻(I−K)ᵀ + rKKᵀ` equals
     /// `(I−K)P⁻ = r·K` exactly, which is the posterior: symmetric positive definite by construction.
-    /// Returns `false` (state unchanged) when `S = P⁻ + rI` cannot be inverted.
+    /// Returns `false` (state unchanged) when `S = P⁻ + rI` cannot be inverted. A caller then
+    /// asks [`Restart::apply`] whether the stage must start again.
     ///
     /// `K` does not depend on the unit of the measured vector, but `det S` grows with its cube:
     /// with variances outside about 5e-11 … 3e10 units² in `f32` (a magnetometer read in tesla: a

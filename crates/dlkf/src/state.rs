@@ -55,6 +55,10 @@ pub struct GravityState<T> {
     /// the time step of the accelerometer's low-pass and timers, so that they keep their time
     /// constants when the accelerometer is slower than the gyro.
     pub since_sample: T,
+    /// How long the gravity measurements have pointed into the other hemisphere than the
+    /// predicted gravity (more than 90° from it, of a magnitude that could initialise the
+    /// filter), s; at [`crate::FAR_SIDE_RESTART_TIME`] the stage starts again.
+    pub far_side_time: T,
 }
 
 /// The field estimate of the magnetic stage, by model.
@@ -166,6 +170,7 @@ impl<T: Real> GravityState<T> {
                 self.gyro_only_time,
                 self.consistent_time,
                 self.since_sample,
+                self.far_side_time,
             ])
             && self.since_consistent.is_none_or(|t| t.is_finite())
     }
@@ -276,6 +281,7 @@ impl<T: Real> State<T> {
                 g.consistent_time,
                 g.since_consistent.unwrap_or(T::zero()),
                 g.since_sample,
+                g.far_side_time,
             ])
         });
         let magnetic = self.magnetic.is_none_or(|m| {

@@ -263,7 +263,7 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
             Err(r) => return Report::rejected(r),
         };
         if !self.gravity_ready {
-            if !self.settings.base.initialises(z.norm()) {
+            if !self.settings.base.initialises(z.norm_squared()) {
                 return Report::rejected(Rejection::AccelerationNorm);
             }
             self.init_block(GRAVITY, &z, self.settings.base.initial_gravity_std);

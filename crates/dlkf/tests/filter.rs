@@ -469,8 +469,8 @@ fn state_can_be_saved_and_restored() {
             |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().kf.vector[2] = f64::MAX,
             // its square underflows to zero: no direction the filter can compute
             |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().kf.vector = [1e-170, 0.0, 0.0],
-            // too short to grow back (the uncertainty is capped at the vector's length): under
-            // a tenth of g, and a field under a thousandth of the gate's reference
+            // too short to be an estimate (the uncertainty is capped at the vector's length):
+            // under a tenth of g, and a field under a thousandth of the gate's reference
             |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().kf.vector = [0.5, 0.0, 0.0],
             |s: &mut dlkf::State<f64>| match &mut s.magnetic.as_mut().unwrap().field {
                 FieldState::Vector(k) => k.vector = [1e-160, 0.0, 0.0],

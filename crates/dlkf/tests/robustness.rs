@@ -779,3 +779,128 @@ fn a_magnetometer_glitch_changes_nothing() {
         assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) < 1e-2);
     }
 }
+
+/// A turn the gyro did not report (it was off, lost or saturated, or a device turned over while
+/// switched off resumes from a saved state) leaves the measurements on the far side of the
+/// estimate. The linear update takes the vector through zero length, where its process noise
+/// and its covariance cap (both of its squared length) vanish: before the restart,
+/// `paper()`'s gravity estimate was 0.000 m/s² long from 3 s after a turn of 180° for as long
+/// as it was watched (30 s), and `default()`, whose gain is small while the samples disagree
+/// with the prediction, was still 179° off after 10 s. Now the gravity stage starts again from
+/// the measurement (reported as [`Outcome::Restarted`], once) when the update would leave less
+/// than half of it or after [`dlkf::FAR_SIDE_RESTART_TIME`] of measurements more than 90° away,
+/// and the field stage is initialised again at the next magnetometer sample: `paper()` was
+/// right within 1 s of each
+/// turn below, `default()` (whose 2 s low-pass first has to turn) within 4 s. A turn that
+/// leaves gravity less than 90° off is corrected at the filter's usual rate (the last case:
+/// tilt 70° off, `default()` within 1° after 13 s, its heading after its heading gate's
+/// `max_gyro_only_time`).
+#[test]
+fn a_turn_the_gyro_did_not_report_starts_the_stages_again() {
+    let start = q_deg(0.0, 0.0, 30.0);
+    let turns = [
+        ([1.0, 0.0, 0.0], 180.0_f64, true),
+        ([1.0, 0.0, 0.0], 165.0, true),
+        ([0.0, 1.0, 0.0], 170.0, true),
+        ([0.6, 0.0, 0.8], 175.0, false),
+    ];
+    let presets = [
+        ("paper", Settings::paper(), 1.5),
+        ("default", Settings::default(), 4.0),
+    ];
+    for (name, preset, within) in presets {
+        for (axis, angle, restarts) in turns {
+            let mut f = Dlkf::<f64>::new(preset).unwrap();
+            let mut rng = common::Rng::new(7);
+            let mut run = |f: &mut Dlkf<f64>, q: &Quaternion<f64>, seconds: f64| {
+                // gravity restarts, field restarts, field initialisations
+                let mut restarted = [0, 0, 0];
+                for _ in 0..(seconds * 100.0).round() as usize {
+                    let r = f.update(
+                        rng.gauss3(0.005),
+                        add(accel_at_rest(q), rng.gauss3(0.02)),
+                        Some(add(mag_reading(q), rng.gauss3(0.2))),
+                        0.01,
+                    );
+                    restarted[0] += usize::from(r.accel.outcome == Outcome::Restarted);
+                    let mag = r.mag.unwrap().outcome;
+                    restarted[1] += usize::from(mag == Outcome::Restarted);
+                    restarted[2] += usize::from(mag == Outcome::Initialised);
+                }
+                restarted
+            };
+            assert_eq!(
+                run(&mut f, &start, 6.0),
+                [0, 0, 1],
+                "{name}: before the turn"
+            );
+            let turned = start * Quaternion::from_axis_angle(axis, angle.to_radians());
+            let at = format!("{name}, {angle}° about {axis:?}");
+            let restarted = run(&mut f, &turned, within);
+            let tilt = |f: &Dlkf<f64>| {
+                let e = f.estimate().unwrap();
+                e.tilt_quaternion().angle_to(&tilt_of(&turned)).to_degrees()
+            };
+            if !restarts {
+                assert_eq!(restarted, [0, 0, 0], "{at}");
+                assert!(tilt(&f) > 5.0, "{at}: tilt {:.2}°", tilt(&f));
+                continue;
+            }
+            // the field stage is initialised again after gravity's restart (the vector model's
+            // own may come first)
+            assert_eq!([restarted[0], restarted[2]], [1, 1], "{at}: {restarted:?}");
+            assert!(restarted[1] <= 1, "{at}: {restarted:?}");
+            // right, and from here on without another restart
+            for (seconds, expected) in [(0.0, [0, 0, 0]), (5.0, [0, 0, 0])] {
+                assert_eq!(run(&mut f, &turned, seconds), expected, "{at}: after");
+                let e = f.estimate().unwrap();
+                let error = e.quaternion().unwrap().angle_to(&turned).to_degrees();
+                let g = f.state().gravity.unwrap().kf.vector;
+                let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+                assert!(error < 0.5 && tilt(&f) < 0.5, "{at}: {error:.3}° off");
+                assert!((length - G).abs() < 0.05, "{at}: |g| {length:.3} m/s²");
+            }
+        }
+    }
+}
+
+/// Between a gravity restart and the next magnetometer sample (sensors read at different rates)
+/// the stale field gives no heading; that sample initialises the magnetic stage again.
+#[test]
+fn no_heading_is_reported_from_the_field_of_before_a_restart() {
+    let mut f = Dlkf::<f64>::new(Settings::paper()).unwrap();
+    let level = q_deg(0.0, 0.0, 30.0);
+    for _ in 0..200 {
+        f.update(
+            [0.0; 3],
+            accel_at_rest(&level),
+            Some(mag_reading(&level)),
+            0.01,
+        );
+    }
+    let turned = level * Quaternion::from_axis_angle([0.0, 1.0, 0.0], 170f64.to_radians());
+    let mut steps = 0;
+    while f.update_accel(accel_at_rest(&turned)).outcome != Outcome::Restarted {
+        assert!(f.estimate().unwrap().yaw().is_some());
+        f.update_gyro([0.0; 3], 0.01);
+        steps += 1;
+        assert!(steps < 200, "no restart within 2 s");
+    }
+    let e = f.estimate().unwrap();
+    assert!(e.yaw().is_none() && e.quaternion().is_none(), "{e:?}");
+    assert!(e.tilt_quaternion().angle_to(&tilt_of(&turned)) < 1e-3);
+    f.update_gyro([0.0; 3], 0.01);
+    assert!(f.estimate().unwrap().yaw().is_none());
+    let report = f.update_mag(mag_reading(&turned));
+    assert_eq!(report.outcome, Outcome::Initialised);
+    let q = f.estimate().unwrap().quaternion().unwrap();
+    assert!(q.angle_to(&turned).to_degrees() < 0.1, "{q:?}");
+}
+
+/// The tilt part (roll and pitch, zero yaw) of `q`.
+fn tilt_of(q: &Quaternion<f64>) -> Quaternion<f64> {
+    Quaternion::from_euler(dlkf::EulerAngles {
+        yaw: 0.0,
+        ..q.to_euler()
+    })
+}

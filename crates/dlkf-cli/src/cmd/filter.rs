@@ -123,6 +123,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut previous_t = None;
     let mut gyro_rejected = (0_u64, None);
     let mut numerical = (0_u64, None);
+    let mut stage_restarts = (0_u64, None);
     let mut glitches: [(u64, Option<String>); 4] = Default::default();
     let (mut estimated, mut headed) = (0_u64, 0_u64);
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity)
@@ -184,10 +185,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             glitches[k].1.get_or_insert(at);
         }
         if used.numerical {
-            numerical.0 += 1;
-            numerical
-                .1
-                .get_or_insert_with(|| format!("{}: line {}", reader.file(), reader.line()));
+            count(
+                &mut numerical,
+                format!("{}: line {}", reader.file(), reader.line()),
+            );
+        }
+        if used.restarted {
+            count(
+                &mut stage_restarts,
+                format!("{}: line {}", reader.file(), reader.line()),
+            );
         }
         previous_t = Some(sample.t);
         let estimate = filter.estimate();
@@ -266,6 +273,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     for s in saturation.findings() {
         eprintln!("dlkf: warning: {}: {s}", reader.file());
+    }
+    if let (n, Some(first)) = stage_restarts {
+        eprintln!(
+            "dlkf: warning: {n} row(s) started a stage again from their accelerometer or magnetometer reading, which lay on the far side of the estimate: the sensor turned without the gyro reporting it (saturated or lost? a wrong gyro axis, sign or unit?); the orientation jumps there (first: {first})"
+        );
     }
     if let (n, Some(first)) = numerical {
         eprintln!(
