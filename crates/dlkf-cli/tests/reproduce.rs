@@ -76,6 +76,10 @@ fn quick_reproduction_meets_the_stated_bounds() {
     let broad = &s["broad"];
     assert_eq!(broad["available"], Value::Bool(true));
     assert_eq!(broad["trials"].as_array().map(Vec::len), Some(3));
+    // each per-trial entry names its trial, in the order of `trials`
+    for (k, trial) in broad["trials"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(&broad["default"]["per_trial"][k]["trial"], trial);
+    }
     let total = |k: &str| num(broad, &[k, "mean", "total_deg"]);
     assert!(
         total("default") < total("paper"),

@@ -515,7 +515,7 @@ fn summary(
     json.insert("available".into(), true.into());
     json.insert("trials".into(), names.to_vec().into());
     for ((c, r), m) in configs.iter().zip(results).zip(means) {
-        let per: Vec<_> = r.iter().map(|e| json!({"total_deg": e.total, "heading_deg": e.heading, "inclination_deg": e.inclination})).collect();
+        let per: Vec<_> = r.iter().zip(names).map(|(e, name)| json!({"trial": name, "total_deg": e.total, "heading_deg": e.heading, "inclination_deg": e.inclination})).collect();
         json.insert(
             c.key.into(),
             json!({"method": c.method(), "mean": {"total_deg": m.total, "heading_deg": m.heading, "inclination_deg": m.inclination}, "per_trial": per}),
