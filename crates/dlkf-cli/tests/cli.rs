@@ -752,6 +752,17 @@ fn timestamps_in_milliseconds_are_read_with_time_unit() {
         err.contains("timestamps in microseconds? (--time-unit us)"),
         "{err}"
     );
+    // and the other way: seconds read as milliseconds give steps of 10 µs
+    let input = write(dir.path(), "s.csv", &seconds);
+    let a = filter(&input, &out)
+        .args(["--time-unit", "ms"])
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert!(
+        err.contains("s.csv: 399 of the 399 time steps are shorter than 20 µs, expected the steps of a sensor sampled at 50 kHz or slower: timestamps in seconds? (--time-unit s)"),
+        "{err}"
+    );
 }
 
 /// A gap in the timestamps is said: the filter propagated across it with one gyro reading.

@@ -108,6 +108,16 @@ impl TimeUnit {
         }
     }
 
+    /// The unit a thousand times coarser (`None` above seconds).
+    pub fn coarser(self) -> Option<Self> {
+        match self {
+            Self::Second => None,
+            Self::Millisecond => Some(Self::Second),
+            Self::Microsecond => Some(Self::Millisecond),
+            Self::Nanosecond => Some(Self::Microsecond),
+        }
+    }
+
     /// The unit's name, plural (`"milliseconds"`).
     pub fn name(self) -> &'static str {
         match self {

@@ -27,7 +27,9 @@
 //! - **Time.** An IMU samples at 1 Hz or faster: most time steps longer than [`LONG_STEP`] are
 //!   timestamps in milliseconds, microseconds or nanoseconds ([`UnitProblem::TimeSteps`]),
 //!   whatever the motion; the gyro's check names milliseconds above about 670 Hz, where their
-//!   steps are shorter.
+//!   steps are shorter. No IMU samples faster than 50 kHz either: most steps, and their mean,
+//!   shorter than [`SHORT_STEP`] are timestamps read in a unit finer than theirs (seconds read
+//!   with `--time-unit ms`, [`UnitProblem::ShortTimeSteps`]).
 
 use crate::{four_decimals, ImuSample, TimeUnit};
 use dlkf::{Quaternion, STANDARD_GRAVITY};
@@ -62,6 +64,12 @@ pub const LONG_STEP: f64 = 1.5;
 /// names: an IMU sampled at 10 Hz … 10 kHz has steps of 0.1 … 100 ms, 100 … 1e5 µs,
 /// 1e5 … 1e8 ns (a hint: below 10 Hz and at 10 kHz the units overlap).
 const TIME_STEPS: [f64; 3] = [LONG_STEP, 100.0, 1e5];
+/// A time step shorter than this is implausible for an IMU, s (see
+/// [`UnitProblem::ShortTimeSteps`]): the fastest MEMS gyros output 32 kHz (31 µs steps).
+pub const SHORT_STEP: f64 = 2e-5;
+/// The steps (in the unit the reader was told, as seconds) below which most steps, and their
+/// mean, point to a time column 1000, 10⁶ and 10⁹ times coarser than that unit.
+const SHORT_STEPS: [f64; 3] = [SHORT_STEP, 2e-8, 2e-11];
 /// Coherence below which the readings as given are called incoherent: on the recordings of
 /// `tests/units_check.rs` (BROAD's eleven trials and the simulator's scenarios, in their right
 /// units) it is at least 0.93.
@@ -240,17 +248,22 @@ impl Reading {
             Self::AsGiven | Self::GyroAxes(_) => "the units are as given".into(),
             Self::GyroInDegrees => "gyro readings in °/s? (--gyro-unit deg/s)".into(),
             Self::GyroInRadians => "gyro readings in rad/s read as °/s? (--gyro-unit rad/s)".into(),
-            Self::TimeInMilliseconds => time_hint(time_unit.finer()),
+            Self::TimeInMilliseconds => time_hint(time_unit.finer(), false),
         }
     }
 }
 
 /// The question naming the time unit the timestamps are likely in (`None`: finer than
-/// nanoseconds).
-fn time_hint(unit: Option<TimeUnit>) -> String {
+/// nanoseconds, or with `coarser` coarser than seconds).
+fn time_hint(unit: Option<TimeUnit>, coarser: bool) -> String {
+    let beyond = if coarser {
+        "coarser than seconds"
+    } else {
+        "finer than nanoseconds"
+    };
     match unit {
         Some(u) => format!("timestamps in {}? (--time-unit {})", u.name(), u.option()),
-        None => "timestamps in a unit finer than nanoseconds? (check the time column)".into(),
+        None => format!("timestamps in a unit {beyond}? (check the time column)"),
     }
 }
 
@@ -265,6 +278,17 @@ pub enum UnitProblem {
         steps: u64,
         /// The unit most of the steps point to, the unit the reader was told made 1000, 10⁶ or
         /// 10⁹ times finer; `None` when that is finer than nanoseconds.
+        unit: Option<TimeUnit>,
+    },
+    /// Most time steps, and their mean, are shorter than [`SHORT_STEP`]: no IMU samples faster
+    /// than 50 kHz.
+    ShortTimeSteps {
+        /// The time steps shorter than [`SHORT_STEP`].
+        short: u64,
+        /// All time steps.
+        steps: u64,
+        /// The unit most of the steps point to, the unit the reader was told made 1000, 10⁶ or
+        /// 10⁹ times coarser; `None` when that is coarser than seconds.
         unit: Option<TimeUnit>,
     },
     /// Most of the accelerometer's readings are far from gravity (beyond `g/3 … 3g`).
@@ -318,7 +342,14 @@ impl core::fmt::Display for UnitProblem {
             Self::TimeSteps { long, steps, unit } => write!(
                 f,
                 "{long} of the {steps} time steps are longer than {LONG_STEP} s, expected the steps of a sensor sampled at 1 Hz or faster: {}",
-                time_hint(unit)
+                time_hint(unit, false)
+            ),
+            Self::ShortTimeSteps { short, steps, unit } => write!(
+                f,
+                "{short} of the {steps} time steps are shorter than {} µs, expected the steps of a sensor sampled at {} kHz or slower: {}",
+                (SHORT_STEP * 1e6).round(),
+                (1e-3 / SHORT_STEP).round(),
+                time_hint(unit, true)
             ),
             Self::Gyro {
                 as_given,
@@ -447,9 +478,12 @@ pub struct UnitCheck {
     norm_sum_of_windows: f64,
     /// Readings whose norm lies within `g/3 … 3g`.
     plausible_count: u64,
-    /// Time steps, and those longer than each step of [`TIME_STEPS`].
+    /// Time steps, their sum (s), and those longer than each step of [`TIME_STEPS`] and
+    /// shorter than each of [`SHORT_STEPS`].
     steps: u64,
+    step_sum: f64,
     long_steps: [u64; TIME_STEPS.len()],
+    short_steps: [u64; SHORT_STEPS.len()],
     /// The unit of the time column the reader was told (the hints are relative to it).
     time_unit: TimeUnit,
     previous_t: Option<f64>,
@@ -475,7 +509,9 @@ impl UnitCheck {
             norm_sum_of_windows: 0.0,
             plausible_count: 0,
             steps: 0,
+            step_sum: 0.0,
             long_steps: [0; TIME_STEPS.len()],
+            short_steps: [0; SHORT_STEPS.len()],
             time_unit: TimeUnit::Second,
             previous_t: None,
             pending_turn: [0.0; 3],
@@ -504,8 +540,12 @@ impl UnitCheck {
         let dt = previous.map_or(0.0, |p| s.t - p);
         if previous.is_some() {
             self.steps += 1;
+            self.step_sum += dt;
             for (count, step) in self.long_steps.iter_mut().zip(TIME_STEPS) {
                 *count += u64::from(dt > step);
+            }
+            for (count, step) in self.short_steps.iter_mut().zip(SHORT_STEPS) {
+                *count += u64::from(dt < step);
             }
         }
         if s.t.is_finite() && s.gyro.iter().all(|w| w.is_finite()) {
@@ -642,15 +682,25 @@ impl UnitCheck {
     }
 
     /// [`UnitProblem::TimeSteps`], when most steps are long, with the unit of the longest steps
-    /// that most of them reach.
+    /// that most of them reach; else [`UnitProblem::ShortTimeSteps`], when most steps and their
+    /// mean are short (a logger that stamps a batch of samples read at once with nearly one
+    /// time has short steps, but not on average), with the unit of the shortest.
     fn time_problem(&self) -> Option<UnitProblem> {
         let most = |count: u64| 2 * count > self.steps;
-        let k = self.long_steps.iter().rposition(|c| most(*c))?;
-        let unit = (0..=k).try_fold(self.time_unit, |u, _| u.finer());
-        Some(UnitProblem::TimeSteps {
-            long: self.long_steps[0],
+        if let Some(k) = self.long_steps.iter().rposition(|c| most(*c)) {
+            return Some(UnitProblem::TimeSteps {
+                long: self.long_steps[0],
+                steps: self.steps,
+                unit: (0..=k).try_fold(self.time_unit, |u, _| u.finer()),
+            });
+        }
+        let mean = self.step_sum / self.steps as f64;
+        let k = (0..SHORT_STEPS.len())
+            .rposition(|k| most(self.short_steps[k]) && mean < SHORT_STEPS[k])?;
+        Some(UnitProblem::ShortTimeSteps {
+            short: self.short_steps[0],
             steps: self.steps,
-            unit,
+            unit: (0..=k).try_fold(self.time_unit, |u, _| u.coarser()),
         })
     }
 

@@ -329,6 +329,74 @@ fn each_mistake_is_named() {
         .contains("timestamps in milliseconds?"));
 }
 
+/// Time steps shorter than 20 µs on most rows, and on average, are timestamps read in a unit
+/// finer than theirs (seconds read with `--time-unit ms`), named by the size of the steps; a
+/// 32 kHz gyro, and a logger that stamps each batch of samples read at once with times 1 µs
+/// apart, are not.
+#[test]
+fn short_time_steps_are_a_unit_mistake() {
+    // 2000 steps of `step` (as read, s), every `batch`-th one making up the rest of `batch`
+    // steps of `period`
+    let check = |told: TimeUnit, step: f64, batch: Option<(u32, f64)>| {
+        let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY).with_time_unit(told);
+        let mut t = 0.0;
+        for k in 0..2000 {
+            t += match batch {
+                Some((n, period)) if k % n == 0 => period * f64::from(n) - step * f64::from(n - 1),
+                _ => step,
+            };
+            check.add(&ImuSample {
+                t,
+                gyro: [1e-3, -2e-3, 0.0],
+                accel: Some([0.0, 0.0, -dlkf::STANDARD_GRAVITY]),
+                mag: None,
+            });
+        }
+        check.problem()
+    };
+    use TimeUnit::*;
+    assert_eq!(check(Second, 1.0 / 32_000.0, None), None, "32 kHz");
+    assert_eq!(check(Second, 1e-6, Some((10, 1e-3))), None, "batches");
+    for (told, step, unit, hint) in [
+        (
+            Millisecond,
+            1e-5,
+            Some(Second),
+            "timestamps in seconds? (--time-unit s)",
+        ),
+        (
+            Microsecond,
+            1e-5,
+            Some(Millisecond),
+            "timestamps in milliseconds? (--time-unit ms)",
+        ),
+        (
+            Nanosecond,
+            1e-11,
+            Some(Second),
+            "timestamps in seconds? (--time-unit s)",
+        ),
+        (
+            Second,
+            1e-5,
+            None,
+            "timestamps in a unit coarser than seconds? (check the time column)",
+        ),
+    ] {
+        let p = check(told, step, None);
+        assert_eq!(
+            p,
+            Some(UnitProblem::ShortTimeSteps {
+                short: 1999,
+                steps: 1999,
+                unit
+            }),
+            "{told:?}, {step}"
+        );
+        assert_eq!(p.unwrap().to_string(), format!("1999 of the 1999 time steps are shorter than 20 µs, expected the steps of a sensor sampled at 50 kHz or slower: {hint}"));
+    }
+}
+
 /// A sensor that does not tilt cannot show which unit its timestamps are in, but time steps of
 /// more than 1.5 s on most rows (milliseconds, microseconds or nanoseconds read as seconds)
 /// are a unit mistake, named by the size of the steps from 10 Hz to 10 kHz; a few long steps

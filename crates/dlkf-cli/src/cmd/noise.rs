@@ -257,7 +257,9 @@ fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<
         dlkf_io::UnitProblem::AccelMagnitude { mean_norm, gravity } => {
             present == 3 || mean_norm > gravity
         }
-        dlkf_io::UnitProblem::Gyro { .. } | dlkf_io::UnitProblem::TimeSteps { .. } => false,
+        dlkf_io::UnitProblem::Gyro { .. }
+        | dlkf_io::UnitProblem::TimeSteps { .. }
+        | dlkf_io::UnitProblem::ShortTimeSteps { .. } => false,
     };
     let Some(problem) = check.problem().filter(shows) else {
         if present < 3 && args.settings_out.is_some() {
