@@ -50,7 +50,7 @@ fn gyro_rejection(report: &Report<f64>) -> Option<Rejection> {
     match report.outcome {
         Outcome::Rejected(Rejection::NotInitialised) => None,
         Outcome::Rejected(reason) => Some(reason),
-        Outcome::Accepted | Outcome::Initialised | Outcome::Restarted => None,
+        _ => None, // used: accepted, initialised or restarted
     }
 }
 
@@ -109,6 +109,19 @@ mod tests {
             accel,
             mag: Some([20.0, 0.0, 40.0]),
         }
+    }
+
+    #[test]
+    fn a_state_saved_before_the_far_side_timer_existed_still_loads() {
+        let mut f = Dlkf::new(Settings::default()).unwrap();
+        step(&mut f, &sample(0.0, Some([0.0, 0.0, -9.81])), None);
+        step(&mut f, &sample(0.01, Some([0.0, 0.0, -9.81])), Some(0.0));
+        let state = *f.state();
+        let mut json = serde_json::to_value(state).unwrap();
+        let gravity = json["gravity"].as_object_mut().unwrap();
+        assert_eq!(gravity.remove("far_side_time"), Some(0.0.into()));
+        let old: dlkf::State<f64> = serde_json::from_value(json).unwrap();
+        assert_eq!(old, state);
     }
 
     #[test]

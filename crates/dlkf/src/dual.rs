@@ -16,14 +16,23 @@ use crate::{
 use nalgebra::{Matrix3, Vector3};
 
 /// How long the gravity measurements must point into the other hemisphere than the predicted
-/// gravity before the gravity stage starts again from them, s (see [`Outcome::Restarted`]).
+/// gravity, in a row and with the gyro below [`FAR_SIDE_MAX_RATE`], before the gravity stage
+/// starts again from them, s (see [`Outcome::Restarted`]).
 ///
-/// Gravity more than 90° from the accelerometer's specific force for a second takes an
-/// acceleration of more than `g` downwards for that long, which handheld and vehicle motion
-/// never has: the gyro has missed a turn (it was off, lost or saturated). A stage whose gain is
+/// Gravity more than 90° from the accelerometer's specific force takes an acceleration of more
+/// than `g` downwards. A loop (the top of an aerobatic loop or a swing, a sensor on a turning
+/// arm) has that for seconds, but turns the sensor while it does: with the gyro quiet, a second
+/// of it means the gyro missed a turn (it was off, lost or saturated). A stage whose gain is
 /// small (the default's low-pass while the samples disagree with the prediction) would take tens
 /// of seconds to rotate its vector that far; a restart after this long mends it at once.
 pub const FAR_SIDE_RESTART_TIME: f64 = 1.0;
+
+/// The largest gyro rate (bias subtracted, rad/s) at which measurements on the far side count
+/// towards [`FAR_SIDE_RESTART_TIME`]: 5°/s. A loop with more than `g` of centripetal
+/// acceleration at less than that needs a speed above 110 m/s (`a = ω·v`), beyond a sensor
+/// this filter is made for; a gyro bias above it (an uncalibrated MEMS gyro can have 5°/s)
+/// keeps this restart from acting, not the one after a collapse.
+pub const FAR_SIDE_MAX_RATE: f64 = 0.087;
 
 /// Values derived once from [`Settings`] (VQF's "coefficients"): what the update equations use.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -334,6 +343,22 @@ impl<T: Real> Dlkf<T> {
         }
     }
 
+    /// [`GravityState::far_side_time`] after the accepted gravity measurement `z` against the
+    /// predicted vector `x`: grown by the sample's time step while `z` points into the other
+    /// hemisphere, with a magnitude that could initialise the filter, and the gyro reports less
+    /// than [`FAR_SIDE_MAX_RATE`] (a gyro that tracks a turn, as in a loop or on a turning
+    /// arm, can see the specific force on the far side for seconds); zero otherwise.
+    #[inline(always)]
+    fn far_side_time(&self, g: &GravityState<T>, z: &Vector3<T>, x: &Vector3<T>) -> T {
+        let max_rate = T::lit(FAR_SIDE_MAX_RATE);
+        let quiet = to_na(self.state.last_rate).norm_squared() < max_rate * max_rate;
+        if z.dot(x) < T::zero() && quiet && self.settings.initialises(z.norm_squared()) {
+            g.far_side_time + g.since_sample
+        } else {
+            T::zero()
+        }
+    }
+
     fn init_gravity(&mut self, z: &Vector3<T>, accel: &Vector3<T>) -> Report<T> {
         if !self.settings.initialises(z.norm_squared()) {
             return Report::rejected(Rejection::AccelerationNorm);
@@ -458,18 +483,17 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let direct = self.use_directly(&mut g, &z);
         let measurement = self.gravity_measurement(&mut g, &z, direct);
         let before = to_na(g.kf.vector);
+        let rest_finite =
+            self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias);
         let report = match self.accel_variance(&g, &z, direct) {
-            Err(reason) => gated(reason, &measurement, &before),
+            Err(reason) => {
+                g.far_side_time = T::zero(); // "in a row": a skipped sample breaks the run
+                gated(reason, &measurement, &before)
+            }
             Ok((r, inside)) => {
-                let far = measurement.dot(&before) < T::zero()
-                    && self.settings.initialises(measurement.norm_squared());
-                g.far_side_time = if far {
-                    g.far_side_time + g.since_sample
-                } else {
-                    T::zero()
-                };
                 let mut kf = VectorKf::from_state(&g.kf);
                 if kf.correct(&measurement, r) {
+                    g.far_side_time = self.far_side_time(&g, &measurement, &before);
                     let restart = Restart {
                         overdue: g.far_side_time >= T::lit(FAR_SIDE_RESTART_TIME),
                         ..self.gravity_restart(&z)
@@ -483,9 +507,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
                         // next magnetometer sample initialises the magnetic stage again. Now,
                         // unless the check below will reject the sample (the low-pass is the
                         // finite sample, and with no magnetic stage nothing is coupled)
-                        if self.settings.rest_bias.is_none()
-                            || rest.is_finite() && all_finite(&bias.bias)
-                        {
+                        if rest_finite {
                             self.state.magnetic = None;
                         }
                     }
@@ -505,9 +527,8 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             .and_then(|m| m.tilt_coupled(&before, &to_na(g.kf.vector)));
         // the Kalman update checks its own result; the rest is checked here, before anything is
         // stored (finite inputs can still overflow)
-        let finite = all_finite(&g.filtered)
-            && (self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias))
-            && coupled.is_none_or(|field| field.is_finite());
+        let finite =
+            all_finite(&g.filtered) && rest_finite && coupled.is_none_or(|field| field.is_finite());
         if !finite {
             return gated(Rejection::Numerical, &measurement, &before);
         }

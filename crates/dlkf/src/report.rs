@@ -91,8 +91,9 @@ impl core::fmt::Display for Rejection {
     }
 }
 
-/// What happened to one input.
+/// What happened to one input (more outcomes may come: match with a wildcard arm).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Outcome {
     /// The input was used (propagation, or a measurement update).
     Accepted,
@@ -102,7 +103,8 @@ pub enum Outcome {
     /// cannot have reported a turn (it was off, lost or saturated): the update would have left
     /// less than half of the stage's vector (a measurement more than about 120° away), or the
     /// gravity measurements have pointed more than 90° from the prediction for
-    /// [`crate::FAR_SIDE_RESTART_TIME`]. A gravity restart also drops the magnetic stage (the
+    /// [`crate::FAR_SIDE_RESTART_TIME`] while the gyro reported less than
+    /// [`crate::FAR_SIDE_MAX_RATE`]. A gravity restart also drops the magnetic stage (the
     /// field estimate, propagated by the same gyro, is as wrong): no heading is reported until
     /// the next magnetometer sample initialises it again ([`Outcome::Initialised`]), as at the
     /// start, learning the gate's reference again unless it is known. The orientation jumps

@@ -8,6 +8,10 @@ use crate::{Real, Vec3};
 /// [`crate::Dlkf::set_state`] to resume exactly.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(deserialize = "T: serde::Deserialize<'de> + Default"))
+)]
 pub struct State<T> {
     /// The gravity stage; `None` until the first valid accelerometer sample.
     pub gravity: Option<GravityState<T>>,
@@ -55,9 +59,11 @@ pub struct GravityState<T> {
     /// the time step of the accelerometer's low-pass and timers, so that they keep their time
     /// constants when the accelerometer is slower than the gyro.
     pub since_sample: T,
-    /// How long the gravity measurements have pointed into the other hemisphere than the
-    /// predicted gravity (more than 90° from it, of a magnitude that could initialise the
-    /// filter), s; at [`crate::FAR_SIDE_RESTART_TIME`] the stage starts again.
+    /// How long the accepted gravity measurements have pointed into the other hemisphere than
+    /// the predicted gravity, in a row (more than 90° from it, of a magnitude that could
+    /// initialise the filter, with the gyro below [`crate::FAR_SIDE_MAX_RATE`]), s; at [`crate::FAR_SIDE_RESTART_TIME`] the stage starts again. Zero when absent
+    /// from a serialised state (one saved before it existed).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub far_side_time: T,
 }
 

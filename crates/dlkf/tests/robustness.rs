@@ -789,8 +789,8 @@ fn a_magnetometer_glitch_changes_nothing() {
 /// with the prediction, was still 179° off after 10 s. Now the gravity stage starts again from
 /// the measurement (reported as [`Outcome::Restarted`], once) when the update would leave less
 /// than half of it or after [`dlkf::FAR_SIDE_RESTART_TIME`] of measurements more than 90° away,
-/// and the field stage is initialised again at the next magnetometer sample: `paper()` was
-/// right within 1 s of each
+/// and the field stage is initialised again at the next magnetometer sample: `paper()` is
+/// right within 1.5 s of each (1.0 s measured)
 /// turn below, `default()` (whose 2 s low-pass first has to turn) within 4 s. A turn that
 /// leaves gravity less than 90° off is corrected at the filter's usual rate (the last case:
 /// tilt 70° off, `default()` within 1° after 13 s, its heading after its heading gate's
@@ -860,6 +860,54 @@ fn a_turn_the_gyro_did_not_report_starts_the_stages_again() {
                 assert!(error < 0.5 && tilt(&f) < 0.5, "{at}: {error:.3}° off");
                 assert!((length - G).abs() < 0.05, "{at}: |g| {length:.3} m/s²");
             }
+        }
+    }
+}
+
+/// A loop (an aerobatic loop, a swing, a sensor on a turning wheel) puts the specific force on
+/// the far side of gravity for seconds, with the gyro tracking the turn: no restart. Before
+/// [`dlkf::FAR_SIDE_MAX_RATE`], `paper()` restarted at the top of a 2 g loop of 10 s and was
+/// 180° off; now its gravity stays within 7° there and within 35° in a slow 1.5 g loop, as
+/// before the restart existed (the gyro carries it). `default()`'s own errors in such loops are
+/// large (its low-pass follows the steady specific force; 100–180° in slow loops), with or
+/// without the restart: only the absence of restarts is checked for it.
+#[test]
+fn a_loop_the_gyro_follows_restarts_nothing() {
+    for (name, preset, tolerance) in [
+        ("paper", Settings::paper(), Some(35.0)),
+        ("default", Settings::default(), None),
+    ] {
+        for (centripetal_g, period) in [(2.0, 10.0), (1.5, 25.0), (3.0, 6.0)] {
+            let mut f = Dlkf::<f64>::new(preset).unwrap();
+            let level = q_deg(0.0, 0.0, 30.0);
+            for _ in 0..600 {
+                f.update(
+                    [0.0; 3],
+                    accel_at_rest(&level),
+                    Some(mag_reading(&level)),
+                    0.01,
+                );
+            }
+            // pitching up at a constant rate on a vertical circle: the centripetal acceleration
+            // is constant in body axes, towards the centre (up, −z, at the bottom)
+            let rate = TAU / period;
+            let (mut worst, mut restarts) = (0.0_f64, 0);
+            for k in 1..=(2.0 * period * 100.0) as usize {
+                let q =
+                    level * Quaternion::from_axis_angle([0.0, 1.0, 0.0], rate * k as f64 * 0.01);
+                let accel = add(accel_at_rest(&q), [0.0, 0.0, -centripetal_g * G]);
+                let r = f.update([0.0, rate, 0.0], accel, Some(mag_reading(&q)), 0.01);
+                restarts += usize::from(r.accel.outcome == Outcome::Restarted);
+                restarts += usize::from(r.mag.unwrap().outcome == Outcome::Restarted);
+                let (g, truth) = (f.estimate().unwrap().gravity(), accel_at_rest(&q));
+                let cos = -(0..3).map(|i| g[i] * truth[i]).sum::<f64>()
+                    / (G * (0..3).map(|i| g[i] * g[i]).sum::<f64>().sqrt());
+                worst = worst.max(cos.clamp(-1.0, 1.0).acos().to_degrees());
+            }
+            let at = format!("{name}, {centripetal_g} g, {period} s");
+            assert_eq!(restarts, 0, "{at}");
+            let tolerance = tolerance.map(|t| if centripetal_g == 2.0 { 7.0 } else { t });
+            assert!(tolerance.is_none_or(|t| worst <= t), "{at}: {worst:.1}°");
         }
     }
 }
