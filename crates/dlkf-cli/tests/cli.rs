@@ -742,23 +742,22 @@ fn timestamps_in_milliseconds_are_read_with_time_unit() {
             _ => format!("{l}\n"),
         })
         .collect();
-    let input = write(dir.path(), "us.csv", &us);
-    let a = filter(&input, &out)
-        .args(["--time-unit", "ms"])
-        .assert()
-        .success();
-    let err = stderr(&a);
+    let read_as_ms = |name: &str, text: &str| {
+        let input = write(dir.path(), name, text);
+        stderr(
+            &filter(&input, &out)
+                .args(["--time-unit", "ms"])
+                .assert()
+                .success(),
+        )
+    };
+    let err = read_as_ms("us.csv", &us);
     assert!(
         err.contains("timestamps in microseconds? (--time-unit us)"),
         "{err}"
     );
     // and the other way: seconds read as milliseconds give steps of 10 µs
-    let input = write(dir.path(), "s.csv", &seconds);
-    let a = filter(&input, &out)
-        .args(["--time-unit", "ms"])
-        .assert()
-        .success();
-    let err = stderr(&a);
+    let err = read_as_ms("s.csv", &seconds);
     assert!(
         err.contains("s.csv: 399 of the 399 time steps are shorter than 20 µs, expected the steps of a sensor sampled at 50 kHz or slower: timestamps in seconds? (--time-unit s)"),
         "{err}"

@@ -502,22 +502,20 @@ mod tests {
             ..Settings::default()
         };
         let down = Vector3::new(0.0, 0.0, 1.0);
-        let stage = MagneticState::new(&settings, &Vector3::new(0.0, 0.0, 45.0), &down);
-        let FieldState::Heading {
-            heading_variance, ..
-        } = stage.field
-        else {
-            panic!("the default is the heading model")
+        let variance = |m: Vector3<f64>| match MagneticState::new(&settings, &m, &down).field {
+            FieldState::Heading {
+                heading_variance, ..
+            } => heading_variance,
+            FieldState::Vector(_) => panic!("the default is the heading model"),
         };
-        assert_eq!(heading_variance, core::f64::consts::PI.powi(2));
-        let tilted = MagneticState::new(&settings, &Vector3::new(20.0, 0.0, 45.0), &down);
-        let FieldState::Heading {
-            heading_variance, ..
-        } = tilted.field
-        else {
-            panic!("the default is the heading model")
-        };
-        assert_eq!(heading_variance, (settings.mag_noise_std / 20.0).powi(2));
+        assert_eq!(
+            variance(Vector3::new(0.0, 0.0, 45.0)),
+            core::f64::consts::PI.powi(2)
+        );
+        assert_eq!(
+            variance(Vector3::new(20.0, 0.0, 45.0)),
+            (settings.mag_noise_std / 20.0).powi(2)
+        );
     }
 
     #[test]
