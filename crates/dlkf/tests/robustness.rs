@@ -802,6 +802,7 @@ fn a_turn_the_gyro_did_not_report_starts_the_stages_again() {
         ([1.0, 0.0, 0.0], 180.0_f64, true),
         ([1.0, 0.0, 0.0], 165.0, true),
         ([0.0, 1.0, 0.0], 170.0, true),
+        ([0.0, 1.0, 0.0], 135.0, true),
         ([0.6, 0.0, 0.8], 175.0, false),
     ];
     let presets = [
