@@ -879,16 +879,8 @@ fn a_loop_the_gyro_follows_restarts_nothing() {
         ("default", Settings::default(), None),
     ] {
         for (centripetal_g, period) in [(2.0, 10.0), (1.5, 25.0), (3.0, 6.0)] {
-            let mut f = Dlkf::<f64>::new(preset).unwrap();
             let level = q_deg(0.0, 0.0, 30.0);
-            for _ in 0..600 {
-                f.update(
-                    [0.0; 3],
-                    accel_at_rest(&level),
-                    Some(mag_reading(&level)),
-                    0.01,
-                );
-            }
+            let mut f = at_rest(preset, &level, 600);
             // pitching up at a constant rate on a vertical circle: the centripetal acceleration
             // is constant in body axes, towards the centre (up, −z, at the bottom)
             let rate = TAU / period;
@@ -917,16 +909,8 @@ fn a_loop_the_gyro_follows_restarts_nothing() {
 /// the stale field gives no heading; that sample initialises the magnetic stage again.
 #[test]
 fn no_heading_is_reported_from_the_field_of_before_a_restart() {
-    let mut f = Dlkf::<f64>::new(Settings::paper()).unwrap();
     let level = q_deg(0.0, 0.0, 30.0);
-    for _ in 0..200 {
-        f.update(
-            [0.0; 3],
-            accel_at_rest(&level),
-            Some(mag_reading(&level)),
-            0.01,
-        );
-    }
+    let mut f = at_rest(Settings::paper(), &level, 200);
     let turned = level * Quaternion::from_axis_angle([0.0, 1.0, 0.0], 170f64.to_radians());
     let mut steps = 0;
     while f.update_accel(accel_at_rest(&turned)).outcome != Outcome::Restarted {
@@ -944,6 +928,15 @@ fn no_heading_is_reported_from_the_field_of_before_a_restart() {
     assert_eq!(report.outcome, Outcome::Initialised);
     let q = f.estimate().unwrap().quaternion().unwrap();
     assert!(q.angle_to(&turned).to_degrees() < 0.1, "{q:?}");
+}
+
+/// A filter with `preset` after `steps` noise-free samples at rest in orientation `q`, 100 Hz.
+fn at_rest(preset: Settings<f64>, q: &Quaternion<f64>, steps: usize) -> Dlkf<f64> {
+    let mut f = Dlkf::new(preset).unwrap();
+    for _ in 0..steps {
+        f.update([0.0; 3], accel_at_rest(q), Some(mag_reading(q)), 0.01);
+    }
+    f
 }
 
 /// The tilt part (roll and pitch, zero yaw) of `q`.

@@ -144,20 +144,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         saturation.add(&raw);
         let sample = calibrate(raw, calibration.as_ref());
         units.add(&sample);
-        notes.see(&reader, &units, previous_t, sample.t);
-        if previous_t.is_some_and(|p| sample.t < p) {
+        if notes.see(&reader, &units, previous_t, sample.t) {
             previous_t = None; // a restarted clock: no time step across it
         }
         let used = step(filter.as_mut(), &sample, previous_t);
         if let Some(reason) = used.gyro_rejected {
-            if args.strict || gyro_rejected.1.is_none() {
-                let at = format!("{}: line {}", reader.file(), reader.line());
-                if args.strict {
-                    anyhow::bail!("{at}: the filter rejected the gyro sample ({reason}), expected an angular rate a sensor can report");
-                }
-                gyro_rejected.1 = Some(format!("{at}: {reason}"));
+            let at = place(&reader);
+            if args.strict {
+                anyhow::bail!("{at}: the filter rejected the gyro sample ({reason}), expected an angular rate a sensor can report");
             }
-            gyro_rejected.0 += 1;
+            count(&mut gyro_rejected, format!("{at}: {reason}"));
         }
         let skipped = [
             used.accel_glitch,
@@ -169,7 +165,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if !glitch {
                 continue;
             }
-            let at = format!("{}: line {}", reader.file(), reader.line());
+            let at = place(&reader);
             let limit = &GLITCH_LIMITS[k];
             if args.strict {
                 let columns = limit.columns.map(|c| options.columns.header_name(c));
@@ -181,20 +177,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     limit.expected
                 );
             }
-            glitches[k].0 += 1;
-            glitches[k].1.get_or_insert(at);
+            count(&mut glitches[k], at);
         }
         if used.numerical {
-            count(
-                &mut numerical,
-                format!("{}: line {}", reader.file(), reader.line()),
-            );
+            count(&mut numerical, place(&reader));
         }
         if used.restarted {
-            count(
-                &mut stage_restarts,
-                format!("{}: line {}", reader.file(), reader.line()),
-            );
+            count(&mut stage_restarts, place(&reader));
         }
         previous_t = Some(sample.t);
         let estimate = filter.estimate();
@@ -333,20 +322,24 @@ impl StreamNotes {
         }
     }
 
-    /// Notes the row just read (time `t`, after `previous`).
+    /// Notes the row just read (time `t`, after `previous`); `true` when its timestamp went
+    /// back: a new time base.
     fn see(
         &mut self,
         reader: &ImuReader,
         units: &dlkf_io::UnitCheck,
         previous: Option<f64>,
         t: f64,
-    ) {
+    ) -> bool {
         self.rows += 1;
-        let at = || format!("{}: line {}", reader.file(), reader.line());
+        let went_back = previous.is_some_and(|p| t < p);
         if let Some(p) = previous {
             let (s, p) = (dlkf_io::Shortest(t), dlkf_io::Shortest(p));
-            if t < p.0 {
-                let first = format!("{}: the timestamp went back from {p} s to {s} s", at());
+            if went_back {
+                let first = format!(
+                    "{}: the timestamp went back from {p} s to {s} s",
+                    place(reader)
+                );
                 if self.live && self.restarts.1.is_none() {
                     eprintln!("dlkf: warning: {first}: {RESTART} ({LATER})");
                 }
@@ -354,7 +347,7 @@ impl StreamNotes {
             } else if t - p.0 > dlkf_io::units_check::LONG_STEP {
                 let first = format!(
                     "{}: a gap of {} s after {p} s",
-                    at(),
+                    place(reader),
                     dlkf_io::four_decimals(t - p.0)
                 );
                 count(&mut self.gaps, first);
@@ -363,6 +356,7 @@ impl StreamNotes {
         if self.live && self.rows % LIVE_UNIT_CHECK_ROWS == 0 {
             self.check_live(reader, units);
         }
+        went_back
     }
 
     /// The live unit check, and a gap it does not explain.
@@ -407,6 +401,11 @@ impl StreamNotes {
 /// unit mistake, said instead of gaps).
 fn explains_gaps(problem: Option<&dlkf_io::UnitProblem>) -> bool {
     matches!(problem, Some(dlkf_io::UnitProblem::TimeSteps { .. }))
+}
+
+/// The place of the row `reader` read last, `file: line N`, as the warnings name it.
+fn place(reader: &ImuReader) -> String {
+    format!("{}: line {}", reader.file(), reader.line())
 }
 
 /// Counts one more in `counter`, keeping the first's description.
