@@ -112,16 +112,19 @@ mod tests {
     }
 
     #[test]
-    fn a_state_saved_before_the_far_side_timer_existed_still_loads() {
+    fn a_state_saved_before_the_far_side_timer_and_the_norm_average_existed_still_loads() {
         let mut f = Dlkf::new(Settings::default()).unwrap();
         step(&mut f, &sample(0.0, Some([0.0, 0.0, -9.81])), None);
         step(&mut f, &sample(0.01, Some([0.0, 0.0, -9.81])), Some(0.0));
-        let state = *f.state();
+        let mut state = *f.state();
         let mut json = serde_json::to_value(state).unwrap();
         let gravity = json["gravity"].as_object_mut().unwrap();
         assert_eq!(gravity.remove("far_side_time"), Some(0.0.into()));
+        assert!(gravity.remove("lowpass_norm_deviation").is_some());
         let old: dlkf::State<f64> = serde_json::from_value(json).unwrap();
+        state.gravity.as_mut().unwrap().lowpass_norm_deviation = 0.0;
         assert_eq!(old, state);
+        assert!(f.set_state(&old).is_ok());
     }
 
     #[test]

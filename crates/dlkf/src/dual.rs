@@ -10,8 +10,8 @@ use crate::stage::{transition, Restart, StageState, VectorKf};
 use crate::state::{BiasState, FieldState, GravityState, MagneticState, RestState, State};
 use crate::vector::{cov_to_na, from_na, product, to_na};
 use crate::{
-    AccelConsistency, Estimate, GyroSample, MagneticModel, OrientationFilter, Outcome, Real,
-    Rejection, Report, Settings, SettingsError, Vec3,
+    AccelConsistency, Estimate, GyroSample, LowpassNormGate, MagneticModel, OrientationFilter,
+    Outcome, Real, Rejection, Report, Settings, SettingsError, Vec3,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -264,6 +264,25 @@ impl<T: Real> Dlkf<T> {
         self.settings.accel_consistency.as_ref()
     }
 
+    /// The gate on the low-passed vector's norm, when it applies (with `accel_lowpass_time`).
+    fn norm_gate(&self) -> Option<&LowpassNormGate<T>> {
+        self.settings.accel_lowpass_time?;
+        self.settings.accel_lowpass_norm_gate.as_ref()
+    }
+
+    /// [`GravityState::lowpass_norm_deviation`] after the gravity measurement `measurement`
+    /// (the low-passed vector, or the raw sample that replaced it): `| ‖measurement‖ − g |`
+    /// low-passed with [`LowpassNormGate::averaging_time`]; zero without the gate.
+    #[inline(always)]
+    fn lowpass_norm_deviation(&self, g: &GravityState<T>, measurement: &Vector3<T>) -> T {
+        let Some(gate) = self.norm_gate() else {
+            return T::zero();
+        };
+        let deviation = self.settings.norm_deviation(measurement.norm());
+        let a = lowpass_gain(g.since_sample, gate.averaging_time);
+        g.lowpass_norm_deviation + (deviation - g.lowpass_norm_deviation) * a
+    }
+
     /// [`crate::AccelConsistency`]'s test of the raw gravity measurement `z` against the
     /// predicted stage: updates the consistency timers and returns whether `z` is to be used
     /// directly (consistent for `min_duration`); `false` when the extension does not apply.
@@ -290,10 +309,11 @@ impl<T: Real> Dlkf<T> {
         direct
     }
 
-    /// The accelerometer variance for this sample and whether it lies inside the innovation
-    /// gate, or why it is skipped: the consistency norm gate and the §3 norm rule on the raw
-    /// sample, then the innovation gate, which after `max_gyro_only_time` of skips lets samples
-    /// through again (recovery) until one falls inside the gate. `direct`: see
+    /// The accelerometer variance for this sample and whether it lies inside the gates, or why
+    /// it is skipped: the consistency norm gate and the §3 norm rule on the raw sample, then
+    /// the low-passed vector's norm gate ([`LowpassNormGate`]) and the innovation gate, each
+    /// of which after its `max_gyro_only_time` of skips lets samples through again (recovery)
+    /// until one falls inside the gates. `direct`: see
     /// [`Self::use_directly`]. During start-up every sample is used with `accel_noise_std`.
     #[inline(always)]
     fn accel_variance(
@@ -315,18 +335,30 @@ impl<T: Real> Dlkf<T> {
             }
             r = c.lowpass_std * c.lowpass_std;
         }
+        let mut inside = true;
+        if let (Some(gate), false) = (self.norm_gate(), direct) {
+            // not at rest (an accelerometer whose norm is off stays off there), nor while the
+            // raw sample lies on the far side with a quiet gyro (the low-pass shrinks across a
+            // turn the gyro missed, and the stage must restart, §6)
+            inside = g.lowpass_norm_deviation < gate.max_deviation
+                || self.at_rest()
+                || self.on_far_side(z, &to_na(g.kf.vector));
+            if !inside && g.gyro_only_time <= gate.max_gyro_only_time {
+                return Err(Rejection::SustainedAcceleration);
+            }
+        }
         let (Some(gate), Some(cos_max)) = (
             &self.settings.accel_innovation_gate,
             self.coefficients.accel_gate_cos,
         ) else {
-            return Ok((r, true));
+            return Ok((r, inside));
         };
         let x = to_na(g.kf.vector);
-        let inside = z.dot(&x) >= cos_max * norm * x.norm();
-        if !inside && g.gyro_only_time <= gate.max_gyro_only_time {
+        let inside_angle = z.dot(&x) >= cos_max * norm * x.norm();
+        if !inside_angle && g.gyro_only_time <= gate.max_gyro_only_time {
             return Err(Rejection::AccelerationInnovation);
         }
-        Ok((r, inside))
+        Ok((r, inside && inside_angle))
     }
 
     /// How the gravity stage starts at the raw gravity sample `z`: with the start-up's
@@ -350,13 +382,21 @@ impl<T: Real> Dlkf<T> {
     /// arm, can see the specific force on the far side for seconds); zero otherwise.
     #[inline(always)]
     fn far_side_time(&self, g: &GravityState<T>, z: &Vector3<T>, x: &Vector3<T>) -> T {
-        let max_rate = T::lit(FAR_SIDE_MAX_RATE);
-        let quiet = to_na(self.state.last_rate).norm_squared() < max_rate * max_rate;
-        if z.dot(x) < T::zero() && quiet && self.settings.initialises(z.norm_squared()) {
+        if self.on_far_side(z, x) {
             g.far_side_time + g.since_sample
         } else {
             T::zero()
         }
+    }
+
+    /// Whether the gravity measurement `z` points into the other hemisphere than the predicted
+    /// `x`, with a magnitude that could initialise the filter, while the gyro reports less than
+    /// [`FAR_SIDE_MAX_RATE`]: a turn the gyro did not report, if it lasts.
+    #[inline(always)]
+    fn on_far_side(&self, z: &Vector3<T>, x: &Vector3<T>) -> bool {
+        let max_rate = T::lit(FAR_SIDE_MAX_RATE);
+        let quiet = to_na(self.state.last_rate).norm_squared() < max_rate * max_rate;
+        z.dot(x) < T::zero() && quiet && self.settings.initialises(z.norm_squared())
     }
 
     fn init_gravity(&mut self, z: &Vector3<T>, accel: &Vector3<T>) -> Report<T> {
@@ -372,6 +412,7 @@ impl<T: Real> Dlkf<T> {
             since_consistent: None,
             since_sample: T::zero(),
             far_side_time: T::zero(),
+            lowpass_norm_deviation: T::zero(),
         });
         self.state.time = T::zero();
         if self.settings.rest_bias.is_some() {
@@ -482,6 +523,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let (rest, bias) = self.rest_and_bias(&f, g.since_sample);
         let direct = self.use_directly(&mut g, &z);
         let measurement = self.gravity_measurement(&mut g, &z, direct);
+        g.lowpass_norm_deviation = self.lowpass_norm_deviation(&g, &measurement);
         let before = to_na(g.kf.vector);
         let rest_finite =
             self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias);
@@ -502,6 +544,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
                     g.kf = kf.state();
                     if outcome == Outcome::Restarted {
                         g.filtered = from_na(&z); // a low-pass across the turn means nothing
+                        g.lowpass_norm_deviation = T::zero();
                         g.far_side_time = T::zero();
                         // the field estimate, propagated by the same gyro, is as wrong: the
                         // next magnetometer sample initialises the magnetic stage again. Now,

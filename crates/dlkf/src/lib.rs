@@ -85,8 +85,8 @@ pub use real::Real;
 pub use report::{Outcome, Rejection, Report, UpdateReport};
 pub use settings::{
     AccelAdaptation, AccelConsistency, AccelInnovationGate, FieldReference, GyroSample,
-    HeadingModel, MagGate, MagneticModel, ProcessNoiseModel, RestBias, Settings, SettingsError,
-    Startup, STANDARD_GRAVITY,
+    HeadingModel, LowpassNormGate, MagGate, MagneticModel, ProcessNoiseModel, RestBias, Settings,
+    SettingsError, Startup, STANDARD_GRAVITY,
 };
 pub use stage::StageState;
 pub use state::{

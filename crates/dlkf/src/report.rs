@@ -54,6 +54,10 @@ pub enum Rejection {
     HeadingInnovation,
     /// The angle between the measured and the predicted gravity exceeds the innovation gate.
     AccelerationInnovation,
+    /// The low-passed accelerometer vector's norm has stayed [`crate::LowpassNormGate`]'s
+    /// `max_deviation` or more from `g`: a sustained acceleration (a turn, a loop) that the
+    /// low-pass could not average out. The sample still fed the low-pass and the timers.
+    SustainedAcceleration,
     /// The magnetometer sample is bit-identical to the previous one (a held value, not a new
     /// measurement).
     RepeatedSample,
@@ -83,6 +87,9 @@ impl core::fmt::Display for Rejection {
             Self::HeadingInnovation => "magnetometer heading far from the gyro-propagated heading",
             Self::AccelerationInnovation => {
                 "accelerometer direction far from the predicted gravity"
+            }
+            Self::SustainedAcceleration => {
+                "low-passed accelerometer norm away from gravity (sustained acceleration)"
             }
             Self::RepeatedSample => "magnetometer sample repeats the previous one",
             Self::StageDisabled => "magnetic stage switched off",

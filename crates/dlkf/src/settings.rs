@@ -210,6 +210,33 @@ pub struct AccelConsistency<T> {
     pub reject_above: T,
 }
 
+/// The gate on the low-passed accelerometer vector's norm (beyond the paper): a low-passed
+/// vector whose norm has stayed away from `g` is not gravity. A turn, an aerobatic loop or a
+/// swing keeps a linear acceleration for longer than the low-pass averages (its direction
+/// rotates with the vehicle in the gyro-propagated frame): the low-passed vector then points
+/// tens of degrees, in slow loops up to 180°, away from gravity, and the gravity stage followed
+/// it. The deviation `| ‖a_f‖ − g |` is itself low-passed with `averaging_time` (so that a
+/// shock, which the low-pass spreads over its time constant, does not close the gate); at
+/// `max_deviation` or beyond, the low-passed vector is skipped
+/// ([`crate::Rejection::SustainedAcceleration`]) and the gyro carries the attitude, for at most
+/// `max_gyro_only_time`. Samples used directly ([`AccelConsistency`]) and the start-up phase
+/// are not gated. Has no effect without `accel_lowpass_time`; uses gyro and accelerometer only.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LowpassNormGate<T> {
+    /// The averaged deviation `| ‖a_f‖ − g |` at or beyond which the low-passed vector is
+    /// skipped, m/s² (> 0). Default 0.8 m/s² (tuned: 0.7 and below made the BROAD trials worse,
+    /// 1.0 let a 2 g loop of 25 s through; docs/extensions.md §1b).
+    pub max_deviation: T,
+    /// Time constant of the deviation's own low-pass, s (> 0). Default 1 s.
+    pub averaging_time: T,
+    /// After this long without an accepted sample inside the gate, s, samples are used again
+    /// (recovery) until the averaged deviation falls below `max_deviation`: an accelerometer
+    /// whose norm is off by more than `max_deviation` (uncalibrated) is then corrected with,
+    /// as without the gate. Default 60 s.
+    pub max_gyro_only_time: T,
+}
+
 /// Accelerometer innovation gate with a bounded gyro-only time (beyond the paper; off by
 /// default: on the BROAD recordings it made the filter worse, see docs/extensions.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -325,6 +352,10 @@ pub struct Settings<T> {
     /// [`AccelConsistency`] defaults.
     #[cfg_attr(feature = "serde", serde(default))]
     pub accel_consistency: Option<AccelConsistency<T>>,
+    /// The gate on the low-passed vector's norm, for sustained accelerations (turns, loops).
+    /// `None` (paper): off. Default `Some` with the [`LowpassNormGate`] defaults.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub accel_lowpass_norm_gate: Option<LowpassNormGate<T>>,
     /// Innovation gate with bounded gyro-only time. `None` (paper and default): off.
     #[cfg_attr(feature = "serde", serde(default))]
     pub accel_innovation_gate: Option<AccelInnovationGate<T>>,
@@ -401,6 +432,16 @@ impl<T: Real> Default for AccelConsistency<T> {
             lowpass_std: T::lit(0.043),
             norm_gate_time: T::one(),
             reject_above: T::lit(1.5),
+        }
+    }
+}
+
+impl<T: Real> Default for LowpassNormGate<T> {
+    fn default() -> Self {
+        Self {
+            max_deviation: T::lit(0.8),
+            averaging_time: T::one(),
+            max_gyro_only_time: T::lit(60.0),
         }
     }
 }
@@ -494,6 +535,7 @@ impl<T: Real> Default for Settings<T> {
             accel_adaptation: None,
             accel_lowpass_time: Some(T::lit(2.0)),
             accel_consistency: Some(AccelConsistency::default()),
+            accel_lowpass_norm_gate: Some(LowpassNormGate::default()),
             rest_bias: Some(RestBias::default()),
             mag_noise_std: T::lit(0.7),
             magnetic_model: MagneticModel::Heading(HeadingModel::default()),
@@ -522,6 +564,7 @@ impl<T: Real> Settings<T> {
             accel_adaptation: Some(AccelAdaptation::default()),
             accel_lowpass_time: None,
             accel_consistency: None,
+            accel_lowpass_norm_gate: None,
             accel_innovation_gate: None,
             rest_bias: None,
             mag_noise_std: T::lit(0.5),
@@ -652,6 +695,23 @@ impl<T: Real> Settings<T> {
                 positive(c.reject_above) && c.reject_above >= self.accel_noise_std * T::lit(0.1),
                 "accel_consistency.reject_above",
                 "finite, > 0 and ≥ accel_noise_std/10 (m/s²)",
+            )?;
+        }
+        if let Some(g) = &self.accel_lowpass_norm_gate {
+            check(
+                positive(g.max_deviation),
+                "accel_lowpass_norm_gate.max_deviation",
+                "finite and > 0 (m/s²)",
+            )?;
+            check(
+                positive(g.averaging_time),
+                "accel_lowpass_norm_gate.averaging_time",
+                "finite and > 0 (s)",
+            )?;
+            check(
+                non_negative(g.max_gyro_only_time),
+                "accel_lowpass_norm_gate.max_gyro_only_time",
+                "finite and ≥ 0 (s)",
             )?;
         }
         if let Some(g) = &self.accel_innovation_gate {

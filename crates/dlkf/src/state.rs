@@ -65,6 +65,11 @@ pub struct GravityState<T> {
     /// from a serialised state (one saved before it existed).
     #[cfg_attr(feature = "serde", serde(default))]
     pub far_side_time: T,
+    /// The low-passed vector's norm deviation `| ‖a_f‖ − g |`, averaged over
+    /// [`crate::LowpassNormGate`]'s `averaging_time`, m/s² (zero without that gate). Zero when
+    /// absent from a serialised state (one saved before it existed).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub lowpass_norm_deviation: T,
 }
 
 /// The field estimate of the magnetic stage, by model.
@@ -177,6 +182,7 @@ impl<T: Real> GravityState<T> {
                 self.consistent_time,
                 self.since_sample,
                 self.far_side_time,
+                self.lowpass_norm_deviation,
             ])
             && self.since_consistent.is_none_or(|t| t.is_finite())
     }
@@ -288,6 +294,7 @@ impl<T: Real> State<T> {
                 g.since_consistent.unwrap_or(T::zero()),
                 g.since_sample,
                 g.far_side_time,
+                g.lowpass_norm_deviation,
             ])
         });
         let magnetic = self.magnetic.is_none_or(|m| {

@@ -3,9 +3,10 @@
 mod common;
 use common::*;
 use dlkf::{
-    AccelConsistency, AccelInnovationGate, Dlkf, OrientationFilter, Outcome, Quaternion, Rejection,
-    RestBias, Settings,
+    AccelConsistency, AccelInnovationGate, Dlkf, LowpassNormGate, OrientationFilter, Outcome,
+    Quaternion, Rejection, RestBias, Settings,
 };
+use std::f64::consts::TAU;
 
 const DT: f64 = 0.01;
 
@@ -320,4 +321,174 @@ fn after_a_consistent_phase_strong_accelerations_are_skipped_for_the_gate_time()
     // a vertical acceleration never tilts the estimate
     let e = f.estimate().unwrap();
     assert!(e.roll().abs() < 1e-9 && e.pitch().abs() < 1e-9);
+}
+
+/// Motion for [`worst_tilt_error`]: at time `t` (s), the orientation, the body rate (rad/s) and
+/// the acceleration in NED (m/s²).
+type Motion = dyn Fn(f64) -> (Quaternion<f64>, [f64; 3], [f64; 3]);
+
+/// The largest tilt error (°) of a filter with `settings` over `seconds` of `motion` after 10 s
+/// at rest, with sensor noise, and how many accelerometer samples were skipped as
+/// [`Rejection::SustainedAcceleration`].
+fn worst_tilt_error(settings: Settings<f64>, motion: &Motion, seconds: f64) -> (f64, usize) {
+    let mut f = Dlkf::new(settings).unwrap();
+    let mut rng = Rng::new(3);
+    let noisy = |v: [f64; 3], sigma: f64, rng: &mut Rng| add(v, rng.gauss3(sigma));
+    let (start, _, _) = motion(0.0);
+    feed_rest(&mut f, &start, [0.0; 3], 1000, &mut rng);
+    let (mut worst, mut skipped) = (0.0_f64, 0);
+    for k in 1..=(seconds / DT) as usize {
+        let (q, rate, a) = motion(k as f64 * DT);
+        let accel = add(accel_at_rest(&q), q.conjugate().rotate(a));
+        let r = f.update(
+            noisy(rate, 1.7e-3, &mut rng),
+            noisy(accel, 0.02, &mut rng),
+            Some(noisy(mag_reading(&q), 0.5, &mut rng)),
+            DT,
+        );
+        skipped +=
+            usize::from(r.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration));
+        let g = f.estimate().unwrap().gravity();
+        let truth = accel_at_rest(&q);
+        let cos = -(0..3).map(|i| g[i] * truth[i]).sum::<f64>()
+            / (G * (0..3).map(|i| g[i] * g[i]).sum::<f64>().sqrt());
+        worst = worst.max(cos.clamp(-1.0, 1.0).acos().to_degrees());
+    }
+    (worst, skipped)
+}
+
+/// In a loop or a coordinated turn the linear acceleration lasts longer than the low-pass
+/// averages: the low-passed vector is tens of degrees (slow loops: up to 180°) off gravity and
+/// its norm off `g`. The default's norm gate skips it and the gyro carries the attitude; the
+/// same settings without the gate show what it prevents, `paper()` what its norm rule on the raw
+/// sample does. Gentle turns, whose low-passed norm stays within `max_deviation`, are not
+/// caught (docs/extensions.md §1b): bounded here so that they cannot get worse unseen.
+#[test]
+fn the_low_pass_norm_gate_holds_the_tilt_through_loops_and_turns() {
+    let without = Settings {
+        accel_lowpass_norm_gate: None,
+        ..Settings::default()
+    };
+    // vertical loops: pitching up at a constant rate, the centripetal acceleration (c g) constant
+    // in body axes, towards −z; two turns of each
+    let vertical_loop = |c: f64, period: f64| {
+        let rate = TAU / period;
+        let level = q_deg(0.0, 0.0, 30.0);
+        move |t: f64| {
+            let q = level * Quaternion::from_axis_angle([0.0, 1.0, 0.0], rate * t);
+            (q, [0.0, rate, 0.0], q.rotate([0.0, 0.0, -c * G]))
+        }
+    };
+    // level coordinated turns with bank φ (°) at speed v (m/s): rate ω = g·tan φ / v about the
+    // vertical, centripetal acceleration v·ω, the specific force along the body's −z
+    let coordinated_turn = |bank: f64, v: f64| {
+        let omega = G * bank.to_radians().tan() / v;
+        move |t: f64| {
+            let heading = omega * t;
+            let q = q_deg(bank, 0.0, heading.to_degrees());
+            let a = [-v * omega * heading.sin(), v * omega * heading.cos(), 0.0];
+            (q, q.conjugate().rotate([0.0, 0.0, omega]), a)
+        }
+    };
+    let loops: [(&str, Box<Motion>, f64); 3] = [
+        (
+            "1.5 g loop of 10 s",
+            Box::new(vertical_loop(1.5, 10.0)),
+            20.0,
+        ),
+        ("2 g loop of 25 s", Box::new(vertical_loop(2.0, 25.0)), 50.0),
+        ("3 g loop of 10 s", Box::new(vertical_loop(3.0, 10.0)), 20.0),
+    ];
+    let turns: [(&str, Box<Motion>, f64); 4] = [
+        (
+            "45° turn at 25 m/s",
+            Box::new(coordinated_turn(45.0, 25.0)),
+            50.0,
+        ),
+        (
+            "60° turn at 30 m/s",
+            Box::new(coordinated_turn(60.0, 30.0)),
+            50.0,
+        ),
+        (
+            "15° turn at 15 m/s",
+            Box::new(coordinated_turn(15.0, 15.0)),
+            50.0,
+        ),
+        (
+            "30° turn at 20 m/s",
+            Box::new(coordinated_turn(30.0, 20.0)),
+            50.0,
+        ),
+    ];
+    // worst tilt error bounds (°): the default below, without the gate above, paper() below
+    let bounds = [
+        (1.0, 40.0, 17.0),
+        (1.0, 170.0, 13.0),
+        (1.0, 100.0, 1.0),
+        (14.0, 30.0, 1.0),
+        (13.0, 40.0, 1.0),
+        (15.0, 12.0, 6.0),
+        (19.0, 20.0, 1.0),
+    ];
+    for ((name, motion, seconds), (default, before, paper)) in
+        loops.into_iter().chain(turns).zip(bounds)
+    {
+        let (worst, skipped) = worst_tilt_error(Settings::default(), &*motion, seconds);
+        assert!(worst < default, "{name}: {worst:.1}° ({skipped} skipped)");
+        let (worst, _) = worst_tilt_error(without, &*motion, seconds);
+        assert!(worst > before, "{name} without the gate: {worst:.1}°");
+        let (worst, _) = worst_tilt_error(Settings::paper(), &*motion, seconds);
+        assert!(worst < paper, "{name}, paper(): {worst:.1}°");
+    }
+}
+
+/// An accelerometer whose norm is 10 % high (uncalibrated) keeps the averaged deviation above
+/// `max_deviation`: at rest the gate does not apply, so a tilt the gyro missed is corrected;
+/// without rest detection the low-passed vector is skipped for `max_gyro_only_time` (counted
+/// from the last sample inside the gate, 1.7 s after the start), then used.
+#[test]
+fn the_low_pass_norm_gate_lets_a_miscalibrated_accelerometer_through() {
+    let gate = LowpassNormGate::<f64>::default();
+    for (rest_bias, skips, within) in [
+        (Some(RestBias::default()), 0..=300, 40.0),
+        (None, 5_600..=5_800, 100.0),
+    ] {
+        // the low-pass always (no consistent phases, whose samples are not gated)
+        let mut f = Dlkf::new(Settings {
+            rest_bias,
+            startup: None,
+            accel_consistency: None,
+            ..Settings::default()
+        })
+        .unwrap();
+        let mut rng = Rng::new(5);
+        let level = Quaternion::identity();
+        let scaled = |q: &Quaternion<f64>, rng: &mut Rng| {
+            add(accel_at_rest(q).map(|a| 1.1 * a), rng.gauss3(0.05))
+        };
+        for _ in 0..500 {
+            f.update(rng.gauss3(1.7e-3), scaled(&level, &mut rng), None, DT);
+        }
+        // tilted by 10° while the gyro reported nothing, then at rest
+        let tilted = q_deg(10.0, 0.0, 0.0);
+        let mut skipped = 0;
+        for _ in 0..(within / DT) as usize {
+            let r = f.update(rng.gauss3(1.7e-3), scaled(&tilted, &mut rng), None, DT);
+            skipped +=
+                usize::from(r.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration));
+        }
+        let error = f.estimate().unwrap().roll().to_degrees() - 10.0;
+        assert!(
+            skips.contains(&skipped),
+            "rest {}: skipped {skipped} ({} s gate)",
+            rest_bias.is_some(),
+            gate.max_gyro_only_time
+        );
+        assert!(
+            error.abs() < 1.0,
+            "rest {}: roll {error:.2}° off after {within} s",
+            rest_bias.is_some()
+        );
+    }
 }

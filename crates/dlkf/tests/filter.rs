@@ -486,6 +486,10 @@ fn state_can_be_saved_and_restored() {
             |s: &mut dlkf::State<f64>| s.magnetic.as_mut().unwrap().reference_norm = -1.0,
             |s: &mut dlkf::State<f64>| s.magnetic.as_mut().unwrap().reference_dip = 10.0,
             |s: &mut dlkf::State<f64>| s.gravity = None, // a field without gravity
+            |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().lowpass_norm_deviation = -1.0,
+            |s: &mut dlkf::State<f64>| {
+                s.gravity.as_mut().unwrap().lowpass_norm_deviation = f64::INFINITY;
+            },
             // the heading model's field vector too (it was accepted, and heading never came back)
             |s: &mut dlkf::State<f64>| match &mut s.magnetic.as_mut().unwrap().field {
                 FieldState::Vector(k) => k.vector = [0.0; 3],
@@ -836,6 +840,27 @@ fn settings_that_would_reject_every_sample_are_refused() {
             (!ok).then_some("gyro_max_rate"),
             "gyro_max_rate {max}"
         );
+    }
+    for (field, deviation, averaging, gyro_only) in [
+        ("accel_lowpass_norm_gate.max_deviation", 0.0, 1.0, 60.0),
+        (
+            "accel_lowpass_norm_gate.averaging_time",
+            0.7,
+            f64::NAN,
+            60.0,
+        ),
+        ("accel_lowpass_norm_gate.max_gyro_only_time", 0.7, 1.0, -1.0),
+    ] {
+        let gate = dlkf::LowpassNormGate {
+            max_deviation: deviation,
+            averaging_time: averaging,
+            max_gyro_only_time: gyro_only,
+        };
+        let s = Settings::<f64> {
+            accel_lowpass_norm_gate: Some(gate),
+            ..Settings::default()
+        };
+        assert_eq!(refused(s), Some(field));
     }
     for (max, ok) in [(1.4, false), (f64::INFINITY, false), (1.5, true)] {
         let s = Settings::<f64> {

@@ -380,8 +380,11 @@ fn an_accelerometer_glitch_changes_nothing() {
         assert!(run(&mut f, 100) < 1e-9, "glitch {glitch:e}");
     }
     for glitch in [1e30, 1e10] {
+        // without the limit (and without the low-pass norm gate, which catches a glitch too,
+        // but only after the low-pass has carried it for a while)
         let unlimited = Settings {
             accel_max_g: None,
+            accel_lowpass_norm_gate: None,
             ..Settings::default()
         };
         let mut f = Dlkf::<f64>::new(unlimited).unwrap();
@@ -869,14 +872,14 @@ fn a_turn_the_gyro_did_not_report_starts_the_stages_again() {
 /// the far side of gravity for seconds, with the gyro tracking the turn: no restart. Before
 /// [`dlkf::FAR_SIDE_MAX_RATE`], `paper()` restarted at the top of a 2 g loop of 10 s and was
 /// 180° off; now its gravity stays within 7° there and within 35° in a slow 1.5 g loop, as
-/// before the restart existed (the gyro carries it). `default()`'s own errors in such loops are
-/// large (its low-pass follows the steady specific force; 100–180° in slow loops), with or
-/// without the restart: only the absence of restarts is checked for it.
+/// before the restart existed (the gyro carries it). `default()`, whose low-pass followed the
+/// steady specific force of slow loops (100–180° off) until it had its norm gate
+/// ([`dlkf::LowpassNormGate`]), stays within 1°.
 #[test]
 fn a_loop_the_gyro_follows_restarts_nothing() {
     for (name, preset, tolerance) in [
-        ("paper", Settings::paper(), Some(35.0)),
-        ("default", Settings::default(), None),
+        ("paper", Settings::paper(), 35.0_f64),
+        ("default", Settings::default(), 1.0),
     ] {
         for (centripetal_g, period) in [(2.0, 10.0), (1.5, 25.0), (3.0, 6.0)] {
             let level = q_deg(0.0, 0.0, 30.0);
@@ -899,8 +902,12 @@ fn a_loop_the_gyro_follows_restarts_nothing() {
             }
             let at = format!("{name}, {centripetal_g} g, {period} s");
             assert_eq!(restarts, 0, "{at}");
-            let tolerance = tolerance.map(|t| if centripetal_g == 2.0 { 7.0 } else { t });
-            assert!(tolerance.is_none_or(|t| worst <= t), "{at}: {worst:.1}°");
+            let tolerance = if centripetal_g == 2.0 {
+                tolerance.min(7.0)
+            } else {
+                tolerance
+            };
+            assert!(worst <= tolerance, "{at}: {worst:.1}°");
         }
     }
 }

@@ -193,6 +193,7 @@ fn ablation() -> [Ablation; 6] {
         accel_max_g: d.accel_max_g,
         accel_lowpass_time: d.accel_lowpass_time,
         accel_consistency: d.accel_consistency,
+        accel_lowpass_norm_gate: d.accel_lowpass_norm_gate,
         accel_adaptation: None,
         accel_noise_std: d.accel_noise_std,
         ..p
@@ -224,6 +225,7 @@ fn ablation() -> [Ablation; 6] {
         accel_max_g: lowpass.accel_max_g,
         accel_lowpass_time: lowpass.accel_lowpass_time,
         accel_consistency: lowpass.accel_consistency,
+        accel_lowpass_norm_gate: lowpass.accel_lowpass_norm_gate,
         accel_adaptation: None,
         accel_noise_std: lowpass.accel_noise_std,
         rest_bias: rest.rest_bias,
@@ -237,13 +239,13 @@ fn ablation() -> [Ablation; 6] {
         (
             "paper_lowpass",
             "paper-lowpass",
-            "paper + accelerometer low-pass with its consistency bypass (`accel_lowpass_time`, `accel_consistency`, `accel_max_g`, adaptation off)",
+            "paper + accelerometer low-pass with its consistency bypass and norm gate (`accel_lowpass_time`, `accel_consistency`, `accel_lowpass_norm_gate`, `accel_max_g`, adaptation off)",
             lowpass,
         ),
         (
             "paper_lowpass_only",
             "paper-lowpass-only",
-            "paper + accelerometer low-pass without the consistency bypass (`accel_lowpass_time`, adaptation off, `accel_noise_std` = the bypass's `lowpass_std`)",
+            "paper + accelerometer low-pass and its norm gate without the consistency bypass (`accel_lowpass_time`, `accel_lowpass_norm_gate`, adaptation off, `accel_noise_std` = the bypass's `lowpass_std`)",
             lowpass_only,
         ),
         (
