@@ -112,7 +112,7 @@ mod tests {
     }
 
     #[test]
-    fn a_state_saved_before_the_far_side_timer_and_the_norm_average_existed_still_loads() {
+    fn a_state_saved_before_the_far_side_timer_and_the_norm_gate_existed_still_loads() {
         let mut f = Dlkf::new(Settings::default()).unwrap();
         step(&mut f, &sample(0.0, Some([0.0, 0.0, -9.81])), None);
         step(&mut f, &sample(0.01, Some([0.0, 0.0, -9.81])), Some(0.0));
@@ -120,9 +120,12 @@ mod tests {
         let mut json = serde_json::to_value(state).unwrap();
         let gravity = json["gravity"].as_object_mut().unwrap();
         assert_eq!(gravity.remove("far_side_time"), Some(0.0.into()));
-        assert!(gravity.remove("lowpass_norm_deviation").is_some());
+        for newer in ["lowpass_norm_deviation", "sustained_time", "rest_norm"] {
+            assert!(gravity.remove(newer).is_some(), "{newer}");
+        }
         let old: dlkf::State<f64> = serde_json::from_value(json).unwrap();
-        state.gravity.as_mut().unwrap().lowpass_norm_deviation = 0.0;
+        let g = state.gravity.as_mut().unwrap();
+        (g.lowpass_norm_deviation, g.sustained_time, g.rest_norm) = (0.0, 0.0, None);
         assert_eq!(old, state);
         assert!(f.set_state(&old).is_ok());
     }

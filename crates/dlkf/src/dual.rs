@@ -270,17 +270,38 @@ impl<T: Real> Dlkf<T> {
         self.settings.accel_lowpass_norm_gate.as_ref()
     }
 
-    /// [`GravityState::lowpass_norm_deviation`] after the gravity measurement `measurement`
-    /// (the low-passed vector, or the raw sample that replaced it): `| ‖measurement‖ − g |`
-    /// low-passed with [`LowpassNormGate::averaging_time`]; zero without the gate.
+    /// The [`LowpassNormGate`]'s state after the gravity measurement `measurement` (the
+    /// low-passed vector, or the raw sample that replaced it) with the rest detector's new state
+    /// `rest`: the reference [`GravityState::rest_norm`] (m/s²) learned at rest (from a reading
+    /// within `g/2` of `g`), the deviation
+    /// `| ‖measurement‖ − g_ref |` (m/s²) low-passed with `averaging_time`, and how long it
+    /// has stayed beyond `max_deviation` (s). Nothing without the gate.
     #[inline(always)]
-    fn lowpass_norm_deviation(&self, g: &GravityState<T>, measurement: &Vector3<T>) -> T {
+    fn update_norm_gate(
+        &self,
+        g: &mut GravityState<T>,
+        measurement: &Vector3<T>,
+        rest: &RestState<T>,
+    ) {
         let Some(gate) = self.norm_gate() else {
-            return T::zero();
+            return;
         };
-        let deviation = self.settings.norm_deviation(measurement.norm());
+        // a magnitude that could initialise the filter (within g/2 of g), as at rest it must be
+        if let (true, Some(a)) = (rest.at_rest, rest.accel_lowpass.map(to_na)) {
+            if self.settings.initialises(a.norm_squared()) {
+                g.rest_norm = Some(a.norm());
+            }
+        }
+        let reference = g.rest_norm.unwrap_or(self.settings.gravity);
+        let deviation = (measurement.norm() - reference).abs();
         let a = lowpass_gain(g.since_sample, gate.averaging_time);
-        g.lowpass_norm_deviation + (deviation - g.lowpass_norm_deviation) * a
+        g.lowpass_norm_deviation =
+            g.lowpass_norm_deviation + (deviation - g.lowpass_norm_deviation) * a;
+        g.sustained_time = if g.lowpass_norm_deviation >= gate.max_deviation {
+            g.sustained_time + g.since_sample
+        } else {
+            T::zero()
+        };
     }
 
     /// [`crate::AccelConsistency`]'s test of the raw gravity measurement `z` against the
@@ -309,11 +330,11 @@ impl<T: Real> Dlkf<T> {
         direct
     }
 
-    /// The accelerometer variance for this sample and whether it lies inside the gates, or why
-    /// it is skipped: the consistency norm gate and the §3 norm rule on the raw sample, then
-    /// the low-passed vector's norm gate ([`LowpassNormGate`]) and the innovation gate, each
-    /// of which after its `max_gyro_only_time` of skips lets samples through again (recovery)
-    /// until one falls inside the gates. `direct`: see
+    /// The accelerometer variance for this sample and whether it lies inside the innovation
+    /// gate, or why it is skipped: the consistency norm gate and the §3 norm rule on the raw
+    /// sample, the low-passed vector's norm gate ([`Self::sustained`]), then the innovation
+    /// gate, which after `max_gyro_only_time` of skips lets samples through again (recovery)
+    /// until one falls inside the gate. `direct`: see
     /// [`Self::use_directly`]. During start-up every sample is used with `accel_noise_std`.
     #[inline(always)]
     fn accel_variance(
@@ -335,15 +356,8 @@ impl<T: Real> Dlkf<T> {
             }
             r = c.lowpass_std * c.lowpass_std;
         }
-        let mut inside = true;
         if let (Some(gate), false) = (self.norm_gate(), direct) {
-            // not at rest (an accelerometer whose norm is off stays off there), nor while the
-            // raw sample lies on the far side with a quiet gyro (the low-pass shrinks across a
-            // turn the gyro missed, and the stage must restart, §6)
-            inside = g.lowpass_norm_deviation < gate.max_deviation
-                || self.at_rest()
-                || self.on_far_side(z, &to_na(g.kf.vector));
-            if !inside && g.gyro_only_time <= gate.max_gyro_only_time {
+            if self.sustained(gate, g, z) {
                 return Err(Rejection::SustainedAcceleration);
             }
         }
@@ -351,14 +365,28 @@ impl<T: Real> Dlkf<T> {
             &self.settings.accel_innovation_gate,
             self.coefficients.accel_gate_cos,
         ) else {
-            return Ok((r, inside));
+            return Ok((r, true));
         };
         let x = to_na(g.kf.vector);
-        let inside_angle = z.dot(&x) >= cos_max * norm * x.norm();
-        if !inside_angle && g.gyro_only_time <= gate.max_gyro_only_time {
+        let inside = z.dot(&x) >= cos_max * norm * x.norm();
+        if !inside && g.gyro_only_time <= gate.max_gyro_only_time {
             return Err(Rejection::AccelerationInnovation);
         }
-        Ok((r, inside && inside_angle))
+        Ok((r, inside))
+    }
+
+    /// Whether [`LowpassNormGate`] skips the low-passed vector for the raw gravity sample `z`:
+    /// its averaged deviation is beyond `max_deviation`, except at rest, for a raw sample on the
+    /// far side with a quiet gyro (the low-pass shrinks across a turn the gyro missed, and the
+    /// stage must restart, §6: hence the raw sample, not the low-passed one), and, before a
+    /// rest norm is known, after `max_skip_time` of it.
+    #[inline(always)]
+    fn sustained(&self, gate: &LowpassNormGate<T>, g: &GravityState<T>, z: &Vector3<T>) -> bool {
+        let recovering = g.rest_norm.is_none() && g.sustained_time > gate.max_skip_time;
+        g.lowpass_norm_deviation >= gate.max_deviation
+            && !recovering
+            && !self.at_rest()
+            && !self.on_far_side(z, &to_na(g.kf.vector))
     }
 
     /// How the gravity stage starts at the raw gravity sample `z`: with the start-up's
@@ -413,6 +441,8 @@ impl<T: Real> Dlkf<T> {
             since_sample: T::zero(),
             far_side_time: T::zero(),
             lowpass_norm_deviation: T::zero(),
+            sustained_time: T::zero(),
+            rest_norm: None,
         });
         self.state.time = T::zero();
         if self.settings.rest_bias.is_some() {
@@ -523,7 +553,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let (rest, bias) = self.rest_and_bias(&f, g.since_sample);
         let direct = self.use_directly(&mut g, &z);
         let measurement = self.gravity_measurement(&mut g, &z, direct);
-        g.lowpass_norm_deviation = self.lowpass_norm_deviation(&g, &measurement);
+        self.update_norm_gate(&mut g, &measurement, &rest);
         let before = to_na(g.kf.vector);
         let rest_finite =
             self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias);
@@ -544,7 +574,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
                     g.kf = kf.state();
                     if outcome == Outcome::Restarted {
                         g.filtered = from_na(&z); // a low-pass across the turn means nothing
-                        g.lowpass_norm_deviation = T::zero();
+                        (g.lowpass_norm_deviation, g.sustained_time) = (T::zero(), T::zero());
                         g.far_side_time = T::zero();
                         // the field estimate, propagated by the same gyro, is as wrong: the
                         // next magnetometer sample initialises the magnetic stage again. Now,

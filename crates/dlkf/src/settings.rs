@@ -215,26 +215,31 @@ pub struct AccelConsistency<T> {
 /// swing keeps a linear acceleration for longer than the low-pass averages (its direction
 /// rotates with the vehicle in the gyro-propagated frame): the low-passed vector then points
 /// tens of degrees, in slow loops up to 180°, away from gravity, and the gravity stage followed
-/// it. The deviation `| ‖a_f‖ − g |` is itself low-passed with `averaging_time` (so that a
+/// it. The deviation `| ‖a_f‖ − g_ref |` is itself low-passed with `averaging_time` (so that a
 /// shock, which the low-pass spreads over its time constant, does not close the gate); at
 /// `max_deviation` or beyond, the low-passed vector is skipped
-/// ([`crate::Rejection::SustainedAcceleration`]) and the gyro carries the attitude, for at most
-/// `max_gyro_only_time`. Samples used directly ([`AccelConsistency`]) and the start-up phase
+/// ([`crate::Rejection::SustainedAcceleration`]) and the gyro carries the attitude. `g_ref` is
+/// the accelerometer's own magnitude at the last rest phase (`rest_bias`'s detector), so that an
+/// accelerometer whose norm is off passes; before the first rest it is `gravity`, and the
+/// gate then lets samples through again after `max_skip_time`. Not at rest, nor for a raw
+/// sample on the far side of the prediction with a quiet gyro (a turn the gyro missed, which
+/// must restart the stage). Samples used directly ([`AccelConsistency`]) and the start-up phase
 /// are not gated. Has no effect without `accel_lowpass_time`; uses gyro and accelerometer only.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LowpassNormGate<T> {
-    /// The averaged deviation `| ‖a_f‖ − g |` at or beyond which the low-passed vector is
+    /// The averaged deviation `| ‖a_f‖ − g_ref |` at or beyond which the low-passed vector is
     /// skipped, m/s² (> 0). Default 0.8 m/s² (tuned: 0.7 and below made the BROAD trials worse,
     /// 1.0 let a 2 g loop of 25 s through; docs/extensions.md §1b).
     pub max_deviation: T,
     /// Time constant of the deviation's own low-pass, s (> 0). Default 1 s.
     pub averaging_time: T,
-    /// After this long without an accepted sample inside the gate, s, samples are used again
-    /// (recovery) until the averaged deviation falls below `max_deviation`: an accelerometer
-    /// whose norm is off by more than `max_deviation` (uncalibrated) is then corrected with,
-    /// as without the gate. Default 60 s.
-    pub max_gyro_only_time: T,
+    /// Before the first rest phase (or without `rest_bias`), when `g_ref` is `gravity`: after
+    /// the averaged deviation has stayed at `max_deviation` or beyond for this long, s, samples
+    /// are used again until it falls below (an accelerometer whose norm is off by more than
+    /// `max_deviation` and that is never at rest is then corrected with, as without the gate).
+    /// Default 60 s.
+    pub max_skip_time: T,
 }
 
 /// Accelerometer innovation gate with a bounded gyro-only time (beyond the paper; off by
@@ -353,6 +358,7 @@ pub struct Settings<T> {
     #[cfg_attr(feature = "serde", serde(default))]
     pub accel_consistency: Option<AccelConsistency<T>>,
     /// The gate on the low-passed vector's norm, for sustained accelerations (turns, loops).
+    /// Needs `rest_bias` for its reference (the accelerometer's norm at rest).
     /// `None` (paper): off. Default `Some` with the [`LowpassNormGate`] defaults.
     #[cfg_attr(feature = "serde", serde(default))]
     pub accel_lowpass_norm_gate: Option<LowpassNormGate<T>>,
@@ -441,7 +447,7 @@ impl<T: Real> Default for LowpassNormGate<T> {
         Self {
             max_deviation: T::lit(0.8),
             averaging_time: T::one(),
-            max_gyro_only_time: T::lit(60.0),
+            max_skip_time: T::lit(60.0),
         }
     }
 }
@@ -709,8 +715,8 @@ impl<T: Real> Settings<T> {
                 "finite and > 0 (s)",
             )?;
             check(
-                non_negative(g.max_gyro_only_time),
-                "accel_lowpass_norm_gate.max_gyro_only_time",
+                non_negative(g.max_skip_time),
+                "accel_lowpass_norm_gate.max_skip_time",
                 "finite and ≥ 0 (s)",
             )?;
         }

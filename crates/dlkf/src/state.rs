@@ -65,11 +65,21 @@ pub struct GravityState<T> {
     /// from a serialised state (one saved before it existed).
     #[cfg_attr(feature = "serde", serde(default))]
     pub far_side_time: T,
-    /// The low-passed vector's norm deviation `| ‖a_f‖ − g |`, averaged over
-    /// [`crate::LowpassNormGate`]'s `averaging_time`, m/s² (zero without that gate). Zero when
-    /// absent from a serialised state (one saved before it existed).
+    /// The low-passed vector's norm deviation `| ‖a_f‖ − g_ref |` (`g_ref`: [`Self::rest_norm`],
+    /// else `gravity`), averaged over [`crate::LowpassNormGate`]'s `averaging_time`, m/s² (zero
+    /// without that gate). Zero when absent from a serialised state (one saved before it existed).
     #[cfg_attr(feature = "serde", serde(default))]
     pub lowpass_norm_deviation: T,
+    /// How long [`Self::lowpass_norm_deviation`] has stayed at the gate's `max_deviation` or
+    /// beyond, s. Zero when absent from a serialised state.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub sustained_time: T,
+    /// The accelerometer's magnitude the last time the rest detector reported rest (its
+    /// low-passed reading, if within `g/2` of `g`), m/s², with [`crate::LowpassNormGate`]: the reference of its norm
+    /// test, so that an accelerometer whose norm is off is measured against itself. `None`
+    /// before the first rest, without `rest_bias`, and when absent from a serialised state.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub rest_norm: Option<T>,
 }
 
 /// The field estimate of the magnetic stage, by model.
@@ -183,8 +193,10 @@ impl<T: Real> GravityState<T> {
                 self.since_sample,
                 self.far_side_time,
                 self.lowpass_norm_deviation,
+                self.sustained_time,
             ])
             && self.since_consistent.is_none_or(|t| t.is_finite())
+            && self.rest_norm.is_none_or(|n| n.is_finite())
     }
 }
 
@@ -284,7 +296,8 @@ impl<T: Real> State<T> {
             && self.counts_ok()
     }
 
-    /// `true` when every time and count is ≥ 0 (a negative one would turn a low-pass gain negative).
+    /// `true` when every time and count is ≥ 0 (a negative one would turn a low-pass gain negative)
+    /// and the low-pass norm gate's rest norm, if any, is positive.
     fn counts_ok(&self) -> bool {
         let gravity = self.gravity.is_none_or(|g| {
             non_negative(&[
@@ -295,7 +308,8 @@ impl<T: Real> State<T> {
                 g.since_sample,
                 g.far_side_time,
                 g.lowpass_norm_deviation,
-            ])
+                g.sustained_time,
+            ]) && g.rest_norm.is_none_or(|n| n > T::zero())
         });
         let magnetic = self.magnetic.is_none_or(|m| {
             non_negative(&[

@@ -390,50 +390,59 @@ fn the_low_pass_norm_gate_holds_the_tilt_through_loops_and_turns() {
             (q, q.conjugate().rotate([0.0, 0.0, omega]), a)
         }
     };
-    let loops: [(&str, Box<Motion>, f64); 3] = [
+    // name, motion, seconds, and worst tilt error bounds (°): the default below, without the
+    // gate above, paper() below
+    let cases: [(&str, Box<Motion>, f64, [f64; 3]); 8] = [
         (
             "1.5 g loop of 10 s",
             Box::new(vertical_loop(1.5, 10.0)),
             20.0,
+            [1.0, 40.0, 17.0],
         ),
-        ("2 g loop of 25 s", Box::new(vertical_loop(2.0, 25.0)), 50.0),
-        ("3 g loop of 10 s", Box::new(vertical_loop(3.0, 10.0)), 20.0),
-    ];
-    let turns: [(&str, Box<Motion>, f64); 4] = [
         (
-            "45° turn at 25 m/s",
+            "2 g loop of 25 s",
+            Box::new(vertical_loop(2.0, 25.0)),
+            50.0,
+            [1.0, 170.0, 13.0],
+        ),
+        (
+            "3 g loop of 10 s",
+            Box::new(vertical_loop(3.0, 10.0)),
+            20.0,
+            [1.0, 100.0, 1.0],
+        ),
+        (
+            "45° turn, 25 m/s",
             Box::new(coordinated_turn(45.0, 25.0)),
             50.0,
+            [14.0, 30.0, 1.0],
         ),
         (
-            "60° turn at 30 m/s",
+            "45° turn, 25 m/s, 120 s",
+            Box::new(coordinated_turn(45.0, 25.0)),
+            120.0,
+            [14.0, 30.0, 1.0],
+        ),
+        (
+            "60° turn, 30 m/s",
             Box::new(coordinated_turn(60.0, 30.0)),
             50.0,
+            [13.0, 40.0, 1.0],
         ),
         (
-            "15° turn at 15 m/s",
+            "15° turn, 15 m/s",
             Box::new(coordinated_turn(15.0, 15.0)),
             50.0,
+            [15.0, 12.0, 6.0],
         ),
         (
-            "30° turn at 20 m/s",
+            "30° turn, 20 m/s",
             Box::new(coordinated_turn(30.0, 20.0)),
             50.0,
+            [19.0, 20.0, 1.0],
         ),
     ];
-    // worst tilt error bounds (°): the default below, without the gate above, paper() below
-    let bounds = [
-        (1.0, 40.0, 17.0),
-        (1.0, 170.0, 13.0),
-        (1.0, 100.0, 1.0),
-        (14.0, 30.0, 1.0),
-        (13.0, 40.0, 1.0),
-        (15.0, 12.0, 6.0),
-        (19.0, 20.0, 1.0),
-    ];
-    for ((name, motion, seconds), (default, before, paper)) in
-        loops.into_iter().chain(turns).zip(bounds)
-    {
+    for (name, motion, seconds, [default, before, paper]) in cases {
         let (worst, skipped) = worst_tilt_error(Settings::default(), &*motion, seconds);
         assert!(worst < default, "{name}: {worst:.1}° ({skipped} skipped)");
         let (worst, _) = worst_tilt_error(without, &*motion, seconds);
@@ -443,10 +452,11 @@ fn the_low_pass_norm_gate_holds_the_tilt_through_loops_and_turns() {
     }
 }
 
-/// An accelerometer whose norm is 10 % high (uncalibrated) keeps the averaged deviation above
-/// `max_deviation`: at rest the gate does not apply, so a tilt the gyro missed is corrected;
-/// without rest detection the low-passed vector is skipped for `max_gyro_only_time` (counted
-/// from the last sample inside the gate, 1.7 s after the start), then used.
+/// An accelerometer whose norm is 10 % high (uncalibrated) keeps the averaged deviation against
+/// `gravity` above `max_deviation`. With rest detection the gate does not apply at rest and the
+/// norm at rest becomes its reference, so a tilt the gyro missed is corrected at once; without
+/// it the low-passed vector is skipped for `max_skip_time` (counted from when the average reached
+/// `max_deviation`, 1.7 s after the start), then used.
 #[test]
 fn the_low_pass_norm_gate_lets_a_miscalibrated_accelerometer_through() {
     let gate = LowpassNormGate::<f64>::default();
@@ -483,7 +493,7 @@ fn the_low_pass_norm_gate_lets_a_miscalibrated_accelerometer_through() {
             skips.contains(&skipped),
             "rest {}: skipped {skipped} ({} s gate)",
             rest_bias.is_some(),
-            gate.max_gyro_only_time
+            gate.max_skip_time
         );
         assert!(
             error.abs() < 1.0,
@@ -491,4 +501,36 @@ fn the_low_pass_norm_gate_lets_a_miscalibrated_accelerometer_through() {
             rest_bias.is_some()
         );
     }
+}
+
+/// The norm gate measures the low-passed vector against the accelerometer's own norm at the last
+/// rest: a sensor reading 10 % high, turning after a rest phase (the gyro reports the turn, no
+/// linear acceleration), is never skipped, where against `gravity` every sample of the turn
+/// would have been.
+#[test]
+fn a_miscalibrated_accelerometer_is_measured_against_its_norm_at_rest() {
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(7);
+    let reading = |q: &Quaternion<f64>, rng: &mut Rng| {
+        add(accel_at_rest(q).map(|a| 1.1 * a), rng.gauss3(0.05))
+    };
+    let level = Quaternion::identity();
+    for _ in 0..500 {
+        f.update(rng.gauss3(1.7e-3), reading(&level, &mut rng), None, DT);
+    }
+    let rest_norm = f.state().gravity.unwrap().rest_norm.unwrap();
+    assert!((rest_norm - 1.1 * G).abs() < 0.05, "{rest_norm} m/s²");
+    let rate = 20f64.to_radians();
+    let (mut skipped, mut worst) = (0, 0.0_f64);
+    for k in 1..=1500 {
+        let q = Quaternion::from_axis_angle([1.0, 0.0, 0.0], rate * k as f64 * DT);
+        let gyro = add([rate, 0.0, 0.0], rng.gauss3(1.7e-3));
+        let r = f.update(gyro, reading(&q, &mut rng), None, DT);
+        skipped +=
+            usize::from(r.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration));
+        let e = f.estimate().unwrap();
+        worst = worst.max(e.tilt_quaternion().angle_to(&q).to_degrees());
+    }
+    assert_eq!(skipped, 0);
+    assert!(worst < 2.0, "{worst:.2}°");
 }

@@ -490,6 +490,9 @@ fn state_can_be_saved_and_restored() {
             |s: &mut dlkf::State<f64>| {
                 s.gravity.as_mut().unwrap().lowpass_norm_deviation = f64::INFINITY;
             },
+            |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().sustained_time = -1.0,
+            |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().rest_norm = Some(0.0),
+            |s: &mut dlkf::State<f64>| s.gravity.as_mut().unwrap().rest_norm = Some(f64::NAN),
             // the heading model's field vector too (it was accepted, and heading never came back)
             |s: &mut dlkf::State<f64>| match &mut s.magnetic.as_mut().unwrap().field {
                 FieldState::Vector(k) => k.vector = [0.0; 3],
@@ -849,12 +852,12 @@ fn settings_that_would_reject_every_sample_are_refused() {
             f64::NAN,
             60.0,
         ),
-        ("accel_lowpass_norm_gate.max_gyro_only_time", 0.7, 1.0, -1.0),
+        ("accel_lowpass_norm_gate.max_skip_time", 0.7, 1.0, -1.0),
     ] {
         let gate = dlkf::LowpassNormGate {
             max_deviation: deviation,
             averaging_time: averaging,
-            max_gyro_only_time: gyro_only,
+            max_skip_time: gyro_only,
         };
         let s = Settings::<f64> {
             accel_lowpass_norm_gate: Some(gate),

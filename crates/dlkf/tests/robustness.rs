@@ -937,6 +937,28 @@ fn no_heading_is_reported_from_the_field_of_before_a_restart() {
     assert!(q.angle_to(&turned).to_degrees() < 0.1, "{q:?}");
 }
 
+/// A restart sets the low-pass to the raw sample, and with it the norm gate's average and timer
+/// (which the low-pass shrinking across the turn had grown).
+#[test]
+fn a_restart_starts_the_norm_gate_again() {
+    let level = q_deg(0.0, 0.0, 30.0);
+    let mut f = at_rest(Settings::default(), &level, 600);
+    let turned = level * Quaternion::from_axis_angle([0.0, 1.0, 0.0], 170f64.to_radians());
+    let mut grown = 0.0_f64;
+    for _ in 0..400 {
+        f.update_gyro([0.0; 3], 0.01);
+        let restarted = f.update_accel(accel_at_rest(&turned)).outcome == Outcome::Restarted;
+        let g = f.state().gravity.unwrap();
+        if restarted {
+            assert!(grown > 1.0, "the average before the restart: {grown} m/s²");
+            assert_eq!((g.lowpass_norm_deviation, g.sustained_time), (0.0, 0.0));
+            return;
+        }
+        grown = grown.max(g.lowpass_norm_deviation);
+    }
+    panic!("no restart within 4 s");
+}
+
 /// A filter with `preset` after `steps` noise-free samples at rest in orientation `q`, 100 Hz.
 fn at_rest(preset: Settings<f64>, q: &Quaternion<f64>, steps: usize) -> Dlkf<f64> {
     let mut f = Dlkf::new(preset).unwrap();
