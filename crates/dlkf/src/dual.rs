@@ -4,7 +4,7 @@
 
 use crate::frame::declination_sin_cos;
 use crate::magnetic::Context;
-use crate::real::{all_finite, checked_gyro, checked_vector};
+use crate::real::{all_finite, checked_gyro, checked_vector, min};
 use crate::rest::{growing_memory_gain, lowpass_gain};
 use crate::stage::{transition, Restart, StageState, VectorKf};
 use crate::state::{BiasState, FieldState, GravityState, MagneticState, RestState, State};
@@ -272,10 +272,10 @@ impl<T: Real> Dlkf<T> {
 
     /// The [`LowpassNormGate`]'s state after the gravity measurement `measurement` (the
     /// low-passed vector, or the raw sample that replaced it) with the rest detector's new state
-    /// `rest`: the reference [`GravityState::rest_norm`] (m/s²) learned at rest (from a reading
-    /// within `g/2` of `g`), the deviation
-    /// `| ‖measurement‖ − g_ref |` (m/s²) low-passed with `averaging_time`, and how long it
-    /// has stayed beyond `max_deviation` (s). Nothing without the gate.
+    /// `rest`: the accelerometer's norm at rest [`GravityState::rest_norm`] (m/s², from a
+    /// reading within `g/2` of `g`), the deviation of `‖measurement‖` from the nearer of it and
+    /// `gravity` (m/s²) low-passed with `averaging_time`, and how long that has stayed beyond
+    /// `max_deviation` (s). Nothing without the gate.
     #[inline(always)]
     fn update_norm_gate(
         &self,
@@ -292,8 +292,13 @@ impl<T: Real> Dlkf<T> {
                 g.rest_norm = Some(a.norm());
             }
         }
-        let reference = g.rest_norm.unwrap_or(self.settings.gravity);
-        let deviation = (measurement.norm() - reference).abs();
+        // the nearer reference: a miscalibrated sensor passes, and so does a good one after the
+        // rest detector took a steady acceleration for rest
+        let norm = measurement.norm();
+        let deviation = self.settings.norm_deviation(norm);
+        let deviation = g
+            .rest_norm
+            .map_or(deviation, |n| min(deviation, (norm - n).abs()));
         let a = lowpass_gain(g.since_sample, gate.averaging_time);
         g.lowpass_norm_deviation =
             g.lowpass_norm_deviation + (deviation - g.lowpass_norm_deviation) * a;
@@ -376,16 +381,15 @@ impl<T: Real> Dlkf<T> {
     }
 
     /// Whether [`LowpassNormGate`] skips the low-passed vector for the raw gravity sample `z`:
-    /// its averaged deviation is beyond `max_deviation`, except at rest, for a raw sample on the
-    /// far side with a quiet gyro (the low-pass shrinks across a turn the gyro missed, and the
-    /// stage must restart, §6: hence the raw sample, not the low-passed one), and, before a
-    /// rest norm is known, after `max_skip_time` of it.
+    /// its averaged deviation is beyond `max_deviation`, except for a raw sample on the far side
+    /// with a quiet gyro (the low-pass shrinks across a turn the gyro missed, and the stage must
+    /// restart, §6: hence the raw sample, not the low-passed one) and, before a rest norm is
+    /// known, after `max_skip_time` of it.
     #[inline(always)]
     fn sustained(&self, gate: &LowpassNormGate<T>, g: &GravityState<T>, z: &Vector3<T>) -> bool {
         let recovering = g.rest_norm.is_none() && g.sustained_time > gate.max_skip_time;
         g.lowpass_norm_deviation >= gate.max_deviation
             && !recovering
-            && !self.at_rest()
             && !self.on_far_side(z, &to_na(g.kf.vector))
     }
 

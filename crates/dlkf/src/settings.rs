@@ -219,11 +219,11 @@ pub struct AccelConsistency<T> {
 /// shock, which the low-pass spreads over its time constant, does not close the gate); at
 /// `max_deviation` or beyond, the low-passed vector is skipped
 /// ([`crate::Rejection::SustainedAcceleration`]) and the gyro carries the attitude. `g_ref` is
-/// the accelerometer's own magnitude at the last rest phase (`rest_bias`'s detector), so that an
-/// accelerometer whose norm is off passes; before the first rest it is `gravity`, and the
-/// gate then lets samples through again after `max_skip_time`. Not at rest, nor for a raw
-/// sample on the far side of the prediction with a quiet gyro (a turn the gyro missed, which
-/// must restart the stage). Samples used directly ([`AccelConsistency`]) and the start-up phase
+/// the nearer of `gravity` and the accelerometer's own magnitude at the last rest phase
+/// (`rest_bias`'s detector), so that an accelerometer whose norm is off passes; before the
+/// first rest it is `gravity`, and the gate then lets samples through again after
+/// `max_skip_time`. Not for a raw sample on the far side of the prediction with a quiet gyro
+/// (a turn the gyro missed, which must restart the stage). Samples used directly ([`AccelConsistency`]) and the start-up phase
 /// are not gated. Has no effect without `accel_lowpass_time`; uses gyro and accelerometer only.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -234,7 +234,7 @@ pub struct LowpassNormGate<T> {
     pub max_deviation: T,
     /// Time constant of the deviation's own low-pass, s (> 0). Default 1 s.
     pub averaging_time: T,
-    /// Before the first rest phase (or without `rest_bias`), when `g_ref` is `gravity`: after
+    /// Before the first rest phase (or without `rest_bias`), when `g_ref` is `gravity` alone: after
     /// the averaged deviation has stayed at `max_deviation` or beyond for this long, s, samples
     /// are used again until it falls below (an accelerometer whose norm is off by more than
     /// `max_deviation` and that is never at rest is then corrected with, as without the gate).

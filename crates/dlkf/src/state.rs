@@ -65,8 +65,8 @@ pub struct GravityState<T> {
     /// from a serialised state (one saved before it existed).
     #[cfg_attr(feature = "serde", serde(default))]
     pub far_side_time: T,
-    /// The low-passed vector's norm deviation `| ‖a_f‖ − g_ref |` (`g_ref`: [`Self::rest_norm`],
-    /// else `gravity`), averaged over [`crate::LowpassNormGate`]'s `averaging_time`, m/s² (zero
+    /// The low-passed vector's norm deviation `| ‖a_f‖ − g_ref |` (`g_ref`: the nearer of
+    /// `gravity` and [`Self::rest_norm`]), averaged over [`crate::LowpassNormGate`]'s `averaging_time`, m/s² (zero
     /// without that gate). Zero when absent from a serialised state (one saved before it existed).
     #[cfg_attr(feature = "serde", serde(default))]
     pub lowpass_norm_deviation: T,

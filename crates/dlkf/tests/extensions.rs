@@ -453,8 +453,8 @@ fn the_low_pass_norm_gate_holds_the_tilt_through_loops_and_turns() {
 }
 
 /// An accelerometer whose norm is 10 % high (uncalibrated) keeps the averaged deviation against
-/// `gravity` above `max_deviation`. With rest detection the gate does not apply at rest and the
-/// norm at rest becomes its reference, so a tilt the gyro missed is corrected at once; without
+/// `gravity` above `max_deviation`. With rest detection the norm at rest becomes the gate's
+/// reference, so a tilt the gyro missed is corrected at once; without
 /// it the low-passed vector is skipped for `max_skip_time` (counted from when the average reached
 /// `max_deviation`, 1.7 s after the start), then used.
 #[test]
@@ -533,4 +533,50 @@ fn a_miscalibrated_accelerometer_is_measured_against_its_norm_at_rest() {
     }
     assert_eq!(skipped, 0);
     assert!(worst < 2.0, "{worst:.2}°");
+}
+
+/// The rest detector also takes a steady acceleration for rest (here 6 m/s² forward for 10 s with
+/// a quiet gyro), and learns its norm: the gate measures against the nearer of that norm and
+/// `gravity`, so the good samples after it are not skipped.
+#[test]
+fn a_norm_learned_during_a_steady_acceleration_blocks_nothing_after_it() {
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(9);
+    let level = Quaternion::identity();
+    let noisy = |a: [f64; 3], rng: &mut Rng| add(a, rng.gauss3(0.02));
+    for _ in 0..500 {
+        f.update(
+            rng.gauss3(1.7e-3),
+            noisy(accel_at_rest(&level), &mut rng),
+            None,
+            DT,
+        );
+    }
+    for _ in 0..1000 {
+        let accel = add(accel_at_rest(&level), [6.0, 0.0, 0.0]);
+        f.update(rng.gauss3(1.7e-3), noisy(accel, &mut rng), None, DT);
+    }
+    let learned = f.state().gravity.unwrap().rest_norm.unwrap();
+    assert!(
+        learned > 11.0,
+        "the steady acceleration was not taken for rest: {learned} m/s²"
+    );
+    let rate = 20f64.to_radians();
+    let mut skipped = 0;
+    let mut q = level;
+    for k in 1..=3000 {
+        q = Quaternion::from_axis_angle([1.0, 0.0, 0.0], rate * k as f64 * DT);
+        let gyro = add([rate, 0.0, 0.0], rng.gauss3(1.7e-3));
+        let r = f.update(gyro, noisy(accel_at_rest(&q), &mut rng), None, DT);
+        skipped +=
+            usize::from(r.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration));
+    }
+    let error = f
+        .estimate()
+        .unwrap()
+        .tilt_quaternion()
+        .angle_to(&q)
+        .to_degrees();
+    assert_eq!(skipped, 0);
+    assert!(error < 1.0, "{error:.2}°");
 }
