@@ -4,7 +4,7 @@ mod common;
 use common::*;
 use dlkf::{
     AccelConsistency, AccelInnovationGate, Dlkf, LowpassNormGate, OrientationFilter, Outcome,
-    Quaternion, Rejection, RestBias, Settings,
+    Quaternion, Rejection, RestBias, Settings, UpdateReport,
 };
 use std::f64::consts::TAU;
 
@@ -346,8 +346,7 @@ fn worst_tilt_error(settings: Settings<f64>, motion: &Motion, seconds: f64) -> (
             Some(noisy(mag_reading(&q), 0.5, &mut rng)),
             DT,
         );
-        skipped +=
-            usize::from(r.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration));
+        skipped += skipped_as_sustained(&r);
         let g = f.estimate().unwrap().gravity();
         let truth = accel_at_rest(&q);
         let cos = -(0..3).map(|i| g[i] * truth[i]).sum::<f64>()
@@ -485,8 +484,7 @@ fn the_low_pass_norm_gate_lets_a_miscalibrated_accelerometer_through() {
         let mut skipped = 0;
         for _ in 0..(within / DT) as usize {
             let r = f.update(rng.gauss3(1.7e-3), scaled(&tilted, &mut rng), None, DT);
-            skipped +=
-                usize::from(r.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration));
+            skipped += skipped_as_sustained(&r);
         }
         let error = f.estimate().unwrap().roll().to_degrees() - 10.0;
         assert!(
@@ -520,17 +518,7 @@ fn a_miscalibrated_accelerometer_is_measured_against_its_norm_at_rest() {
     }
     let rest_norm = f.state().gravity.unwrap().rest_norm.unwrap();
     assert!((rest_norm - 1.1 * G).abs() < 0.05, "{rest_norm} m/s²");
-    let rate = 20f64.to_radians();
-    let (mut skipped, mut worst) = (0, 0.0_f64);
-    for k in 1..=1500 {
-        let q = Quaternion::from_axis_angle([1.0, 0.0, 0.0], rate * k as f64 * DT);
-        let gyro = add([rate, 0.0, 0.0], rng.gauss3(1.7e-3));
-        let r = f.update(gyro, reading(&q, &mut rng), None, DT);
-        skipped +=
-            usize::from(r.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration));
-        let e = f.estimate().unwrap();
-        worst = worst.max(e.tilt_quaternion().angle_to(&q).to_degrees());
-    }
+    let (skipped, worst, _) = turn_about_x(&mut f, &mut rng, reading, 1500);
     assert_eq!(skipped, 0);
     assert!(worst < 2.0, "{worst:.2}°");
 }
@@ -561,22 +549,40 @@ fn a_norm_learned_during_a_steady_acceleration_blocks_nothing_after_it() {
         learned > 11.0,
         "the steady acceleration was not taken for rest: {learned} m/s²"
     );
-    let rate = 20f64.to_radians();
-    let mut skipped = 0;
-    let mut q = level;
-    for k in 1..=3000 {
-        q = Quaternion::from_axis_angle([1.0, 0.0, 0.0], rate * k as f64 * DT);
-        let gyro = add([rate, 0.0, 0.0], rng.gauss3(1.7e-3));
-        let r = f.update(gyro, noisy(accel_at_rest(&q), &mut rng), None, DT);
-        skipped +=
-            usize::from(r.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration));
-    }
-    let error = f
-        .estimate()
-        .unwrap()
-        .tilt_quaternion()
-        .angle_to(&q)
-        .to_degrees();
+    let reading = |q: &Quaternion<f64>, rng: &mut Rng| noisy(accel_at_rest(q), rng);
+    let (skipped, _, error) = turn_about_x(&mut f, &mut rng, reading, 3000);
     assert_eq!(skipped, 0);
     assert!(error < 1.0, "{error:.2}°");
+}
+
+/// 1 when the accelerometer sample of `report` was skipped by the low-pass norm gate, else 0.
+fn skipped_as_sustained(report: &UpdateReport<f64>) -> usize {
+    usize::from(report.accel.outcome == Outcome::Rejected(Rejection::SustainedAcceleration))
+}
+
+/// Turns the sensor about x at 20°/s for `steps` samples, the gyro reporting it (with noise),
+/// the accelerometer reading `reading` of each orientation: how many samples the norm gate
+/// skipped, and the worst and the final tilt error (°).
+fn turn_about_x(
+    f: &mut Dlkf<f64>,
+    rng: &mut Rng,
+    reading: impl Fn(&Quaternion<f64>, &mut Rng) -> [f64; 3],
+    steps: usize,
+) -> (usize, f64, f64) {
+    let rate = 20f64.to_radians();
+    let (mut skipped, mut worst, mut last) = (0, 0.0_f64, 0.0);
+    for k in 1..=steps {
+        let q = Quaternion::from_axis_angle([1.0, 0.0, 0.0], rate * k as f64 * DT);
+        let gyro = add([rate, 0.0, 0.0], rng.gauss3(1.7e-3));
+        let r = f.update(gyro, reading(&q, rng), None, DT);
+        skipped += skipped_as_sustained(&r);
+        last = f
+            .estimate()
+            .unwrap()
+            .tilt_quaternion()
+            .angle_to(&q)
+            .to_degrees();
+        worst = worst.max(last);
+    }
+    (skipped, worst, last)
 }

@@ -916,9 +916,7 @@ fn a_loop_the_gyro_follows_restarts_nothing() {
 /// the stale field gives no heading; that sample initialises the magnetic stage again.
 #[test]
 fn no_heading_is_reported_from_the_field_of_before_a_restart() {
-    let level = q_deg(0.0, 0.0, 30.0);
-    let mut f = at_rest(Settings::paper(), &level, 200);
-    let turned = level * Quaternion::from_axis_angle([0.0, 1.0, 0.0], 170f64.to_radians());
+    let (mut f, turned) = turned_over_unseen(Settings::paper(), 200);
     let mut steps = 0;
     while f.update_accel(accel_at_rest(&turned)).outcome != Outcome::Restarted {
         assert!(f.estimate().unwrap().yaw().is_some());
@@ -941,9 +939,7 @@ fn no_heading_is_reported_from_the_field_of_before_a_restart() {
 /// (which the low-pass shrinking across the turn had grown).
 #[test]
 fn a_restart_starts_the_norm_gate_again() {
-    let level = q_deg(0.0, 0.0, 30.0);
-    let mut f = at_rest(Settings::default(), &level, 600);
-    let turned = level * Quaternion::from_axis_angle([0.0, 1.0, 0.0], 170f64.to_radians());
+    let (mut f, turned) = turned_over_unseen(Settings::default(), 600);
     let mut grown = 0.0_f64;
     for _ in 0..400 {
         f.update_gyro([0.0; 3], 0.01);
@@ -957,6 +953,14 @@ fn a_restart_starts_the_norm_gate_again() {
         grown = grown.max(g.lowpass_norm_deviation);
     }
     panic!("no restart within 4 s");
+}
+
+/// A filter with `preset` after `steps` noise-free samples at rest, level and heading 30°, and
+/// that orientation turned by 170° about y, a turn the filter is not told of.
+fn turned_over_unseen(preset: Settings<f64>, steps: usize) -> (Dlkf<f64>, Quaternion<f64>) {
+    let level = q_deg(0.0, 0.0, 30.0);
+    let turned = level * Quaternion::from_axis_angle([0.0, 1.0, 0.0], 170f64.to_radians());
+    (at_rest(preset, &level, steps), turned)
 }
 
 /// A filter with `preset` after `steps` noise-free samples at rest in orientation `q`, 100 Hz.
