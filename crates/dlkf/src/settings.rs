@@ -223,8 +223,9 @@ pub struct AccelConsistency<T> {
 /// (`rest_bias`'s detector), so that an accelerometer whose norm is off passes; before the
 /// first rest it is `gravity`, and the gate then lets samples through again after
 /// `max_skip_time`. Not for a raw sample on the far side of the prediction with a quiet gyro
-/// (a turn the gyro missed, which must restart the stage). Samples used directly ([`AccelConsistency`]) and the start-up phase
-/// are not gated. Has no effect without `accel_lowpass_time`; uses gyro and accelerometer only.
+/// (a turn the gyro missed, which must restart the stage). Samples used directly
+/// ([`AccelConsistency`]) and the start-up phase are not gated. Has no effect without
+/// `accel_lowpass_time`; uses gyro and accelerometer only.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LowpassNormGate<T> {
@@ -358,7 +359,7 @@ pub struct Settings<T> {
     #[cfg_attr(feature = "serde", serde(default))]
     pub accel_consistency: Option<AccelConsistency<T>>,
     /// The gate on the low-passed vector's norm, for sustained accelerations (turns, loops).
-    /// Needs `rest_bias` for its reference (the accelerometer's norm at rest).
+    /// With `rest_bias`, it also accepts the accelerometer's own norm at rest as a reference.
     /// `None` (paper): off. Default `Some` with the [`LowpassNormGate`] defaults.
     #[cfg_attr(feature = "serde", serde(default))]
     pub accel_lowpass_norm_gate: Option<LowpassNormGate<T>>,
