@@ -764,7 +764,8 @@ fn timestamps_in_milliseconds_are_read_with_time_unit() {
     );
 }
 
-/// A gap in the timestamps is said: the filter propagated across it with one gyro reading.
+/// A gap in the timestamps is said: by default the filter starts again after it
+/// (`max_time_step`); with that off it propagated across it with one gyro reading.
 #[test]
 fn a_gap_in_the_timestamps_is_a_warning() {
     let mut text = format!("{HEADER9}\n");
@@ -777,9 +778,69 @@ fn a_gap_in_the_timestamps_is_a_warning() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
         err.contains("dlkf: warning: 1 gap(s) in the timestamps longer than 1.5 s (first: ")
+            && err.contains("gap.csv: line 102: a gap of 100.0100 s after 0.99 s): at each, the filter dropped its estimate (the step is longer than max_time_step) and started again from the accelerometer (and magnetometer) readings after it"),
+        "{err}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let input = write(dir.path(), "gap.csv", &text);
+    let off = write(dir.path(), "off.toml", "max_time_step = false\n");
+    let a = filter(&input, dir.path().join("out.csv"))
+        .arg("--settings")
+        .arg(&off)
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert!(
+        err.contains("dlkf: warning: 1 gap(s) in the timestamps longer than 1.5 s (first: ")
             && err.contains("gap.csv: line 102: a gap of 100.0100 s after 0.99 s): at each, the orientation was propagated across it with the one gyro reading after it"),
         "{err}"
     );
+}
+
+/// A garbled timestamp in a live stream (10.19, 20.2 for 10.2, 10.21): the step to it is a gap,
+/// at which the filter starts again from that row's readings instead of turning by its gyro
+/// reading over 10 s, and the step back is a new time base. With `max_time_step` off the same
+/// row turns the estimate by 40°.
+#[test]
+fn a_garbled_timestamp_does_not_turn_the_estimate() {
+    let mut text = String::new();
+    for (k, row) in rest_rows(40).lines().skip(1).enumerate() {
+        let (t, rest) = row.split_once(',').unwrap();
+        let t: f64 = t.parse::<f64>().unwrap() + 10.0;
+        text += &if k == 20 {
+            // the garbled row (20.2 for 10.2), its gyro turning at 0.07 rad/s about x
+            format!("20.2,0.07,{}\n", rest.split_once(',').unwrap().1)
+        } else {
+            format!("{},{rest}\n", dlkf_io::Shortest(t))
+        };
+    }
+    let run = |settings: &[&str]| {
+        let a = dlkf()
+            .args(["filter", "-i", "-", "-o", "-", "--skip-bad-rows"])
+            .args(["--header", HEADER9])
+            .args(settings)
+            .write_stdin(text.clone())
+            .assert()
+            .success();
+        let out = String::from_utf8(a.get_output().stdout.clone()).unwrap();
+        let worst_roll = out
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(5).unwrap().parse::<f64>().unwrap().abs())
+            .fold(0.0, f64::max);
+        (stderr(&a), worst_roll)
+    };
+    let (err, worst_roll) = run(&[]);
+    assert!(worst_roll < 0.5, "roll {worst_roll}° off");
+    assert!(
+        err.contains("dlkf: warning: 1 gap(s) in the timestamps longer than 1.5 s (first: <stdin>: line 21: a gap of 10.0100 s after 10.19 s): at each, the filter dropped its estimate (the step is longer than max_time_step) and started again from the accelerometer (and magnetometer) readings after it")
+            && err.contains("the timestamp went back from 20.2 s to 10.21 s"),
+        "{err}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let off = write(dir.path(), "off.toml", "max_time_step = false\n");
+    let (_, worst_roll) = run(&["--settings", off.to_str().unwrap()]);
+    assert!(worst_roll > 30.0, "roll {worst_roll}° off");
 }
 
 /// On a live input a unit mistake is said while the stream is still open (a serial port's

@@ -14,8 +14,12 @@ pub struct Used {
     /// Why the filter refused this row's gyro sample, when it did (a reading so large that its
     /// square overflows, a time step that is not positive after calibration…): the estimate was
     /// then not propagated over this row's time step. `None` when it was, and on rows before the
-    /// filter is initialised.
+    /// filter is initialised, and at a gap ([`Self::gap`]).
     pub gyro_rejected: Option<Rejection>,
+    /// This row's time step was longer than [`dlkf::Settings::max_time_step`]: the filter
+    /// dropped its estimate there ([`Rejection::TimeGap`]) and started again from this row's
+    /// accelerometer (and magnetometer) sample, when it had one.
+    pub gap: bool,
     /// This row's accelerometer or magnetometer update failed numerically
     /// ([`Rejection::Numerical`]: it would have overflowed, or its innovation covariance could not
     /// be inverted). Never expected with real data and valid settings: a sign of values far out
@@ -45,10 +49,11 @@ fn numerical(report: &Report<f64>) -> bool {
     report.outcome == Outcome::Rejected(Rejection::Numerical)
 }
 
-/// The reason of a gyro report's rejection, except "not initialised yet" (no data problem).
+/// The reason of a gyro report's rejection, except "not initialised yet" (no data problem) and
+/// a gap ([`Used::gap`]).
 fn gyro_rejection(report: &Report<f64>) -> Option<Rejection> {
     match report.outcome {
-        Outcome::Rejected(Rejection::NotInitialised) => None,
+        Outcome::Rejected(Rejection::NotInitialised | Rejection::TimeGap) => None,
         Outcome::Rejected(reason) => Some(reason),
         _ => None, // used: accepted, initialised or restarted
     }
@@ -82,6 +87,7 @@ pub fn step(
         accel: accel.is_some_and(|r| r.used()),
         mag: mag.is_some_and(|r| r.used()),
         gyro_rejected: gyro.as_ref().and_then(gyro_rejection),
+        gap: gyro.is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::TimeGap)),
         numerical: accel.iter().chain(mag.iter()).any(numerical),
         accel_glitch: accel
             .is_some_and(|r| r.outcome == Outcome::Rejected(Rejection::AccelerationRange)),
@@ -159,6 +165,26 @@ mod tests {
         // a first row without accelerometer initialises nothing
         let mut g = Dlkf::new(Settings::paper()).unwrap();
         assert_eq!(step(&mut g, &sample(0.0, None), None), Used::default());
+    }
+
+    /// A step beyond `max_time_step` is a gap, not a rejected gyro sample: the row's
+    /// accelerometer and magnetometer samples initialise the filter again.
+    #[test]
+    fn a_gap_is_flagged_and_its_row_starts_the_filter_again() {
+        let mut f = Dlkf::new(Settings::default()).unwrap();
+        step(&mut f, &sample(0.0, Some([0.0, 0.0, -9.81])), None);
+        let gap = Used {
+            accel: true,
+            mag: true,
+            gap: true,
+            ..Used::default()
+        };
+        assert_eq!(
+            step(&mut f, &sample(5.0, Some([0.0, 0.0, -9.81])), Some(0.0)),
+            gap
+        );
+        let next = step(&mut f, &sample(5.01, Some([0.0, 0.0, -9.81])), Some(5.0));
+        assert!(!next.gap && next.gyro_rejected.is_none() && next.accel);
     }
 
     #[test]

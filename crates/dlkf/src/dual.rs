@@ -493,6 +493,10 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             Ok(w) => w,
             Err(r) => return Report::rejected(r),
         };
+        // a gap: the reading cannot tell how the sensor turned, so the estimate is dropped and
+        // the next measurements initialise it; the gyro low-pass of the rest detector (its gain
+        // `dt/τ` is 1) and the bias's time update take the step below (`Rejection::TimeGap`)
+        let gap = self.settings.max_time_step.is_some_and(|max| dt > max);
         let measured = match (self.settings.gyro_sample, self.state.last_gyro) {
             (GyroSample::MeanOfLastTwo, Some(prev)) => (to_na(prev) + raw) * T::lit(0.5),
             _ => raw,
@@ -506,6 +510,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             .state
             .gravity
             .as_ref()
+            .filter(|_| !gap)
             .map(|g| predict_gravity(g, &phi, &psd, q_scale, lowpass))
         {
             Some(None) => return Report::rejected(Rejection::Numerical),
@@ -529,6 +534,10 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             s.bias.predict(&r, dt);
         }
         let (Some(g), Some(p)) = (&mut s.gravity, gravity) else {
+            if gap {
+                (s.gravity, s.magnetic) = (None, None);
+                return Report::rejected(Rejection::TimeGap);
+            }
             return Report::rejected(Rejection::NotInitialised);
         };
         (g.kf, g.filtered) = (p.kf, p.filtered);

@@ -5,14 +5,14 @@ use crate::Vec3;
 /// Why an input was not used. An input rejected for what it is (`NonFinite`, `ZeroNorm`,
 /// `InvalidDt`, `GyroRange`, `NotInitialised`, `StageDisabled`, `AccelerationRange`,
 /// `MagneticRange`) leaves the whole state unchanged, except that a magnetometer glitch
-/// (`MagneticRange`) is remembered as the previous sample and counted in a run of glitches, and a gyro sample before
-/// initialisation (`NotInitialised`) is still remembered: as the previous rate of
-/// [`crate::GyroSample::MeanOfLastTwo`] and by the rest detector and the bias's time update,
-/// which run before the first accelerometer sample. A measurement rejected by a gate or by a
-/// numerical failure of its Kalman update leaves the estimate (vector and covariance)
-/// unchanged, but the sample still feeds what observes the sensor: the accelerometer low-pass,
-/// the rest detector and the bias update at rest, the magnetometer gate's low-pass, timers and
-/// learned reference.
+/// (`MagneticRange`) is remembered as the previous sample and counted in a run of glitches,
+/// and a gyro sample before initialisation (`NotInitialised`) is still remembered: as the
+/// previous rate of [`crate::GyroSample::MeanOfLastTwo`] and by the rest detector and the
+/// bias's time update, which run before the first accelerometer sample. A gap (`TimeGap`)
+/// drops the estimate. A measurement rejected by a gate or by a numerical failure of its
+/// Kalman update leaves the estimate (vector and covariance) unchanged, but the sample still
+/// feeds what observes the sensor: the accelerometer low-pass, the rest detector and the bias
+/// update at rest, the magnetometer gate's low-pass, timers and learned reference.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Rejection {
@@ -27,6 +27,15 @@ pub enum Rejection {
     /// The gyro's rate is above [`crate::Settings::gyro_max_rate`]: a glitch. Its time step is
     /// not taken, and the whole state is unchanged.
     GyroRange,
+    /// The time step is longer than [`crate::Settings::max_time_step`]: a gap in the data,
+    /// across which the gyro reading cannot tell how the sensor turned. Unlike the other
+    /// rejections of an input for what it is, it changes the state: the estimate is dropped
+    /// (both stages: the next accelerometer sample initialises the filter,
+    /// [`crate::Outcome::Initialised`], the next magnetometer sample the heading), while the
+    /// rest detector's gyro low-pass and the bias's time update take the step as usual (the
+    /// bias estimate is kept, its variance grown over the gap) and the reading is remembered as
+    /// the last gyro sample.
+    TimeGap,
     /// The stage this input feeds has not been initialised yet (the magnetic stage waits for the
     /// gravity stage's first accelerometer sample).
     NotInitialised,
@@ -77,6 +86,9 @@ impl core::fmt::Display for Rejection {
             Self::ZeroNorm => "zero-norm vector",
             Self::InvalidDt => "time step not finite and positive",
             Self::GyroRange => "angular rate above the plausible range",
+            Self::TimeGap => {
+                "time step longer than max_time_step (a gap): the estimate starts again"
+            }
             Self::NotInitialised => "stage not initialised",
             Self::AccelerationNorm => "accelerometer norm far from gravity",
             Self::AccelerationRange => "accelerometer magnitude above the plausible range",

@@ -323,6 +323,17 @@ pub struct Settings<T> {
     /// least 2 rad/s (the smallest range of common gyros, ±125 °/s, is 2.2 rad/s).
     #[cfg_attr(feature = "serde", serde(default))]
     pub gyro_max_rate: Option<T>,
+    /// Longest time step the gyro propagation takes, s. A longer one is a gap in the data
+    /// (dropped samples, a sensor that slept, a garbled timestamp), across which one gyro reading
+    /// cannot tell how the sensor turned: it is rejected as [`crate::Rejection::TimeGap`], the
+    /// estimate is dropped, and the next accelerometer sample initialises the filter again (the
+    /// next magnetometer sample the heading), as at the start, start-up phase included. The gyro
+    /// bias estimate is kept, its variance grown over the gap. `None` (paper): every positive
+    /// finite step is taken, and the estimate is turned by the one reading after a gap over the
+    /// whole of it. Default 1.5 s (the step above which `dlkf filter` has always warned of a
+    /// gap).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub max_time_step: Option<T>,
     /// How `Q` is discretised (Eq 17). Default [`ProcessNoiseModel::Discretised`].
     pub process_noise: ProcessNoiseModel,
     /// Which gyro sample drives `Φ` (Eq 11). Default [`GyroSample::Current`].
@@ -538,6 +549,7 @@ impl<T: Real> Default for Settings<T> {
         Self {
             accel_noise_std: T::lit(0.02),
             gyro_max_rate: Some(T::lit(125.0)),
+            max_time_step: Some(T::lit(1.5)),
             accel_max_g: Some(T::lit(32.0)),
             accel_adaptation: None,
             accel_lowpass_time: Some(T::lit(2.0)),
@@ -564,6 +576,7 @@ impl<T: Real> Settings<T> {
             gravity: T::lit(STANDARD_GRAVITY),
             gyro_noise_density: [T::lit(2.157e-4); 3],
             gyro_max_rate: None,
+            max_time_step: None,
             process_noise: ProcessNoiseModel::Discretised,
             gyro_sample: GyroSample::Current,
             accel_noise_std: T::lit(0.02),
@@ -629,6 +642,11 @@ impl<T: Real> Settings<T> {
             opt_at_least(self.gyro_max_rate, 2.0),
             "gyro_max_rate",
             "finite and ≥ 2 rad/s (the smallest range of common gyros, ±125 °/s, is 2.2 rad/s)",
+        )?;
+        check(
+            opt_positive(self.max_time_step),
+            "max_time_step",
+            "finite and > 0 (s)",
         )?;
         check(sigma(self.accel_noise_std), "accel_noise_std", SIGMA_ACCEL)?;
         check(

@@ -47,7 +47,8 @@ pub struct ZhuSettings<T> {
     /// Method A (its extensions and magnetometer gates are not used by Method B, nor
     /// [`crate::MagGate::glitch_ratio`]: a magnetometer glitch is taken in, and since Method B's
     /// joint state couples the field to gravity, it can tilt the attitude, as in the paper's
-    /// Table 2 comparison; the gyro's and accelerometer's glitch limits apply). Default
+    /// Table 2 comparison; the gyro's and accelerometer's glitch limits and
+    /// [`Settings::max_time_step`] apply). Default
     /// [`Settings::paper`].
     pub base: Settings<T>,
     /// Forgetting factor `λ ∈ [0.5, 1]`: `P⁻ = ΦPΦᵀ/λ + Q`; 1 is the ordinary Kalman filter.
@@ -222,6 +223,12 @@ impl<T: Real> OrientationFilter<T> for Zhu<T> {
             Ok(w) => w,
             Err(r) => return Report::rejected(r),
         };
+        if self.settings.base.max_time_step.is_some_and(|max| dt > max) {
+            // a gap: both blocks start again from their next measurements, as in Method A
+            (self.gravity_ready, self.field_ready) = (false, false);
+            self.last_rate_squared = omega.norm_squared();
+            return Report::rejected(Rejection::TimeGap);
+        }
         if !self.gravity_ready {
             self.last_rate_squared = omega.norm_squared();
             return Report::rejected(Rejection::NotInitialised);

@@ -865,6 +865,23 @@ fn settings_that_would_reject_every_sample_are_refused() {
         };
         assert_eq!(refused(s), Some(field));
     }
+    for (max, ok) in [
+        (0.0, false),
+        (-1.0, false),
+        (f64::NAN, false),
+        (f64::INFINITY, false),
+        (1e-300, true),
+    ] {
+        let s = Settings::<f64> {
+            max_time_step: Some(max),
+            ..Settings::default()
+        };
+        assert_eq!(
+            refused(s),
+            (!ok).then_some("max_time_step"),
+            "max_time_step {max}"
+        );
+    }
     for (max, ok) in [(1.4, false), (f64::INFINITY, false), (1.5, true)] {
         let s = Settings::<f64> {
             accel_max_g: Some(max),

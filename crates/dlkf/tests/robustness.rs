@@ -535,6 +535,79 @@ fn a_gyro_glitch_changes_nothing() {
     assert!(f.estimate().unwrap().quaternion().unwrap().angle_to(&q) > 0.1);
 }
 
+/// A time step longer than `max_time_step` is a gap: the gyro reading after it cannot tell how
+/// the sensor turned, so the estimate is dropped and starts again from the next measurements, in
+/// both methods, while the bias estimate is kept (its variance grown over the gap). A step of
+/// exactly `max_time_step` is taken. Without the setting (the paper) the one reading turns the
+/// estimate over the whole gap.
+#[test]
+fn a_gap_starts_the_estimate_again_from_the_next_measurements() {
+    let (before, after) = (q_deg(10.0, -20.0, 30.0), q_deg(-35.0, 15.0, 120.0));
+    let max = Settings::<f64>::default().max_time_step.unwrap();
+    let bias = [0.002, -0.001, 0.0005];
+    let settled = |settings: Settings<f64>| {
+        let mut f = Dlkf::<f64>::new(settings).unwrap();
+        for _ in 0..500 {
+            f.update(
+                bias,
+                accel_at_rest(&before),
+                Some(mag_reading(&before)),
+                0.01,
+            );
+        }
+        f.set_bias(bias, 1e-4).unwrap();
+        f
+    };
+    let paper_with_gaps = Settings {
+        max_time_step: Some(max),
+        ..Settings::paper()
+    };
+    for (settings, grows) in [(Settings::default(), true), (paper_with_gaps, false)] {
+        let mut f = settled(settings);
+        let gap = f.update_gyro([0.3, 0.0, 0.2], 5.0);
+        assert_eq!(gap.outcome, Outcome::Rejected(Rejection::TimeGap));
+        assert!(f.estimate().is_none() && f.state().is_valid());
+        assert_eq!(f.bias(), bias);
+        assert_eq!(f.bias_std() > 1e-4, grows, "{}", f.bias_std());
+        let accel = f.update_accel(accel_at_rest(&after));
+        assert_eq!(accel.outcome, Outcome::Initialised);
+        assert_eq!(
+            f.update_mag(mag_reading(&after)).outcome,
+            Outcome::Initialised
+        );
+        let q = f.estimate().unwrap().quaternion().unwrap();
+        assert!(q.angle_to(&after) < 1e-9, "{q:?}");
+        // a step of exactly max_time_step is propagated
+        let step = f.update_gyro([0.0, 0.0, 0.01], max);
+        assert_eq!(step.outcome, Outcome::Accepted);
+    }
+    let mut zhu = Zhu::<f64>::new(ZhuSettings {
+        base: paper_with_gaps,
+        ..ZhuSettings::default()
+    })
+    .unwrap();
+    for _ in 0..50 {
+        zhu.update(
+            [0.0; 3],
+            accel_at_rest(&before),
+            Some(mag_reading(&before)),
+            0.01,
+        );
+    }
+    let gap = zhu.update_gyro([0.3, 0.0, 0.2], 5.0);
+    assert_eq!(gap.outcome, Outcome::Rejected(Rejection::TimeGap));
+    assert!(zhu.estimate().is_none());
+    zhu.update_accel(accel_at_rest(&after));
+    zhu.update_mag(mag_reading(&after));
+    let q = zhu.estimate().unwrap().quaternion().unwrap();
+    assert!(q.angle_to(&after) < 1e-9, "{q:?}");
+    // without the setting the reading after the gap turns the estimate by 1.8 rad
+    let mut f = settled(Settings::paper());
+    assert!(f.update_gyro([0.3, 0.0, 0.2], 5.0).used());
+    let q = f.estimate().unwrap().quaternion().unwrap();
+    assert!(q.angle_to(&before) > 1.5, "{q:?}");
+}
+
 /// A quiet sensor in `f32`: the variance along a stage's vector gets no process noise and
 /// shrinks like `r/n`, and the rounding of `ΦPΦᵀ` used to random-walk it below zero. With
 /// `accel_noise_std` = 1e-5 m/s² the covariance was no longer positive definite after 26–65 s

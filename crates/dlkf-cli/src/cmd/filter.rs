@@ -129,7 +129,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity)
         .with_time_unit(args.input_columns.time_unit);
     let mut saturation = dlkf_io::SaturationCheck::new();
-    let mut notes = StreamNotes::new(live);
+    let mut notes = StreamNotes::new(live, settings.settings.max_time_step);
     while !gone {
         let raw = match reader.next_read()? {
             Some(dlkf_io::ImuRead::Sample(s)) => s,
@@ -284,13 +284,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// would explain it.
 struct StreamNotes {
     live: bool,
+    /// The filter's [`dlkf::Settings::max_time_step`], s: a longer step is a gap, at which the
+    /// filter starts again. `None` (off): the filter turns across every step, and one longer than [`dlkf_io::units_check::LONG_STEP`] is a gap.
+    max_time_step: Option<f64>,
     bad_row_told: bool,
     unit_told: bool,
     gap_told: bool,
     rows: u64,
     /// Timestamps earlier than the previous row's.
     restarts: (u64, Option<String>),
-    /// Time steps longer than [`dlkf_io::units_check::LONG_STEP`].
+    /// Time steps longer than [`Self::gap_step`].
     gaps: (u64, Option<String>),
 }
 
@@ -299,12 +302,14 @@ const LIVE_UNIT_CHECK_ROWS: u64 = 256;
 const RESTART: &str =
     "taken as a new time base (the sender's clock restarted, or a row out of order): no time step across it";
 const GAP: &str = "the orientation was propagated across it with the one gyro reading after it, so the estimate (and its tilt_std_deg and heading_std_deg) can be wrong for a while after it";
+const GAP_RESTART: &str = "the filter dropped its estimate (the step is longer than max_time_step) and started again from the accelerometer (and magnetometer) readings after it";
 const LATER: &str = "later ones are counted";
 
 impl StreamNotes {
-    fn new(live: bool) -> Self {
+    fn new(live: bool, max_time_step: Option<f64>) -> Self {
         Self {
             live,
+            max_time_step,
             bad_row_told: false,
             unit_told: false,
             gap_told: false,
@@ -344,7 +349,7 @@ impl StreamNotes {
                     eprintln!("dlkf: warning: {first}: {RESTART} ({LATER})");
                 }
                 count(&mut self.restarts, first);
-            } else if t - p.0 > dlkf_io::units_check::LONG_STEP {
+            } else if t - p.0 > self.gap_step() {
                 let first = format!(
                     "{}: a gap of {} s after {p} s",
                     place(reader),
@@ -359,6 +364,21 @@ impl StreamNotes {
         went_back
     }
 
+    /// The time step above which there is a gap, s.
+    fn gap_step(&self) -> f64 {
+        self.max_time_step
+            .unwrap_or(dlkf_io::units_check::LONG_STEP)
+    }
+
+    /// What a gap means for the estimate.
+    fn gap_meaning(&self) -> &'static str {
+        if self.max_time_step.is_some() {
+            GAP_RESTART
+        } else {
+            GAP
+        }
+    }
+
     /// The live unit check, and a gap it does not explain.
     fn check_live(&mut self, reader: &ImuReader, units: &dlkf_io::UnitCheck) {
         let problem = units.problem();
@@ -370,7 +390,7 @@ impl StreamNotes {
         if let (false, false, Some(first)) =
             (self.gap_told, explains_gaps(problem.as_ref()), &self.gaps.1)
         {
-            eprintln!("dlkf: warning: {first}: {GAP} ({LATER})");
+            eprintln!("dlkf: warning: {first}: {} ({LATER})", self.gap_meaning());
             self.gap_told = true;
         }
     }
@@ -390,8 +410,9 @@ impl StreamNotes {
         }
         if let (false, (n, Some(first))) = (explains_gaps(problem), &self.gaps) {
             eprintln!(
-                "dlkf: warning: {n} gap(s) in the timestamps longer than {} s (first: {first}): at each, {GAP}",
-                dlkf_io::units_check::LONG_STEP
+                "dlkf: warning: {n} gap(s) in the timestamps longer than {} s (first: {first}): at each, {}",
+                dlkf_io::Shortest(self.gap_step()),
+                self.gap_meaning()
             );
         }
     }

@@ -84,10 +84,20 @@ fn run(
     let Ok(mut filter) = Dlkf::<f32>::new(settings) else {
         return (0, f32::INFINITY);
     };
+    // the filter through an opaque reference (as one kept in a static or a struct is reached)
+    // and the time step as a run-time value (as a measured one is): with a local filter beside
+    // the 72 kB record and a constant step, the counts moved by up to 10 % when `Settings` grew
+    // by 8 bytes, through the stack's addressing alone (docs/speed.md)
+    let filter = black_box(&mut filter);
     let t = ticks(|| {
         for (gyro, accel, field) in data {
             let m = mag.then_some(*field);
-            filter.update(black_box(*gyro), black_box(*accel), black_box(m), 0.01);
+            filter.update(
+                black_box(*gyro),
+                black_box(*accel),
+                black_box(m),
+                black_box(0.01),
+            );
             if let Some(e) = filter.estimate() {
                 let q = e.best_quaternion();
                 black_box([q.w, q.x, q.y, q.z]);

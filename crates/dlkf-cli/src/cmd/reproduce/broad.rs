@@ -222,6 +222,7 @@ fn ablation() -> [Ablation; 6] {
     };
     let all = Settings {
         gyro_max_rate: d.gyro_max_rate,
+        max_time_step: d.max_time_step,
         accel_max_g: lowpass.accel_max_g,
         accel_lowpass_time: lowpass.accel_lowpass_time,
         accel_consistency: lowpass.accel_consistency,
@@ -269,7 +270,7 @@ fn ablation() -> [Ablation; 6] {
         (
             "paper_all",
             "paper-all-extensions",
-            "paper + all four extensions (and the glitch limits `gyro_max_rate`, `accel_max_g`)",
+            "paper + all four extensions (and the glitch limits `gyro_max_rate`, `accel_max_g`, `max_time_step`)",
             all,
         ),
     ]
