@@ -765,15 +765,26 @@ fn timestamps_in_milliseconds_are_read_with_time_unit() {
 }
 
 /// A gap in the timestamps is said: by default the filter starts again after it
-/// (`max_time_step`); with that off it propagated across it with one gyro reading.
+/// (`max_time_step`); with that off, or above the gap, it propagated across it with one gyro
+/// reading, which is said of any step above 1.5 s. A gyro glitch on the row after the gap is
+/// rejected with its time step: the gap is then not seen, and not said to have restarted the
+/// filter.
 #[test]
 fn a_gap_in_the_timestamps_is_a_warning() {
-    let mut text = format!("{HEADER9}\n");
-    for (k, row) in rest_rows(300).lines().skip(1).enumerate() {
-        let (t, rest) = row.split_once(',').unwrap();
-        let t: f64 = t.parse::<f64>().unwrap() + if k >= 100 { 100.0 } else { 0.0 };
-        text += &format!("{},{rest}\n", dlkf_io::Shortest(t));
-    }
+    let with_gap = |gx: &str| {
+        let mut text = format!("{HEADER9}\n");
+        for (k, row) in rest_rows(300).lines().skip(1).enumerate() {
+            let (t, rest) = row.split_once(',').unwrap();
+            let t: f64 = t.parse::<f64>().unwrap() + if k >= 100 { 100.0 } else { 0.0 };
+            let rest = match k {
+                100 => format!("{gx},{}", rest.split_once(',').unwrap().1),
+                _ => rest.to_string(),
+            };
+            text += &format!("{},{rest}\n", dlkf_io::Shortest(t));
+        }
+        text
+    };
+    let text = with_gap("0.001");
     let (err, _) = filter_succeeds("gap.csv", &text);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
@@ -783,16 +794,23 @@ fn a_gap_in_the_timestamps_is_a_warning() {
     );
     let dir = tempfile::tempdir().unwrap();
     let input = write(dir.path(), "gap.csv", &text);
-    let off = write(dir.path(), "off.toml", "max_time_step = false\n");
-    let a = filter(&input, dir.path().join("out.csv"))
-        .arg("--settings")
-        .arg(&off)
-        .assert()
-        .success();
-    let err = stderr(&a);
+    for setting in ["max_time_step = false", "max_time_step = 200.0"] {
+        let settings = write(dir.path(), "gap.toml", &format!("{setting}\n"));
+        let a = filter(&input, dir.path().join("out.csv"))
+            .arg("--settings")
+            .arg(&settings)
+            .assert()
+            .success();
+        let err = stderr(&a);
+        assert!(
+            err.contains("dlkf: warning: 1 gap(s) in the timestamps longer than 1.5 s (first: ")
+                && err.contains("gap.csv: line 102: a gap of 100.0100 s after 0.99 s): at each, the orientation was propagated across it with the one gyro reading after it"),
+            "{setting}: {err}"
+        );
+    }
+    let (err, _) = filter_succeeds("glitch.csv", &with_gap("500"));
     assert!(
-        err.contains("dlkf: warning: 1 gap(s) in the timestamps longer than 1.5 s (first: ")
-            && err.contains("gap.csv: line 102: a gap of 100.0100 s after 0.99 s): at each, the orientation was propagated across it with the one gyro reading after it"),
+        !err.contains("gap") && err.contains("the filter rejected the gyro sample of 1 row(s)"),
         "{err}"
     );
 }

@@ -494,8 +494,9 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             Err(r) => return Report::rejected(r),
         };
         // a gap: the reading cannot tell how the sensor turned, so the estimate is dropped and
-        // the next measurements initialise it; the gyro low-pass of the rest detector (its gain
-        // `dt/τ` is 1) and the bias's time update take the step below (`Rejection::TimeGap`)
+        // the next measurements initialise it, and nobody saw the sensor rest across it; the
+        // gyro low-pass of the rest detector (its gain `dt/τ` is 1) and the bias's time update
+        // take the step below (`Rejection::TimeGap`)
         let gap = self.settings.max_time_step.is_some_and(|max| dt > max);
         let measured = match (self.settings.gyro_sample, self.state.last_gyro) {
             (GyroSample::MeanOfLastTwo, Some(prev)) => (to_na(prev) + raw) * T::lit(0.5),
@@ -536,6 +537,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let (Some(g), Some(p)) = (&mut s.gravity, gravity) else {
             if gap {
                 (s.gravity, s.magnetic) = (None, None);
+                (s.rest.steady_time, s.rest.at_rest) = (T::zero(), false);
                 return Report::rejected(Rejection::TimeGap);
             }
             return Report::rejected(Rejection::NotInitialised);

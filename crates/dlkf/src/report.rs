@@ -8,8 +8,8 @@ use crate::Vec3;
 /// (`MagneticRange`) is remembered as the previous sample and counted in a run of glitches,
 /// and a gyro sample before initialisation (`NotInitialised`) is still remembered: as the
 /// previous rate of [`crate::GyroSample::MeanOfLastTwo`] and by the rest detector and the
-/// bias's time update, which run before the first accelerometer sample. A gap (`TimeGap`)
-/// drops the estimate. A measurement rejected by a gate or by a numerical failure of its
+/// bias's time update, which run before the first accelerometer sample. A gyro sample after a
+/// gap (`TimeGap`, rejected for its time step) drops the estimate. A measurement rejected by a gate or by a numerical failure of its
 /// Kalman update leaves the estimate (vector and covariance) unchanged, but the sample still
 /// feeds what observes the sensor: the accelerometer low-pass, the rest detector and the bias
 /// update at rest, the magnetometer gate's low-pass, timers and learned reference.
@@ -31,10 +31,11 @@ pub enum Rejection {
     /// across which the gyro reading cannot tell how the sensor turned. Unlike the other
     /// rejections of an input for what it is, it changes the state: the estimate is dropped
     /// (both stages: the next accelerometer sample initialises the filter,
-    /// [`crate::Outcome::Initialised`], the next magnetometer sample the heading), while the
-    /// rest detector's gyro low-pass and the bias's time update take the step as usual (the
-    /// bias estimate is kept, its variance grown over the gap) and the reading is remembered as
-    /// the last gyro sample.
+    /// [`crate::Outcome::Initialised`], the next magnetometer sample the heading) and the rest
+    /// detector's time at rest starts again, while its gyro low-pass and the bias's time update
+    /// take the step as usual (the bias estimate is kept, its variance grown over the gap) and
+    /// the reading is remembered as the last gyro sample. Also before initialisation, where there
+    /// is no estimate to drop.
     TimeGap,
     /// The stage this input feeds has not been initialised yet (the magnetic stage waits for the
     /// gravity stage's first accelerometer sample).

@@ -128,6 +128,10 @@ impl<T: Real> Zhu<T> {
 
     fn init_block(&mut self, at: usize, z: &Vector3<T>, std: T) {
         self.x.fixed_rows_mut::<3>(at).copy_from(z);
+        // uncorrelated with the other block (whose cross-covariance may be left from before a
+        // gap)
+        self.p.fixed_view_mut::<3, 6>(at, 0).fill(T::zero());
+        self.p.fixed_view_mut::<6, 3>(0, at).fill(T::zero());
         self.p
             .fixed_view_mut::<3, 3>(at, at)
             .copy_from(&(Matrix3::identity() * (std * std)));

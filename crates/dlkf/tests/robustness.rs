@@ -564,9 +564,11 @@ fn a_gap_starts_the_estimate_again_from_the_next_measurements() {
     };
     for (settings, grows) in [(Settings::default(), true), (paper_with_gaps, false)] {
         let mut f = settled(settings);
+        assert_eq!(f.at_rest(), grows); // the default's rest detector has seen the rest
         let gap = f.update_gyro([0.3, 0.0, 0.2], 5.0);
         assert_eq!(gap.outcome, Outcome::Rejected(Rejection::TimeGap));
         assert!(f.estimate().is_none() && f.state().is_valid());
+        assert!(!f.at_rest() && f.state().rest.steady_time == 0.0);
         assert_eq!(f.bias(), bias);
         assert_eq!(f.bias_std() > 1e-4, grows, "{}", f.bias_std());
         let accel = f.update_accel(accel_at_rest(&after));
@@ -597,10 +599,36 @@ fn a_gap_starts_the_estimate_again_from_the_next_measurements() {
     let gap = zhu.update_gyro([0.3, 0.0, 0.2], 5.0);
     assert_eq!(gap.outcome, Outcome::Rejected(Rejection::TimeGap));
     assert!(zhu.estimate().is_none());
-    zhu.update_accel(accel_at_rest(&after));
-    zhu.update_mag(mag_reading(&after));
-    let q = zhu.estimate().unwrap().quaternion().unwrap();
-    assert!(q.angle_to(&after) < 1e-9, "{q:?}");
+    // as at the start: a new Method B filter given the same samples goes on identically (its
+    // blocks uncorrelated: the cross-covariance of before the gap is gone)
+    let mut fresh = Zhu::<f64>::new(*zhu.settings()).unwrap();
+    for f in [&mut zhu, &mut fresh] {
+        assert_eq!(
+            f.update_accel(accel_at_rest(&after)).outcome,
+            Outcome::Initialised
+        );
+        assert_eq!(
+            f.update_mag(mag_reading(&after)).outcome,
+            Outcome::Initialised
+        );
+        let q = f.estimate().unwrap().quaternion().unwrap();
+        assert!(q.angle_to(&after) < 1e-9, "{q:?}");
+        f.update(
+            [0.01, 0.0, 0.0],
+            accel_at_rest(&after),
+            Some([5.0, 9.0, -30.0]),
+            0.01,
+        );
+    }
+    assert_eq!(zhu.estimate(), fresh.estimate());
+    // before initialisation a gap drops nothing, and the filter starts as usual
+    let mut f = Dlkf::<f32>::new(Settings::default()).unwrap();
+    let gap = f.update_gyro([0.0; 3], 2.0);
+    assert_eq!(gap.outcome, Outcome::Rejected(Rejection::TimeGap));
+    assert_eq!(
+        f.update_accel([0.0, 0.0, -9.81]).outcome,
+        Outcome::Initialised
+    );
     // without the setting the reading after the gap turns the estimate by 1.8 rad
     let mut f = settled(Settings::paper());
     assert!(f.update_gyro([0.3, 0.0, 0.2], 5.0).used());

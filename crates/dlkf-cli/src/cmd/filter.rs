@@ -121,11 +121,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut gone = reader_gone(output.write_line(OUTPUT_HEADER.as_bytes()))?;
     let mut line = String::with_capacity(256);
     let mut previous_t = None;
-    let mut gyro_rejected = (0_u64, None);
-    let mut numerical = (0_u64, None);
-    let mut stage_restarts = (0_u64, None);
-    let mut glitches: [(u64, Option<String>); 4] = Default::default();
-    let (mut estimated, mut headed) = (0_u64, 0_u64);
+    let mut tallies = RowTallies::default();
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity)
         .with_time_unit(args.input_columns.time_unit);
     let mut saturation = dlkf_io::SaturationCheck::new();
@@ -148,47 +144,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             previous_t = None; // a restarted clock: no time step across it
         }
         let used = step(filter.as_mut(), &sample, previous_t);
-        if let Some(reason) = used.gyro_rejected {
-            let at = place(&reader);
-            if args.strict {
-                anyhow::bail!("{at}: the filter rejected the gyro sample ({reason}), expected an angular rate a sensor can report");
-            }
-            count(&mut gyro_rejected, format!("{at}: {reason}"));
-        }
-        let skipped = [
-            used.accel_glitch,
-            used.mag_glitch,
-            used.accel_too_large,
-            used.mag_too_large,
-        ];
-        for (k, glitch) in skipped.into_iter().enumerate() {
-            if !glitch {
-                continue;
-            }
-            let at = place(&reader);
-            let limit = &GLITCH_LIMITS[k];
-            if args.strict {
-                let columns = limit.columns.map(|c| options.columns.header_name(c));
-                anyhow::bail!(
-                    "{at}: columns {}: the {} reading is {}, expected {}",
-                    columns.join(", "),
-                    limit.sensor,
-                    limit.beyond,
-                    limit.expected
-                );
-            }
-            count(&mut glitches[k], at);
-        }
-        if used.numerical {
-            count(&mut numerical, place(&reader));
-        }
-        if used.restarted {
-            count(&mut stage_restarts, place(&reader));
-        }
+        notes.stepped(&reader, previous_t, sample.t, &used);
         previous_t = Some(sample.t);
         let estimate = filter.estimate();
-        estimated += u64::from(estimate.is_some());
-        headed += u64::from(estimate.as_ref().is_some_and(|e| e.yaw().is_some()));
+        tallies.add(&used, estimate.as_ref(), &reader, &options, args.strict)?;
         format_row(&mut line, sample.t, estimate.as_ref(), used);
         gone = reader_gone(output.write_line(line.as_bytes()))?;
     }
@@ -197,30 +156,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // before the output is moved into place: an orientation from such readings is wrong
         anyhow::bail!("{}: {p}", reader.file());
     }
-    if !gone && estimated == 0 {
+    if !gone && tallies.estimated == 0 {
         // an output without a single orientation is no result: not moved into place
-        let mut skipped = Vec::new();
-        if reader.skipped() > 0 {
-            skipped.push(format!(
-                "{} rows skipped for NaN or infinite values",
-                reader.skipped()
-            ));
-        }
-        if let Some(first) = reader.first_bad_row() {
-            skipped.push(format!(
-                "{} rows skipped as unreadable, first: {first}",
-                reader.bad_rows()
-            ));
-        }
-        let skipped = if skipped.is_empty() {
-            String::new()
-        } else {
-            format!(" ({})", skipped.join("; "))
-        };
-        anyhow::bail!(
-            "{}: no row has an estimate{skipped}: the filter never started, expected at least one accelerometer sample with a finite, non-zero reading",
-            reader.file()
-        );
+        return Err(no_estimate(&reader));
     }
     if !gone {
         reader_gone(output.finish())?;
@@ -240,20 +178,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             reader.skipped()
         );
     }
-    if let (n, Some(first)) = gyro_rejected {
-        eprintln!(
-            "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
-        );
-    }
-    for (limit, (n, first)) in GLITCH_LIMITS.iter().zip(glitches) {
-        if let Some(first) = first {
-            eprintln!(
-                "dlkf: warning: {n} {} reading(s) {} were skipped as glitches (first: {first}; use --strict to reject them)",
-                limit.sensor, limit.beyond
-            );
-        }
-    }
-    if estimated > 0 && headed == 0 && reader.has_magnetometer() && settings.settings.magnetic_stage
+    tallies.warn_rejections();
+    if tallies.estimated > 0
+        && tallies.headed == 0
+        && reader.has_magnetometer()
+        && settings.settings.magnetic_stage
     {
         eprintln!(
             "dlkf: warning: {}: no row has a heading: the magnetometer was never used, expected finite, non-zero readings (or --no-mag)",
@@ -263,29 +192,144 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for s in saturation.findings() {
         eprintln!("dlkf: warning: {}: {s}", reader.file());
     }
-    if let (n, Some(first)) = stage_restarts {
-        eprintln!(
-            "dlkf: warning: {n} row(s) started a stage again from their accelerometer or magnetometer reading, which lay on the far side of the estimate: the sensor turned without the gyro reporting it (saturated or lost? a wrong gyro axis, sign or unit?); the orientation jumps there (first: {first})"
-        );
-    }
-    if let (n, Some(first)) = numerical {
-        eprintln!(
-            "dlkf: warning: the accelerometer or magnetometer update of {n} row(s) failed numerically and was skipped (first: {first}); expected settings and values of sensible magnitude (check the noise settings and the units)"
-        );
-    }
+    tallies.warn_restarts_and_failures();
     Ok(())
+}
+
+/// The error when no row got an estimate, with what was skipped.
+fn no_estimate(reader: &ImuReader) -> anyhow::Error {
+    let mut skipped = Vec::new();
+    if reader.skipped() > 0 {
+        skipped.push(format!(
+            "{} rows skipped for NaN or infinite values",
+            reader.skipped()
+        ));
+    }
+    if let Some(first) = reader.first_bad_row() {
+        skipped.push(format!(
+            "{} rows skipped as unreadable, first: {first}",
+            reader.bad_rows()
+        ));
+    }
+    let skipped = if skipped.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", skipped.join("; "))
+    };
+    anyhow::anyhow!(
+        "{}: no row has an estimate{skipped}: the filter never started, expected at least one accelerometer sample with a finite, non-zero reading",
+        reader.file()
+    )
+}
+
+/// What `filter` counts of the filter's outcomes row by row, each with the first's place, and
+/// says at the end: rejected gyro samples, glitches, numerical failures, restarts of a stage,
+/// and the rows with an estimate and with a heading.
+#[derive(Default)]
+struct RowTallies {
+    gyro_rejected: (u64, Option<String>),
+    /// In the order of [`GLITCH_LIMITS`].
+    glitches: [(u64, Option<String>); 4],
+    numerical: (u64, Option<String>),
+    stage_restarts: (u64, Option<String>),
+    estimated: u64,
+    headed: u64,
+}
+
+impl RowTallies {
+    /// Counts the outcomes `used` and the `estimate` of the row `reader` read last; with
+    /// `strict`, a rejected gyro sample or a glitch is the error instead.
+    fn add(
+        &mut self,
+        used: &Used,
+        estimate: Option<&Estimate<f64>>,
+        reader: &ImuReader,
+        options: &dlkf_io::ImuReaderOptions,
+        strict: bool,
+    ) -> anyhow::Result<()> {
+        if let Some(reason) = used.gyro_rejected {
+            let at = place(reader);
+            if strict {
+                anyhow::bail!("{at}: the filter rejected the gyro sample ({reason}), expected an angular rate a sensor can report");
+            }
+            count(&mut self.gyro_rejected, format!("{at}: {reason}"));
+        }
+        let skipped = [
+            used.accel_glitch,
+            used.mag_glitch,
+            used.accel_too_large,
+            used.mag_too_large,
+        ];
+        for (k, glitch) in skipped.into_iter().enumerate() {
+            if !glitch {
+                continue;
+            }
+            let at = place(reader);
+            let limit = &GLITCH_LIMITS[k];
+            if strict {
+                let columns = limit.columns.map(|c| options.columns.header_name(c));
+                anyhow::bail!(
+                    "{at}: columns {}: the {} reading is {}, expected {}",
+                    columns.join(", "),
+                    limit.sensor,
+                    limit.beyond,
+                    limit.expected
+                );
+            }
+            count(&mut self.glitches[k], at);
+        }
+        if used.numerical {
+            count(&mut self.numerical, place(reader));
+        }
+        if used.restarted {
+            count(&mut self.stage_restarts, place(reader));
+        }
+        self.estimated += u64::from(estimate.is_some());
+        self.headed += u64::from(estimate.is_some_and(|e| e.yaw().is_some()));
+        Ok(())
+    }
+
+    /// The warnings of the rejected gyro samples and of the glitches.
+    fn warn_rejections(&self) {
+        if let (n, Some(first)) = &self.gyro_rejected {
+            eprintln!(
+                "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
+            );
+        }
+        for (limit, (n, first)) in GLITCH_LIMITS.iter().zip(&self.glitches) {
+            if let Some(first) = first {
+                eprintln!(
+                    "dlkf: warning: {n} {} reading(s) {} were skipped as glitches (first: {first}; use --strict to reject them)",
+                    limit.sensor, limit.beyond
+                );
+            }
+        }
+    }
+
+    /// The warnings of the restarts of a stage and of the numerical failures.
+    fn warn_restarts_and_failures(&self) {
+        if let (n, Some(first)) = &self.stage_restarts {
+            eprintln!(
+                "dlkf: warning: {n} row(s) started a stage again from their accelerometer or magnetometer reading, which lay on the far side of the estimate: the sensor turned without the gyro reporting it (saturated or lost? a wrong gyro axis, sign or unit?); the orientation jumps there (first: {first})"
+            );
+        }
+        if let (n, Some(first)) = &self.numerical {
+            eprintln!(
+                "dlkf: warning: the accelerometer or magnetometer update of {n} row(s) failed numerically and was skipped (first: {first}); expected settings and values of sensible magnitude (check the noise settings and the units)"
+            );
+        }
+    }
 }
 
 /// What `filter` says about the stream itself: the rows it could not read
 /// (`--skip-bad-rows`), restarts of the sender's clock and gaps in the timestamps, each counted
 /// with the first's place; on a live input (standard input, a pipe) the first of each, and a
 /// unit mistake, as soon as seen, since a stream may never end. A gap is said live at the next
-/// unit check (every [`LIVE_UNIT_CHECK_ROWS`] rows) that finds no time unit mistake, which
-/// would explain it.
+/// unit check (every [`LIVE_UNIT_CHECK_ROWS`] rows); one the filter propagated across only when
+/// that check finds no time unit mistake, which would explain it.
 struct StreamNotes {
     live: bool,
-    /// The filter's [`dlkf::Settings::max_time_step`], s: a longer step is a gap, at which the
-    /// filter starts again. `None` (off): the filter turns across every step, and one longer than [`dlkf_io::units_check::LONG_STEP`] is a gap.
+    /// The filter's [`dlkf::Settings::max_time_step`], s, for the warnings.
     max_time_step: Option<f64>,
     bad_row_told: bool,
     unit_told: bool,
@@ -293,17 +337,24 @@ struct StreamNotes {
     rows: u64,
     /// Timestamps earlier than the previous row's.
     restarts: (u64, Option<String>),
-    /// Time steps longer than [`Self::gap_step`].
-    gaps: (u64, Option<String>),
+    /// Gaps: time steps at which the filter started again ([`RESTARTED`]), and time steps longer
+    /// than [`dlkf_io::units_check::LONG_STEP`] it propagated across ([`PROPAGATED`]).
+    gaps: [(u64, Option<String>); 2],
 }
 
 /// On a live input the unit check is asked every this many rows until it finds a mistake.
 const LIVE_UNIT_CHECK_ROWS: u64 = 256;
 const RESTART: &str =
     "taken as a new time base (the sender's clock restarted, or a row out of order): no time step across it";
-const GAP: &str = "the orientation was propagated across it with the one gyro reading after it, so the estimate (and its tilt_std_deg and heading_std_deg) can be wrong for a while after it";
-const GAP_RESTART: &str = "the filter dropped its estimate (the step is longer than max_time_step) and started again from the accelerometer (and magnetometer) readings after it";
 const LATER: &str = "later ones are counted";
+/// The kinds of gap in [`StreamNotes::gaps`].
+const RESTARTED: usize = 0;
+const PROPAGATED: usize = 1;
+/// What a gap of each kind meant for the estimate.
+const GAP_MEANING: [&str; 2] = [
+    "the filter dropped its estimate (the step is longer than max_time_step) and started again from the accelerometer (and magnetometer) readings after it",
+    "the orientation was propagated across it with the one gyro reading after it, so the estimate (and its tilt_std_deg and heading_std_deg) can be wrong for a while after it",
+];
 
 impl StreamNotes {
     fn new(live: bool, max_time_step: Option<f64>) -> Self {
@@ -315,7 +366,7 @@ impl StreamNotes {
             gap_told: false,
             rows: 0,
             restarts: (0, None),
-            gaps: (0, None),
+            gaps: Default::default(),
         }
     }
 
@@ -338,25 +389,16 @@ impl StreamNotes {
     ) -> bool {
         self.rows += 1;
         let went_back = previous.is_some_and(|p| t < p);
-        if let Some(p) = previous {
+        if let (true, Some(p)) = (went_back, previous) {
             let (s, p) = (dlkf_io::Shortest(t), dlkf_io::Shortest(p));
-            if went_back {
-                let first = format!(
-                    "{}: the timestamp went back from {p} s to {s} s",
-                    place(reader)
-                );
-                if self.live && self.restarts.1.is_none() {
-                    eprintln!("dlkf: warning: {first}: {RESTART} ({LATER})");
-                }
-                count(&mut self.restarts, first);
-            } else if t - p.0 > self.gap_step() {
-                let first = format!(
-                    "{}: a gap of {} s after {p} s",
-                    place(reader),
-                    dlkf_io::four_decimals(t - p.0)
-                );
-                count(&mut self.gaps, first);
+            let first = format!(
+                "{}: the timestamp went back from {p} s to {s} s",
+                place(reader)
+            );
+            if self.live && self.restarts.1.is_none() {
+                eprintln!("dlkf: warning: {first}: {RESTART} ({LATER})");
             }
+            count(&mut self.restarts, first);
         }
         if self.live && self.rows % LIVE_UNIT_CHECK_ROWS == 0 {
             self.check_live(reader, units);
@@ -364,22 +406,40 @@ impl StreamNotes {
         went_back
     }
 
-    /// The time step above which there is a gap, s.
-    fn gap_step(&self) -> f64 {
-        self.max_time_step
-            .unwrap_or(dlkf_io::units_check::LONG_STEP)
-    }
-
-    /// What a gap means for the estimate.
-    fn gap_meaning(&self) -> &'static str {
-        if self.max_time_step.is_some() {
-            GAP_RESTART
+    /// Notes the time step from `previous` to `t` that the filter has just been given (`used`):
+    /// a gap when the filter started again at it, or when it took it and it is longer than
+    /// [`dlkf_io::units_check::LONG_STEP`] (a rejected gyro sample's step is not taken: its
+    /// warning says so).
+    fn stepped(&mut self, reader: &ImuReader, previous: Option<f64>, t: f64, used: &Used) {
+        let Some(p) = previous else {
+            return;
+        };
+        let kind = if used.gap {
+            RESTARTED
+        } else if used.gyro_rejected.is_none() && t - p > dlkf_io::units_check::LONG_STEP {
+            PROPAGATED
         } else {
-            GAP
-        }
+            return;
+        };
+        let first = format!(
+            "{}: a gap of {} s after {} s",
+            place(reader),
+            dlkf_io::four_decimals(t - p),
+            dlkf_io::Shortest(p)
+        );
+        count(&mut self.gaps[kind], first);
     }
 
-    /// The live unit check, and a gap it does not explain.
+    /// The kinds of gap to tell of: a unit mistake (`problem`) explains the gaps the filter
+    /// propagated across, not the restarts it made at them.
+    fn told_gaps(&self, problem: Option<&dlkf_io::UnitProblem>) -> impl Iterator<Item = usize> {
+        let explained = matches!(problem, Some(dlkf_io::UnitProblem::TimeSteps { .. }));
+        [RESTARTED, PROPAGATED]
+            .into_iter()
+            .filter(move |&kind| kind == RESTARTED || !explained)
+    }
+
+    /// The live unit check, and the first gap.
     fn check_live(&mut self, reader: &ImuReader, units: &dlkf_io::UnitCheck) {
         let problem = units.problem();
         if let (false, Some(p)) = (self.unit_told, &problem) {
@@ -387,16 +447,19 @@ impl StreamNotes {
             eprintln!("dlkf: warning: {file} (so far, {} rows): {p}", self.rows);
             self.unit_told = true;
         }
-        if let (false, false, Some(first)) =
-            (self.gap_told, explains_gaps(problem.as_ref()), &self.gaps.1)
-        {
-            eprintln!("dlkf: warning: {first}: {} ({LATER})", self.gap_meaning());
+        if self.gap_told {
+            return;
+        }
+        let first = self
+            .told_gaps(problem.as_ref())
+            .find_map(|kind| Some((kind, self.gaps[kind].1.as_ref()?)));
+        if let Some((kind, first)) = first {
+            eprintln!("dlkf: warning: {first}: {} ({LATER})", GAP_MEANING[kind]);
             self.gap_told = true;
         }
     }
 
-    /// The warnings at the end of the input. Gaps are not repeated when most steps are long
-    /// (`problem`: a time unit mistake, said instead).
+    /// The warnings at the end of the input.
     fn summarise(&self, reader: &ImuReader, problem: Option<&dlkf_io::UnitProblem>) {
         if let Some(first) = reader.first_bad_row() {
             eprintln!(
@@ -408,20 +471,20 @@ impl StreamNotes {
         if let (n, Some(first)) = &self.restarts {
             eprintln!("dlkf: warning: the timestamps went back {n} time(s), each {RESTART} (first: {first})");
         }
-        if let (false, (n, Some(first))) = (explains_gaps(problem), &self.gaps) {
-            eprintln!(
-                "dlkf: warning: {n} gap(s) in the timestamps longer than {} s (first: {first}): at each, {}",
-                dlkf_io::Shortest(self.gap_step()),
-                self.gap_meaning()
-            );
+        for kind in self.told_gaps(problem) {
+            if let (n, Some(first)) = &self.gaps[kind] {
+                let step = match (kind, self.max_time_step) {
+                    (RESTARTED, Some(max)) => max,
+                    _ => dlkf_io::units_check::LONG_STEP,
+                };
+                eprintln!(
+                    "dlkf: warning: {n} gap(s) in the timestamps longer than {} s (first: {first}): at each, {}",
+                    dlkf_io::Shortest(step),
+                    GAP_MEANING[kind]
+                );
+            }
         }
     }
-}
-
-/// Whether the unit check's `problem` explains long time steps: most steps are long (a time
-/// unit mistake, said instead of gaps).
-fn explains_gaps(problem: Option<&dlkf_io::UnitProblem>) -> bool {
-    matches!(problem, Some(dlkf_io::UnitProblem::TimeSteps { .. }))
 }
 
 /// The place of the row `reader` read last, `file: line N`, as the warnings name it.
