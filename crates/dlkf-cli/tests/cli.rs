@@ -765,10 +765,10 @@ fn timestamps_in_milliseconds_are_read_with_time_unit() {
 }
 
 /// A gap in the timestamps is said: by default the filter starts again after it
-/// (`max_time_step`); with that off, or above the gap, it propagated across it with one gyro
-/// reading, which is said of any step above 1.5 s. A gyro glitch on the row after the gap is
-/// rejected with its time step: the gap is then not seen, and not said to have restarted the
-/// filter.
+/// (`max_time_step`), also when the gyro reading after it is a glitch; with that off, or above
+/// the gap, it propagated across it with one gyro reading, which is said of any step above
+/// 1.5 s. A gap before the filter started is not said (nothing was dropped or propagated); on a
+/// live input the first gap, whatever its kind, is said at the next unit check.
 #[test]
 fn a_gap_in_the_timestamps_is_a_warning() {
     let with_gap = |gx: &str| {
@@ -810,7 +810,45 @@ fn a_gap_in_the_timestamps_is_a_warning() {
     }
     let (err, _) = filter_succeeds("glitch.csv", &with_gap("500"));
     assert!(
-        !err.contains("gap") && err.contains("the filter rejected the gyro sample of 1 row(s)"),
+        err.contains("glitch.csv: line 102: a gap of 100.0100 s after 0.99 s): at each, the filter dropped its estimate")
+            && !err.contains("rejected the gyro sample"),
+        "{err}"
+    );
+    // no estimate before the gap: the first 100 rows' accelerometer reads zero
+    let before_start: String = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| match k {
+            1..=100 => format!("{}\n", l.replace(",0.01,-0.02,-9.80665,", ",0,0,0,")),
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    let (err, out) = filter_succeeds("late.csv", &before_start);
+    assert!(!err.contains("gap"), "{err}");
+    assert!(out.lines().nth(100).unwrap().contains(",,"), "{out}");
+    // live, with a gap the filter propagates across (5 s, below max_time_step = 10) before one
+    // it restarts at (20 s): the first is said first
+    let mut live = format!("{HEADER9}\n");
+    for (k, row) in rest_rows(300).lines().skip(1).enumerate() {
+        let (t, rest) = row.split_once(',').unwrap();
+        let shift = [(200, 25.0), (100, 5.0)].iter().find(|(at, _)| k >= *at);
+        let t = t.parse::<f64>().unwrap() + shift.map_or(0.0, |s| s.1);
+        live += &format!("{},{rest}\n", dlkf_io::Shortest(t));
+    }
+    let settings = write(dir.path(), "ten.toml", "max_time_step = 10.0\n");
+    let a = dlkf()
+        .args(["filter", "-i", "-", "-o", "-", "--settings"])
+        .arg(&settings)
+        .write_stdin(live)
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert!(
+        err.starts_with("dlkf: warning: <stdin>: line 102: a gap of 5.0100 s after 0.99 s: the orientation was propagated"),
+        "{err}"
+    );
+    assert!(
+        err.contains("1 gap(s) in the timestamps longer than 10 s (first: <stdin>: line 202: a gap of 20.0100 s after 6.99 s): at each, the filter dropped its estimate"),
         "{err}"
     );
 }

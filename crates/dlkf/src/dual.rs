@@ -431,6 +431,17 @@ impl<T: Real> Dlkf<T> {
         z.dot(x) < T::zero() && quiet && self.settings.initialises(z.norm_squared())
     }
 
+    /// At a gap ([`Settings::max_time_step`]): the estimate is dropped, so that the next
+    /// measurements initialise it, and the rest detector's time at rest starts again (nobody saw
+    /// the sensor rest across the gap).
+    #[inline(always)]
+    fn drop_at_gap(&mut self) -> Report<T> {
+        let s = &mut self.state;
+        (s.gravity, s.magnetic) = (None, None);
+        (s.rest.steady_time, s.rest.at_rest) = (T::zero(), false);
+        Report::rejected(Rejection::TimeGap)
+    }
+
     fn init_gravity(&mut self, z: &Vector3<T>, accel: &Vector3<T>) -> Report<T> {
         if !self.settings.initialises(z.norm_squared()) {
             return Report::rejected(Rejection::AccelerationNorm);
@@ -489,15 +500,15 @@ fn used<T: Real>(outcome: Outcome, z: &Vector3<T>, x: &Vector3<T>) -> Report<T> 
 impl<T: Real> OrientationFilter<T> for Dlkf<T> {
     #[inline(always)]
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
+        // a gap: the reading cannot tell how the sensor turned (`Rejection::TimeGap`); the gyro
+        // low-pass of the rest detector (its gain `dt/τ` is 1) and the bias's time update take
+        // the step below, unless the reading is a glitch, which is used for nothing
+        let gap = self.settings.max_time_step.is_some_and(|max| dt > max);
         let raw = match checked_gyro(&gyro, dt, self.settings.gyro_max_rate) {
             Ok(w) => w,
+            Err(Rejection::GyroRange) if gap => return self.drop_at_gap(),
             Err(r) => return Report::rejected(r),
         };
-        // a gap: the reading cannot tell how the sensor turned, so the estimate is dropped and
-        // the next measurements initialise it, and nobody saw the sensor rest across it; the
-        // gyro low-pass of the rest detector (its gain `dt/τ` is 1) and the bias's time update
-        // take the step below (`Rejection::TimeGap`)
-        let gap = self.settings.max_time_step.is_some_and(|max| dt > max);
         let measured = match (self.settings.gyro_sample, self.state.last_gyro) {
             (GyroSample::MeanOfLastTwo, Some(prev)) => (to_na(prev) + raw) * T::lit(0.5),
             _ => raw,
@@ -536,9 +547,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         }
         let (Some(g), Some(p)) = (&mut s.gravity, gravity) else {
             if gap {
-                (s.gravity, s.magnetic) = (None, None);
-                (s.rest.steady_time, s.rest.at_rest) = (T::zero(), false);
-                return Report::rejected(Rejection::TimeGap);
+                return self.drop_at_gap();
             }
             return Report::rejected(Rejection::NotInitialised);
         };

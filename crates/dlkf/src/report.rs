@@ -34,8 +34,9 @@ pub enum Rejection {
     /// [`crate::Outcome::Initialised`], the next magnetometer sample the heading) and the rest
     /// detector's time at rest starts again, while its gyro low-pass and the bias's time update
     /// take the step as usual (the bias estimate is kept, its variance grown over the gap) and
-    /// the reading is remembered as the last gyro sample. Also before initialisation, where there
-    /// is no estimate to drop.
+    /// the reading is remembered as the last gyro sample; a reading above
+    /// [`crate::Settings::gyro_max_rate`] after a gap drops the estimate too and is used for
+    /// nothing else. Also before initialisation, where there is no estimate to drop.
     TimeGap,
     /// The stage this input feeds has not been initialised yet (the magnetic stage waits for the
     /// gravity stage's first accelerometer sample).

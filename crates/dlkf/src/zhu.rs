@@ -126,6 +126,12 @@ impl<T: Real> Zhu<T> {
         self.x.fixed_rows::<3>(at).into_owned()
     }
 
+    /// At a gap ([`Settings::max_time_step`]): both blocks wait for their next measurement.
+    fn drop_at_gap(&mut self) -> Report<T> {
+        (self.gravity_ready, self.field_ready) = (false, false);
+        Report::rejected(Rejection::TimeGap)
+    }
+
     fn init_block(&mut self, at: usize, z: &Vector3<T>, std: T) {
         self.x.fixed_rows_mut::<3>(at).copy_from(z);
         // uncorrelated with the other block (whose cross-covariance may be left from before a
@@ -223,15 +229,17 @@ fn capped<T: Real>(mut p: Matrix6<T>, x: &Vector6<T>) -> Matrix6<T> {
 
 impl<T: Real> OrientationFilter<T> for Zhu<T> {
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T> {
+        // a gap: both blocks start again from their next measurements, as in Method A, also
+        // after a glitch
+        let gap = self.settings.base.max_time_step.is_some_and(|max| dt > max);
         let omega = match checked_gyro(&gyro, dt, self.settings.base.gyro_max_rate) {
             Ok(w) => w,
+            Err(Rejection::GyroRange) if gap => return self.drop_at_gap(),
             Err(r) => return Report::rejected(r),
         };
-        if self.settings.base.max_time_step.is_some_and(|max| dt > max) {
-            // a gap: both blocks start again from their next measurements, as in Method A
-            (self.gravity_ready, self.field_ready) = (false, false);
+        if gap {
             self.last_rate_squared = omega.norm_squared();
-            return Report::rejected(Rejection::TimeGap);
+            return self.drop_at_gap();
         }
         if !self.gravity_ready {
             self.last_rate_squared = omega.norm_squared();

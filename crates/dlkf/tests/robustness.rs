@@ -537,8 +537,8 @@ fn a_gyro_glitch_changes_nothing() {
 
 /// A time step longer than `max_time_step` is a gap: the gyro reading after it cannot tell how
 /// the sensor turned, so the estimate is dropped and starts again from the next measurements, in
-/// both methods, while the bias estimate is kept (its variance grown over the gap). A step of
-/// exactly `max_time_step` is taken. Without the setting (the paper) the one reading turns the
+/// both methods, while the bias estimate is kept (its variance grown over the gap), also when
+/// the reading after the gap is a glitch. A step of exactly `max_time_step` is taken. Without the setting (the paper) the one reading turns the
 /// estimate over the whole gap.
 #[test]
 fn a_gap_starts_the_estimate_again_from_the_next_measurements() {
@@ -621,6 +621,21 @@ fn a_gap_starts_the_estimate_again_from_the_next_measurements() {
         );
     }
     assert_eq!(zhu.estimate(), fresh.estimate());
+    // a glitch after a gap drops the estimate too, and is used for nothing else
+    let mut f = settled(Settings::default());
+    let kept = *f.state();
+    let gap = f.update_gyro([500.0, 0.0, 0.0], 5.0);
+    assert_eq!(gap.outcome, Outcome::Rejected(Rejection::TimeGap));
+    assert!(f.estimate().is_none());
+    let after_gap = *f.state();
+    assert_eq!(
+        (
+            after_gap.bias,
+            after_gap.last_gyro,
+            after_gap.rest.gyro_lowpass
+        ),
+        (kept.bias, kept.last_gyro, kept.rest.gyro_lowpass)
+    );
     // before initialisation a gap drops nothing, and the filter starts as usual
     let mut f = Dlkf::<f32>::new(Settings::default()).unwrap();
     let gap = f.update_gyro([0.0; 3], 2.0);

@@ -121,6 +121,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut gone = reader_gone(output.write_line(OUTPUT_HEADER.as_bytes()))?;
     let mut line = String::with_capacity(256);
     let mut previous_t = None;
+    let mut had_estimate = false;
     let mut tallies = RowTallies::default();
     let mut units = dlkf_io::UnitCheck::new(settings.settings.gravity)
         .with_time_unit(args.input_columns.time_unit);
@@ -140,13 +141,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         saturation.add(&raw);
         let sample = calibrate(raw, calibration.as_ref());
         units.add(&sample);
-        if notes.see(&reader, &units, previous_t, sample.t) {
+        if notes.see(&reader, previous_t, sample.t) {
             previous_t = None; // a restarted clock: no time step across it
         }
         let used = step(filter.as_mut(), &sample, previous_t);
-        notes.stepped(&reader, previous_t, sample.t, &used);
+        let gap = previous_t.filter(|_| had_estimate).map(|p| (p, sample.t));
+        notes.stepped(&reader, &units, gap, &used);
         previous_t = Some(sample.t);
         let estimate = filter.estimate();
+        had_estimate = estimate.is_some();
         tallies.add(&used, estimate.as_ref(), &reader, &options, args.strict)?;
         format_row(&mut line, sample.t, estimate.as_ref(), used);
         gone = reader_gone(output.write_line(line.as_bytes()))?;
@@ -340,6 +343,8 @@ struct StreamNotes {
     /// Gaps: time steps at which the filter started again ([`RESTARTED`]), and time steps longer
     /// than [`dlkf_io::units_check::LONG_STEP`] it propagated across ([`PROPAGATED`]).
     gaps: [(u64, Option<String>); 2],
+    /// The line of the first gap of each kind.
+    first_gap_lines: [u64; 2],
 }
 
 /// On a live input the unit check is asked every this many rows until it finds a mistake.
@@ -367,6 +372,7 @@ impl StreamNotes {
             rows: 0,
             restarts: (0, None),
             gaps: Default::default(),
+            first_gap_lines: [0; 2],
         }
     }
 
@@ -380,13 +386,7 @@ impl StreamNotes {
 
     /// Notes the row just read (time `t`, after `previous`); `true` when its timestamp went
     /// back: a new time base.
-    fn see(
-        &mut self,
-        reader: &ImuReader,
-        units: &dlkf_io::UnitCheck,
-        previous: Option<f64>,
-        t: f64,
-    ) -> bool {
+    fn see(&mut self, reader: &ImuReader, previous: Option<f64>, t: f64) -> bool {
         self.rows += 1;
         let went_back = previous.is_some_and(|p| t < p);
         if let (true, Some(p)) = (went_back, previous) {
@@ -400,34 +400,45 @@ impl StreamNotes {
             }
             count(&mut self.restarts, first);
         }
-        if self.live && self.rows % LIVE_UNIT_CHECK_ROWS == 0 {
-            self.check_live(reader, units);
-        }
         went_back
     }
 
-    /// Notes the time step from `previous` to `t` that the filter has just been given (`used`):
-    /// a gap when the filter started again at it, or when it took it and it is longer than
+    /// Notes the time step `(previous, t)` that the filter, which had an estimate, has just been
+    /// given (`used`; `None`: no step, or no estimate yet, so nothing to drop or propagate): a
+    /// gap when the filter started again at it, or when it took it and it is longer than
     /// [`dlkf_io::units_check::LONG_STEP`] (a rejected gyro sample's step is not taken: its
-    /// warning says so).
-    fn stepped(&mut self, reader: &ImuReader, previous: Option<f64>, t: f64, used: &Used) {
-        let Some(p) = previous else {
-            return;
-        };
-        let kind = if used.gap {
-            RESTARTED
-        } else if used.gyro_rejected.is_none() && t - p > dlkf_io::units_check::LONG_STEP {
-            PROPAGATED
-        } else {
-            return;
-        };
-        let first = format!(
-            "{}: a gap of {} s after {} s",
-            place(reader),
-            dlkf_io::four_decimals(t - p),
-            dlkf_io::Shortest(p)
-        );
-        count(&mut self.gaps[kind], first);
+    /// warning says so). Then, on a live input, the unit check of every
+    /// [`LIVE_UNIT_CHECK_ROWS`] rows.
+    fn stepped(
+        &mut self,
+        reader: &ImuReader,
+        units: &dlkf_io::UnitCheck,
+        step: Option<(f64, f64)>,
+        used: &Used,
+    ) {
+        if let Some((p, t)) = step {
+            let long = t - p > dlkf_io::units_check::LONG_STEP;
+            let kind = match (used.gap, used.gyro_rejected.is_none() && long) {
+                (true, _) => Some(RESTARTED),
+                (false, true) => Some(PROPAGATED),
+                (false, false) => None,
+            };
+            if let Some(kind) = kind {
+                let first = format!(
+                    "{}: a gap of {} s after {} s",
+                    place(reader),
+                    dlkf_io::four_decimals(t - p),
+                    dlkf_io::Shortest(p)
+                );
+                if self.gaps[kind].1.is_none() {
+                    self.first_gap_lines[kind] = reader.line();
+                }
+                count(&mut self.gaps[kind], first);
+            }
+        }
+        if self.live && self.rows % LIVE_UNIT_CHECK_ROWS == 0 {
+            self.check_live(reader, units);
+        }
     }
 
     /// The kinds of gap to tell of: a unit mistake (`problem`) explains the gaps the filter
@@ -452,7 +463,8 @@ impl StreamNotes {
         }
         let first = self
             .told_gaps(problem.as_ref())
-            .find_map(|kind| Some((kind, self.gaps[kind].1.as_ref()?)));
+            .filter_map(|kind| Some((kind, self.gaps[kind].1.as_ref()?)))
+            .min_by_key(|&(kind, _)| self.first_gap_lines[kind]);
         if let Some((kind, first)) = first {
             eprintln!("dlkf: warning: {first}: {} ({LATER})", GAP_MEANING[kind]);
             self.gap_told = true;
