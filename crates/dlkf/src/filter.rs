@@ -12,9 +12,9 @@ pub trait OrientationFilter<T: Real> {
     /// how the sensor turned: a `dt` above [`crate::Settings::max_time_step`] (1.5 s in
     /// `Settings::default()`; Method B takes its `base`'s, off in its default `paper()`) is
     /// rejected as [`crate::Rejection::TimeGap`], and the estimate starts again from the next
-    /// measurements. With that setting off (the paper), every positive
-    /// finite `dt` is taken as it is: the estimate is turned by this one reading over the whole
-    /// gap, and the uncertainties do not know that the motion in between was not measured.
+    /// measurements. With that setting off (the paper), every positive finite `dt` is taken as
+    /// it is: the estimate is turned by this one reading over the whole gap, and the
+    /// uncertainties do not know that the motion in between was not measured.
     fn update_gyro(&mut self, gyro: Vec3<T>, dt: T) -> Report<T>;
 
     /// Corrects the gravity estimate with one accelerometer sample: the specific force as the

@@ -9,10 +9,11 @@ use crate::Vec3;
 /// and a gyro sample before initialisation (`NotInitialised`) is still remembered: as the
 /// previous rate of [`crate::GyroSample::MeanOfLastTwo`] and by the rest detector and the
 /// bias's time update, which run before the first accelerometer sample. A gyro sample after a
-/// gap (`TimeGap`, rejected for its time step) drops the estimate. A measurement rejected by a gate or by a numerical failure of its
-/// Kalman update leaves the estimate (vector and covariance) unchanged, but the sample still
-/// feeds what observes the sensor: the accelerometer low-pass, the rest detector and the bias
-/// update at rest, the magnetometer gate's low-pass, timers and learned reference.
+/// gap (`TimeGap`, rejected for its time step) drops the estimate. A measurement rejected by a
+/// gate or by a numerical failure of its Kalman update leaves the estimate (vector and
+/// covariance) unchanged, but the sample still feeds what observes the sensor: the
+/// accelerometer low-pass, the rest detector and the bias update at rest, the magnetometer
+/// gate's low-pass, timers and learned reference.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Rejection {
