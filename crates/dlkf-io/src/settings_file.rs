@@ -208,7 +208,9 @@ fn check_types(
 /// fails to deserialise (`error` of a path and a value), with its error; `path` and its error
 /// `e` when no single entry of a table fails alone (an error of their combination). A required
 /// field left out is every entry's error: it is the error of the innermost table whose default
-/// (in `defaults`, the default settings as a table) has that field, else of `path`.
+/// (in `defaults`, the default settings as a table) has that field, or, where the default has
+/// no such table (a choice such as `mag_gate.reference`, whose default is a string), whose
+/// removal from its parent takes the error away; else of `path`.
 fn failing_setting(
     path: &str,
     value: &Value,
@@ -219,10 +221,20 @@ fn failing_setting(
     if let Value::Table(t) = value {
         for (k, v) in t {
             let inner = format!("{path}.{k}");
+            let missing_without = |field: &str| {
+                let mut rest = t.clone();
+                rest.remove(k);
+                error(path, Value::Table(rest))
+                    .is_some_and(|e| named_field(e.message(), "missing field") == Some(field))
+            };
             let own = error(&inner, v.clone()).filter(|e| {
                 match named_field(e.message(), "missing field") {
                     None => true,
-                    Some(field) => v.is_table() && has_default(defaults, &inner, field),
+                    Some(field) => {
+                        v.is_table()
+                            && (has_default(defaults, &inner, field)
+                                || !has_default_table(defaults, &inner) && !missing_without(field))
+                    }
                 }
             });
             if let Some(e) = own {
@@ -252,9 +264,19 @@ fn unknown(file: &str, text: &str, key: &str) -> SettingsFileError {
     }
 }
 
-/// `line N: ` of the line that sets `key` ([`line_of`]), or nothing.
+/// `line N: ` of the line that sets `key` ([`line_of`]), or else its innermost parent (a key
+/// inside an inline table: `reference = { known = { … } }`), or nothing.
 fn location(text: &str, key: &str) -> String {
-    line_of(text, key).map_or(String::new(), |l| format!("line {l}: "))
+    let mut key = key;
+    loop {
+        if let Some(l) = line_of(text, key) {
+            return format!("line {l}: ");
+        }
+        match key.rsplit_once('.') {
+            Some((parent, _)) => key = parent,
+            None => return String::new(),
+        }
+    }
 }
 
 /// Whether the table at the dotted `path` of `defaults` has the key `field`.
@@ -267,6 +289,18 @@ fn has_default(defaults: &Table, path: &str, field: &str) -> bool {
         }
     }
     table.contains_key(field)
+}
+
+/// Whether `defaults` has a table at the dotted `path`.
+fn has_default_table(defaults: &Table, path: &str) -> bool {
+    let mut table = defaults;
+    for key in path.split('.') {
+        match table.get(key) {
+            Some(Value::Table(t)) => table = t,
+            _ => return false,
+        }
+    }
+    true
 }
 
 /// A table holding `value` at the dotted `path`.
@@ -878,6 +912,21 @@ mod tests {
             (
                 "gravity = 9.8\n[magnetic_model]\n[magnetic_model.heading]\nprocess_noise = 1e-8\n",
                 "s.toml: line 3: setting `magnetic_model.heading`: missing field `",
+            ),
+            // inside a choice, whose default is no table (`reference = "first_sample"`): the
+            // table that lacks the field, in a table of its own or inline (at its parent's line)
+            (
+                "[mag_gate]\nnorm_threshold = 0.05\n\n[mag_gate.reference.known]\ndip = 1.0\n",
+                "s.toml: line 4: setting `mag_gate.reference.known`: missing field `norm`",
+            ),
+            (
+                "[mag_gate]\nnorm_threshold = 0.05\nreference = { known = { dip = 1.0 } }\n",
+                "s.toml: line 3: setting `mag_gate.reference.known`: missing field `norm`",
+            ),
+            // a field the outer table lacks stays the outer table's
+            (
+                "[mag_gate]\ndip_threshold = 0.07\n[mag_gate.reference.known]\nnorm = 48.0\ndip = 1.0\n",
+                "s.toml: line 1: setting `mag_gate`: missing field `norm_threshold`",
             ),
         ] {
             let e = FilterSettings::parse(text, "s.toml")
