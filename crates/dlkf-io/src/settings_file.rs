@@ -233,7 +233,8 @@ fn failing_setting(
                     Some(field) => {
                         v.is_table()
                             && (has_default(defaults, &inner, field)
-                                || !has_default_table(defaults, &inner) && !missing_without(field))
+                                || default_table_at(defaults, &inner).is_none()
+                                    && !missing_without(field))
                     }
                 }
             });
@@ -281,26 +282,16 @@ fn location(text: &str, key: &str) -> String {
 
 /// Whether the table at the dotted `path` of `defaults` has the key `field`.
 fn has_default(defaults: &Table, path: &str, field: &str) -> bool {
-    let mut table = defaults;
-    for key in path.split('.') {
-        match table.get(key) {
-            Some(Value::Table(t)) => table = t,
-            _ => return false,
-        }
-    }
-    table.contains_key(field)
+    default_table_at(defaults, path).is_some_and(|t| t.contains_key(field))
 }
 
-/// Whether `defaults` has a table at the dotted `path`.
-fn has_default_table(defaults: &Table, path: &str) -> bool {
-    let mut table = defaults;
-    for key in path.split('.') {
-        match table.get(key) {
-            Some(Value::Table(t)) => table = t,
-            _ => return false,
-        }
-    }
-    true
+/// The table at the dotted `path` of `defaults`, if the defaults have one there.
+fn default_table_at<'a>(defaults: &'a Table, path: &str) -> Option<&'a Table> {
+    path.split('.')
+        .try_fold(defaults, |table, key| match table.get(key) {
+            Some(Value::Table(t)) => Some(t),
+            _ => None,
+        })
 }
 
 /// A table holding `value` at the dotted `path`.

@@ -145,8 +145,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             previous_t = None; // a restarted clock: no time step across it
         }
         let used = step(filter.as_mut(), &sample, previous_t);
-        let gap = previous_t.filter(|_| had_estimate).map(|p| (p, sample.t));
-        notes.stepped(&reader, &units, gap, &used);
+        let step_from_estimate = previous_t.filter(|_| had_estimate).map(|p| (p, sample.t));
+        notes.stepped(&reader, &units, step_from_estimate, &used);
         previous_t = Some(sample.t);
         let estimate = filter.estimate();
         had_estimate = estimate.is_some();
