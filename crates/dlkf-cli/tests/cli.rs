@@ -1962,6 +1962,47 @@ fn unit_mistakes_are_found_by_filter() {
     assert!(stderr(&a).is_empty(), "{}", stderr(&a));
 }
 
+/// A magnetometer in other axes than the gyro's, and a gyro in rad/s read as °/s on a trial the
+/// accelerometer's check calls untilted (the gyro then barely turns), are warnings from the
+/// magnetometer's readings, naming the correction; the trial as it is shows nothing (BROAD
+/// trial 07, CC BY 4.0: crates/dlkf-cli/data/broad/README.md).
+#[test]
+fn a_magnetometer_in_other_axes_is_a_warning() {
+    let trial = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data/broad/07_undisturbed_fast_rotation_B.csv.gz");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let a = filter(&trial, &out).assert().success();
+    assert!(stderr(&a).is_empty(), "{}", stderr(&a));
+    let a = filter(&trial, &out)
+        .args(["--columns", "mx=my,my=mx"])
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("dlkf: warning: ")
+            && err.contains("07_undisturbed_fast_rotation_B.csv.gz: the gyro does not turn the magnetometer's readings with the sensor")
+            && err.contains("the magnetometer's columns read as (mx, my, mz) = (my, mx, mz)? (the three sensors must use one right-handed body frame")
+            // the trial tilts: the accelerometer clears the gyro
+            && !err.contains("or the gyro is the sensor in other axes"),
+        "{err}"
+    );
+    let a = filter(&trial, &out)
+        .args(["--gyro-unit", "deg/s"])
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert!(
+        err.starts_with("dlkf: warning: ")
+            && err.contains("the magnetometer's readings")
+            && err
+                .trim_end()
+                .ends_with("gyro readings in rad/s read as °/s? (--gyro-unit rad/s)"),
+        "{err}"
+    );
+}
+
 /// calib reads the units filter reads: the accelerometer's calibration refuses readings in g
 /// read as m/s², and the gyro's bias is found from readings in °/s with `--gyro-unit deg/s`
 /// (and warned about without).

@@ -1,7 +1,8 @@
 //! Evidence, gathered over a whole recording, that its gyro, accelerometer and time columns are
-//! in the units the reader was told (rad/s, m/s², s). The usual unit mistakes (readings in g or
-//! °/s read as m/s² or rad/s, timestamps in milliseconds) otherwise give a confident but wrong
-//! orientation. docs/cli.md ("Units") explains the two checks:
+//! in the units the reader was told (rad/s, m/s², s), and the three sensors in one body frame.
+//! The usual unit mistakes (readings in g or °/s read as m/s² or rad/s, timestamps in
+//! milliseconds) and axis mistakes otherwise give a confident but wrong orientation. docs/cli.md
+//! ("Units") explains the checks:
 //!
 //! - **Accelerometer.** On the Earth, over a recording whose velocity at its end is not far from
 //!   the one at its start, the mean specific force is about `g` in magnitude, so the readings'
@@ -24,6 +25,13 @@
 //!   determinant +1 the orientation integrated from `Pω` is `P R Pᵀ` (`R` integrated from `ω`),
 //!   and for determinant −1 it is `−P R₋ (−P)ᵀ` (`R₋` integrated from `−ω`), so the sum of the
 //!   rotated readings under every map follows from the sums `Σ R_ij f_k` of those two.
+//! - **Magnetometer.** The Earth's field is fixed in the navigation frame too: rotated by the
+//!   orientation the gyro integrates as given, a magnetometer in the gyro's axes reads a fixed
+//!   field plus its own fixed offset, and under another order or other signs of its columns it
+//!   does not, nor with the gyro in another unit or in axes that are a reflection of the
+//!   magnetometer's ([`crate::magnetometer`], [`UnitProblem::Magnetometer`]): this shows the
+//!   gyro's mistakes also where the sensor turns about the vertical only, which the
+//!   accelerometer's readings do not show.
 //! - **Time.** An IMU samples at 1 Hz or faster: most time steps longer than [`LONG_STEP`] are
 //!   timestamps in milliseconds, microseconds or nanoseconds ([`UnitProblem::TimeSteps`]),
 //!   whatever the motion; the gyro's check names milliseconds above about 670 Hz, where their
@@ -31,6 +39,7 @@
 //!   shorter than [`SHORT_STEP`] are timestamps read in a unit finer than theirs (seconds read
 //!   with `--time-unit ms`, [`UnitProblem::ShortTimeSteps`]).
 
+use crate::magnetometer::{MagCheck, MagProblem, MagReading, Matrix};
 use crate::{four_decimals, ImuSample, TimeUnit};
 use dlkf::{Quaternion, STANDARD_GRAVITY};
 
@@ -50,8 +59,9 @@ const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
 /// integrated over the windows (a static record's bias of a few °/s): it is not flagged.
 /// Every `STRIDE`-th accelerometer sample enters the gyro check; the gyro's turns in between are
 /// summed (to first order, exact enough for the turns of a few rows) and integrated once, which
-/// keeps the check's cost in `dlkf filter` at about 3.7 % of the command's instructions (callgrind,
-/// the `magnetic-disturbance` record: 14.6 million of 399 million, with the 47 axis maps).
+/// keeps the check's cost in `dlkf filter` at about 3.9 % of the command's instructions
+/// (callgrind, the `magnetic-disturbance` record: 15.7 million of 404.1 million, with the 47 axis
+/// maps), 7.1 % with the magnetometer's (29.7 million of 418.2 million).
 const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.
@@ -108,7 +118,7 @@ const TIE: f64 = 0.01;
 /// milliseconds read as seconds, nor axis maps that agree on the axes it turns about.
 const TIED_INCOHERENCE: f64 = 1e-3;
 
-/// The gyro's columns in another order or with other signs: the corrected reading's axis `i` is
+/// A sensor's columns in another order or with other signs: the corrected reading's axis `i` is
 /// the given reading's axis `axis[i]`, negated where `negated[i]`. The 48 maps (6 orders times
 /// 8 signs) include the identity and the reversal of all three axes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -142,10 +152,10 @@ impl AxisMap {
         negated: [true; 3],
     };
     /// The number of maps.
-    const COUNT: usize = 48;
+    pub(crate) const COUNT: usize = 48;
 
     /// Map number `k` (0 … 47, the identity first): order `k / 8`, signs from the bits of `k % 8`.
-    fn nth(k: usize) -> Self {
+    pub(crate) fn nth(k: usize) -> Self {
         let signs = k % 8;
         Self {
             axis: ORDERS[k / 8],
@@ -154,7 +164,7 @@ impl AxisMap {
     }
 
     /// The inverse of [`Self::nth`].
-    fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         let order = ORDERS.iter().position(|o| *o == self.axis).unwrap_or(0);
         let bit = |i: usize| usize::from(self.negated[i]) << i;
         order * 8 + bit(0) + bit(1) + bit(2)
@@ -177,15 +187,39 @@ impl AxisMap {
         maps.into_iter()
     }
 
+    /// The map that undoes this one: `m.inverse().apply(m.apply(v)) == v`.
+    pub fn inverse(self) -> Self {
+        let mut inverse = Self::IDENTITY;
+        for (i, (&axis, &negated)) in self.axis.iter().zip(&self.negated).enumerate() {
+            inverse.axis[axis] = i;
+            inverse.negated[axis] = negated;
+        }
+        inverse
+    }
+
+    /// The map followed by the negation of all three axes.
+    pub fn negated(self) -> Self {
+        Self {
+            axis: self.axis,
+            negated: self.negated.map(|n| !n),
+        }
+    }
+
+    /// The corrected columns of `sensor` (`g` for the gyro's `gx, gy, gz`, `m` for the
+    /// magnetometer's) as the given ones, for a message: `(gy, gx, −gz)`.
+    pub fn columns(self, sensor: char) -> impl core::fmt::Display {
+        Columns { map: self, sensor }
+    }
+
     /// `true` when the map is a rotation (determinant +1), `false` for a reflection.
-    fn is_rotation(self) -> bool {
+    pub(crate) fn is_rotation(self) -> bool {
         let even_order = self.index() / 8 < 3;
         let odd_signs = self.negated.iter().filter(|n| **n).count() % 2 == 1;
         even_order != odd_signs
     }
 
     /// The sign of corrected axis `i`.
-    fn sign(self, i: usize) -> f64 {
+    pub(crate) fn sign(self, i: usize) -> f64 {
         if self.negated[i] {
             -1.0
         } else {
@@ -194,14 +228,20 @@ impl AxisMap {
     }
 }
 
-/// The corrected columns as the given ones: `(gy, gx, −gz)`.
-impl core::fmt::Display for AxisMap {
+/// [`AxisMap::columns`].
+struct Columns {
+    map: AxisMap,
+    sensor: char,
+}
+
+impl core::fmt::Display for Columns {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str("(")?;
         for i in 0..3 {
-            let sign = if self.negated[i] { "−" } else { "" };
+            let sign = if self.map.negated[i] { "−" } else { "" };
             let sep = if i < 2 { ", " } else { ")" };
-            write!(f, "{sign}g{}{sep}", ["x", "y", "z"][self.axis[i]])?;
+            let axis = ["x", "y", "z"][self.map.axis[i]];
+            write!(f, "{sign}{}{axis}{sep}", self.sensor)?;
         }
         Ok(())
     }
@@ -226,7 +266,7 @@ pub enum Reading {
 }
 
 /// The readings with a scale of their own (integrated apart), and their factors of `ω·dt`.
-const SCALED: [(Reading, f64); 3] = [
+pub(crate) const SCALED: [(Reading, f64); 3] = [
     (Reading::GyroInDegrees, core::f64::consts::PI / 180.0),
     (Reading::GyroInRadians, 180.0 / core::f64::consts::PI),
     (Reading::TimeInMilliseconds, 1e-3),
@@ -243,7 +283,7 @@ impl Reading {
     /// What the user is to check or change for a reading other than an axis map (those are
     /// named together, [`UnitProblem`]'s `Display`); `time_unit` is the time column's unit the
     /// reader was told.
-    fn advice(self, time_unit: TimeUnit) -> String {
+    pub(crate) fn advice(self, time_unit: TimeUnit) -> String {
         match self {
             Self::AsGiven | Self::GyroAxes(_) => "the units are as given".into(),
             Self::GyroInDegrees => "gyro readings in °/s? (--gyro-unit deg/s)".into(),
@@ -315,6 +355,11 @@ pub enum UnitProblem {
         /// [`Reading::TimeInMilliseconds`] makes 1000 times finer).
         time_unit: TimeUnit,
     },
+    /// The gyro, integrated as given, does not turn the magnetometer's readings as a field fixed
+    /// in the navigation frame (plus an offset fixed in the body), and it clearly does with the
+    /// magnetometer's columns in another order or with other signs, or with the gyro in
+    /// another unit ([`crate::magnetometer`]).
+    Magnetometer(MagProblem),
 }
 
 /// How many of the likely readings a [`UnitProblem::Gyro`] names.
@@ -389,7 +434,7 @@ impl core::fmt::Display for UnitProblem {
                     } else {
                         f.write_str(" or ")?;
                     }
-                    write!(f, "{map}")?;
+                    write!(f, "{}", map.columns('g'))?;
                 }
                 if maps().next().is_some() {
                     f.write_str("? (both sensors must use the same right-handed body axes: check the column order and signs)")?;
@@ -399,6 +444,7 @@ impl core::fmt::Display for UnitProblem {
                 }
                 Ok(())
             }
+            Self::Magnetometer(p) => p.fmt(f),
         }
     }
 }
@@ -440,16 +486,16 @@ impl Integration {
 }
 
 /// How many integrations run side by side: as given, those of [`SCALED`], and all axes reversed.
-const INTEGRATIONS: usize = SCALED.len() + 2;
+pub(crate) const INTEGRATIONS: usize = SCALED.len() + 2;
 /// The factors of `ω·dt` of the integrations: as given, those of [`SCALED`], and all axes
 /// reversed (whose orientations give the axis maps that are reflections).
 const FACTORS: [f64; INTEGRATIONS] = [1.0, SCALED[0].1, SCALED[1].1, SCALED[2].1, -1.0];
 /// The integrations of [`FACTORS`] whose sums `Σ R_ij f_k` give the axis maps.
-const AS_GIVEN: usize = 0;
-const REVERSED: usize = INTEGRATIONS - 1;
+pub(crate) const AS_GIVEN: usize = 0;
+pub(crate) const REVERSED: usize = INTEGRATIONS - 1;
 
 /// `Σ R_ij f_k` over a window's readings near gravity (`R`: one integration's orientation).
-type Moments = [[[f64; 3]; 3]; 3];
+pub(crate) type Moments = [[[f64; 3]; 3]; 3];
 
 /// Gathers the evidence of the [module documentation](self) one sample at a time, in constant
 /// memory. Feed it every sample in order, as the filter gets it (after unit conversion and
@@ -489,6 +535,8 @@ pub struct UnitCheck {
     previous_t: Option<f64>,
     /// The gyro's turn since the integrations' last step, rad, body axes (summed over rows).
     pending_turn: [f64; 3],
+    /// The magnetometer's readings against the integrations.
+    mag: MagCheck,
 }
 
 impl UnitCheck {
@@ -515,6 +563,7 @@ impl UnitCheck {
             time_unit: TimeUnit::Second,
             previous_t: None,
             pending_turn: [0.0; 3],
+            mag: MagCheck::EMPTY,
         }
     }
 
@@ -558,6 +607,14 @@ impl UnitCheck {
         for (p, x) in self.pending_turn.iter_mut().zip(v) {
             *p += x;
         }
+        // a reading the filter rejects (not finite, zero, its square out of range) is left out
+        let usable = |[x, y, z]: &[f64; 3]| {
+            let square = x * x + y * y + z * z;
+            square.is_finite() && square > 0.0
+        };
+        if let Some(m) = s.mag.filter(usable) {
+            self.mag.add(m);
+        }
         let Some(f) = s.accel else { return };
         let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
         if !(norm.is_finite() && norm > 0.0) {
@@ -579,6 +636,7 @@ impl UnitCheck {
     /// Turns every integration by the pending turn and, when `f` (of norm `norm`) is near
     /// gravity, adds it to the window's sums.
     fn integrate(&mut self, f: [f64; 3], norm: f64) {
+        self.flush_mag();
         let turn = core::mem::take(&mut self.pending_turn);
         if !turn.iter().all(|x| x.abs() <= MAX_TURN) {
             // a sum of glitches: this window's integrations are spoilt, it is dropped
@@ -606,6 +664,16 @@ impl UnitCheck {
                     }
                 }
             }
+        }
+    }
+
+    /// Adds the magnetometer's readings since the integrations last turned at their
+    /// orientations (those of up to [`STRIDE`] − 1 rows before each reading).
+    fn flush_mag(&mut self) {
+        if self.mag.has_pending() {
+            let r: [Matrix; INTEGRATIONS] =
+                core::array::from_fn(|k| self.window[k].orientation.to_rotation_matrix());
+            self.mag.flush(&r);
         }
     }
 
@@ -639,6 +707,9 @@ impl UnitCheck {
             self.unrotated_sum += length(self.window_sum);
             self.norm_sum_of_windows += self.window_norm_sum;
         }
+        self.flush_mag();
+        self.mag
+            .close_window(finite && self.window_norm_sum.is_finite());
         self.window = [Integration::START; INTEGRATIONS];
         self.window_moments = [[[[0.0; 3]; 3]; 3]; 2];
         self.window_sum = [0.0; 3];
@@ -666,10 +737,19 @@ impl UnitCheck {
         (total > 0.0).then(|| sum / total)
     }
 
+    /// The fraction of the magnetometer's scatter over the completed windows that a field fixed
+    /// in the navigation frame and an offset fixed in the body explain under `reading`
+    /// ([`crate::magnetometer`]); `None` before the first complete window with magnetometer
+    /// readings, or for a reading the check does not try (see [`MagReading::Gyro`]).
+    pub fn mag_explained(&self, reading: MagReading) -> Option<f64> {
+        self.mag.explained(reading)
+    }
+
     /// The unit mistake the recording shows, if any: the accelerometer's first (its check needs
     /// no motion, and a wrong accelerometer unit is a mistake whatever the gyro shows), then
     /// long time steps (integrated over them, the gyro scatters the readings whatever its axes),
-    /// then the gyro's.
+    /// then the gyro's, then the magnetometer's (against the gyro as given, so where the gyro's
+    /// check finds nothing).
     pub fn problem(&self) -> Option<UnitProblem> {
         if let Some(mean_norm) = self.accel_mean_norm() {
             // most readings outside g/3…3g, not their mean: one glitch of 1e9 is no unit
@@ -678,7 +758,16 @@ impl UnitCheck {
                 return Some(UnitProblem::AccelMagnitude { mean_norm, gravity });
             }
         }
-        self.time_problem().or_else(|| self.gyro_problem())
+        self.time_problem()
+            .or_else(|| self.gyro_problem())
+            .or_else(|| {
+                let p = self.mag.problem(self.time_unit)?;
+                let gyro_ruled_out = self.rules_out_the_gyro(&p);
+                Some(UnitProblem::Magnetometer(MagProblem {
+                    gyro_ruled_out,
+                    ..p
+                }))
+            })
     }
 
     /// [`UnitProblem::TimeSteps`], when most steps are long, with the unit of the longest steps
@@ -701,6 +790,26 @@ impl UnitCheck {
             short: self.short_steps[0],
             steps: self.steps,
             unit: (0..=k).try_fold(self.time_unit, |u, _| u.coarser()),
+        })
+    }
+
+    /// [`MagProblem::gyro_ruled_out`] for `p`.
+    fn rules_out_the_gyro(&self, p: &MagProblem) -> bool {
+        let Some(given) = self.coherence(Reading::AsGiven) else {
+            return false;
+        };
+        p.likely.iter().flatten().all(|reading| {
+            let MagReading::Columns(map) = *reading else {
+                return true;
+            };
+            let rotation = if map.is_rotation() {
+                map
+            } else {
+                map.negated()
+            };
+            let gyro = Reading::GyroAxes(rotation.inverse());
+            self.coherence(gyro)
+                .is_some_and(|c| c < given - CLOSE_MARGIN)
         })
     }
 

@@ -1,0 +1,466 @@
+//! Evidence that the gyro turns the magnetometer's readings as the sensor turns, gathered
+//! window by window of [`crate::UnitCheck`] (which integrates the gyro). A magnetometer whose
+//! axes are not the gyro's and the accelerometer's (an MPU-9250's AK8963 reads `(y, x, −z)` of
+//! them) gives a heading that is wrong by up to 180° with a small `heading_std_deg`: the filter
+//! cannot tell. And where the sensor turns about the vertical only (a vehicle, a turntable),
+//! the accelerometer shows nothing of the gyro's unit or axes, but the magnetometer does.
+//!
+//! The Earth's field `h` is fixed in the navigation frame, and a magnetometer's hard iron `b`
+//! (an offset that calibration removes) is fixed in the body, so a reading is
+//! `m_k = R_kᵀ h + b + noise`, with `R_k` the orientation (body → start of the window) that the
+//! gyro integrates. Over each window the `h` and `b` that fit the readings best by least
+//! squares *explain* a fraction of the readings' scatter `Σ|m_k − m̄|²`: nearly all of it for a
+//! magnetometer in the gyro's axes (less a disturbance, soft iron, the noise and the gyro's
+//! bias integrated over the window), much less for its columns in another order or with other
+//! signs, or for the gyro integrated in the wrong unit, once the sensor turns through a large
+//! enough angle (a small turn is a near-linear change of the readings that an offset and a
+//! field fit under any reading). With `n` readings, `C = nI − ΣR·ΣRᵀ/n` and
+//! `c = Σ R_k P m_k − ΣR·P·Σm/n` for the columns under the map `P`, the least squares explain
+//! `cᵀ C⁻¹ c`; `Σ R_k P m_k` is a sum over the moments `Σ R_ij m_k` (27 of them, the same for
+//! every map), and the gyro's other units and axes are the integrations of
+//! [`crate::UnitCheck`] that scale its readings and reverse its axes. `C` is singular about the
+//! axes the window did not turn about; it is regularised by `10⁻⁶·n·I`.
+//!
+//! A map and its negation explain the same (`−m = R_kᵀ(−h) + (−b)`): with the hard iron free,
+//! a magnetometer whose three axes are all negated cannot be told from a field of the other
+//! hemisphere, and is not flagged. The magnetometer's columns under a map `P` explain what the
+//! gyro's under `P⁻¹` (with the accelerometer's) do when `P` is a rotation (the integrated
+//! orientation is then `P R Pᵀ`), so which sensor is in other axes is the accelerometer's
+//! check's to tell, where the recording tilts; a gyro in axes that are a reflection of the
+//! magnetometer's integrates `P R₋ Pᵀ` (`R₋` from `−ω`, the integration of [`crate::UnitCheck`]
+//! with its axes reversed), which no map of the magnetometer's columns explains, and is named
+//! as the gyro's. Of the readings other than as given, the recording is flagged when the best
+//! leaves at most 0.35 of the scatter that the readings as given leave unexplained, and
+//! explains at least 0.01 more.
+
+use crate::units_check::{
+    AxisMap, Moments, Reading, AS_GIVEN, INTEGRATIONS, NAMED, REVERSED, SCALED,
+};
+use crate::TimeUnit;
+
+/// A 3×3 matrix, rows first.
+pub(crate) type Matrix = [[f64; 3]; 3];
+
+/// The regularisation of `C`, as a fraction of `n`: it keeps `C` invertible (on the recordings
+/// of `tests/units_check.rs` the fractions with 1e-5 and with 1e-8 differ by at most 0.002).
+const REGULARISATION: f64 = 1e-6;
+/// Windows with fewer magnetometer readings than this are left out.
+const MIN_READINGS: f64 = 16.0;
+/// The ratio of the [module documentation](self). On BROAD's eleven trials and the simulator's
+/// scenarios in their right units and axes, no other reading leaves less than 0.9 of the
+/// unexplained scatter (1.0 at least where measured: a tie where the sensor turned about one
+/// axis only), with a gyro bias of 2 °/s too, and the map that undoes the AK8963's
+/// `(my, mx, −mz)` leaves 0.004–0.29 of it where the recording turns enough to show it
+/// (`tests/units_check.rs`).
+const RATIO: f64 = 0.35;
+/// The margin of the [module documentation](self); see [`RATIO`].
+const MARGIN: f64 = 0.01;
+/// Readings whose unexplained fraction is at most twice the best one's (or this much) are
+/// named with it: a recording that turns about one axis only cannot tell the maps that agree
+/// on it.
+const TIED: f64 = 1e-3;
+
+/// A reading of the magnetometer check: the magnetometer's columns under a map, or the gyro in
+/// another unit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MagReading {
+    /// The magnetometer's columns under a map, the gyro's as given ([`AxisMap::IDENTITY`]: all
+    /// as given).
+    Columns(AxisMap),
+    /// The gyro's readings or the time steps in another unit ([`Reading::GyroInDegrees`],
+    /// [`Reading::GyroInRadians`], [`Reading::TimeInMilliseconds`]), or the gyro's columns
+    /// under a map that is a reflection ([`Reading::GyroAxes`]; a rotation is
+    /// [`MagReading::Columns`] of its inverse), the magnetometer's columns as given.
+    Gyro(Reading),
+}
+
+/// The gyro does not turn the magnetometer's readings as the sensor turns, and under another
+/// reading it clearly does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MagProblem {
+    /// The fraction of the readings' scatter explained as given.
+    pub as_given: f64,
+    /// The fraction explained under the best other reading.
+    pub best: f64,
+    /// The readings that explain about as much as `best` (at most twice its unexplained
+    /// fraction, or 0.001), the most explaining first, of a map and its negation the simpler
+    /// one: the first [`NAMED`].
+    pub likely: [Option<MagReading>; NAMED],
+    /// How many more readings explain as much.
+    pub more: usize,
+    /// Whether the accelerometer's readings rule out that the gyro, not the magnetometer, is
+    /// the sensor in other axes, for every map of the magnetometer's columns named: the gyro's
+    /// columns under the map's inverse (the rotation of the map and its negation) are clearly
+    /// less coherent with them than as given, by 0.02 (the recording tilts enough to show it).
+    pub gyro_ruled_out: bool,
+    /// The unit of the time column the reader was told (which
+    /// [`Reading::TimeInMilliseconds`] makes 1000 times finer).
+    pub time_unit: TimeUnit,
+}
+
+impl core::fmt::Display for MagProblem {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        // four decimals where two would show the same figure twice
+        let d = if self.best - self.as_given < 0.01 {
+            4
+        } else {
+            2
+        };
+        write!(
+            f,
+            "the gyro does not turn the magnetometer's readings with the sensor (a fixed field and offset explain {:.d$} of their scatter as given, {:.d$} read otherwise, expected near 1): ",
+            self.as_given, self.best
+        )?;
+        let mut first = true;
+        for reading in self.likely.iter().flatten() {
+            if let MagReading::Gyro(r) = reading {
+                if !matches!(r, Reading::GyroAxes(_)) {
+                    f.write_str(if first { "" } else { " or " })?;
+                    f.write_str(&r.advice(self.time_unit))?;
+                    first = false;
+                }
+            }
+        }
+        let gyro = self.maps(|r| match r {
+            MagReading::Gyro(Reading::GyroAxes(map)) => Some(map),
+            _ => None,
+        });
+        let mag = self.maps(|r| match r {
+            MagReading::Columns(map) => Some(map),
+            MagReading::Gyro(_) => None,
+        });
+        write_maps(f, &mut first, 'g', gyro.clone())?;
+        write_maps(f, &mut first, 'm', mag.clone())?;
+        if self.more > 0 {
+            write!(f, " (or {} other readings as likely)", self.more)?;
+        }
+        if gyro.chain(mag.clone()).next().is_some() {
+            f.write_str(" (the three sensors must use one right-handed body frame: reorder or negate the columns, or give the calibration a [mag] matrix; an MPU-9250's AK8963 reads (my, mx, −mz) of its gyro's axes)")?;
+        }
+        if mag.clone().next().is_some() && !self.gyro_ruled_out {
+            f.write_str(" (or the gyro is the sensor in other axes than the other two, which this recording does not tilt enough to tell)")?;
+        }
+        Ok(())
+    }
+}
+
+impl MagProblem {
+    /// The maps that `pick` takes from the likely readings.
+    fn maps(
+        &self,
+        pick: fn(MagReading) -> Option<AxisMap>,
+    ) -> impl Iterator<Item = AxisMap> + Clone + '_ {
+        self.likely.iter().flatten().filter_map(move |r| pick(*r))
+    }
+}
+
+/// Writes `maps` of `sensor`'s columns (`g` or `m`) as one question, after an "or" unless
+/// `first`.
+fn write_maps(
+    f: &mut core::fmt::Formatter<'_>,
+    first: &mut bool,
+    sensor: char,
+    maps: impl Iterator<Item = AxisMap>,
+) -> core::fmt::Result {
+    let name = if sensor == 'g' {
+        "gyro"
+    } else {
+        "magnetometer"
+    };
+    let mut any = false;
+    for (k, map) in maps.enumerate() {
+        if k == 0 {
+            f.write_str(if *first { "" } else { " or " })?;
+            write!(
+                f,
+                "the {name}'s columns read as ({sensor}x, {sensor}y, {sensor}z) = "
+            )?;
+            *first = false;
+        } else {
+            f.write_str(" or ")?;
+        }
+        write!(f, "{}", map.columns(sensor))?;
+        any = true;
+    }
+    if any {
+        f.write_str("?")?;
+    }
+    Ok(())
+}
+
+/// The sums of one window's readings under one orientation integrated from the gyro.
+#[derive(Clone, Copy, Debug)]
+struct TurnSums {
+    /// `Σ R`.
+    r: Matrix,
+    /// `Σ R m`.
+    rotated: [f64; 3],
+}
+
+/// The sums of one window's magnetometer readings and orientations.
+#[derive(Clone, Copy, Debug)]
+struct WindowSums {
+    /// The number of readings.
+    n: f64,
+    /// `Σ m`, in the magnetometer's unit.
+    m: [f64; 3],
+    /// `Σ |m|²`.
+    square: f64,
+    /// `Σ R_ij m_k` under the gyro as given and reversed (`ΣR` is `turns[0].r` and
+    /// `turns[INTEGRATIONS − 1].r`).
+    moments: [Moments; 2],
+    /// Under each integration of [`crate::UnitCheck`]: as given, in the units of [`SCALED`],
+    /// and with its axes reversed (`rotated` unused where the moments hold it).
+    turns: [TurnSums; INTEGRATIONS],
+}
+
+impl WindowSums {
+    const EMPTY: Self = Self {
+        n: 0.0,
+        m: [0.0; 3],
+        square: 0.0,
+        moments: [[[[0.0; 3]; 3]; 3]; 2],
+        turns: [TurnSums {
+            r: [[0.0; 3]; 3],
+            rotated: [0.0; 3],
+        }; INTEGRATIONS],
+    };
+
+    /// The scatter `Σ|m − m̄|²` that `reading` explains.
+    fn explained(&self, reading: MagReading) -> f64 {
+        // the integration, and the magnetometer's map with its moments where it has one
+        let (k, mapped) = match reading {
+            MagReading::Columns(map) => (AS_GIVEN, Some((map, &self.moments[0]))),
+            MagReading::Gyro(Reading::GyroAxes(map)) => {
+                (REVERSED, Some((map.inverse(), &self.moments[1])))
+            }
+            MagReading::Gyro(r) => (1 + scaled_index(r).unwrap_or(0), None),
+        };
+        let turn = &self.turns[k];
+        let map = mapped.map_or(AxisMap::IDENTITY, |(map, _)| map);
+        let pm = map.apply(self.m);
+        let c: [f64; 3] = core::array::from_fn(|a| {
+            let rotated: f64 = match mapped {
+                Some((map, moments)) => (0..3)
+                    .map(|i| map.sign(i) * moments[a][i][map.axis[i]])
+                    .sum(),
+                None => turn.rotated[a],
+            };
+            let mean: f64 = (0..3).map(|j| turn.r[a][j] * pm[j]).sum();
+            rotated - mean / self.n
+        });
+        let matrix: Matrix = core::array::from_fn(|a| {
+            core::array::from_fn(|b| {
+                let outer: f64 = (0..3).map(|j| turn.r[a][j] * turn.r[b][j]).sum();
+                let diagonal = if a == b { 1.0 + REGULARISATION } else { 0.0 };
+                diagonal * self.n - outer / self.n
+            })
+        });
+        quadratic_form_of_inverse(matrix, c)
+    }
+
+    /// `Σ|m − m̄|²`.
+    fn scatter(&self) -> f64 {
+        let [x, y, z] = self.m;
+        self.square - (x * x + y * y + z * z) / self.n
+    }
+}
+
+/// `cᵀ A⁻¹ c` for a symmetric positive definite `A`, by its adjugate.
+fn quadratic_form_of_inverse(a: Matrix, c: [f64; 3]) -> f64 {
+    let adj = |i: usize, j: usize| {
+        let (r0, r1) = ((j + 1) % 3, (j + 2) % 3);
+        let (c0, c1) = ((i + 1) % 3, (i + 2) % 3);
+        a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
+    };
+    let det: f64 = (0..3).map(|j| a[0][j] * adj(j, 0)).sum();
+    let form: f64 = (0..3)
+        .map(|i| (0..3).map(|j| c[i] * adj(i, j) * c[j]).sum::<f64>())
+        .sum();
+    form / det
+}
+
+/// The position of `reading` in [`SCALED`], if it is there.
+fn scaled_index(reading: Reading) -> Option<usize> {
+    SCALED.iter().position(|(s, _)| *s == reading)
+}
+
+/// Every reading of the check: the 48 maps of the magnetometer's columns, as in
+/// [`AxisMap::all`] (the identity first), then the gyro's other units, then the 24 maps of the
+/// gyro's columns that are reflections.
+fn readings() -> impl Iterator<Item = MagReading> {
+    let maps = AxisMap::all().map(MagReading::Columns);
+    let scales = SCALED.iter().map(|(r, _)| MagReading::Gyro(*r));
+    let reflections = AxisMap::all()
+        .filter(|m| !m.is_rotation())
+        .map(|m| MagReading::Gyro(Reading::GyroAxes(m)));
+    maps.chain(scales).chain(reflections)
+}
+
+/// Where the sums of `reading` are kept; `None` for a reading the check does not try (the
+/// gyro as given, or its columns under a rotation: [`MagReading::Gyro`]).
+fn slot(reading: MagReading) -> Option<usize> {
+    match reading {
+        MagReading::Columns(map) => Some(map.index()),
+        MagReading::Gyro(Reading::GyroAxes(map)) => {
+            (!map.is_rotation()).then(|| AxisMap::COUNT + SCALED.len() + map.index())
+        }
+        MagReading::Gyro(r) => Some(AxisMap::COUNT + scaled_index(r)?),
+    }
+}
+
+/// The number of slots (of which the 24 of the gyro's maps that are rotations stay unused).
+const READINGS: usize = 2 * AxisMap::COUNT + SCALED.len();
+
+/// The readings since the orientations last changed: their number and `Σ m`.
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    n: f64,
+    m: [f64; 3],
+}
+
+impl Pending {
+    const NONE: Self = Self {
+        n: 0.0,
+        m: [0.0; 3],
+    };
+}
+
+/// The magnetometer's evidence over a recording, one window at a time.
+#[derive(Clone, Debug)]
+pub(crate) struct MagCheck {
+    window: WindowSums,
+    /// The readings not yet added at their orientations.
+    pending: Pending,
+    /// `Σ` over the completed windows of the scatter each reading explains, by [`slot`].
+    explained: [f64; READINGS],
+    /// `Σ` over the completed windows of the readings' scatter.
+    scatter: f64,
+}
+
+impl MagCheck {
+    pub(crate) const EMPTY: Self = Self {
+        window: WindowSums::EMPTY,
+        pending: Pending::NONE,
+        explained: [0.0; READINGS],
+        scatter: 0.0,
+    };
+
+    /// Adds a reading `m`, taken at the orientations of the next [`Self::flush`].
+    pub(crate) fn add(&mut self, m: [f64; 3]) {
+        let w = &mut self.window;
+        w.n += 1.0;
+        self.pending.n += 1.0;
+        for (k, v) in m.iter().enumerate() {
+            w.m[k] += v;
+            w.square += v * v;
+            self.pending.m[k] += v;
+        }
+    }
+
+    /// Whether readings wait for [`Self::flush`].
+    pub(crate) fn has_pending(&self) -> bool {
+        self.pending.n > 0.0
+    }
+
+    /// Adds the readings since the last flush at the orientations `r` (body → window start) of
+    /// the integrations of [`crate::UnitCheck`], where they were all taken.
+    pub(crate) fn flush(&mut self, r: &[Matrix; INTEGRATIONS]) {
+        let Pending { n, m } = core::mem::replace(&mut self.pending, Pending::NONE);
+        let w = &mut self.window;
+        for (moments, integration) in w.moments.iter_mut().zip([AS_GIVEN, REVERSED]) {
+            for (i, row) in r[integration].iter().enumerate() {
+                for (j, r_ij) in row.iter().enumerate() {
+                    for (k, m_k) in m.iter().enumerate() {
+                        moments[i][j][k] += r_ij * m_k;
+                    }
+                }
+            }
+        }
+        for (turn, r) in w.turns.iter_mut().zip(r) {
+            for (i, row) in r.iter().enumerate() {
+                for (j, r_ij) in row.iter().enumerate() {
+                    turn.r[i][j] += n * r_ij;
+                    turn.rotated[i] += r_ij * m[j];
+                }
+            }
+        }
+    }
+
+    /// Adds the current window to the sums (when `keep`, it has enough readings and its fits
+    /// are finite) and starts the next one.
+    pub(crate) fn close_window(&mut self, keep: bool) {
+        let w = core::mem::replace(&mut self.window, WindowSums::EMPTY);
+        if !keep || w.n < MIN_READINGS {
+            return;
+        }
+        let mut explained = [0.0; READINGS];
+        for reading in readings() {
+            if let Some(k) = slot(reading) {
+                explained[k] = w.explained(reading);
+            }
+        }
+        let scatter = w.scatter();
+        if scatter.is_finite() && explained.iter().all(|e| e.is_finite()) {
+            for (sum, e) in self.explained.iter_mut().zip(explained) {
+                *sum += e;
+            }
+            self.scatter += scatter;
+        }
+    }
+
+    /// The fraction of the readings' scatter that `reading` explains over the completed
+    /// windows, `None` before the first one, or for a reading the check does not try.
+    pub(crate) fn explained(&self, reading: MagReading) -> Option<f64> {
+        let k = slot(reading)?;
+        (self.scatter > 0.0).then(|| self.explained[k] / self.scatter)
+    }
+
+    /// The problem the recording shows, if any; `time_unit` as in [`MagProblem`].
+    pub(crate) fn problem(&self, time_unit: TimeUnit) -> Option<MagProblem> {
+        let as_given = self.explained(MagReading::Columns(AxisMap::IDENTITY))?;
+        let same_as_given = [AxisMap::IDENTITY, AxisMap::REVERSED].map(MagReading::Columns);
+        let others = || {
+            readings()
+                .filter(|r| !same_as_given.contains(r))
+                .filter_map(|r| Some((r, self.explained(r)?)))
+        };
+        let best = others().map(|(_, e)| e).fold(0.0, f64::max);
+        let flagged = 1.0 - best <= RATIO * (1.0 - as_given) && best >= as_given + MARGIN;
+        if !flagged {
+            return None;
+        }
+        let tied = |e: f64| 1.0 - e <= f64::max(2.0 * (1.0 - best), TIED);
+        let mut candidates: Vec<(MagReading, f64)> = others().filter(|(_, e)| tied(*e)).collect();
+        // the most explaining first (the reading that undoes the mistake, on the recordings
+        // of `tests/units_check.rs`), of equal ones the simpler: the sort is stable
+        candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let mut likely = [None; NAMED];
+        let mut count = 0;
+        for (reading, _) in candidates {
+            let negation = match reading {
+                MagReading::Columns(map) => Some(MagReading::Columns(map.negated())),
+                MagReading::Gyro(_) => None,
+            };
+            if likely
+                .iter()
+                .flatten()
+                .any(|named| Some(*named) == negation)
+            {
+                continue; // explains the same as a map named before it
+            }
+            if let Some(slot) = likely.get_mut(count) {
+                *slot = Some(reading);
+            }
+            count += 1;
+        }
+        Some(MagProblem {
+            as_given,
+            best,
+            likely,
+            more: count.saturating_sub(NAMED),
+            gyro_ruled_out: false,
+            time_unit,
+        })
+    }
+}
