@@ -1962,19 +1962,23 @@ fn unit_mistakes_are_found_by_filter() {
     assert!(stderr(&a).is_empty(), "{}", stderr(&a));
 }
 
-/// A magnetometer in other axes than the gyro's, and a gyro in rad/s read as °/s on a trial the
-/// accelerometer's check calls untilted (the gyro then barely turns), are warnings from the
-/// magnetometer's readings, naming the correction; the trial as it is shows nothing (BROAD
-/// trial 07, CC BY 4.0: crates/dlkf-cli/data/broad/README.md).
+/// A magnetometer in other axes than the gyro's, and a gyro in other axes than the other two
+/// on a trial too little tilted for the accelerometer's readings to show it, are warnings from
+/// the magnetometer's readings, naming the correction (docs/cli.md, "Units", has the first
+/// message); the trials as they are show nothing (BROAD trials 07 and 14, CC BY 4.0:
+/// crates/dlkf-cli/data/broad/README.md).
 #[test]
 fn a_magnetometer_in_other_axes_is_a_warning() {
-    let trial = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("data/broad/07_undisturbed_fast_rotation_B.csv.gz");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/broad");
+    let fast = data.join("07_undisturbed_fast_rotation_B.csv.gz");
+    let slow = data.join("14_undisturbed_slow_translation_with_breaks_B.csv.gz");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o.csv");
-    let a = filter(&trial, &out).assert().success();
-    assert!(stderr(&a).is_empty(), "{}", stderr(&a));
-    let a = filter(&trial, &out)
+    for trial in [&fast, &slow] {
+        let a = filter(trial, &out).assert().success();
+        assert!(stderr(&a).is_empty(), "{}", stderr(&a));
+    }
+    let a = filter(&fast, &out)
         .args(["--columns", "mx=my,my=mx"])
         .assert()
         .success();
@@ -1982,23 +1986,20 @@ fn a_magnetometer_in_other_axes_is_a_warning() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
         err.starts_with("dlkf: warning: ")
-            && err.contains("07_undisturbed_fast_rotation_B.csv.gz: the gyro does not turn the magnetometer's readings with the sensor")
-            && err.contains("the magnetometer's columns read as (mx, my, mz) = (my, mx, mz)? (the three sensors must use one right-handed body frame")
-            // the trial tilts: the accelerometer clears the gyro
+            && err.contains("07_undisturbed_fast_rotation_B.csv.gz: the gyro does not turn the magnetometer's readings with the sensor (a fixed field and offset explain 0.35 of their scatter as given, 0.91 read otherwise, expected near 1): the magnetometer's columns read as (mx, my, mz) = (my, mx, mz)? (the three sensors must use one right-handed body frame")
+            // the trial tilts: the accelerometer's readings rule out the gyro
             && !err.contains("or the gyro is the sensor in other axes"),
         "{err}"
     );
-    let a = filter(&trial, &out)
-        .args(["--gyro-unit", "deg/s"])
+    let a = filter(&slow, &out)
+        .args(["--columns", "gx=gy,gy=gx"])
         .assert()
         .success();
     let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.starts_with("dlkf: warning: ")
-            && err.contains("the magnetometer's readings")
-            && err
-                .trim_end()
-                .ends_with("gyro readings in rad/s read as °/s? (--gyro-unit rad/s)"),
+        err.contains("the gyro does not turn the magnetometer's readings")
+            && err.contains(": the gyro's columns read as (gx, gy, gz) = (gy, gx, gz)?"),
         "{err}"
     );
 }

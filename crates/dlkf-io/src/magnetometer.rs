@@ -21,6 +21,19 @@
 //! [`crate::UnitCheck`] that scale its readings and reverse its axes. `C` is singular about the
 //! axes the window did not turn about; it is regularised by `10⁻⁶·n·I`.
 //!
+//! A reading's fraction is over the windows where its integration turns enough
+//! ([`MIN_SPREAD`]): an unbounded `h` turned through a few degrees by a gyro bias
+//! fits any slow change of the readings (a static sensor near moving iron, a cart rolling
+//! straight through a varying indoor field) under some map. For the same reason a reading is
+//! tried only where it explains at least [`MARGIN`] more than a drift of the readings at a
+//! constant rate in each window, with no turn at all, does (a gyro bias of 5 °/s or more turns
+//! a window far enough), and the gyro in rad/s read as °/s, whose integration turns a bias 57
+//! times further, is not tried ([`MagReading::Gyro`]). The fractions are of sums over the
+//! windows, so that a reading far above the others would swamp them: such a reading
+//! ([`GLITCH_RATIO`]: an overflow) is left out, and the first [`NORM_WARM_UP`] readings only
+//! set the typical norm it is judged by. A reading of the gyro that the accelerometer's
+//! readings contradict (where the recording tilts) is not tried either ([`crate::UnitCheck`]).
+//!
 //! A map and its negation explain the same (`−m = R_kᵀ(−h) + (−b)`): with the hard iron free,
 //! a magnetometer whose three axes are all negated cannot be told from a field of the other
 //! hemisphere, and is not flagged. The magnetometer's columns under a map `P` explain what the
@@ -34,31 +47,43 @@
 //! explains at least 0.01 more.
 
 use crate::units_check::{
-    AxisMap, Moments, Reading, AS_GIVEN, INTEGRATIONS, NAMED, REVERSED, SCALED,
+    tied_with, AxisMap, Moments, Reading, AS_GIVEN, INTEGRATIONS, NAMED, REVERSED, SCALED,
 };
 use crate::TimeUnit;
 
 /// A 3×3 matrix, rows first.
 pub(crate) type Matrix = [[f64; 3]; 3];
 
-/// The regularisation of `C`, as a fraction of `n`: it keeps `C` invertible (on the recordings
-/// of `tests/units_check.rs` the fractions with 1e-5 and with 1e-8 differ by at most 0.002).
+/// The regularisation of `C`, as a fraction of `n`: it keeps `C` invertible about the axes a
+/// window did not turn about, where it explains nothing.
 const REGULARISATION: f64 = 1e-6;
-/// Windows with fewer magnetometer readings than this are left out.
+/// Windows with fewer magnetometer readings than this are left out (a magnetometer slower than
+/// a 32nd of the accelerometer's rate is not checked).
 const MIN_READINGS: f64 = 16.0;
-/// The ratio of the [module documentation](self). On BROAD's eleven trials and the simulator's
-/// scenarios in their right units and axes, no other reading leaves less than 0.9 of the
-/// unexplained scatter (1.0 at least where measured: a tie where the sensor turned about one
-/// axis only), with a gyro bias of 2 °/s too, and the map that undoes the AK8963's
-/// `(my, mx, −mz)` leaves 0.004–0.29 of it where the recording turns enough to show it
+/// The least spread of a window's orientations, `Σ‖R_k − R̄‖²/n` (`tr C / n`; a turn through
+/// `A` rad at a steady rate spreads by about `A²/6`: 30° gives 0.046), under which a reading
+/// explains nothing in that window. A gyro bias of 2 °/s turns a window of 512 samples at
+/// 100 Hz by 10° (0.005).
+pub const MIN_SPREAD: f64 = 0.04;
+/// A reading whose norm is more than this many times the typical norm (a running geometric
+/// mean of all readings' norms) is a glitch, left out: an AK8963's overflow reads 4912 µT.
+pub const GLITCH_RATIO: f64 = 10.0;
+/// The memory, in readings, of the typical norm of [`GLITCH_RATIO`] (the running mean of the
+/// log norm has the gain `max(1/n, 1/NORM_MEMORY)`).
+const NORM_MEMORY: f64 = 256.0;
+/// The first readings of a recording, which only set the typical norm: a glitch among them
+/// moves its log by at most a `NORM_WARM_UP`th of the glitch's.
+pub const NORM_WARM_UP: f64 = 8.0;
+/// The ratio of the [module documentation](self) (its last paragraph). On BROAD's eleven
+/// trials and the simulator's scenarios in their right units and axes, no other reading leaves
+/// less than 0.9 of the unexplained scatter (ties where the sensor turned about one axis only),
+/// nothing is flagged with a gyro bias of 2 °/s either, and the map that undoes the AK8963's
+/// `(my, mx, −mz)` leaves 0.005–0.19 of it on every recording with a window that turns enough
 /// (`tests/units_check.rs`).
-const RATIO: f64 = 0.35;
-/// The margin of the [module documentation](self); see [`RATIO`].
-const MARGIN: f64 = 0.01;
-/// Readings whose unexplained fraction is at most twice the best one's (or this much) are
-/// named with it: a recording that turns about one axis only cannot tell the maps that agree
-/// on it.
-const TIED: f64 = 1e-3;
+pub const RATIO: f64 = 0.35;
+/// The margin of the [module documentation](self), over the readings as given and over the
+/// drift model; see [`RATIO`].
+pub const MARGIN: f64 = 0.01;
 
 /// A reading of the magnetometer check: the magnetometer's columns under a map, or the gyro in
 /// another unit.
@@ -68,9 +93,11 @@ pub enum MagReading {
     /// as given).
     Columns(AxisMap),
     /// The gyro's readings or the time steps in another unit ([`Reading::GyroInDegrees`],
-    /// [`Reading::GyroInRadians`], [`Reading::TimeInMilliseconds`]), or the gyro's columns
-    /// under a map that is a reflection ([`Reading::GyroAxes`]; a rotation is
-    /// [`MagReading::Columns`] of its inverse), the magnetometer's columns as given.
+    /// [`Reading::TimeInMilliseconds`]), or the gyro's columns under a map that is a reflection
+    /// ([`Reading::GyroAxes`]; a rotation is [`MagReading::Columns`] of its inverse), the
+    /// magnetometer's columns as given. Not tried: [`Reading::GyroInRadians`], whose 57 times
+    /// faster integration turns a gyro bias of 0.3 °/s through 90° in a window, far enough to
+    /// fit much of a slow drift of a static sensor's readings, and [`Reading::AsGiven`].
     Gyro(Reading),
 }
 
@@ -100,15 +127,10 @@ pub struct MagProblem {
 
 impl core::fmt::Display for MagProblem {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        // four decimals where two would show the same figure twice
-        let d = if self.best - self.as_given < 0.01 {
-            4
-        } else {
-            2
-        };
+        // two decimals: `best` is at least MARGIN more
         write!(
             f,
-            "the gyro does not turn the magnetometer's readings with the sensor (a fixed field and offset explain {:.d$} of their scatter as given, {:.d$} read otherwise, expected near 1): ",
+            "the gyro does not turn the magnetometer's readings with the sensor (a fixed field and offset explain {:.2} of their scatter as given, {:.2} read otherwise, expected near 1): ",
             self.as_given, self.best
         )?;
         let mut first = true;
@@ -129,8 +151,8 @@ impl core::fmt::Display for MagProblem {
             MagReading::Columns(map) => Some(map),
             MagReading::Gyro(_) => None,
         });
-        write_maps(f, &mut first, 'g', gyro.clone())?;
-        write_maps(f, &mut first, 'm', mag.clone())?;
+        write_maps(f, &mut first, ("gyro", 'g'), gyro.clone())?;
+        write_maps(f, &mut first, ("magnetometer", 'm'), mag.clone())?;
         if self.more > 0 {
             write!(f, " (or {} other readings as likely)", self.more)?;
         }
@@ -154,19 +176,14 @@ impl MagProblem {
     }
 }
 
-/// Writes `maps` of `sensor`'s columns (`g` or `m`) as one question, after an "or" unless
-/// `first`.
+/// Writes `maps` of a sensor's columns (its name and the letter of its columns) as one
+/// question, after an "or" unless `first`.
 fn write_maps(
     f: &mut core::fmt::Formatter<'_>,
     first: &mut bool,
-    sensor: char,
+    (name, sensor): (&str, char),
     maps: impl Iterator<Item = AxisMap>,
 ) -> core::fmt::Result {
-    let name = if sensor == 'g' {
-        "gyro"
-    } else {
-        "magnetometer"
-    };
     let mut any = false;
     for (k, map) in maps.enumerate() {
         if k == 0 {
@@ -212,6 +229,12 @@ struct WindowSums {
     /// Under each integration of [`crate::UnitCheck`]: as given, in the units of [`SCALED`],
     /// and with its axes reversed (`rotated` unused where the moments hold it).
     turns: [TurnSums; INTEGRATIONS],
+    /// The time of the window's first reading, s, and, with `τ` the time since it, `Στ`,
+    /// `Στ²` and `Σ τ m`: the sums of the drift model.
+    start: Option<f64>,
+    tau: f64,
+    tau_square: f64,
+    tau_m: [f64; 3],
 }
 
 impl WindowSums {
@@ -220,23 +243,40 @@ impl WindowSums {
         m: [0.0; 3],
         square: 0.0,
         moments: [[[[0.0; 3]; 3]; 3]; 2],
+        start: None,
+        tau: 0.0,
+        tau_square: 0.0,
+        tau_m: [0.0; 3],
         turns: [TurnSums {
             r: [[0.0; 3]; 3],
             rotated: [0.0; 3],
         }; INTEGRATIONS],
     };
 
-    /// The scatter `Σ|m − m̄|²` that `reading` explains.
-    fn explained(&self, reading: MagReading) -> f64 {
-        // the integration, and the magnetometer's map with its moments where it has one
-        let (k, mapped) = match reading {
-            MagReading::Columns(map) => (AS_GIVEN, Some((map, &self.moments[0]))),
-            MagReading::Gyro(Reading::GyroAxes(map)) => {
-                (REVERSED, Some((map.inverse(), &self.moments[1])))
-            }
-            MagReading::Gyro(r) => (1 + scaled_index(r).unwrap_or(0), None),
-        };
-        let turn = &self.turns[k];
+    /// The integration whose orientations `reading` uses, and the map of the magnetometer's
+    /// columns with the moments it is read from (`None`: as given, from the integration's own
+    /// `Σ R m`).
+    fn sums(&self, reading: MagReading) -> (&TurnSums, Option<(AxisMap, &Moments)>) {
+        match reading {
+            MagReading::Columns(map) => (&self.turns[AS_GIVEN], Some((map, &self.moments[0]))),
+            MagReading::Gyro(Reading::GyroAxes(map)) => (
+                &self.turns[REVERSED],
+                Some((map.inverse(), &self.moments[1])),
+            ),
+            MagReading::Gyro(r) => (&self.turns[1 + scaled_index(r).unwrap_or(0)], None),
+        }
+    }
+
+    /// The scatter `Σ|m − m̄|²` that `reading` explains, `cᵀ(C + λI)⁻¹c`; `None` where its
+    /// integration turned less than [`MIN_SPREAD`].
+    fn explained(&self, reading: MagReading) -> Option<f64> {
+        let (turn, mapped) = self.sums(reading);
+        let n = self.n;
+        let spread = 3.0 - turn.r.iter().flatten().map(|r| r * r).sum::<f64>() / (n * n);
+        let turned = spread >= MIN_SPREAD; // false for NaN too
+        if !turned {
+            return None;
+        }
         let map = mapped.map_or(AxisMap::IDENTITY, |(map, _)| map);
         let pm = map.apply(self.m);
         let c: [f64; 3] = core::array::from_fn(|a| {
@@ -247,22 +287,37 @@ impl WindowSums {
                 None => turn.rotated[a],
             };
             let mean: f64 = (0..3).map(|j| turn.r[a][j] * pm[j]).sum();
-            rotated - mean / self.n
+            rotated - mean / n
         });
         let matrix: Matrix = core::array::from_fn(|a| {
             core::array::from_fn(|b| {
                 let outer: f64 = (0..3).map(|j| turn.r[a][j] * turn.r[b][j]).sum();
                 let diagonal = if a == b { 1.0 + REGULARISATION } else { 0.0 };
-                diagonal * self.n - outer / self.n
+                diagonal * n - outer / n
             })
         });
-        quadratic_form_of_inverse(matrix, c)
+        Some(quadratic_form_of_inverse(matrix, c))
     }
 
     /// `Σ|m − m̄|²`.
     fn scatter(&self) -> f64 {
         let [x, y, z] = self.m;
         self.square - (x * x + y * y + z * z) / self.n
+    }
+
+    /// The scatter that the drift model explains: readings that change at a constant rate,
+    /// `m_k = b + (t_k − t̄)·d` (no turn at all), `|Σ(τ − τ̄)(m − m̄)|² / Σ(τ − τ̄)²`.
+    fn drift_explained(&self) -> f64 {
+        let n = self.n;
+        let covariance: [f64; 3] =
+            core::array::from_fn(|k| self.tau_m[k] - self.tau * self.m[k] / n);
+        let variance = self.tau_square - self.tau * self.tau / n;
+        let square: f64 = covariance.iter().map(|c| c * c).sum();
+        if variance > 0.0 {
+            square / variance
+        } else {
+            0.0
+        }
     }
 }
 
@@ -286,25 +341,29 @@ fn scaled_index(reading: Reading) -> Option<usize> {
 }
 
 /// Every reading of the check: the 48 maps of the magnetometer's columns, as in
-/// [`AxisMap::all`] (the identity first), then the gyro's other units, then the 24 maps of the
-/// gyro's columns that are reflections.
+/// [`AxisMap::all`] (the identity first), then the gyro's other units it tries, then the 24
+/// maps of the gyro's columns that are reflections.
 fn readings() -> impl Iterator<Item = MagReading> {
     let maps = AxisMap::all().map(MagReading::Columns);
-    let scales = SCALED.iter().map(|(r, _)| MagReading::Gyro(*r));
+    let scales = SCALED
+        .iter()
+        .map(|(r, _)| MagReading::Gyro(*r))
+        .filter(|r| slot(*r).is_some());
     let reflections = AxisMap::all()
         .filter(|m| !m.is_rotation())
         .map(|m| MagReading::Gyro(Reading::GyroAxes(m)));
     maps.chain(scales).chain(reflections)
 }
 
-/// Where the sums of `reading` are kept; `None` for a reading the check does not try (the
-/// gyro as given, or its columns under a rotation: [`MagReading::Gyro`]).
+/// Where the sums of `reading` are kept; `None` for a reading the check does not try (see
+/// [`MagReading::Gyro`]).
 fn slot(reading: MagReading) -> Option<usize> {
     match reading {
         MagReading::Columns(map) => Some(map.index()),
         MagReading::Gyro(Reading::GyroAxes(map)) => {
             (!map.is_rotation()).then(|| AxisMap::COUNT + SCALED.len() + map.index())
         }
+        MagReading::Gyro(Reading::GyroInRadians) => None,
         MagReading::Gyro(r) => Some(AxisMap::COUNT + scaled_index(r)?),
     }
 }
@@ -332,28 +391,52 @@ pub(crate) struct MagCheck {
     window: WindowSums,
     /// The readings not yet added at their orientations.
     pending: Pending,
-    /// `Σ` over the completed windows of the scatter each reading explains, by [`slot`].
+    /// The running mean of the readings' log norms (of [`GLITCH_RATIO`]), and their number.
+    typical_log_norm: f64,
+    norms: f64,
+    /// `Σ` over the completed windows where its integration turned enough of the scatter each
+    /// reading explains, of the scatter the drift model explains there, and of the readings'
+    /// scatter there, by [`slot`].
     explained: [f64; READINGS],
-    /// `Σ` over the completed windows of the readings' scatter.
-    scatter: f64,
+    drift: [f64; READINGS],
+    scatter: [f64; READINGS],
 }
 
 impl MagCheck {
     pub(crate) const EMPTY: Self = Self {
         window: WindowSums::EMPTY,
         pending: Pending::NONE,
+        typical_log_norm: 0.0,
+        norms: 0.0,
         explained: [0.0; READINGS],
-        scatter: 0.0,
+        drift: [0.0; READINGS],
+        scatter: [0.0; READINGS],
     };
 
-    /// Adds a reading `m`, taken at the orientations of the next [`Self::flush`].
-    pub(crate) fn add(&mut self, m: [f64; 3]) {
+    /// Adds a reading `m` (of a finite, positive square) taken at `t` (s), at the orientations
+    /// of the next [`Self::flush`], unless it is a glitch ([`GLITCH_RATIO`]).
+    pub(crate) fn add(&mut self, m: [f64; 3], t: f64) {
+        let log_norm = 0.5 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).ln();
+        let glitch = log_norm > self.typical_log_norm + GLITCH_RATIO.ln();
+        self.norms += 1.0;
+        // every reading moves the typical norm, glitches too (a burst of them moves it by a
+        // NORM_MEMORYth of theirs each)
+        let gain = f64::max(1.0 / self.norms, 1.0 / NORM_MEMORY);
+        self.typical_log_norm += (log_norm - self.typical_log_norm) * gain;
+        if self.norms <= NORM_WARM_UP || glitch {
+            return;
+        }
         let w = &mut self.window;
         w.n += 1.0;
         self.pending.n += 1.0;
+        // a time before the window's first (a restarted clock) counts as that time
+        let tau = f64::max(t - *w.start.get_or_insert(t), 0.0);
+        w.tau += tau;
+        w.tau_square += tau * tau;
         for (k, v) in m.iter().enumerate() {
             w.m[k] += v;
             w.square += v * v;
+            w.tau_m[k] += tau * v;
             self.pending.m[k] += v;
         }
     }
@@ -391,74 +474,79 @@ impl MagCheck {
     /// are finite) and starts the next one.
     pub(crate) fn close_window(&mut self, keep: bool) {
         let w = core::mem::replace(&mut self.window, WindowSums::EMPTY);
-        if !keep || w.n < MIN_READINGS {
+        let scatter = w.scatter();
+        if !keep || w.n < MIN_READINGS || !(scatter.is_finite() && scatter > 0.0) {
             return;
         }
-        let mut explained = [0.0; READINGS];
+        let mut explained = [None; READINGS];
         for reading in readings() {
             if let Some(k) = slot(reading) {
                 explained[k] = w.explained(reading);
             }
         }
-        let scatter = w.scatter();
-        if scatter.is_finite() && explained.iter().all(|e| e.is_finite()) {
-            for (sum, e) in self.explained.iter_mut().zip(explained) {
-                *sum += e;
+        let drift = w.drift_explained();
+        if !drift.is_finite() || explained.iter().flatten().any(|e| !e.is_finite()) {
+            return;
+        }
+        for (k, e) in explained.into_iter().enumerate() {
+            if let Some(e) = e {
+                self.explained[k] += e;
+                self.drift[k] += drift;
+                self.scatter[k] += scatter;
             }
-            self.scatter += scatter;
         }
     }
 
-    /// The fraction of the readings' scatter that `reading` explains over the completed
-    /// windows, `None` before the first one, or for a reading the check does not try.
+    /// The fraction of the readings' scatter that `reading` explains in the completed windows
+    /// where its integration turned enough ([`MIN_SPREAD`]); `None` before the first one, or
+    /// for a reading the check does not try.
     pub(crate) fn explained(&self, reading: MagReading) -> Option<f64> {
         let k = slot(reading)?;
-        (self.scatter > 0.0).then(|| self.explained[k] / self.scatter)
+        (self.scatter[k] > 0.0).then(|| self.explained[k] / self.scatter[k])
     }
 
-    /// The problem the recording shows, if any; `time_unit` as in [`MagProblem`].
-    pub(crate) fn problem(&self, time_unit: TimeUnit) -> Option<MagProblem> {
+    /// The fraction that the drift model explains in the windows of [`Self::explained`].
+    pub(crate) fn drift_explained(&self, reading: MagReading) -> Option<f64> {
+        let k = slot(reading)?;
+        (self.scatter[k] > 0.0).then(|| self.drift[k] / self.scatter[k])
+    }
+
+    /// The problem the recording shows, if any; `time_unit` as in [`MagProblem`]. Readings that
+    /// `contradicted` (by the accelerometer's readings) are not tried.
+    pub(crate) fn problem(
+        &self,
+        time_unit: TimeUnit,
+        contradicted: impl Fn(MagReading) -> bool,
+    ) -> Option<MagProblem> {
         let as_given = self.explained(MagReading::Columns(AxisMap::IDENTITY))?;
         let same_as_given = [AxisMap::IDENTITY, AxisMap::REVERSED].map(MagReading::Columns);
-        let others = || {
-            readings()
-                .filter(|r| !same_as_given.contains(r))
-                .filter_map(|r| Some((r, self.explained(r)?)))
-        };
-        let best = others().map(|(_, e)| e).fold(0.0, f64::max);
+        // a reading that explains no more than the drift model does, over its windows, shows
+        // no turn: it is not tried
+        let beats_drift =
+            |r: MagReading, e: f64| self.drift_explained(r).is_some_and(|d| e >= d + MARGIN);
+        let mut others: Vec<(MagReading, f64)> = readings()
+            .filter(|r| !same_as_given.contains(r) && !contradicted(*r))
+            .filter_map(|r| Some((r, self.explained(r)?)))
+            .filter(|(r, e)| beats_drift(*r, *e))
+            .collect();
+        let best = others.iter().map(|(_, e)| *e).fold(0.0, f64::max);
         let flagged = 1.0 - best <= RATIO * (1.0 - as_given) && best >= as_given + MARGIN;
         if !flagged {
             return None;
         }
-        let tied = |e: f64| 1.0 - e <= f64::max(2.0 * (1.0 - best), TIED);
-        let mut candidates: Vec<(MagReading, f64)> = others().filter(|(_, e)| tied(*e)).collect();
         // the most explaining first (the reading that undoes the mistake, on the recordings
         // of `tests/units_check.rs`), of equal ones the simpler: the sort is stable
-        candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let mut likely = [None; NAMED];
-        let mut count = 0;
-        for (reading, _) in candidates {
-            let negation = match reading {
-                MagReading::Columns(map) => Some(MagReading::Columns(map.negated())),
-                MagReading::Gyro(_) => None,
-            };
-            if likely
-                .iter()
-                .flatten()
-                .any(|named| Some(*named) == negation)
-            {
-                continue; // explains the same as a map named before it
-            }
-            if let Some(slot) = likely.get_mut(count) {
-                *slot = Some(reading);
-            }
-            count += 1;
-        }
+        others.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let negation = |r| match r {
+            MagReading::Columns(map) => Some(MagReading::Columns(map.negated())),
+            MagReading::Gyro(_) => None,
+        };
+        let (likely, more) = tied_with(best, others, negation);
         Some(MagProblem {
             as_given,
             best,
             likely,
-            more: count.saturating_sub(NAMED),
+            more,
             gyro_ruled_out: false,
             time_unit,
         })

@@ -61,7 +61,7 @@ const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
 /// summed (to first order, exact enough for the turns of a few rows) and integrated once, which
 /// keeps the check's cost in `dlkf filter` at about 3.9 % of the command's instructions
 /// (callgrind, the `magnetic-disturbance` record: 15.7 million of 404.1 million, with the 47 axis
-/// maps), 7.1 % with the magnetometer's (29.7 million of 418.2 million).
+/// maps), 8.0 % with the magnetometer's (33.6 million of 422.1 million).
 const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.
@@ -494,7 +494,8 @@ const FACTORS: [f64; INTEGRATIONS] = [1.0, SCALED[0].1, SCALED[1].1, SCALED[2].1
 pub(crate) const AS_GIVEN: usize = 0;
 pub(crate) const REVERSED: usize = INTEGRATIONS - 1;
 
-/// `Σ R_ij f_k` over a window's readings near gravity (`R`: one integration's orientation).
+/// `Σ R_ij v_k` over a window's readings `v` (the accelerometer's near gravity, or the
+/// magnetometer's; `R`: one integration's orientation).
 pub(crate) type Moments = [[[f64; 3]; 3]; 3];
 
 /// Gathers the evidence of the [module documentation](self) one sample at a time, in constant
@@ -613,7 +614,7 @@ impl UnitCheck {
             square.is_finite() && square > 0.0
         };
         if let Some(m) = s.mag.filter(usable) {
-            self.mag.add(m);
+            self.mag.add(m, s.t);
         }
         let Some(f) = s.accel else { return };
         let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
@@ -636,7 +637,6 @@ impl UnitCheck {
     /// Turns every integration by the pending turn and, when `f` (of norm `norm`) is near
     /// gravity, adds it to the window's sums.
     fn integrate(&mut self, f: [f64; 3], norm: f64) {
-        self.flush_mag();
         let turn = core::mem::take(&mut self.pending_turn);
         if !turn.iter().all(|x| x.abs() <= MAX_TURN) {
             // a sum of glitches: this window's integrations are spoilt, it is dropped
@@ -645,6 +645,7 @@ impl UnitCheck {
         for (integration, factor) in self.window.iter_mut().zip(FACTORS) {
             integration.turn(turn.map(|x| x * factor));
         }
+        self.flush_mag();
         if (norm - self.gravity).abs() > NEAR_GRAVITY * self.gravity {
             return;
         }
@@ -667,8 +668,8 @@ impl UnitCheck {
         }
     }
 
-    /// Adds the magnetometer's readings since the integrations last turned at their
-    /// orientations (those of up to [`STRIDE`] − 1 rows before each reading).
+    /// Adds the magnetometer's readings since the integrations last turned at their present
+    /// orientations (those of up to [`STRIDE`] − 1 rows after each reading).
     fn flush_mag(&mut self) {
         if self.mag.has_pending() {
             let r: [Matrix; INTEGRATIONS] =
@@ -761,7 +762,7 @@ impl UnitCheck {
         self.time_problem()
             .or_else(|| self.gyro_problem())
             .or_else(|| {
-                let p = self.mag.problem(self.time_unit)?;
+                let p = self.mag.problem(self.time_unit, |r| self.contradicts(r))?;
                 let gyro_ruled_out = self.rules_out_the_gyro(&p);
                 Some(UnitProblem::Magnetometer(MagProblem {
                     gyro_ruled_out,
@@ -793,24 +794,35 @@ impl UnitCheck {
         })
     }
 
-    /// [`MagProblem::gyro_ruled_out`] for `p`.
+    /// [`MagProblem::gyro_ruled_out`] for `p`: every map of the magnetometer's columns it names
+    /// is, as a gyro map (the inverse of the rotation among it and its negation),
+    /// [`Self::contradicts`]ed.
     fn rules_out_the_gyro(&self, p: &MagProblem) -> bool {
-        let Some(given) = self.coherence(Reading::AsGiven) else {
+        p.likely.iter().flatten().all(|reading| match *reading {
+            MagReading::Columns(map) => {
+                let rotation = if map.is_rotation() {
+                    map
+                } else {
+                    map.negated()
+                };
+                self.contradicts(MagReading::Gyro(Reading::GyroAxes(rotation.inverse())))
+            }
+            MagReading::Gyro(_) => true,
+        })
+    }
+
+    /// Whether the accelerometer's readings contradict the gyro `reading`: under it they are at
+    /// least [`CLOSE_MARGIN`] less coherent than as given (the recording tilts enough to show
+    /// it). A reading of the magnetometer's columns keeps the gyro as given: never.
+    fn contradicts(&self, reading: MagReading) -> bool {
+        let MagReading::Gyro(gyro) = reading else {
             return false;
         };
-        p.likely.iter().flatten().all(|reading| {
-            let MagReading::Columns(map) = *reading else {
-                return true;
-            };
-            let rotation = if map.is_rotation() {
-                map
-            } else {
-                map.negated()
-            };
-            let gyro = Reading::GyroAxes(rotation.inverse());
-            self.coherence(gyro)
-                .is_some_and(|c| c < given - CLOSE_MARGIN)
-        })
+        let given = self.coherence(Reading::AsGiven);
+        let under = self.coherence(gyro);
+        given
+            .zip(under)
+            .is_some_and(|(given, c)| c < given - CLOSE_MARGIN)
     }
 
     /// [`UnitProblem::Gyro`], when the recording shows it.
@@ -833,23 +845,40 @@ impl UnitCheck {
         if !(tilted && (incoherent || far_less_incoherent || explained)) {
             return None;
         }
-        let mut likely = [None; NAMED];
-        let mut count = 0;
-        let tied = |c: f64| 1.0 - c <= f64::max(2.0 * (1.0 - best), TIED_INCOHERENCE);
-        for (reading, _) in others().filter(|(_, c)| tied(*c)) {
-            if let Some(slot) = likely.get_mut(count) {
-                *slot = Some(reading);
-            }
-            count += 1;
-        }
+        let (likely, more) = tied_with(best, others(), |_| None);
         Some(UnitProblem::Gyro {
             as_given,
             best,
             likely,
-            more: count.saturating_sub(NAMED),
+            more,
             time_unit: self.time_unit,
         })
     }
+}
+
+/// The readings of `scored` (with their coherence, or fraction explained) that are as good as
+/// `best`: at most twice its shortfall `1 − best` from 1, or [`TIED_INCOHERENCE`] (a recording
+/// cannot tell them apart). Returns the first [`NAMED`] of them in the order of `scored`,
+/// leaving out a reading whose `same_as` is already named (it explains the same), and how many
+/// more there are.
+pub(crate) fn tied_with<R: Copy + PartialEq>(
+    best: f64,
+    scored: impl IntoIterator<Item = (R, f64)>,
+    same_as: impl Fn(R) -> Option<R>,
+) -> ([Option<R>; NAMED], usize) {
+    let mut likely = [None; NAMED];
+    let mut count = 0;
+    let tied = |c: f64| 1.0 - c <= f64::max(2.0 * (1.0 - best), TIED_INCOHERENCE);
+    for (reading, _) in scored.into_iter().filter(|(_, c)| tied(*c)) {
+        if same_as(reading).is_some_and(|same| likely.contains(&Some(same))) {
+            continue;
+        }
+        if let Some(slot) = likely.get_mut(count) {
+            *slot = Some(reading);
+        }
+        count += 1;
+    }
+    (likely, count.saturating_sub(NAMED))
 }
 
 #[cfg(test)]

@@ -203,45 +203,52 @@ impl Checks {
         tally
     }
 
-    /// The magnetometer's part of [`Self::assert`]: in its right axes no other map (but the
-    /// negation of all three, which explains the same) leaves less than 0.9 of the scatter the
-    /// columns as given leave unexplained (the check flags at 0.35); in the AK8963's axes the
-    /// map that undoes them (the same map: a half turn) is named first when `turns`.
+    /// The magnetometer's part of [`Self::assert`]: in its right axes no other reading (the
+    /// magnetometer's columns but the negation of all three, which explains the same, the
+    /// gyro's units and reflections) leaves less than 0.9 of the scatter the readings as given
+    /// leave unexplained (the check flags at 0.35); in the AK8963's axes the map that undoes
+    /// them (the same map: a half turn) is named, or tied with those named, when `turns`.
     fn assert_mag(&self, name: &str, turns: bool) {
-        let given = self
-            .right
-            .mag_explained(MagReading::Columns(AxisMap::IDENTITY))
-            .unwrap();
+        let as_given = MagReading::Columns(AxisMap::IDENTITY);
+        let Some(given) = self.right.mag_explained(as_given) else {
+            // no window turned enough
+            assert!(!turns, "{name}");
+            assert_eq!(self.mag_ak8963.problem(), None, "{name}");
+            return;
+        };
+        // 0.91–0.997
+        assert!(given > 0.9, "{name}: {given} explained as given");
         let maps = AxisMap::all().filter(|m| *m != AxisMap::IDENTITY && *m != AxisMap::REVERSED);
-        let scales = [
-            Reading::GyroInDegrees,
-            Reading::GyroInRadians,
-            Reading::TimeInMilliseconds,
-        ];
+        let reflections = AxisMap::all().filter(|m| {
+            let reflection = MagReading::Gyro(Reading::GyroAxes(*m));
+            self.right.mag_explained(reflection).is_some()
+        });
         let others = maps
             .map(MagReading::Columns)
-            .chain(scales.map(MagReading::Gyro));
-        for map in others {
-            let e = self.right.mag_explained(map).unwrap();
+            .chain([Reading::GyroInDegrees, Reading::TimeInMilliseconds].map(MagReading::Gyro))
+            .chain(reflections.map(|m| MagReading::Gyro(Reading::GyroAxes(m))));
+        for reading in others {
+            // a reading whose integration never turned enough explains nothing
+            let Some(e) = self.right.mag_explained(reading) else {
+                continue;
+            };
             assert!(
                 1.0 - e >= 0.9 * (1.0 - given),
-                "{name}: {map:?} {e} against {given} as given"
+                "{name}: {reading:?} {e} against {given} as given"
             );
         }
         let found = self.mag_ak8963.problem();
         assert_eq!(found.is_some(), turns, "{name}: {found:?}");
         if let Some(UnitProblem::Magnetometer(p)) = found {
-            assert_eq!(
-                p.likely[0],
-                Some(MagReading::Columns(AK8963)),
-                "{name}: {p:?}"
-            );
-            assert!(given > 0.8 && p.best > 0.8, "{name}: {given} {p:?}");
+            let undo = MagReading::Columns(AK8963);
+            assert!(names(&self.mag_ak8963, &p, undo), "{name}: {p:?}");
+            // 0.005–0.19 (the check flags at 0.35)
+            let ratio = (1.0 - p.best) / (1.0 - p.as_given);
+            assert!(ratio < 0.2, "{name}: {ratio} {p:?}");
             let text = found.unwrap().to_string();
-            assert!(
-                text.contains("(mx, my, mz) = (my, mx, −mz)"),
-                "{name}: {text}"
-            );
+            let named = text.contains("the magnetometer's columns read as (mx, my, mz) = (")
+                && (text.contains("(my, mx, −mz)") || p.more > 0);
+            assert!(named, "{name}: {text}");
         }
     }
 }
@@ -336,8 +343,8 @@ fn shipped_broad_trials() {
     let files = common::trials(&dir);
     assert_eq!(files.len(), 3, "{}", dir.display());
     // of the 18 gyro mistakes on the three trials; the magnetometer's: four of the six on 07
-    // and two on 14
-    assert_eq!(check_trials(&files), [8, 6]);
+    // and all six on 14
+    assert_eq!(check_trials(&files), [8, 10]);
 }
 
 #[test]
@@ -352,7 +359,7 @@ fn broad_subset_when_present() {
         return;
     }
     // of the 66 gyro mistakes on the eleven trials
-    assert_eq!(check_trials(&files), [27, 30]);
+    assert_eq!(check_trials(&files), [27, 36]);
 }
 
 /// The rows of a scenario (seed 0) as `dlkf filter` reads them.
@@ -386,7 +393,8 @@ fn simulated_scenarios() {
             "paper-sinusoidal-pitch" => [false, true, false],
             _ => [t; 3],
         };
-        // the self-balancing vehicle pitches a few degrees and turns little
+        // the self-balancing vehicle pitches a few degrees and turns little: no window turns
+        // enough for the magnetometer's check
         let turns = !["static", "self-balancing-vehicle"].contains(&name);
         let flags = Flags {
             tilts: t,
@@ -398,9 +406,9 @@ fn simulated_scenarios() {
         let tally = checks.assert(name, flags);
         sum = [sum[0] + tally[0], sum[1] + tally[1]];
     }
-    // of the 48 gyro mistakes on the eight scenarios; the magnetometer's on turntable-static,
-    // self-balancing-vehicle and the pedestrian scenarios
-    assert_eq!(sum, [16, 11]);
+    // of the 48 gyro mistakes on the eight scenarios; the magnetometer's on turntable-static
+    // and the pedestrian scenarios
+    assert_eq!(sum, [16, 16]);
 }
 
 /// A sensor tumbling at a constant body rate of (0.5, 0.2, 0.1) rad/s for 30 s at 100 Hz, with
@@ -761,8 +769,8 @@ fn magnetometer_under(map: AxisMap, iron: fn([f64; 3]) -> [f64; 3]) -> UnitCheck
 fn every_other_order_and_sign_of_the_magnetometer_columns_is_named() {
     let right = magnetometer_under(AxisMap::IDENTITY, |m| m);
     assert_eq!(right.problem(), None);
-    // not 1: a reading is rotated by the orientation of the last integrated row, up to three
-    // rows before (at 2 rad/s and 100 Hz, up to 3.4°)
+    // not 1: a reading is rotated by the orientation of the next integrated row, up to three
+    // rows after (at 2 rad/s and 100 Hz, up to 3.4°)
     let e = right
         .mag_explained(MagReading::Columns(AxisMap::IDENTITY))
         .unwrap();
@@ -923,9 +931,74 @@ fn the_magnetometer_shows_the_gyro_where_the_accelerometer_cannot() {
     assert!(names(&swapped, &p, MagReading::Columns(SWAP_XY)), "{p:?}");
 }
 
-/// Magnetometer readings that are not finite, huge or zero, and a magnetometer that is absent
-/// now and then, neither stop the check nor make it flag the right axes; the AK8963's are still
-/// found.
+/// A deterministic noise in −1…1 for row `k` and axis `axis`.
+fn noise(k: u32, axis: u32) -> f64 {
+    let mut x = u64::from(k).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (u64::from(axis) << 60);
+    x ^= x >> 31;
+    x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x ^= x >> 29;
+    (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+/// A sensor that does not turn, 60 s at 100 Hz (gyro noise 0.1 °/s, magnetometer noise
+/// 0.3 µT), with a gyro bias `bias_deg_s` and the magnetometer reading `field(t)` (µT).
+fn still(bias_deg_s: [f64; 3], field: &dyn Fn(f64) -> [f64; 3]) -> UnitCheck {
+    let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
+    for k in 0..6000u32 {
+        let t = f64::from(k) * 0.01;
+        let m = field(t);
+        check.add(&ImuSample {
+            t,
+            gyro: core::array::from_fn(|i| (bias_deg_s[i] + 0.1 * noise(k, i as u32)).to_radians()),
+            accel: Some([0.0, 0.0, -dlkf::STANDARD_GRAVITY]),
+            mag: Some(core::array::from_fn(|i| {
+                m[i] + 0.3 * noise(k, 3 + i as u32)
+            })),
+        });
+    }
+    check
+}
+
+/// A field that changes while the sensor does not turn (iron moving nearby, a cart rolling
+/// straight through a varying indoor field) is no mistake, whatever the gyro bias: a bias turns
+/// a window by a few degrees, which with an unbounded field fits any slow change under some
+/// map, and more than that is a turn that a drift at a constant rate explains as well
+/// (the review of 2026-12-25 found both flagged before the checks of `MIN_SPREAD` and the drift
+/// model).
+#[test]
+fn a_changing_field_is_no_axis_mistake() {
+    let biases = [
+        [0.5, -0.3, 0.2],
+        [0.0, 0.0, 0.3],
+        [1.0, 1.0, 0.0],
+        [5.0, 5.0, 0.0],
+        [0.0, 0.0, 10.0],
+    ];
+    let drifts: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.6, 0.8, 0.0]];
+    for bias in biases {
+        for d in drifts {
+            let check = still(bias, &|t| {
+                core::array::from_fn(|i| [20.0, 0.0, 45.0][i] + d[i] * t)
+            });
+            assert_eq!(check.problem(), None, "bias {bias:?} drift {d:?}");
+        }
+        // a cart at 0.5 m/s through a field varying by 10 µT over 10 m
+        let k = 0.5 * 2.0 * std::f64::consts::PI / 10.0;
+        let cart = still(bias, &|t| {
+            let d = [
+                (k * t).sin(),
+                0.7 * (k * t + 1.0).cos(),
+                0.5 * (0.8 * k * t).sin(),
+            ];
+            core::array::from_fn(|i| [20.0, 0.0, 45.0][i] + 10.0 * d[i])
+        });
+        assert_eq!(cart.problem(), None, "bias {bias:?}: cart");
+    }
+}
+
+/// Magnetometer readings that are not finite, huge, zero or overflows, and a magnetometer that
+/// is absent now and then, neither stop the check nor make it flag the right axes; the
+/// AK8963's are still found.
 #[test]
 fn bad_magnetometer_readings_are_no_axis_mistake() {
     let spoil = |map: AxisMap| {
@@ -937,13 +1010,21 @@ fn bad_magnetometer_readings_are_no_axis_mistake() {
                 2 => Some([1e200, -1e200, 0.0]),
                 3 => Some([0.0; 3]),
                 4 => None,
+                // an AK8963's overflow, µT
+                5 => Some([4912.0, 4912.0, -4912.0]),
                 _ => s.mag.map(|m| map.apply(m)),
             };
             check.add(&ImuSample { mag, ..s });
         }
         check
     };
-    assert_eq!(spoil(AxisMap::IDENTITY).problem(), None);
+    let right = spoil(AxisMap::IDENTITY);
+    assert_eq!(right.problem(), None);
+    // the overflows are left out: they would swamp the scatter
+    let e = right
+        .mag_explained(MagReading::Columns(AxisMap::IDENTITY))
+        .unwrap();
+    assert!(e > 0.998, "{e}");
     let problem = spoil(AK8963).problem();
     assert!(
         matches!(problem, Some(UnitProblem::Magnetometer(p)) if p.likely[0] == Some(MagReading::Columns(AK8963))),
