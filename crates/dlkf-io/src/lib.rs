@@ -6,7 +6,6 @@
 pub mod error;
 pub mod eval;
 pub mod imu;
-pub mod magnetometer;
 pub mod output;
 pub mod run;
 pub mod saturation;
@@ -23,7 +22,6 @@ pub use eval::{
 pub use imu::{
     AccelUnit, ColumnMap, GyroUnit, ImuRead, ImuReader, ImuReaderOptions, ImuSample, TimeUnit,
 };
-pub use magnetometer::{MagProblem, MagReading};
 pub use output::{
     check_not_input, remove_temporary_files, staged_file, write_file, AtomicFile, LineOutput,
     OutputError, TempPath,

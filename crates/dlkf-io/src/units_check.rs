@@ -1,8 +1,7 @@
 //! Evidence, gathered over a whole recording, that its gyro, accelerometer and time columns are
-//! in the units the reader was told (rad/s, m/s², s), and the three sensors in one body frame.
-//! The usual unit mistakes (readings in g or °/s read as m/s² or rad/s, timestamps in
-//! milliseconds) and axis mistakes otherwise give a confident but wrong orientation. docs/cli.md
-//! ("Units") explains the checks:
+//! in the units the reader was told (rad/s, m/s², s). The usual unit mistakes (readings in g or
+//! °/s read as m/s² or rad/s, timestamps in milliseconds) otherwise give a confident but wrong
+//! orientation. docs/cli.md ("Units") explains the two checks:
 //!
 //! - **Accelerometer.** On the Earth, over a recording whose velocity at its end is not far from
 //!   the one at its start, the mean specific force is about `g` in magnitude, so the readings'
@@ -25,13 +24,6 @@
 //!   determinant +1 the orientation integrated from `Pω` is `P R Pᵀ` (`R` integrated from `ω`),
 //!   and for determinant −1 it is `−P R₋ (−P)ᵀ` (`R₋` integrated from `−ω`), so the sum of the
 //!   rotated readings under every map follows from the sums `Σ R_ij f_k` of those two.
-//! - **Magnetometer.** The Earth's field is fixed in the navigation frame too: rotated by the
-//!   orientation the gyro integrates as given, a magnetometer in the gyro's axes reads a fixed
-//!   field plus its own fixed offset, and under another order or other signs of its columns it
-//!   does not, nor with the gyro in another unit or in axes that are a reflection of the
-//!   magnetometer's ([`crate::magnetometer`], [`UnitProblem::Magnetometer`]): this shows the
-//!   gyro's mistakes also where the sensor turns about the vertical only, which the
-//!   accelerometer's readings do not show.
 //! - **Time.** An IMU samples at 1 Hz or faster: most time steps longer than [`LONG_STEP`] are
 //!   timestamps in milliseconds, microseconds or nanoseconds ([`UnitProblem::TimeSteps`]),
 //!   whatever the motion; the gyro's check names milliseconds above about 670 Hz, where their
@@ -39,7 +31,6 @@
 //!   shorter than [`SHORT_STEP`] are timestamps read in a unit finer than theirs (seconds read
 //!   with `--time-unit ms`, [`UnitProblem::ShortTimeSteps`]).
 
-use crate::magnetometer::{MagCheck, MagProblem, MagReading, Matrix};
 use crate::{four_decimals, ImuSample, TimeUnit};
 use dlkf::{Quaternion, STANDARD_GRAVITY};
 
@@ -59,9 +50,8 @@ const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
 /// integrated over the windows (a static record's bias of a few °/s): it is not flagged.
 /// Every `STRIDE`-th accelerometer sample enters the gyro check; the gyro's turns in between are
 /// summed (to first order, exact enough for the turns of a few rows) and integrated once, which
-/// keeps the check's cost in `dlkf filter` at about 3.9 % of the command's instructions
-/// (callgrind, the `magnetic-disturbance` record: 15.7 million of 404.1 million, with the 47 axis
-/// maps), 8.0 % with the magnetometer's (33.6 million of 422.1 million).
+/// keeps the check's cost in `dlkf filter` at about 3.7 % of the command's instructions (callgrind,
+/// the `magnetic-disturbance` record: 14.6 million of 399 million, with the 47 axis maps).
 const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.
@@ -118,7 +108,7 @@ const TIE: f64 = 0.01;
 /// milliseconds read as seconds, nor axis maps that agree on the axes it turns about.
 const TIED_INCOHERENCE: f64 = 1e-3;
 
-/// A sensor's columns in another order or with other signs: the corrected reading's axis `i` is
+/// The gyro's columns in another order or with other signs: the corrected reading's axis `i` is
 /// the given reading's axis `axis[i]`, negated where `negated[i]`. The 48 maps (6 orders times
 /// 8 signs) include the identity and the reversal of all three axes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,10 +142,10 @@ impl AxisMap {
         negated: [true; 3],
     };
     /// The number of maps.
-    pub(crate) const COUNT: usize = 48;
+    const COUNT: usize = 48;
 
     /// Map number `k` (0 … 47, the identity first): order `k / 8`, signs from the bits of `k % 8`.
-    pub(crate) fn nth(k: usize) -> Self {
+    fn nth(k: usize) -> Self {
         let signs = k % 8;
         Self {
             axis: ORDERS[k / 8],
@@ -164,7 +154,7 @@ impl AxisMap {
     }
 
     /// The inverse of [`Self::nth`].
-    pub(crate) fn index(self) -> usize {
+    fn index(self) -> usize {
         let order = ORDERS.iter().position(|o| *o == self.axis).unwrap_or(0);
         let bit = |i: usize| usize::from(self.negated[i]) << i;
         order * 8 + bit(0) + bit(1) + bit(2)
@@ -187,39 +177,15 @@ impl AxisMap {
         maps.into_iter()
     }
 
-    /// The map that undoes this one: `m.inverse().apply(m.apply(v)) == v`.
-    pub fn inverse(self) -> Self {
-        let mut inverse = Self::IDENTITY;
-        for (i, (&axis, &negated)) in self.axis.iter().zip(&self.negated).enumerate() {
-            inverse.axis[axis] = i;
-            inverse.negated[axis] = negated;
-        }
-        inverse
-    }
-
-    /// The map followed by the negation of all three axes.
-    pub fn negated(self) -> Self {
-        Self {
-            axis: self.axis,
-            negated: self.negated.map(|n| !n),
-        }
-    }
-
-    /// The corrected columns of `sensor` (`g` for the gyro's `gx, gy, gz`, `m` for the
-    /// magnetometer's) as the given ones, for a message: `(gy, gx, −gz)`.
-    pub fn columns(self, sensor: char) -> impl core::fmt::Display {
-        Columns { map: self, sensor }
-    }
-
     /// `true` when the map is a rotation (determinant +1), `false` for a reflection.
-    pub(crate) fn is_rotation(self) -> bool {
+    fn is_rotation(self) -> bool {
         let even_order = self.index() / 8 < 3;
         let odd_signs = self.negated.iter().filter(|n| **n).count() % 2 == 1;
         even_order != odd_signs
     }
 
     /// The sign of corrected axis `i`.
-    pub(crate) fn sign(self, i: usize) -> f64 {
+    fn sign(self, i: usize) -> f64 {
         if self.negated[i] {
             -1.0
         } else {
@@ -228,20 +194,14 @@ impl AxisMap {
     }
 }
 
-/// [`AxisMap::columns`].
-struct Columns {
-    map: AxisMap,
-    sensor: char,
-}
-
-impl core::fmt::Display for Columns {
+/// The corrected columns as the given ones: `(gy, gx, −gz)`.
+impl core::fmt::Display for AxisMap {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str("(")?;
         for i in 0..3 {
-            let sign = if self.map.negated[i] { "−" } else { "" };
+            let sign = if self.negated[i] { "−" } else { "" };
             let sep = if i < 2 { ", " } else { ")" };
-            let axis = ["x", "y", "z"][self.map.axis[i]];
-            write!(f, "{sign}{}{axis}{sep}", self.sensor)?;
+            write!(f, "{sign}g{}{sep}", ["x", "y", "z"][self.axis[i]])?;
         }
         Ok(())
     }
@@ -266,7 +226,7 @@ pub enum Reading {
 }
 
 /// The readings with a scale of their own (integrated apart), and their factors of `ω·dt`.
-pub(crate) const SCALED: [(Reading, f64); 3] = [
+const SCALED: [(Reading, f64); 3] = [
     (Reading::GyroInDegrees, core::f64::consts::PI / 180.0),
     (Reading::GyroInRadians, 180.0 / core::f64::consts::PI),
     (Reading::TimeInMilliseconds, 1e-3),
@@ -283,7 +243,7 @@ impl Reading {
     /// What the user is to check or change for a reading other than an axis map (those are
     /// named together, [`UnitProblem`]'s `Display`); `time_unit` is the time column's unit the
     /// reader was told.
-    pub(crate) fn advice(self, time_unit: TimeUnit) -> String {
+    fn advice(self, time_unit: TimeUnit) -> String {
         match self {
             Self::AsGiven | Self::GyroAxes(_) => "the units are as given".into(),
             Self::GyroInDegrees => "gyro readings in °/s? (--gyro-unit deg/s)".into(),
@@ -355,11 +315,6 @@ pub enum UnitProblem {
         /// [`Reading::TimeInMilliseconds`] makes 1000 times finer).
         time_unit: TimeUnit,
     },
-    /// The gyro, integrated as given, does not turn the magnetometer's readings as a field fixed
-    /// in the navigation frame (plus an offset fixed in the body), and it clearly does with the
-    /// magnetometer's columns in another order or with other signs, or with the gyro in
-    /// another unit ([`crate::magnetometer`]).
-    Magnetometer(MagProblem),
 }
 
 /// How many of the likely readings a [`UnitProblem::Gyro`] names.
@@ -434,7 +389,7 @@ impl core::fmt::Display for UnitProblem {
                     } else {
                         f.write_str(" or ")?;
                     }
-                    write!(f, "{}", map.columns('g'))?;
+                    write!(f, "{map}")?;
                 }
                 if maps().next().is_some() {
                     f.write_str("? (both sensors must use the same right-handed body axes: check the column order and signs)")?;
@@ -444,7 +399,6 @@ impl core::fmt::Display for UnitProblem {
                 }
                 Ok(())
             }
-            Self::Magnetometer(p) => p.fmt(f),
         }
     }
 }
@@ -486,17 +440,16 @@ impl Integration {
 }
 
 /// How many integrations run side by side: as given, those of [`SCALED`], and all axes reversed.
-pub(crate) const INTEGRATIONS: usize = SCALED.len() + 2;
+const INTEGRATIONS: usize = SCALED.len() + 2;
 /// The factors of `ω·dt` of the integrations: as given, those of [`SCALED`], and all axes
 /// reversed (whose orientations give the axis maps that are reflections).
 const FACTORS: [f64; INTEGRATIONS] = [1.0, SCALED[0].1, SCALED[1].1, SCALED[2].1, -1.0];
 /// The integrations of [`FACTORS`] whose sums `Σ R_ij f_k` give the axis maps.
-pub(crate) const AS_GIVEN: usize = 0;
-pub(crate) const REVERSED: usize = INTEGRATIONS - 1;
+const AS_GIVEN: usize = 0;
+const REVERSED: usize = INTEGRATIONS - 1;
 
-/// `Σ R_ij v_k` over a window's readings `v` (the accelerometer's near gravity, or the
-/// magnetometer's; `R`: one integration's orientation).
-pub(crate) type Moments = [[[f64; 3]; 3]; 3];
+/// `Σ R_ij f_k` over a window's readings near gravity (`R`: one integration's orientation).
+type Moments = [[[f64; 3]; 3]; 3];
 
 /// Gathers the evidence of the [module documentation](self) one sample at a time, in constant
 /// memory. Feed it every sample in order, as the filter gets it (after unit conversion and
@@ -536,8 +489,6 @@ pub struct UnitCheck {
     previous_t: Option<f64>,
     /// The gyro's turn since the integrations' last step, rad, body axes (summed over rows).
     pending_turn: [f64; 3],
-    /// The magnetometer's readings against the integrations.
-    mag: MagCheck,
 }
 
 impl UnitCheck {
@@ -564,7 +515,6 @@ impl UnitCheck {
             time_unit: TimeUnit::Second,
             previous_t: None,
             pending_turn: [0.0; 3],
-            mag: MagCheck::EMPTY,
         }
     }
 
@@ -608,14 +558,6 @@ impl UnitCheck {
         for (p, x) in self.pending_turn.iter_mut().zip(v) {
             *p += x;
         }
-        // a reading the filter rejects (not finite, zero, its square out of range) is left out
-        let usable = |[x, y, z]: &[f64; 3]| {
-            let square = x * x + y * y + z * z;
-            square.is_finite() && square > 0.0
-        };
-        if let Some(m) = s.mag.filter(usable) {
-            self.mag.add(m, s.t);
-        }
         let Some(f) = s.accel else { return };
         let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
         if !(norm.is_finite() && norm > 0.0) {
@@ -645,7 +587,6 @@ impl UnitCheck {
         for (integration, factor) in self.window.iter_mut().zip(FACTORS) {
             integration.turn(turn.map(|x| x * factor));
         }
-        self.flush_mag();
         if (norm - self.gravity).abs() > NEAR_GRAVITY * self.gravity {
             return;
         }
@@ -665,16 +606,6 @@ impl UnitCheck {
                     }
                 }
             }
-        }
-    }
-
-    /// Adds the magnetometer's readings since the integrations last turned at their present
-    /// orientations (those of up to [`STRIDE`] − 1 rows after each reading).
-    fn flush_mag(&mut self) {
-        if self.mag.has_pending() {
-            let r: [Matrix; INTEGRATIONS] =
-                core::array::from_fn(|k| self.window[k].orientation.to_rotation_matrix());
-            self.mag.flush(&r);
         }
     }
 
@@ -708,9 +639,6 @@ impl UnitCheck {
             self.unrotated_sum += length(self.window_sum);
             self.norm_sum_of_windows += self.window_norm_sum;
         }
-        self.flush_mag();
-        self.mag
-            .close_window(finite && self.window_norm_sum.is_finite());
         self.window = [Integration::START; INTEGRATIONS];
         self.window_moments = [[[[0.0; 3]; 3]; 3]; 2];
         self.window_sum = [0.0; 3];
@@ -738,19 +666,10 @@ impl UnitCheck {
         (total > 0.0).then(|| sum / total)
     }
 
-    /// The fraction of the magnetometer's scatter over the completed windows that a field fixed
-    /// in the navigation frame and an offset fixed in the body explain under `reading`
-    /// ([`crate::magnetometer`]); `None` before the first complete window with magnetometer
-    /// readings, or for a reading the check does not try (see [`MagReading::Gyro`]).
-    pub fn mag_explained(&self, reading: MagReading) -> Option<f64> {
-        self.mag.explained(reading)
-    }
-
     /// The unit mistake the recording shows, if any: the accelerometer's first (its check needs
     /// no motion, and a wrong accelerometer unit is a mistake whatever the gyro shows), then
     /// long time steps (integrated over them, the gyro scatters the readings whatever its axes),
-    /// then the gyro's, then the magnetometer's (against the gyro as given, so where the gyro's
-    /// check finds nothing).
+    /// then the gyro's.
     pub fn problem(&self) -> Option<UnitProblem> {
         if let Some(mean_norm) = self.accel_mean_norm() {
             // most readings outside g/3…3g, not their mean: one glitch of 1e9 is no unit
@@ -759,16 +678,7 @@ impl UnitCheck {
                 return Some(UnitProblem::AccelMagnitude { mean_norm, gravity });
             }
         }
-        self.time_problem()
-            .or_else(|| self.gyro_problem())
-            .or_else(|| {
-                let p = self.mag.problem(self.time_unit, |r| self.contradicts(r))?;
-                let gyro_ruled_out = self.rules_out_the_gyro(&p);
-                Some(UnitProblem::Magnetometer(MagProblem {
-                    gyro_ruled_out,
-                    ..p
-                }))
-            })
+        self.time_problem().or_else(|| self.gyro_problem())
     }
 
     /// [`UnitProblem::TimeSteps`], when most steps are long, with the unit of the longest steps
@@ -794,37 +704,6 @@ impl UnitCheck {
         })
     }
 
-    /// [`MagProblem::gyro_ruled_out`] for `p`: every map of the magnetometer's columns it names
-    /// is, as a gyro map (the inverse of the rotation among it and its negation),
-    /// [`Self::contradicts`]ed.
-    fn rules_out_the_gyro(&self, p: &MagProblem) -> bool {
-        p.likely.iter().flatten().all(|reading| match *reading {
-            MagReading::Columns(map) => {
-                let rotation = if map.is_rotation() {
-                    map
-                } else {
-                    map.negated()
-                };
-                self.contradicts(MagReading::Gyro(Reading::GyroAxes(rotation.inverse())))
-            }
-            MagReading::Gyro(_) => true,
-        })
-    }
-
-    /// Whether the accelerometer's readings contradict the gyro `reading`: under it they are at
-    /// least [`CLOSE_MARGIN`] less coherent than as given (the recording tilts enough to show
-    /// it). A reading of the magnetometer's columns keeps the gyro as given: never.
-    fn contradicts(&self, reading: MagReading) -> bool {
-        let MagReading::Gyro(gyro) = reading else {
-            return false;
-        };
-        let given = self.coherence(Reading::AsGiven);
-        let under = self.coherence(gyro);
-        given
-            .zip(under)
-            .is_some_and(|(given, c)| c < given - CLOSE_MARGIN)
-    }
-
     /// [`UnitProblem::Gyro`], when the recording shows it.
     fn gyro_problem(&self) -> Option<UnitProblem> {
         let as_given = self.coherence(Reading::AsGiven)?;
@@ -845,40 +724,23 @@ impl UnitCheck {
         if !(tilted && (incoherent || far_less_incoherent || explained)) {
             return None;
         }
-        let (likely, more) = tied_with(best, others(), |_| None);
+        let mut likely = [None; NAMED];
+        let mut count = 0;
+        let tied = |c: f64| 1.0 - c <= f64::max(2.0 * (1.0 - best), TIED_INCOHERENCE);
+        for (reading, _) in others().filter(|(_, c)| tied(*c)) {
+            if let Some(slot) = likely.get_mut(count) {
+                *slot = Some(reading);
+            }
+            count += 1;
+        }
         Some(UnitProblem::Gyro {
             as_given,
             best,
             likely,
-            more,
+            more: count.saturating_sub(NAMED),
             time_unit: self.time_unit,
         })
     }
-}
-
-/// The readings of `scored` (with their coherence, or fraction explained) that are as good as
-/// `best`: at most twice its shortfall `1 − best` from 1, or [`TIED_INCOHERENCE`] (a recording
-/// cannot tell them apart). Returns the first [`NAMED`] of them in the order of `scored`,
-/// leaving out a reading whose `same_as` is already named (it explains the same), and how many
-/// more there are.
-pub(crate) fn tied_with<R: Copy + PartialEq>(
-    best: f64,
-    scored: impl IntoIterator<Item = (R, f64)>,
-    same_as: impl Fn(R) -> Option<R>,
-) -> ([Option<R>; NAMED], usize) {
-    let mut likely = [None; NAMED];
-    let mut count = 0;
-    let tied = |c: f64| 1.0 - c <= f64::max(2.0 * (1.0 - best), TIED_INCOHERENCE);
-    for (reading, _) in scored.into_iter().filter(|(_, c)| tied(*c)) {
-        if same_as(reading).is_some_and(|same| likely.contains(&Some(same))) {
-            continue;
-        }
-        if let Some(slot) = likely.get_mut(count) {
-            *slot = Some(reading);
-        }
-        count += 1;
-    }
-    (likely, count.saturating_sub(NAMED))
 }
 
 #[cfg(test)]
