@@ -580,6 +580,22 @@ fn refused<T: dlkf::Real>(s: Settings<T>) -> Option<&'static str> {
     Dlkf::new(s).err().map(|e| e.field)
 }
 
+/// Asserts that the settings `with(value)` are refused, naming `field`, exactly for the values
+/// of `cases` marked `false`.
+fn assert_refused_unless<T: dlkf::Real + core::fmt::Display>(
+    field: &str,
+    cases: &[(T, bool)],
+    with: impl Fn(T) -> Settings<T>,
+) {
+    for &(value, ok) in cases {
+        assert_eq!(
+            refused(with(value)),
+            (!ok).then_some(field),
+            "{field} {value}"
+        );
+    }
+}
+
 #[test]
 fn invalid_settings_are_refused_with_the_field_name() {
     let s = Settings::<f64> {
@@ -628,22 +644,16 @@ fn invalid_settings_are_refused_with_the_field_name() {
         "setting `accel_noise_std` must be finite and > 0 (m/s²), within 1.5e-154 … 1.3e154 \
          in f64, 1.1e-19 … 1.8e19 in f32 (its square a finite normal float)"
     );
-    for (std, ok) in [
+    let cases = [
         (1e20_f32, false),
         (1e-20, false),
         (1e18, true),
         (1e-18, true),
-    ] {
-        let s = Settings::<f32> {
-            mag_noise_std: std,
-            ..Settings::default()
-        };
-        assert_eq!(
-            refused(s),
-            (!ok).then_some("mag_noise_std"),
-            "f32 mag_noise_std {std}"
-        );
-    }
+    ];
+    assert_refused_unless("mag_noise_std", &cases, |std| Settings::<f32> {
+        mag_noise_std: std,
+        ..Settings::default()
+    });
     let s = Settings::<f64> {
         startup: Some(dlkf::Startup {
             gravity_std: 1e-155,
@@ -776,30 +786,28 @@ fn settings_that_would_reject_every_sample_are_refused() {
     );
     // a limit that rejects nearly every accelerometer sample at rest (below σ_a/10), or every
     // rotation; and magnetometer gates narrower than any magnetometer's noise
-    for (reject_above, ok) in [(1e-300, false), (0.0019, false), (0.002, true)] {
+    let cases = [(1e-300, false), (0.0019, false), (0.002, true)];
+    assert_refused_unless("accel_adaptation.reject_above", &cases, |reject_above| {
         let adaptation = dlkf::AccelAdaptation {
             inflate_above: 0.0,
             reject_above,
             ..dlkf::AccelAdaptation::default()
         };
-        let s = Settings::<f64> {
+        Settings::<f64> {
             accel_adaptation: Some(adaptation),
             ..Settings::paper()
-        };
-        assert_eq!(refused(s), (!ok).then_some("accel_adaptation.reject_above"));
+        }
+    });
+    assert_refused_unless("accel_consistency.reject_above", &cases, |reject_above| {
         let consistency = dlkf::AccelConsistency {
             reject_above,
             ..dlkf::AccelConsistency::default()
         };
-        let s = Settings::<f64> {
+        Settings::<f64> {
             accel_consistency: Some(consistency),
             ..Settings::default()
-        };
-        assert_eq!(
-            refused(s),
-            (!ok).then_some("accel_consistency.reject_above")
-        );
-    }
+        }
+    });
     for (field, norm, dip, ratio) in [
         ("mag_gate.norm_threshold", 1e-300, 0.07, 1000.0),
         ("mag_gate.dip_threshold", 0.05, 1e-300, 1000.0),
@@ -817,33 +825,27 @@ fn settings_that_would_reject_every_sample_are_refused() {
         };
         assert_eq!(Dlkf::new(s).unwrap_err().field, field);
     }
-    for (max_rate, ok) in [(1e-300, false), (0.09, false), (0.1, true)] {
+    let cases = [(1e-300, false), (0.09, false), (0.1, true)];
+    assert_refused_unless("accel_adaptation.max_rate", &cases, |max_rate| {
         let adaptation = dlkf::AccelAdaptation {
             max_rate: Some(max_rate),
             ..dlkf::AccelAdaptation::default()
         };
-        let s = Settings::<f64> {
+        Settings::<f64> {
             accel_adaptation: Some(adaptation),
             ..Settings::paper()
-        };
-        assert_eq!(refused(s), (!ok).then_some("accel_adaptation.max_rate"));
-    }
-    for (max, ok) in [
+        }
+    });
+    let cases = [
         (1e-300, false),
         (1.9, false),
         (f64::NAN, false),
         (2.0, true),
-    ] {
-        let s = Settings::<f64> {
-            gyro_max_rate: Some(max),
-            ..Settings::default()
-        };
-        assert_eq!(
-            refused(s),
-            (!ok).then_some("gyro_max_rate"),
-            "gyro_max_rate {max}"
-        );
-    }
+    ];
+    assert_refused_unless("gyro_max_rate", &cases, |max| Settings::<f64> {
+        gyro_max_rate: Some(max),
+        ..Settings::default()
+    });
     for (field, deviation, averaging, gyro_only) in [
         ("accel_lowpass_norm_gate.max_deviation", 0.0, 1.0, 60.0),
         (
@@ -865,34 +867,22 @@ fn settings_that_would_reject_every_sample_are_refused() {
         };
         assert_eq!(refused(s), Some(field));
     }
-    for (max, ok) in [
+    let cases = [
         (0.0, false),
         (-1.0, false),
         (f64::NAN, false),
         (f64::INFINITY, false),
         (1e-300, true),
-    ] {
-        let s = Settings::<f64> {
-            max_time_step: Some(max),
-            ..Settings::default()
-        };
-        assert_eq!(
-            refused(s),
-            (!ok).then_some("max_time_step"),
-            "max_time_step {max}"
-        );
-    }
-    for (max, ok) in [(1.4, false), (f64::INFINITY, false), (1.5, true)] {
-        let s = Settings::<f64> {
-            accel_max_g: Some(max),
-            ..Settings::default()
-        };
-        assert_eq!(
-            refused(s),
-            (!ok).then_some("accel_max_g"),
-            "accel_max_g {max}"
-        );
-    }
+    ];
+    assert_refused_unless("max_time_step", &cases, |max| Settings::<f64> {
+        max_time_step: Some(max),
+        ..Settings::default()
+    });
+    let cases = [(1.4, false), (f64::INFINITY, false), (1.5, true)];
+    assert_refused_unless("accel_max_g", &cases, |max| Settings::<f64> {
+        accel_max_g: Some(max),
+        ..Settings::default()
+    });
 }
 
 /// The same samples give bit-identical states whichever way the filter is called: the
