@@ -1962,6 +1962,48 @@ fn unit_mistakes_are_found_by_filter() {
     assert!(stderr(&a).is_empty(), "{}", stderr(&a));
 }
 
+/// A magnetometer in other axes than the gyro's, and a gyro in other axes than the other two
+/// on a trial too little tilted for the accelerometer's readings to show it, are warnings from
+/// the magnetometer's readings, naming the correction (docs/cli.md, "Units", has the first
+/// message); the trials as they are show nothing (BROAD trials 07 and 14, CC BY 4.0:
+/// crates/dlkf-cli/data/broad/README.md).
+#[test]
+fn a_magnetometer_in_other_axes_is_a_warning() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/broad");
+    let fast = data.join("07_undisturbed_fast_rotation_B.csv.gz");
+    let slow = data.join("14_undisturbed_slow_translation_with_breaks_B.csv.gz");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    for trial in [&fast, &slow] {
+        let a = filter(trial, &out).assert().success();
+        assert!(stderr(&a).is_empty(), "{}", stderr(&a));
+    }
+    let a = filter(&fast, &out)
+        .args(["--columns", "mx=my,my=mx"])
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("dlkf: warning: ")
+            && err.contains("07_undisturbed_fast_rotation_B.csv.gz: the gyro does not turn the magnetometer's readings with the sensor (a fixed field and offset explain 0.41 of their scatter as given, with a gyro bias, 0.91 read otherwise, expected near 1): the magnetometer's columns read as (mx, my, mz) = (my, mx, mz)? (the three sensors must use one right-handed body frame")
+            // the trial tilts: the accelerometer's readings rule out the gyro
+            && !err.contains("or the gyro is the sensor in other axes"),
+        "{err}"
+    );
+    let a = filter(&slow, &out)
+        .args(["--columns", "gx=gy,gy=gx"])
+        .assert()
+        .success();
+    let err = stderr(&a);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("the gyro does not turn the magnetometer's readings")
+            && err.contains(": the gyro's columns read as (gx, gy, gz) = (gy, gx, gz)?"),
+        "{err}"
+    );
+}
+
 /// calib reads the units filter reads: the accelerometer's calibration refuses readings in g
 /// read as m/s², and the gyro's bias is found from readings in °/s with `--gyro-unit deg/s`
 /// (and warned about without).

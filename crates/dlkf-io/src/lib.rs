@@ -6,6 +6,7 @@
 pub mod error;
 pub mod eval;
 pub mod imu;
+pub mod magnetometer;
 pub mod output;
 pub mod run;
 pub mod saturation;
@@ -22,6 +23,7 @@ pub use eval::{
 pub use imu::{
     AccelUnit, ColumnMap, GyroUnit, ImuRead, ImuReader, ImuReaderOptions, ImuSample, TimeUnit,
 };
+pub use magnetometer::{MagProblem, MagReading};
 pub use output::{
     check_not_input, remove_temporary_files, staged_file, write_file, AtomicFile, LineOutput,
     OutputError, TempPath,

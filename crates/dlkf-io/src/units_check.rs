@@ -1,7 +1,8 @@
 //! Evidence, gathered over a whole recording, that its gyro, accelerometer and time columns are
-//! in the units the reader was told (rad/s, m/s², s). The usual unit mistakes (readings in g or
-//! °/s read as m/s² or rad/s, timestamps in milliseconds) otherwise give a confident but wrong
-//! orientation. docs/cli.md ("Units") explains the two checks:
+//! in the units the reader was told (rad/s, m/s², s), and the three sensors in one body frame.
+//! The usual unit mistakes (readings in g or °/s read as m/s² or rad/s, timestamps in
+//! milliseconds) and axis mistakes otherwise give a confident but wrong orientation. docs/cli.md
+//! ("Units") explains the checks:
 //!
 //! - **Accelerometer.** On the Earth, over a recording whose velocity at its end is not far from
 //!   the one at its start, the mean specific force is about `g` in magnitude, so the readings'
@@ -9,7 +10,8 @@
 //!   could follow). Most of them (more than half) below `g/3` or above `3g` is a unit mistake; a
 //!   glitch or an impact is not.
 //! - **Gyro and time.** Gravity is fixed in the navigation frame. Rotated by the orientation
-//!   that the gyro integrates from the start of a window of [`WINDOW`] accelerometer samples,
+//!   that the gyro integrates from the start of a window of [`WINDOW`] accelerometer samples
+//!   (or [`WINDOW_DURATION`]),
 //!   every reading of the window whose norm is close to `g` (a moment of small linear
 //!   acceleration) points the same way: the mean of these rotated readings is nearly as long as
 //!   the mean of their norms (a *coherence* near 1). Integrated with a wrong scale (°/s read as
@@ -24,6 +26,13 @@
 //!   determinant +1 the orientation integrated from `Pω` is `P R Pᵀ` (`R` integrated from `ω`),
 //!   and for determinant −1 it is `−P R₋ (−P)ᵀ` (`R₋` integrated from `−ω`), so the sum of the
 //!   rotated readings under every map follows from the sums `Σ R_ij f_k` of those two.
+//! - **Magnetometer.** The Earth's field is fixed in the navigation frame too: rotated by the
+//!   orientation the gyro integrates as given, a magnetometer in the gyro's axes reads a fixed
+//!   field plus its own fixed offset, and under another order or other signs of its columns it
+//!   does not, nor with the gyro in another unit or in axes that are a reflection of the
+//!   magnetometer's ([`crate::magnetometer`], [`UnitProblem::Magnetometer`]): this shows the
+//!   gyro's mistakes also where the sensor turns about the vertical only, which the
+//!   accelerometer's readings do not show.
 //! - **Time.** An IMU samples at 1 Hz or faster: most time steps longer than [`LONG_STEP`] are
 //!   timestamps in milliseconds, microseconds or nanoseconds ([`UnitProblem::TimeSteps`]),
 //!   whatever the motion; the gyro's check names milliseconds above about 670 Hz, where their
@@ -31,13 +40,26 @@
 //!   shorter than [`SHORT_STEP`] are timestamps read in a unit finer than theirs (seconds read
 //!   with `--time-unit ms`, [`UnitProblem::ShortTimeSteps`]).
 
+use crate::magnetometer::{MagCheck, MagProblem, MagReading, Matrix};
 use crate::{four_decimals, ImuSample, TimeUnit};
 use dlkf::{Quaternion, STANDARD_GRAVITY};
 
 /// Accelerometer samples per window of the gyro check: long enough for linear accelerations to
 /// average out (1.75 s at BROAD's 286 Hz, 5 s at 100 Hz), short enough that a gyro bias of
-/// 0.05 rad/s turns the integrated orientation by less than 15° at 100 Hz.
+/// 0.05 rad/s turns the integrated orientation by less than 15° at 100 Hz. At lower rates a
+/// window closes earlier, after [`WINDOW_DURATION`].
 pub const WINDOW: u32 = 512;
+/// The longest window, s, while its mean time step is below [`CAPPED_STEP`]: as long as
+/// [`WINDOW`] samples at 100 Hz. At 25 Hz a window of 512 samples lasted 20 s, in which a gyro
+/// bias of 2–4 °/s turned the integrated orientation by 40–80°, and a review found correct
+/// swings flagged by both checks, the gyro's and the magnetometer's (whose bias model is
+/// linearised).
+pub const WINDOW_DURATION: f64 = 5.12;
+/// [`WINDOW_DURATION`] closes a window only while its mean time step is shorter than this, s
+/// (an accelerometer faster than 10 Hz): a time column in milliseconds read as seconds makes
+/// the steps 1000 times too long (0.1 s at 10 kHz), and windows of [`WINDOW`] samples show
+/// that mistake. An accelerometer at 10 Hz or slower keeps windows of [`WINDOW`] samples.
+pub const CAPPED_STEP: f64 = 0.1;
 /// Only readings whose norm lies within this fraction of gravity enter the gyro check: the
 /// moments of small linear acceleration (a foot's stance, a pause), where the reading is nearly
 /// gravity itself. With the large accelerations in, the mean of the rotated readings is shorter
@@ -50,8 +72,9 @@ const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
 /// integrated over the windows (a static record's bias of a few °/s): it is not flagged.
 /// Every `STRIDE`-th accelerometer sample enters the gyro check; the gyro's turns in between are
 /// summed (to first order, exact enough for the turns of a few rows) and integrated once, which
-/// keeps the check's cost in `dlkf filter` at about 3.7 % of the command's instructions (callgrind,
-/// the `magnetic-disturbance` record: 14.6 million of 399 million, with the 47 axis maps).
+/// keeps the check's cost in `dlkf filter` at about 3.9 % of the command's instructions
+/// (callgrind, the `magnetic-disturbance` record: 15.7 million of 404.1 million, with the 47 axis
+/// maps), 9.9 % with the magnetometer's (42.6 million of 431.1 million).
 const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.
@@ -108,7 +131,7 @@ const TIE: f64 = 0.01;
 /// milliseconds read as seconds, nor axis maps that agree on the axes it turns about.
 const TIED_INCOHERENCE: f64 = 1e-3;
 
-/// The gyro's columns in another order or with other signs: the corrected reading's axis `i` is
+/// A sensor's columns in another order or with other signs: the corrected reading's axis `i` is
 /// the given reading's axis `axis[i]`, negated where `negated[i]`. The 48 maps (6 orders times
 /// 8 signs) include the identity and the reversal of all three axes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -142,10 +165,10 @@ impl AxisMap {
         negated: [true; 3],
     };
     /// The number of maps.
-    const COUNT: usize = 48;
+    pub(crate) const COUNT: usize = 48;
 
     /// Map number `k` (0 … 47, the identity first): order `k / 8`, signs from the bits of `k % 8`.
-    fn nth(k: usize) -> Self {
+    pub(crate) fn nth(k: usize) -> Self {
         let signs = k % 8;
         Self {
             axis: ORDERS[k / 8],
@@ -154,7 +177,7 @@ impl AxisMap {
     }
 
     /// The inverse of [`Self::nth`].
-    fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         let order = ORDERS.iter().position(|o| *o == self.axis).unwrap_or(0);
         let bit = |i: usize| usize::from(self.negated[i]) << i;
         order * 8 + bit(0) + bit(1) + bit(2)
@@ -177,15 +200,39 @@ impl AxisMap {
         maps.into_iter()
     }
 
+    /// The map that undoes this one: `m.inverse().apply(m.apply(v)) == v`.
+    pub fn inverse(self) -> Self {
+        let mut inverse = Self::IDENTITY;
+        for (i, (&axis, &negated)) in self.axis.iter().zip(&self.negated).enumerate() {
+            inverse.axis[axis] = i;
+            inverse.negated[axis] = negated;
+        }
+        inverse
+    }
+
+    /// The map followed by the negation of all three axes.
+    pub fn negated(self) -> Self {
+        Self {
+            axis: self.axis,
+            negated: self.negated.map(|n| !n),
+        }
+    }
+
+    /// The corrected columns of `sensor` (`g` for the gyro's `gx, gy, gz`, `m` for the
+    /// magnetometer's) as the given ones, for a message: `(gy, gx, −gz)`.
+    pub fn columns(self, sensor: char) -> impl core::fmt::Display {
+        Columns { map: self, sensor }
+    }
+
     /// `true` when the map is a rotation (determinant +1), `false` for a reflection.
-    fn is_rotation(self) -> bool {
+    pub(crate) fn is_rotation(self) -> bool {
         let even_order = self.index() / 8 < 3;
         let odd_signs = self.negated.iter().filter(|n| **n).count() % 2 == 1;
         even_order != odd_signs
     }
 
     /// The sign of corrected axis `i`.
-    fn sign(self, i: usize) -> f64 {
+    pub(crate) fn sign(self, i: usize) -> f64 {
         if self.negated[i] {
             -1.0
         } else {
@@ -194,14 +241,20 @@ impl AxisMap {
     }
 }
 
-/// The corrected columns as the given ones: `(gy, gx, −gz)`.
-impl core::fmt::Display for AxisMap {
+/// [`AxisMap::columns`].
+struct Columns {
+    map: AxisMap,
+    sensor: char,
+}
+
+impl core::fmt::Display for Columns {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str("(")?;
         for i in 0..3 {
-            let sign = if self.negated[i] { "−" } else { "" };
+            let sign = if self.map.negated[i] { "−" } else { "" };
             let sep = if i < 2 { ", " } else { ")" };
-            write!(f, "{sign}g{}{sep}", ["x", "y", "z"][self.axis[i]])?;
+            let axis = ["x", "y", "z"][self.map.axis[i]];
+            write!(f, "{sign}{}{axis}{sep}", self.sensor)?;
         }
         Ok(())
     }
@@ -226,7 +279,7 @@ pub enum Reading {
 }
 
 /// The readings with a scale of their own (integrated apart), and their factors of `ω·dt`.
-const SCALED: [(Reading, f64); 3] = [
+pub(crate) const SCALED: [(Reading, f64); 3] = [
     (Reading::GyroInDegrees, core::f64::consts::PI / 180.0),
     (Reading::GyroInRadians, 180.0 / core::f64::consts::PI),
     (Reading::TimeInMilliseconds, 1e-3),
@@ -243,7 +296,7 @@ impl Reading {
     /// What the user is to check or change for a reading other than an axis map (those are
     /// named together, [`UnitProblem`]'s `Display`); `time_unit` is the time column's unit the
     /// reader was told.
-    fn advice(self, time_unit: TimeUnit) -> String {
+    pub(crate) fn advice(self, time_unit: TimeUnit) -> String {
         match self {
             Self::AsGiven | Self::GyroAxes(_) => "the units are as given".into(),
             Self::GyroInDegrees => "gyro readings in °/s? (--gyro-unit deg/s)".into(),
@@ -315,6 +368,11 @@ pub enum UnitProblem {
         /// [`Reading::TimeInMilliseconds`] makes 1000 times finer).
         time_unit: TimeUnit,
     },
+    /// The gyro, integrated as given, does not turn the magnetometer's readings as a field fixed
+    /// in the navigation frame (plus an offset fixed in the body), and it clearly does with the
+    /// magnetometer's columns in another order or with other signs, or with the gyro in
+    /// another unit ([`crate::magnetometer`]).
+    Magnetometer(MagProblem),
 }
 
 /// How many of the likely readings a [`UnitProblem::Gyro`] names.
@@ -389,7 +447,7 @@ impl core::fmt::Display for UnitProblem {
                     } else {
                         f.write_str(" or ")?;
                     }
-                    write!(f, "{map}")?;
+                    write!(f, "{}", map.columns('g'))?;
                 }
                 if maps().next().is_some() {
                     f.write_str("? (both sensors must use the same right-handed body axes: check the column order and signs)")?;
@@ -399,6 +457,7 @@ impl core::fmt::Display for UnitProblem {
                 }
                 Ok(())
             }
+            Self::Magnetometer(p) => p.fmt(f),
         }
     }
 }
@@ -440,16 +499,17 @@ impl Integration {
 }
 
 /// How many integrations run side by side: as given, those of [`SCALED`], and all axes reversed.
-const INTEGRATIONS: usize = SCALED.len() + 2;
+pub(crate) const INTEGRATIONS: usize = SCALED.len() + 2;
 /// The factors of `ω·dt` of the integrations: as given, those of [`SCALED`], and all axes
 /// reversed (whose orientations give the axis maps that are reflections).
 const FACTORS: [f64; INTEGRATIONS] = [1.0, SCALED[0].1, SCALED[1].1, SCALED[2].1, -1.0];
 /// The integrations of [`FACTORS`] whose sums `Σ R_ij f_k` give the axis maps.
-const AS_GIVEN: usize = 0;
-const REVERSED: usize = INTEGRATIONS - 1;
+pub(crate) const AS_GIVEN: usize = 0;
+pub(crate) const REVERSED: usize = INTEGRATIONS - 1;
 
-/// `Σ R_ij f_k` over a window's readings near gravity (`R`: one integration's orientation).
-type Moments = [[[f64; 3]; 3]; 3];
+/// `Σ R_ij v_k` over a window's readings `v` (the accelerometer's near gravity, or the
+/// magnetometer's; `R`: one integration's orientation).
+pub(crate) type Moments = [[[f64; 3]; 3]; 3];
 
 /// Gathers the evidence of the [module documentation](self) one sample at a time, in constant
 /// memory. Feed it every sample in order, as the filter gets it (after unit conversion and
@@ -461,9 +521,13 @@ pub struct UnitCheck {
     /// Sum and count of the accelerometer's norms over the recording.
     norm_sum: f64,
     norm_count: u64,
-    /// One integration per factor of [`FACTORS`] over the current window (which closes at
-    /// every [`WINDOW`]-th accelerometer sample), and the window's sum of the norms near gravity.
+    /// One integration per factor of [`FACTORS`] over the current window (which closes after
+    /// [`WINDOW`] accelerometer samples, or [`WINDOW_DURATION`]), and the window's sum of the
+    /// norms near gravity.
     window: [Integration; INTEGRATIONS],
+    /// The accelerometer samples in the current window, and the time since its start, s.
+    window_samples: u32,
+    window_time: f64,
     window_norm_sum: f64,
     /// `Σ R_ij f_k` over the current window for the integrations as given and reversed.
     window_moments: [Moments; 2],
@@ -489,6 +553,10 @@ pub struct UnitCheck {
     previous_t: Option<f64>,
     /// The gyro's turn since the integrations' last step, rad, body axes (summed over rows).
     pending_turn: [f64; 3],
+    /// The time since the integrations' last step, s.
+    pending_time: f64,
+    /// The magnetometer's readings against the integrations.
+    mag: MagCheck,
 }
 
 impl UnitCheck {
@@ -500,6 +568,8 @@ impl UnitCheck {
             norm_sum: 0.0,
             norm_count: 0,
             window: [Integration::START; INTEGRATIONS],
+            window_samples: 0,
+            window_time: 0.0,
             window_norm_sum: 0.0,
             window_moments: [[[[0.0; 3]; 3]; 3]; 2],
             window_sum: [0.0; 3],
@@ -515,6 +585,8 @@ impl UnitCheck {
             time_unit: TimeUnit::Second,
             previous_t: None,
             pending_turn: [0.0; 3],
+            pending_time: 0.0,
+            mag: MagCheck::EMPTY,
         }
     }
 
@@ -558,6 +630,16 @@ impl UnitCheck {
         for (p, x) in self.pending_turn.iter_mut().zip(v) {
             *p += x;
         }
+        self.pending_time += dt;
+        self.window_time += dt;
+        // a reading the filter rejects (not finite, zero, its square out of range) is left out
+        let usable = |[x, y, z]: &[f64; 3]| {
+            let square = x * x + y * y + z * z;
+            square.is_finite() && square > 0.0
+        };
+        if let Some(m) = s.mag.filter(usable) {
+            self.mag.add(m, s.t);
+        }
         let Some(f) = s.accel else { return };
         let norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
         if !(norm.is_finite() && norm > 0.0) {
@@ -568,11 +650,14 @@ impl UnitCheck {
         let ratio = norm / self.gravity;
         self.plausible_count +=
             u64::from((1.0 / PLAUSIBLE_NORM_RATIO..=PLAUSIBLE_NORM_RATIO).contains(&ratio));
+        self.window_samples += 1;
         if self.norm_count % STRIDE == 0 {
             self.integrate(f, norm);
-        }
-        if self.norm_count % u64::from(WINDOW) == 0 {
-            self.close_window();
+            let fast = self.window_time < f64::from(self.window_samples) * CAPPED_STEP;
+            let lasted = fast && self.window_time >= WINDOW_DURATION;
+            if self.window_samples >= WINDOW || lasted {
+                self.close_window();
+            }
         }
     }
 
@@ -587,6 +672,12 @@ impl UnitCheck {
         for (integration, factor) in self.window.iter_mut().zip(FACTORS) {
             integration.turn(turn.map(|x| x * factor));
         }
+        let elapsed = core::mem::take(&mut self.pending_time);
+        self.mag.advance(
+            &self.window[AS_GIVEN].orientation.to_rotation_matrix(),
+            elapsed,
+        );
+        self.flush_mag();
         if (norm - self.gravity).abs() > NEAR_GRAVITY * self.gravity {
             return;
         }
@@ -606,6 +697,16 @@ impl UnitCheck {
                     }
                 }
             }
+        }
+    }
+
+    /// Adds the magnetometer's readings since the integrations last turned at their present
+    /// orientations (those of up to [`STRIDE`] − 1 rows after each reading).
+    fn flush_mag(&mut self) {
+        if self.mag.has_pending() {
+            let r: [Matrix; INTEGRATIONS] =
+                core::array::from_fn(|k| self.window[k].orientation.to_rotation_matrix());
+            self.mag.flush(&r);
         }
     }
 
@@ -639,7 +740,12 @@ impl UnitCheck {
             self.unrotated_sum += length(self.window_sum);
             self.norm_sum_of_windows += self.window_norm_sum;
         }
+        self.flush_mag();
+        self.mag
+            .close_window(finite && self.window_norm_sum.is_finite());
         self.window = [Integration::START; INTEGRATIONS];
+        self.window_samples = 0;
+        self.window_time = 0.0;
         self.window_moments = [[[[0.0; 3]; 3]; 3]; 2];
         self.window_sum = [0.0; 3];
         self.window_norm_sum = 0.0;
@@ -666,10 +772,20 @@ impl UnitCheck {
         (total > 0.0).then(|| sum / total)
     }
 
+    /// The fraction of the magnetometer's scatter over the completed windows that a field fixed
+    /// in the navigation frame and an offset fixed in the body explain under `reading`, with no
+    /// gyro bias fitted (as given, [`MagProblem::as_given`] has one)
+    /// ([`crate::magnetometer`]); `None` before the first complete window with magnetometer
+    /// readings, or for a reading the check does not try (see [`MagReading::Gyro`]).
+    pub fn mag_explained(&self, reading: MagReading) -> Option<f64> {
+        self.mag.explained(reading)
+    }
+
     /// The unit mistake the recording shows, if any: the accelerometer's first (its check needs
     /// no motion, and a wrong accelerometer unit is a mistake whatever the gyro shows), then
     /// long time steps (integrated over them, the gyro scatters the readings whatever its axes),
-    /// then the gyro's.
+    /// then the gyro's, then the magnetometer's (against the gyro as given, so where the gyro's
+    /// check finds nothing).
     pub fn problem(&self) -> Option<UnitProblem> {
         if let Some(mean_norm) = self.accel_mean_norm() {
             // most readings outside g/3…3g, not their mean: one glitch of 1e9 is no unit
@@ -678,7 +794,20 @@ impl UnitCheck {
                 return Some(UnitProblem::AccelMagnitude { mean_norm, gravity });
             }
         }
-        self.time_problem().or_else(|| self.gyro_problem())
+        self.time_problem()
+            .or_else(|| self.gyro_problem())
+            .or_else(|| self.mag_problem().map(UnitProblem::Magnetometer))
+    }
+
+    /// The magnetometer's part of [`Self::problem`] alone ([`crate::magnetometer`]), whatever
+    /// the other checks find.
+    pub fn mag_problem(&self) -> Option<MagProblem> {
+        let p = self.mag.problem(self.time_unit, |r| self.contradicts(r))?;
+        let gyro_ruled_out = self.rules_out_the_gyro(&p);
+        Some(MagProblem {
+            gyro_ruled_out,
+            ..p
+        })
     }
 
     /// [`UnitProblem::TimeSteps`], when most steps are long, with the unit of the longest steps
@@ -704,6 +833,37 @@ impl UnitCheck {
         })
     }
 
+    /// [`MagProblem::gyro_ruled_out`] for `p`: every map of the magnetometer's columns it names
+    /// is, as a gyro map (the inverse of the rotation among it and its negation),
+    /// [`Self::contradicts`]ed.
+    fn rules_out_the_gyro(&self, p: &MagProblem) -> bool {
+        p.likely.iter().flatten().all(|reading| match *reading {
+            MagReading::Columns(map) => {
+                let rotation = if map.is_rotation() {
+                    map
+                } else {
+                    map.negated()
+                };
+                self.contradicts(MagReading::Gyro(Reading::GyroAxes(rotation.inverse())))
+            }
+            MagReading::Gyro(_) => true,
+        })
+    }
+
+    /// Whether the accelerometer's readings contradict the gyro `reading`: under it they are at
+    /// least [`CLOSE_MARGIN`] less coherent than as given (the recording tilts enough to show
+    /// it). A reading of the magnetometer's columns keeps the gyro as given: never.
+    fn contradicts(&self, reading: MagReading) -> bool {
+        let MagReading::Gyro(gyro) = reading else {
+            return false;
+        };
+        let given = self.coherence(Reading::AsGiven);
+        let under = self.coherence(gyro);
+        given
+            .zip(under)
+            .is_some_and(|(given, c)| c < given - CLOSE_MARGIN)
+    }
+
     /// [`UnitProblem::Gyro`], when the recording shows it.
     fn gyro_problem(&self) -> Option<UnitProblem> {
         let as_given = self.coherence(Reading::AsGiven)?;
@@ -724,23 +884,40 @@ impl UnitCheck {
         if !(tilted && (incoherent || far_less_incoherent || explained)) {
             return None;
         }
-        let mut likely = [None; NAMED];
-        let mut count = 0;
-        let tied = |c: f64| 1.0 - c <= f64::max(2.0 * (1.0 - best), TIED_INCOHERENCE);
-        for (reading, _) in others().filter(|(_, c)| tied(*c)) {
-            if let Some(slot) = likely.get_mut(count) {
-                *slot = Some(reading);
-            }
-            count += 1;
-        }
+        let (likely, more) = tied_with(best, others(), |_| None);
         Some(UnitProblem::Gyro {
             as_given,
             best,
             likely,
-            more: count.saturating_sub(NAMED),
+            more,
             time_unit: self.time_unit,
         })
     }
+}
+
+/// The readings of `scored` (with their coherence, or fraction explained) that are as good as
+/// `best`: at most twice its shortfall `1 − best` from 1, or [`TIED_INCOHERENCE`] (a recording
+/// cannot tell them apart). Returns the first [`NAMED`] of them in the order of `scored`,
+/// leaving out a reading whose `same_as` is already named (it explains the same), and how many
+/// more there are.
+pub(crate) fn tied_with<R: Copy + PartialEq>(
+    best: f64,
+    scored: impl IntoIterator<Item = (R, f64)>,
+    same_as: impl Fn(R) -> Option<R>,
+) -> ([Option<R>; NAMED], usize) {
+    let mut likely = [None; NAMED];
+    let mut count = 0;
+    let tied = |c: f64| 1.0 - c <= f64::max(2.0 * (1.0 - best), TIED_INCOHERENCE);
+    for (reading, _) in scored.into_iter().filter(|(_, c)| tied(*c)) {
+        if same_as(reading).is_some_and(|same| likely.contains(&Some(same))) {
+            continue;
+        }
+        if let Some(slot) = likely.get_mut(count) {
+            *slot = Some(reading);
+        }
+        count += 1;
+    }
+    (likely, count.saturating_sub(NAMED))
 }
 
 #[cfg(test)]

@@ -442,7 +442,8 @@ fn model_name(m: ModelArg) -> String {
 
 /// The recording's units checked by `check` (a fresh dlkf_io::UnitCheck): an accelerometer far from gravity is an
 /// error for the accelerometer's calibration (its poses would be fitted to the wrong sphere)
-/// and a warning otherwise; a gyro that does not turn the readings is a warning.
+/// and a warning otherwise; a gyro that does not turn the readings is a warning (the
+/// magnetometer's readings: not for the magnetometer's calibration, which aligns its axes).
 fn check_units(
     input: &Path,
     samples: &[ImuSample],
@@ -464,6 +465,9 @@ fn check_units(
         {
             anyhow::bail!("{file}: {p}")
         }
+        // the magnetometer's fit takes its axes to the accelerometer's (the alignment), and
+        // `dlkf filter` checks the calibrated readings again
+        Some(dlkf_io::UnitProblem::Magnetometer(_)) if matches!(choice, Choice::Mag(_)) => {}
         Some(p) => super::imu_input::warn(&file, &p),
         None => {}
     }

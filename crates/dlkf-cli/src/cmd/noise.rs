@@ -258,6 +258,7 @@ fn check_accel_unit(names: &[String], data: &[Vec<f64>], args: &Args) -> Result<
             present == 3 || mean_norm > gravity
         }
         dlkf_io::UnitProblem::Gyro { .. }
+        | dlkf_io::UnitProblem::Magnetometer(_)
         | dlkf_io::UnitProblem::TimeSteps { .. }
         | dlkf_io::UnitProblem::ShortTimeSteps { .. } => false,
     };
