@@ -3,6 +3,7 @@
 //! Input and output for dlkf: a streaming CSV reader for IMU logs, atomic output files, and the
 //! accuracy metrics used to evaluate orientation estimates against ground truth.
 
+pub mod bias;
 pub mod error;
 pub mod eval;
 pub mod imu;

@@ -68,14 +68,12 @@
 //! and 100 Hz up to 3.4°, but at 30 rad/s up to 52°, so that fast spins show less (under every
 //! reading alike), as do slow accelerometers.
 
+use crate::bias::{matrix, BiasSums, Matrix};
 use crate::units_check::{
     tied_with, AxisMap, Moments, Reading, AS_GIVEN, INTEGRATIONS, NAMED, REVERSED, SCALED,
 };
 use crate::TimeUnit;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
-
-/// A 3×3 matrix, rows first.
-pub(crate) type Matrix = [[f64; 3]; 3];
+use nalgebra::Vector3;
 
 /// The regularisation of `C`, as a fraction of `n`: it keeps `C` invertible about the axes a
 /// window did not turn about, where it explains nothing.
@@ -349,7 +347,7 @@ impl WindowSums {
         let h0 = matrix(&spread).cholesky()?.solve(&Vector3::from(c));
         let turn = &self.turns[AS_GIVEN];
         let sum_m = Vector3::from(self.m);
-        let (normal, g) = self.bias.normal_equations(
+        let (normal, g) = self.bias.mag_normal_equations(
             self.n,
             matrix(&turn.r),
             Vector3::from(turn.rotated),
@@ -358,7 +356,8 @@ impl WindowSums {
         );
         let theta = normal.cholesky()?.solve(&g);
         let explained = theta.dot(&g) - sum_m.norm_squared() / self.n;
-        Some(explained.clamp(without, self.scatter()))
+        // not `clamp`: `without` can round above the scatter
+        Some(explained.min(self.scatter()).max(without))
     }
 
     /// `Σ|m − m̄|²`.
@@ -381,94 +380,6 @@ impl WindowSums {
             0.0
         }
     }
-}
-
-/// The sums of one window that the bias model needs beyond those of the fit without a bias,
-/// under the gyro as given: with `A_k = ∫₀^{t_k} R dt` (s; the orientation error of a gyro bias
-/// `β` is `A_k β` to first order), `E_i = [e_i×]` and `a_i` the `i`th row of `A`, the readings
-/// `m_k = R_kᵀh + b − R_kᵀ[h₀×]A_kβ` have normal equations whose blocks are linear in these sums
-/// and in `h₀`, so one fit per window needs no second pass over the readings.
-#[derive(Clone, Copy, Debug)]
-struct BiasSums {
-    /// `A` at the latest integrated row.
-    a: Matrix3<f64>,
-    /// `Σ A`.
-    sum_a: Matrix3<f64>,
-    /// `T_i = Σ Rᵀ E_i A`.
-    t: [Matrix3<f64>; 3],
-    /// `Q_ij = Σ a_i a_jᵀ`.
-    q: [[Matrix3<f64>; 3]; 3],
-    /// `u_i = Σ Aᵀ(e_i × R m)`.
-    u: [Vector3<f64>; 3],
-}
-
-impl BiasSums {
-    const EMPTY: Self = {
-        const ZERO: Matrix3<f64> = Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        Self {
-            a: ZERO,
-            sum_a: ZERO,
-            t: [ZERO; 3],
-            q: [[ZERO; 3]; 3],
-            u: [Vector3::new(0.0, 0.0, 0.0); 3],
-        }
-    };
-
-    /// Adds `n` readings whose sum is `m`, all taken at the orientation `r` and the present `A`.
-    fn add(&mut self, n: f64, r: &Matrix, m: [f64; 3]) {
-        let (r, a) = (matrix(r), self.a);
-        let rotated = r * Vector3::from(m);
-        self.sum_a += a * n;
-        for i in 0..3 {
-            let e = Vector3::ith(i, 1.0);
-            let cross = e.cross_matrix();
-            self.t[i] += r.transpose() * cross * a * n;
-            self.u[i] += a.transpose() * e.cross(&rotated);
-            for j in 0..3 {
-                self.q[i][j] += a.row(i).transpose() * a.row(j) * n;
-            }
-        }
-    }
-
-    /// The normal equations `(N, g)` of `θ = (h, b, β)` for a window of `n` readings with
-    /// `Σ R = sum_r`, about the field `h0`; `N` is regularised by `10⁻¹⁰` of its largest
-    /// diagonal entry, so that it stays positive definite about the axes the window did not
-    /// turn about.
-    fn normal_equations(
-        &self,
-        n: f64,
-        sum_r: Matrix3<f64>,
-        rotated: Vector3<f64>,
-        sum_m: Vector3<f64>,
-        h0: Vector3<f64>,
-    ) -> (SMatrix<f64, 9, 9>, SVector<f64, 9>) {
-        let h_beta = -(h0.cross_matrix() * self.sum_a);
-        let b_beta: Matrix3<f64> = -(0..3).map(|i| self.t[i] * h0[i]).sum::<Matrix3<f64>>();
-        // Σ Aᵀ[h₀×]ᵀ[h₀×]A = |h₀|² Σ AᵀA − Σ (Aᵀh₀)(Aᵀh₀)ᵀ, with Σ AᵀA = Σ_i Q_ii
-        let mut beta_beta = (self.q[0][0] + self.q[1][1] + self.q[2][2]) * h0.norm_squared();
-        for i in 0..3 {
-            for j in 0..3 {
-                beta_beta -= self.q[i][j] * (h0[i] * h0[j]);
-            }
-        }
-        let eye = Matrix3::identity() * n;
-        let blocks = [
-            [eye, sum_r, h_beta],
-            [sum_r.transpose(), eye, b_beta],
-            [h_beta.transpose(), b_beta.transpose(), beta_beta],
-        ];
-        let mut normal = SMatrix::<f64, 9, 9>::from_fn(|i, j| blocks[i / 3][j / 3][(i % 3, j % 3)]);
-        let ridge = normal.diagonal().max() * 1e-10;
-        normal += SMatrix::<f64, 9, 9>::identity() * ridge;
-        let g_beta: Vector3<f64> = (0..3).map(|i| self.u[i] * h0[i]).sum();
-        let g = SVector::<f64, 9>::from_fn(|i, _| [rotated, sum_m, g_beta][i / 3][i % 3]);
-        (normal, g)
-    }
-}
-
-/// A matrix of rows as nalgebra's.
-fn matrix(m: &Matrix) -> Matrix3<f64> {
-    Matrix3::from_fn(|i, j| m[i][j])
 }
 
 /// `cᵀ A⁻¹ c` for a symmetric positive definite `A`, by its adjugate.
@@ -601,7 +512,7 @@ impl MagCheck {
 
     /// Advances the integral `A = ∫R dt` of the orientation as given by `dt` s at `r`.
     pub(crate) fn advance(&mut self, r: &Matrix, dt: f64) {
-        self.window.bias.a += matrix(r) * dt;
+        self.window.bias.advance(r, dt);
     }
 
     /// Whether readings wait for [`Self::flush`].
@@ -632,6 +543,7 @@ impl MagCheck {
             }
         }
         w.bias.add(n, &r[AS_GIVEN], m);
+        w.bias.add_hard_iron(n, &r[AS_GIVEN]);
     }
 
     /// Adds the current window to the sums (when `keep`, it has enough readings and its fits

@@ -40,7 +40,8 @@
 //!   shorter than [`SHORT_STEP`] are timestamps read in a unit finer than theirs (seconds read
 //!   with `--time-unit ms`, [`UnitProblem::ShortTimeSteps`]).
 
-use crate::magnetometer::{MagCheck, MagProblem, MagReading, Matrix};
+use crate::bias::{BiasSums, Matrix, RecordingBias};
+use crate::magnetometer::{MagCheck, MagProblem, MagReading};
 use crate::{four_decimals, ImuSample, TimeUnit};
 use dlkf::{Quaternion, STANDARD_GRAVITY};
 
@@ -74,7 +75,7 @@ const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
 /// summed (to first order, exact enough for the turns of a few rows) and integrated once, which
 /// keeps the check's cost in `dlkf filter` at about 3.9 % of the command's instructions
 /// (callgrind, the `magnetic-disturbance` record: 15.7 million of 404.1 million, with the 47 axis
-/// maps), 9.9 % with the magnetometer's (42.6 million of 431.1 million).
+/// maps), 10.8 % with the magnetometer's and the bias fits (47.2 million of 435.7 million).
 const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.
@@ -109,8 +110,10 @@ const INCOHERENCE_RATIO: f64 = 0.25;
 /// See [`INCOHERENCE_RATIO`]. A gyro bias also costs coherence, and an axis map that moves it
 /// onto an axis the motion does not turn about can win some back: with a bias of 5 °/s on a
 /// pitch sinusoid of 20° at 1 rad/s, 0.992 as given against 0.9998 (a ratio of 0.03, but only
-/// 0.008 more coherent), so the margin is 0.02. With 10 °/s the same motion is flagged, wrongly
-/// (0.969 against 0.999): `tests/units_check.rs`, `a_gyro_bias_is_no_axis_mistake`.
+/// 0.008 more coherent, without the recording's bias fitted), so the margin is 0.02. With the
+/// bias fitted ([`crate::bias`]), 10 and 15 °/s are no mistake either, but 20 °/s, beyond the
+/// largest bias fitted, is flagged, wrongly: `tests/units_check.rs`,
+/// `a_gyro_bias_is_no_axis_mistake`.
 const CLOSE_MARGIN: f64 = 0.02;
 /// Readings as given are also flagged, however coherent, when another reading leaves at most
 /// this fraction of their incoherence (it explains nearly all of it) and is at least
@@ -354,7 +357,8 @@ pub enum UnitProblem {
     /// The gyro, integrated as given, scatters the accelerometer's readings, and integrated
     /// under another reading it clearly does less.
     Gyro {
-        /// The coherence of the readings as given.
+        /// The coherence of the readings as given, with the recording's gyro bias fitted
+        /// ([`crate::bias`]; [`UnitCheck::coherence`] of [`Reading::AsGiven`] is without it).
         as_given: f64,
         /// The coherence of the most coherent other reading.
         best: f64,
@@ -420,7 +424,7 @@ impl core::fmt::Display for UnitProblem {
                 let d = if best - as_given < 0.01 { 4 } else { 2 };
                 write!(
                     f,
-                    "the gyro does not turn the accelerometer's readings with the sensor (coherence {as_given:.d$} as given, {best:.d$} read otherwise, expected near 1): "
+                    "the gyro does not turn the accelerometer's readings with the sensor (coherence {as_given:.d$} as given, with a gyro bias, {best:.d$} read otherwise, expected near 1): "
                 )?;
                 let mut first = true;
                 let mut or = |f: &mut core::fmt::Formatter<'_>| {
@@ -533,6 +537,12 @@ pub struct UnitCheck {
     window_moments: [Moments; 2],
     /// `Σ f` over the current window (the readings not rotated).
     window_sum: [f64; 3],
+    /// The number of readings near gravity in the current window, and the sums of the bias
+    /// model over them ([`crate::bias`], under the gyro as given).
+    window_readings: f64,
+    window_bias: BiasSums,
+    /// The gyro bias of the recording as given ([`crate::bias`]), from the completed windows.
+    recording_bias: RecordingBias,
     /// `Σ |Σ R·f|` over the completed windows: per reading of [`SCALED`], and per
     /// [`AxisMap`] (indexed by `AxisMap::index`, the readings as given first).
     scaled_sum: [f64; SCALED.len()],
@@ -573,6 +583,9 @@ impl UnitCheck {
             window_norm_sum: 0.0,
             window_moments: [[[[0.0; 3]; 3]; 3]; 2],
             window_sum: [0.0; 3],
+            window_readings: 0.0,
+            window_bias: BiasSums::EMPTY,
+            recording_bias: RecordingBias::EMPTY,
             scaled_sum: [0.0; SCALED.len()],
             axes_sum: [0.0; AxisMap::COUNT],
             unrotated_sum: 0.0,
@@ -673,15 +686,16 @@ impl UnitCheck {
             integration.turn(turn.map(|x| x * factor));
         }
         let elapsed = core::mem::take(&mut self.pending_time);
-        self.mag.advance(
-            &self.window[AS_GIVEN].orientation.to_rotation_matrix(),
-            elapsed,
-        );
+        let r = self.window[AS_GIVEN].orientation.to_rotation_matrix();
+        self.mag.advance(&r, elapsed);
+        self.window_bias.advance(&r, elapsed);
         self.flush_mag();
         if (norm - self.gravity).abs() > NEAR_GRAVITY * self.gravity {
             return;
         }
         self.window_norm_sum += norm;
+        self.window_readings += 1.0;
+        self.window_bias.add(1.0, &r, f);
         for (sum, v) in self.window_sum.iter_mut().zip(f) {
             *sum += v;
         }
@@ -739,6 +753,9 @@ impl UnitCheck {
             }
             self.unrotated_sum += length(self.window_sum);
             self.norm_sum_of_windows += self.window_norm_sum;
+            let rotated = self.mapped_sum(AxisMap::IDENTITY);
+            self.recording_bias
+                .add(&self.window_bias, self.window_readings, rotated);
         }
         self.flush_mag();
         self.mag
@@ -749,6 +766,8 @@ impl UnitCheck {
         self.window_moments = [[[[0.0; 3]; 3]; 3]; 2];
         self.window_sum = [0.0; 3];
         self.window_norm_sum = 0.0;
+        self.window_readings = 0.0;
+        self.window_bias = BiasSums::EMPTY;
     }
 
     /// The mean norm of the accelerometer's readings, `None` before the first one.
@@ -757,7 +776,8 @@ impl UnitCheck {
     }
 
     /// The coherence of `reading` over the completed windows: `Σ|Σ R·f| / Σ Σ|f|`, 1 when every
-    /// window's rotated readings point the same way. `None` before the first complete window (a
+    /// window's rotated readings point the same way; with no gyro bias fitted (the `as_given`
+    /// of [`UnitProblem::Gyro`] has the recording's). `None` before the first complete window (a
     /// recording shorter than [`WINDOW`] accelerometer samples shows nothing).
     pub fn coherence(&self, reading: Reading) -> Option<f64> {
         let total = self.norm_sum_of_windows;
@@ -866,7 +886,10 @@ impl UnitCheck {
 
     /// [`UnitProblem::Gyro`], when the recording shows it.
     fn gyro_problem(&self) -> Option<UnitProblem> {
-        let as_given = self.coherence(Reading::AsGiven)?;
+        let without = self.coherence(Reading::AsGiven)?;
+        let gain = self.recording_bias.gain() / self.norm_sum_of_windows;
+        // not `clamp`: `without` can round above 1 (identical readings)
+        let as_given = (without + gain).min(1.0).max(without);
         let others = || {
             Reading::all()
                 .skip(1)
@@ -993,7 +1016,7 @@ mod tests {
         };
         let text = p.to_string();
         assert!(
-            text.contains("coherence 0.50 as given, 0.97 read otherwise"),
+            text.contains("coherence 0.50 as given, with a gyro bias, 0.97 read otherwise"),
             "{text}"
         );
         assert!(
@@ -1018,7 +1041,7 @@ mod tests {
         };
         assert_eq!(
             p.to_string(),
-            "the gyro does not turn the accelerometer's readings with the sensor (coherence 0.95 as given, 1.00 read otherwise, expected near 1): gyro readings in °/s? (--gyro-unit deg/s) or the gyro's columns read as (gx, gy, gz) = (gy, gx, gz) or (−gx, −gy, −gz)? (both sensors must use the same right-handed body axes: check the column order and signs) (or 2 other readings as coherent)"
+            "the gyro does not turn the accelerometer's readings with the sensor (coherence 0.95 as given, with a gyro bias, 1.00 read otherwise, expected near 1): gyro readings in °/s? (--gyro-unit deg/s) or the gyro's columns read as (gx, gy, gz) = (gy, gx, gz) or (−gx, −gy, −gz)? (both sensors must use the same right-handed body axes: check the column order and signs) (or 2 other readings as coherent)"
         );
     }
 }

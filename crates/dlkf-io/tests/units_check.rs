@@ -493,8 +493,12 @@ fn each_mistake_is_named() {
             panic!("{reading:?}: {problem:?}");
         };
         let c = check(&mistake).coherence(reading).unwrap();
+        // `as_given` is with the recording's gyro bias fitted: on this steady tumble a gyro
+        // 57 times too slow reads as a bias of 0.54 rad/s, which the fit (at most 0.2 rad/s)
+        // explains in part
+        let without = check(&mistake).coherence(Reading::AsGiven).unwrap();
         assert!(
-            c > 0.99 && as_given < 0.85 && likely[0] == Some(reading),
+            c > 0.99 && without < 0.85 && as_given < 0.9 && likely[0] == Some(reading),
             "{reading:?}: {c} {problem:?}"
         );
         let text = problem.unwrap().to_string();
@@ -1082,7 +1086,7 @@ fn swinging_or_turning_with_a_gyro_bias_is_no_axis_mistake() {
         ("none", &|_| [0.0; 3]),
         ("0.6 µT/s", &|t| [0.5 * t, -0.3 * t, 0.2 * t]),
     ];
-    let (mut found, mut gyro_flags) = (0, vec![]);
+    let mut found = 0;
     for (motion, rate) in motions {
         for size in [2.0, 5.0] {
             for direction in directions {
@@ -1099,28 +1103,18 @@ fn swinging_or_turning_with_a_gyro_bias_is_no_axis_mistake() {
                         });
                     }
                     let case = format!("{motion}, bias {bias:?} °/s, drift {drift_name}");
-                    assert_eq!(right.mag_problem(), None, "{case}");
-                    if let Some(p) = right.problem() {
-                        gyro_flags.push(case.clone());
-                        assert!(matches!(p, UnitProblem::Gyro { .. }), "{case}: {p}");
-                    }
+                    // nor does the accelerometer's: before its readings as given were fitted
+                    // with the recording's gyro bias it flagged the four swings with 5 °/s
+                    // across the swing's axis (that bias tilts the gravity vector, and the
+                    // gyro's columns that swap its axis with the vertical explained the
+                    // readings better)
+                    assert_eq!(right.problem(), None, "{case}");
                     found += u32::from(ak8963.mag_problem().is_some());
                 }
             }
         }
     }
     assert_eq!(found, 57, "of 60");
-    // the accelerometer's check (not the magnetometer's) flags a swing with a bias of 5 °/s
-    // across its axis: that bias tilts the gravity vector, which it would not about the
-    // vertical, and the gyro's columns that swap the two explain the readings better (a known
-    // limit: docs/cli.md, "Units")
-    let expected = [
-        "swing about x, bias [0.0, 5.0, 0.0] °/s, drift none",
-        "swing about x, bias [0.0, 5.0, 0.0] °/s, drift 0.6 µT/s",
-        "swing about y, bias [5.0, 0.0, 0.0] °/s, drift none",
-        "swing about y, bias [5.0, 0.0, 0.0] °/s, drift 0.6 µT/s",
-    ];
-    assert_eq!(gyro_flags, expected);
 }
 
 /// A window closes after 5.12 s where the accelerometer is faster than 10 Hz
@@ -1242,8 +1236,9 @@ fn pitching_with_a_bias(bias_deg_s: f64) -> Vec<ImuSample> {
 
 /// A gyro bias costs coherence, and an axis map that moves it onto an axis the motion does not
 /// turn about wins some back. On a pitch sinusoid, 5 °/s on x is no mistake (0.008 more
-/// coherent under the best map, below the 0.02 margin); 10 °/s is flagged as one (the limit
-/// that docs/cli.md states).
+/// coherent under the best map, below the 0.02 margin); 10 and 15 °/s are none either, since
+/// the readings as given are fitted with one gyro bias for the recording (of up to 11.5 °/s:
+/// 10 °/s was flagged before), but 20 °/s is (the limit that docs/cli.md states).
 #[test]
 fn a_gyro_bias_is_no_axis_mistake() {
     let check = |bias: f64| {
@@ -1260,8 +1255,11 @@ fn a_gyro_bias_is_no_axis_mistake() {
     println!("5 °/s: {as_given:.4} as given, {best:.4} at best");
     assert!(best - as_given < 0.01 && 1.0 - best < 0.1 * (1.0 - as_given));
     assert_eq!(five.problem(), None);
-    assert!(check(10.0).problem().is_some());
-    assert_eq!(check(0.0).problem(), None);
+    for bias in [0.0, 10.0, 15.0] {
+        assert_eq!(check(bias).problem(), None, "{bias} °/s");
+    }
+    // beyond the largest bias fitted (11.5 °/s): 20 °/s is flagged, wrongly
+    assert!(check(20.0).problem().is_some());
 }
 
 /// A static sensor with a large gyro bias (3 °/s at 10 Hz, 25 °/s at 100 Hz: within the
@@ -1345,6 +1343,28 @@ fn short_records_and_bad_readings_show_nothing() {
     assert_eq!(check.problem(), None);
     assert!(check.coherence(Reading::AsGiven).unwrap() > 0.999);
     assert!((check.accel_mean_norm().unwrap() - dlkf::STANDARD_GRAVITY).abs() < 1e-9);
+}
+
+/// Identical readings (a stuck or quantised sensor at rest, a synthetic file), whose coherence
+/// and fractions explained round to just above 1 or to the scatter itself, show nothing and
+/// panic nowhere (a review found `problem` panicking on 192 of 400 such records, from a
+/// `clamp` whose lower bound rounded above its upper one).
+#[test]
+fn identical_readings_show_nothing() {
+    for k in 0..400u32 {
+        let accel = [0.5 + 0.01 * noise(k, 0), -1.2, -9.7 + 0.01 * noise(k, 1)];
+        let gyro = if k % 2 == 0 { [0.0; 3] } else { [1e-9; 3] };
+        let mut check = UnitCheck::new(dlkf::STANDARD_GRAVITY);
+        for row in 0..3000u32 {
+            check.add(&ImuSample {
+                t: f64::from(row) * 0.01,
+                gyro,
+                accel: Some(accel),
+                mag: Some([20.0, 0.0, 45.0]),
+            });
+        }
+        assert_eq!(check.problem(), None, "{accel:?}");
+    }
 }
 
 /// Without noise a constant rate repeats its value exactly; no built-in motion turns fast
