@@ -1048,6 +1048,30 @@ fn swinging(
         .collect()
 }
 
+/// The rate (rad/s) of a pendulum swinging ±`amplitude_deg` about body axis `axis` every 2 s.
+fn pendulum(axis: usize, amplitude_deg: f64) -> impl Fn(f64) -> [f64; 3] {
+    move |t| {
+        let w = std::f64::consts::PI;
+        let mut rate = [0.0; 3];
+        rate[axis] = amplitude_deg.to_radians() * w * (w * t).cos();
+        rate
+    }
+}
+
+/// The checks of `record` as it is and with its magnetometer in an AK8963's axes.
+fn right_and_ak8963(record: &[ImuSample]) -> (UnitCheck, UnitCheck) {
+    let new = || UnitCheck::new(dlkf::STANDARD_GRAVITY);
+    let (mut right, mut ak8963) = (new(), new());
+    for s in record {
+        right.add(s);
+        ak8963.add(&ImuSample {
+            mag: s.mag.map(|m| AK8963.apply(m)),
+            ..*s
+        });
+    }
+    (right, ak8963)
+}
+
 /// A sensor that swings (a pendulum of ±15° every 2 s about x or y) or turns half a turn about
 /// the vertical every 10 s, with an ordinary gyro bias of 2 or 5 °/s (an MPU-9250 is specified
 /// to ±5 °/s) and the field as it is or drifting by 0.6 µT/s, is no axis mistake: the maps that
@@ -1058,14 +1082,7 @@ fn swinging(
 /// all but three where a bias of 5 °/s lies along the swing's axis.
 #[test]
 fn swinging_or_turning_with_a_gyro_bias_is_no_axis_mistake() {
-    let swing = |axis: usize| {
-        move |t: f64| {
-            let w = std::f64::consts::PI;
-            let mut rate = [0.0; 3];
-            rate[axis] = 15f64.to_radians() * w * (w * t).cos();
-            rate
-        }
-    };
+    let swing = |axis: usize| pendulum(axis, 15.0);
     let half_turn = |t: f64| {
         let turning = t % 10.0 < std::f64::consts::FRAC_PI_2;
         [0.0, 0.0, if turning { 2.0 } else { 0.0 }]
@@ -1093,15 +1110,7 @@ fn swinging_or_turning_with_a_gyro_bias_is_no_axis_mistake() {
                 for (drift_name, drift) in drifts {
                     let bias = direction.map(|x| x * size);
                     let record = swinging((100.0, 60.0), rate, bias, drift);
-                    let new = || UnitCheck::new(dlkf::STANDARD_GRAVITY);
-                    let (mut right, mut ak8963) = (new(), new());
-                    for s in &record {
-                        right.add(s);
-                        ak8963.add(&ImuSample {
-                            mag: s.mag.map(|m| AK8963.apply(m)),
-                            ..*s
-                        });
-                    }
+                    let (right, ak8963) = right_and_ak8963(&record);
                     let case = format!("{motion}, bias {bias:?} °/s, drift {drift_name}");
                     // nor does the accelerometer's: before its readings as given were fitted
                     // with the recording's gyro bias it flagged the four swings with 5 °/s
@@ -1125,12 +1134,6 @@ fn swinging_or_turning_with_a_gyro_bias_is_no_axis_mistake() {
 /// axes are still found.
 #[test]
 fn a_slow_accelerometer_keeps_the_windows_short() {
-    let swing = |amplitude_deg: f64| {
-        move |t: f64| {
-            let w = std::f64::consts::PI;
-            [amplitude_deg.to_radians() * w * (w * t).cos(), 0.0, 0.0]
-        }
-    };
     let cases: [(f64, f64, [f64; 3]); 4] = [
         (25.0, 10.0, [0.0, 4.0, 0.0]),
         (25.0, 15.0, [3.0, 4.0, 0.0]),
@@ -1138,16 +1141,8 @@ fn a_slow_accelerometer_keeps_the_windows_short() {
         (40.0, 10.0, [3.0, 4.0, 0.0]),
     ];
     for (hz, amplitude, bias) in cases {
-        let record = swinging((hz, 200.0), &swing(amplitude), bias, &|_| [0.0; 3]);
-        let new = || UnitCheck::new(dlkf::STANDARD_GRAVITY);
-        let (mut right, mut ak8963) = (new(), new());
-        for s in &record {
-            right.add(s);
-            ak8963.add(&ImuSample {
-                mag: s.mag.map(|m| AK8963.apply(m)),
-                ..*s
-            });
-        }
+        let record = swinging((hz, 200.0), &pendulum(0, amplitude), bias, &|_| [0.0; 3]);
+        let (right, ak8963) = right_and_ak8963(&record);
         let case = format!("{hz} Hz, ±{amplitude}°, bias {bias:?} °/s");
         assert_eq!(right.problem(), None, "{case}");
         // found, but a swing about one axis cannot tell the AK8963's map from many others
