@@ -35,10 +35,10 @@
 //! readings contradict (where the recording tilts) is not tried either ([`crate::UnitCheck`]).
 //!
 //! A gyro bias turns the integrated orientation away from the truth, by `A_k β` to first order
-//! (`A_k = ∫₀^{t_k} R dt` since the window's start, `β` the bias): 10° over a window of 5.12 s
-//! (512 samples at 100 Hz; [`crate::units_check::WINDOW_DURATION`]) for 2 °/s. That is enough for the maps that the motion cannot tell apart
-//! (on a swing about x, those that keep x) to be told apart by the bias, in favour of a wrong
-//! one: a review found 96 correct recordings of swings and half turns with biases of 2–10 °/s
+//! (`A_k = ∫₀^{t_k} R dt` since the window's start, `β` the bias; [`crate::bias`]): 10° over
+//! a window of 5.12 s (512 samples at 100 Hz; [`crate::units_check::WINDOW_DURATION`]) for
+//! 2 °/s. That is enough for the maps that the motion cannot tell apart (on a swing about x,
+//! those that keep x) to be told apart by the bias, in favour of a wrong one: a review found 96 correct recordings of swings and half turns with biases of 2–10 °/s
 //! flagged while the readings as given were fitted without one. The readings as given are
 //! therefore fitted with a constant bias too, `m_k = R_kᵀh + b − R_kᵀ[h₀×]A_kβ`, linearised
 //! about the field `h₀` of the fit without it; the normal equations of `(h, b, β)` follow from
@@ -48,7 +48,8 @@
 //! `ω`, are a bias of `−2ω`), and with a bias of 10 °/s (50° over a window, beyond the
 //! linearisation) and a field drifting by 0.6 µT/s, one of that review's 1,059 correct
 //! recordings is still flagged. Iterating the linearisation (Gauss–Newton) and a prior on the
-//! bias (5 °/s) were both tried and flagged more of them.
+//! bias (5 °/s) were both tried and flagged more of them. (The accelerometer's check fits one
+//! bias for the whole recording instead, [`crate::bias`]; here, one per window.)
 //!
 //! A map and its negation explain the same (`−m = R_kᵀ(−h) + (−b)`): with the hard iron free,
 //! a magnetometer whose three axes are all negated cannot be told from a field of the other
