@@ -1986,7 +1986,7 @@ fn a_magnetometer_in_other_axes_is_a_warning() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
         err.starts_with("dlkf: warning: ")
-            && err.contains("07_undisturbed_fast_rotation_B.csv.gz: the gyro does not turn the magnetometer's readings with the sensor (a fixed field and offset explain 0.41 of their scatter as given, with a gyro bias, 0.91 read otherwise, expected near 1): the magnetometer's columns read as (mx, my, mz) = (my, mx, mz)? (the three sensors must use one right-handed body frame")
+            && err.contains("07_undisturbed_fast_rotation_B.csv.gz: the gyro does not turn the magnetometer's readings with the sensor (a fixed field and offset explain 0.35 of their scatter as given, with a gyro bias, 0.91 read otherwise, expected near 1): the magnetometer's columns read as (mx, my, mz) = (my, mx, mz)? (the three sensors must use one right-handed body frame")
             // the trial tilts: the accelerometer's readings rule out the gyro
             && !err.contains("or the gyro is the sensor in other axes"),
         "{err}"

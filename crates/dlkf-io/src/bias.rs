@@ -15,8 +15,9 @@
 //! second pass over the readings. The linearisation holds while `A_k β` is small:
 //! [`crate::units_check::WINDOW_DURATION`] keeps a window short.
 //!
-//! - **Magnetometer** ([`crate::magnetometer`]): the field, the hard iron and a bias are fitted
-//!   per window (one 9×9 solve).
+//! - **Magnetometer** ([`crate::magnetometer`]): the field and the hard iron per window, and one
+//!   bias for the recording (each window's explained scatter is quadratic in it), or one per
+//!   window where the recording's comes out above 5 °/s.
 //! - **Accelerometer**: one bias for the whole recording, at most 11.5 °/s. A bias fitted per
 //!   window absorbed real mistakes: a mistake's turn that grows steadily over a window (a slow
 //!   rotation, a gyro axis negated or swapped) reads as a bias there, but changes from window
@@ -31,7 +32,11 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// The largest gyro bias the model fits, rad/s (11.5 °/s): beyond the zero-rate offsets of
 /// consumer MEMS gyros (an MPU-9250 is specified to ±5 °/s), and short of what a unit mistake
 /// on a steady turn looks like (a sensor tumbling at a constant 0.55 rad/s with its gyro in
-/// rad/s read as °/s reads as if with a bias of 0.54 rad/s).
+/// rad/s read as °/s reads as if with a bias of 0.54 rad/s). On a turn at a constant rate `ω`,
+/// any mistake that changes the rate by at most this much (an axis map `P` with
+/// `|Pω − ω| ≤ 0.2 rad/s`) is exactly a bias, and is not flagged. Only the readings as given
+/// are fitted: the reading that undoes a mistake still carries the recording's real bias.
+/// The bias is `H̃⁻¹m̃` shortened to this length, not the best bias of this length.
 pub(crate) const MAX_BIAS: f64 = 0.2;
 
 /// The bias fitted over a whole recording, from the terms of its windows: each window's

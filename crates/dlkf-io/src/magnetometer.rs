@@ -38,19 +38,24 @@
 //! (`A_k = ∫₀^{t_k} R dt` since the window's start, `β` the bias; [`crate::bias`]): 10° over
 //! a window of 5.12 s (512 samples at 100 Hz; [`crate::units_check::WINDOW_DURATION`]) for
 //! 2 °/s. That is enough for the maps that the motion cannot tell apart (on a swing about x,
-//! those that keep x) to be told apart by the bias, in favour of a wrong one: a review found 96 correct recordings of swings and half turns with biases of 2–10 °/s
-//! flagged while the readings as given were fitted without one. The readings as given are
-//! therefore fitted with a constant bias too, `m_k = R_kᵀh + b − R_kᵀ[h₀×]A_kβ`, linearised
-//! about the field `h₀` of the fit without it; the normal equations of `(h, b, β)` follow from
-//! 126 more sums per window (one 9×9 Cholesky solve per window), and the fit explains at
-//! least what the one without a bias does. What this costs: a mistake whose effect a bias can
-//! mimic goes unflagged more often (the gyro's axes reflected, on a turn at a constant rate
-//! `ω`, are a bias of `−2ω`), and with a bias of 10 °/s (50° over a window, beyond the
-//! linearisation) and a field drifting by 0.6 µT/s, one of that review's 1,059 correct
-//! recordings is still flagged. Iterating the linearisation (Gauss–Newton) and a prior on the
-//! bias (5 °/s) were both tried and flagged more of them. (The accelerometer's check fits one
-//! bias for the whole recording instead, [`crate::bias`]; here, one per window.)
-//!
+//! those that keep x) to be told apart by the bias, in favour of a wrong one: a review found
+//! 96 correct recordings of swings and half turns with biases of 2–10 °/s flagged while the
+//! readings as given were fitted without one. The readings as given are therefore fitted with
+//! a constant bias too, `m_k = R_kᵀh + b − R_kᵀ[h₀×]A_kβ`, linearised about the field `h₀` of
+//! the fit without it: with `h` and `b` fitted for each `β`, a window explains
+//! `E₀ + 2sᵀβ − βᵀSβ` (the Schur complement of its 9×9 normal equations, from 126 more sums
+//! per window). Summed over the windows this gives one bias for the whole recording, which is
+//! what a gyro has; where that comes out above [`RECORDING_BIAS`] (5 °/s, 26° over a window)
+//! the linearisation fails, and each window's best bias is taken instead, which absorbs that
+//! but also more of the mistakes. What this costs: a mistake whose effect a bias can mimic goes
+//! unflagged more often (the gyro's axes reflected, on a turn at a constant rate `ω`, are a
+//! bias of `−2ω`), and with a bias of 10 °/s and a field drifting by 0.6 µT/s one of that
+//! review's 1,059 correct recordings is still flagged. With one bias for the recording always,
+//! 23 of them were (all at 10 °/s); with one per window always, the tests' gyro mistakes found
+//! by the magnetometer fell from 45 to 39 and the AK8963 on the simulator's
+//! `magnetic-disturbance` was missed. Iterating the linearisation (Gauss–Newton) and a prior
+//! on the bias (5 °/s) were tried with a bias per window and flagged more correct recordings.
+
 //! A map and its negation explain the same (`−m = R_kᵀ(−h) + (−b)`): with the hard iron free,
 //! a magnetometer whose three axes are all negated cannot be told from a field of the other
 //! hemisphere, and is not flagged. The magnetometer's columns under a map `P` explain what the
@@ -74,7 +79,7 @@ use crate::units_check::{
     tied_with, AxisMap, Moments, Reading, AS_GIVEN, INTEGRATIONS, NAMED, REVERSED, SCALED,
 };
 use crate::TimeUnit;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// The regularisation of `C`, as a fraction of `n`: it keeps `C` invertible about the axes a
 /// window did not turn about, where it explains nothing.
@@ -100,10 +105,14 @@ pub const NORM_WARM_UP: f64 = 8.0;
 /// eleven trials and the simulator's scenarios in their right units and axes, no other reading
 /// leaves less than 0.9 of the scatter that the readings as given leave unexplained (ties where
 /// the sensor turned about one axis only), nothing is flagged with a gyro bias of 2 °/s
-/// either, and the map that undoes the AK8963's `(my, mx, −mz)` leaves 0.014–0.33 of what its
+/// either, and the map that undoes the AK8963's `(my, mx, −mz)` leaves 0.005–0.33 of what its
 /// readings as given (with a bias) leave, on every recording with a window that turns enough
-/// but the simulator's magnetic disturbance (`tests/units_check.rs`).
+/// (`tests/units_check.rs`).
 pub const RATIO: f64 = 0.35;
+/// The largest gyro bias fitted for the whole recording, rad/s (5 °/s): beyond it, a bias is
+/// fitted per window (the linearisation then fails over a window, 26° at 5 °/s, and a bias
+/// per window absorbs that).
+pub const RECORDING_BIAS: f64 = 0.087;
 /// The margin of the [module documentation](self), over the readings as given and over the
 /// drift model; see [`RATIO`].
 pub const MARGIN: f64 = 0.01;
@@ -128,8 +137,9 @@ pub enum MagReading {
 /// reading it clearly does.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MagProblem {
-    /// The fraction of the readings' scatter explained as given, with a gyro bias fitted, over
-    /// the windows of `best`.
+    /// The fraction of the readings' scatter explained as given, with a gyro bias fitted (the
+    /// recording's, or each window's: the [module documentation](self)), over the windows of
+    /// `best`.
     pub as_given: f64,
     /// The fraction explained under the best other reading that explains clearly more than
     /// as given, over the windows where both turned enough.
@@ -335,30 +345,36 @@ impl WindowSums {
         Some((matrix, c))
     }
 
-    /// The scatter that the readings as given explain with a constant gyro bias `β` fitted
-    /// too (the [module documentation](self)): `θᵀg − |Σm|²/n` for the solution `θ = (h, b, β)`
-    /// of the normal equations `Nθ = g` of the model linearised about the field `h₀` that the
-    /// fit without a bias finds; at least what that fit explains (the linearisation can fall
-    /// short of it far from `h₀`). `None` where the integration turned less than
-    /// [`MIN_SPREAD`], or where `N` is singular.
-    fn explained_with_bias(&self) -> Option<f64> {
+    /// The readings as given with a constant gyro bias `β` (the [module documentation](self)):
+    /// with the field and hard iron fitted for each `β`, the scatter explained is
+    /// `E₀ + 2sᵀβ − βᵀSβ` to first order (`S`, `s`: the Schur complement of the normal
+    /// equations of `θ = (h, b, β)`, linearised about the field `h₀` of the fit without a
+    /// bias, which explains `E₀`). Returns `(E₀, s, S)`; `None` where the integration turned
+    /// less than [`MIN_SPREAD`], or where the normal equations are singular.
+    fn bias_terms(&self) -> Option<BiasTerms> {
         let as_given = MagReading::Columns(AxisMap::IDENTITY);
         let (spread, c) = self.normal_equations(as_given)?;
         let without = quadratic_form_of_inverse(spread, c);
         let h0 = matrix(&spread).cholesky()?.solve(&Vector3::from(c));
         let turn = &self.turns[AS_GIVEN];
-        let sum_m = Vector3::from(self.m);
         let (normal, g) = self.bias.mag_normal_equations(
             self.n,
             matrix(&turn.r),
             Vector3::from(turn.rotated),
-            sum_m,
+            Vector3::from(self.m),
             h0,
         );
-        let theta = normal.cholesky()?.solve(&g);
-        let explained = theta.dot(&g) - sum_m.norm_squared() / self.n;
-        // not `clamp`: `without` can round above the scatter
-        Some(explained.min(self.scatter()).max(without))
+        let fit = normal.fixed_view::<6, 6>(0, 0).into_owned().cholesky()?;
+        let cross = normal.fixed_view::<6, 3>(0, 6).into_owned();
+        let g_fit = g.fixed_rows::<6>(0).into_owned();
+        let curvature =
+            normal.fixed_view::<3, 3>(6, 6).into_owned() - cross.transpose() * fit.solve(&cross);
+        let moment = g.fixed_rows::<3>(6).into_owned() - cross.transpose() * fit.solve(&g_fit);
+        Some(BiasTerms {
+            explained: without,
+            moment,
+            curvature,
+        })
     }
 
     /// `Σ|m − m̄|²`.
@@ -380,6 +396,55 @@ impl WindowSums {
         } else {
             0.0
         }
+    }
+}
+
+/// The terms of one window's (or a sum of windows') scatter explained as given, as a function
+/// of the gyro bias `β`: `explained + 2·momentᵀβ − βᵀ·curvature·β`.
+#[derive(Clone, Copy, Debug)]
+struct BiasTerms {
+    explained: f64,
+    moment: Vector3<f64>,
+    curvature: Matrix3<f64>,
+}
+
+impl BiasTerms {
+    const ZERO: Self = Self {
+        explained: 0.0,
+        moment: Vector3::new(0.0, 0.0, 0.0),
+        curvature: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    fn add(&mut self, other: &Self) {
+        self.explained += other.explained;
+        self.moment += other.moment;
+        self.curvature += other.curvature;
+    }
+
+    fn is_finite(&self) -> bool {
+        self.explained.is_finite()
+            && self
+                .moment
+                .iter()
+                .chain(self.curvature.iter())
+                .all(|x| x.is_finite())
+    }
+
+    /// The bias that explains most, `curvature⁻¹·moment` (the curvature regularised by
+    /// `10⁻¹⁰` of its largest diagonal entry); zero where it is singular.
+    fn bias(&self) -> Vector3<f64> {
+        let ridge = self.curvature.diagonal().max() * 1e-10;
+        let curvature = self.curvature + Matrix3::identity() * ridge;
+        curvature
+            .cholesky()
+            .map_or(Vector3::zeros(), |c| c.solve(&self.moment))
+    }
+
+    /// The scatter explained with the bias `beta`, at least `explained`.
+    fn explained_with(&self, beta: Vector3<f64>) -> f64 {
+        let with =
+            self.explained + 2.0 * self.moment.dot(&beta) - beta.dot(&(self.curvature * beta));
+        with.max(self.explained)
     }
 }
 
@@ -458,10 +523,12 @@ pub(crate) struct MagCheck {
     norms: f64,
     /// By [`slot`], sums over the completed windows where both the reading's integration and
     /// the gyro's as given turned enough ([`MIN_SPREAD`]): of the scatter the reading explains,
-    /// of the scatter the readings as given explain with a gyro bias fitted, of the scatter the
-    /// drift model explains, and of the readings' scatter.
+    /// of the terms of the scatter the readings as given explain with a gyro bias, of that
+    /// scatter with each window's best bias, of the scatter the drift model explains, and of
+    /// the readings' scatter.
     explained: [f64; READINGS],
-    given: [f64; READINGS],
+    given: [BiasTerms; READINGS],
+    given_per_window: [f64; READINGS],
     drift: [f64; READINGS],
     scatter: [f64; READINGS],
 }
@@ -473,7 +540,8 @@ impl MagCheck {
         typical_log_norm: 0.0,
         norms: 0.0,
         explained: [0.0; READINGS],
-        given: [0.0; READINGS],
+        given: [BiasTerms::ZERO; READINGS],
+        given_per_window: [0.0; READINGS],
         drift: [0.0; READINGS],
         scatter: [0.0; READINGS],
     };
@@ -555,7 +623,7 @@ impl MagCheck {
         if !keep || w.n < MIN_READINGS || !(scatter.is_finite() && scatter > 0.0) {
             return;
         }
-        let Some(given) = w.explained_with_bias() else {
+        let Some(given) = w.bias_terms() else {
             return;
         };
         let drift = w.drift_explained();
@@ -566,13 +634,14 @@ impl MagCheck {
             }
         }
         let finite = |e: &f64| e.is_finite();
-        if !(finite(&given) && finite(&drift) && explained.iter().flatten().all(finite)) {
+        if !(given.is_finite() && finite(&drift) && explained.iter().flatten().all(finite)) {
             return;
         }
         for (k, e) in explained.into_iter().enumerate() {
             if let Some(e) = e {
                 self.explained[k] += e;
-                self.given[k] += given;
+                self.given[k].add(&given);
+                self.given_per_window[k] += given.explained_with(given.bias()).min(scatter);
                 self.drift[k] += drift;
                 self.scatter[k] += scatter;
             }
@@ -604,12 +673,24 @@ impl MagCheck {
         // each reading against the readings as given (with a bias) over the same windows; a
         // reading that explains no more than the drift model does there shows no turn: it is
         // not tried
+        // one bias for the recording, from the windows where the readings as given turned
+        let beta = self.given[0].bias();
+        let recording_wide = beta.norm() <= RECORDING_BIAS;
+        let given = |r: MagReading| {
+            let k = slot(r)?;
+            let explained = if recording_wide {
+                self.given[k].explained_with(beta).min(self.scatter[k])
+            } else {
+                self.given_per_window[k]
+            };
+            (self.scatter[k] > 0.0).then(|| explained / self.scatter[k])
+        };
         let mut others: Vec<(MagReading, f64, f64)> = readings()
             .filter(|r| !same_as_given.contains(r) && !contradicted(*r))
             .filter_map(|r| {
                 let e = self.explained(r)?;
                 let drift = self.fraction(r, &self.drift)?;
-                (e >= drift + MARGIN).then_some((r, e, self.fraction(r, &self.given)?))
+                (e >= drift + MARGIN).then_some((r, e, given(r)?))
             })
             .collect();
         let clearly_better =

@@ -75,7 +75,7 @@ const PLAUSIBLE_NORM_RATIO: f64 = 3.0;
 /// summed (to first order, exact enough for the turns of a few rows) and integrated once, which
 /// keeps the check's cost in `dlkf filter` at about 3.9 % of the command's instructions
 /// (callgrind, the `magnetic-disturbance` record: 15.7 million of 404.1 million, with the 47 axis
-/// maps), 10.8 % with the magnetometer's and the bias fits (47.2 million of 435.7 million).
+/// maps), 10.9 % with the magnetometer's and the bias fits (47.3 million of 435.8 million).
 const STRIDE: u64 = 4;
 /// The largest rotation in one row that the check integrates, rad: a larger one is a glitch
 /// (the row is left out), and bounding it keeps the integration finite.

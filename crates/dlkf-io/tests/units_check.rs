@@ -242,7 +242,7 @@ impl Checks {
         if let Some(UnitProblem::Magnetometer(p)) = found {
             let undo = MagReading::Columns(AK8963);
             assert!(names(&self.mag_ak8963, &p, undo), "{name}: {p:?}");
-            // 0.014–0.33 (the check flags at 0.35; the slow translations of BROAD's trials 12
+            // 0.005–0.33 (the check flags at 0.35; the slow translations of BROAD's trials 12
             // and 14 are the closest, 0.33 and 0.22)
             let ratio = (1.0 - p.best) / (1.0 - p.as_given);
             assert!(ratio < 0.33, "{name}: {ratio} {p:?}");
@@ -344,8 +344,8 @@ fn shipped_broad_trials() {
     let files = common::trials(&dir);
     assert_eq!(files.len(), 3, "{}", dir.display());
     // of the 18 gyro mistakes on the three trials; the magnetometer's: two of the six on 07
-    // and two on 14
-    assert_eq!(check_trials(&files), [8, 4]);
+    // and four on 14
+    assert_eq!(check_trials(&files), [8, 6]);
 }
 
 #[test]
@@ -361,7 +361,7 @@ fn broad_subset_when_present() {
     }
     // of the 66 gyro mistakes on the eleven trials; the magnetometer's shows all six on 16
     // and 21, where the accelerometer's shows none
-    assert_eq!(check_trials(&files), [27, 26]);
+    assert_eq!(check_trials(&files), [27, 29]);
 }
 
 /// The rows of a scenario (seed 0) as `dlkf filter` reads them.
@@ -396,10 +396,8 @@ fn simulated_scenarios() {
             _ => [t; 3],
         };
         // the self-balancing vehicle pitches a few degrees and turns little: no window turns
-        // enough for the magnetometer's check; the magnetic disturbance leaves 0.09 of the
-        // scatter unexplained in the right axes, more than a third (`RATIO`) of what the
-        // AK8963's readings as given leave with a gyro bias fitted
-        let turns = !["static", "self-balancing-vehicle", "magnetic-disturbance"].contains(&name);
+        // enough for the magnetometer's check
+        let turns = !["static", "self-balancing-vehicle"].contains(&name);
         let flags = Flags {
             tilts: t,
             reverses: t,
@@ -412,7 +410,7 @@ fn simulated_scenarios() {
     }
     // of the 48 gyro mistakes on the eight scenarios; the magnetometer's on turntable-static
     // and the pedestrian scenarios
-    assert_eq!(sum, [16, 13]);
+    assert_eq!(sum, [16, 16]);
 }
 
 /// A sensor tumbling at a constant body rate of (0.5, 0.2, 0.1) rad/s for 30 s at 100 Hz, with
