@@ -170,8 +170,11 @@ impl BiasSums {
 
     /// The magnetometer's normal equations `(N, g)` of `θ = (h, b, β)` (field, hard iron, bias)
     /// for a window of `n` readings with `Σ R = sum_r`, `Σ R m = rotated` and `Σ m = sum_m`,
-    /// about the field `h0`; `N` is regularised by `10⁻¹⁰` of its largest diagonal entry, so
-    /// that it stays positive definite about the axes the window did not turn about.
+    /// about the field `h0`; `N` is regularised so that it stays positive definite about the
+    /// axes the window did not turn about: the field's and hard iron's block by `10⁻¹⁰` of its
+    /// largest diagonal entry, the bias's by `10⁻¹⁰` of its own (which grows with the square
+    /// of the field: one ridge for both, in nT, swamped the field's block and made the results
+    /// depend on the magnetometer's unit, a review found).
     pub(crate) fn mag_normal_equations(
         &self,
         n: f64,
@@ -189,8 +192,12 @@ impl BiasSums {
             [h_beta.transpose(), b_beta.transpose(), self.bias_block(h0)],
         ];
         let mut normal = SMatrix::<f64, 9, 9>::from_fn(|i, j| blocks[i / 3][j / 3][(i % 3, j % 3)]);
-        let ridge = normal.diagonal().max() * 1e-10;
-        normal += SMatrix::<f64, 9, 9>::identity() * ridge;
+        let diagonal = normal.diagonal();
+        let fit = diagonal.fixed_rows::<6>(0).max() * 1e-10;
+        let bias = diagonal.fixed_rows::<3>(6).max() * 1e-10;
+        for i in 0..9 {
+            normal[(i, i)] += if i < 6 { fit } else { bias };
+        }
         let g_beta = self.bias_moment(h0);
         let g = SVector::<f64, 9>::from_fn(|i, _| [rotated, sum_m, g_beta][i / 3][i % 3]);
         (normal, g)

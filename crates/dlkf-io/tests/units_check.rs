@@ -841,6 +841,53 @@ fn every_other_order_and_sign_of_the_magnetometer_columns_is_named() {
     );
 }
 
+/// The magnetometer's unit does not matter (docs/cli.md: its columns may be in any unit): the
+/// swings of `swinging_or_turning_with_a_gyro_bias_is_no_axis_mistake` with a bias of 2 °/s
+/// across their axis, and the sensor turning about each of its axes, give the same fractions
+/// with readings in nT, in µT and in hundreds of µT, and the same findings (a review found the
+/// AK8963's axes missed in nT, where one regularisation for the bias's and the field's blocks
+/// swamped the field's).
+#[test]
+fn the_magnetometer_unit_does_not_matter() {
+    let records = [
+        swinging((100.0, 60.0), &pendulum(0, 15.0), [0.0, 2.0, 0.0], &|_| {
+            [0.0; 3]
+        }),
+        swinging((100.0, 60.0), &pendulum(1, 15.0), [2.0, 0.0, 0.0], &|_| {
+            [0.0; 3]
+        }),
+        turning_about_each_axis(),
+    ];
+    for (k, record) in records.iter().enumerate() {
+        let scaled = |scale: f64| -> Vec<ImuSample> {
+            record
+                .iter()
+                .map(|s| ImuSample {
+                    mag: s.mag.map(|m| m.map(|x| x * scale)),
+                    ..*s
+                })
+                .collect()
+        };
+        let (right, ak8963) = right_and_ak8963(record);
+        let undo = MagReading::Columns(AK8963);
+        let found = ak8963.mag_problem().expect("found in µT");
+        for scale in [1e3, 1e-2] {
+            let (right_scaled, ak8963_scaled) = right_and_ak8963(&scaled(scale));
+            assert_eq!(right_scaled.problem(), None, "{k}: ×{scale}");
+            let p = ak8963_scaled.mag_problem();
+            let close = |a: f64, b: f64| (a - b).abs() < 1e-6;
+            assert!(
+                p.is_some_and(|p| close(p.as_given, found.as_given) && close(p.best, found.best)),
+                "{k}: ×{scale}: {p:?} against {found:?}"
+            );
+            for (check, scaled_check) in [(&right, &right_scaled), (&ak8963, &ak8963_scaled)] {
+                let (a, b) = (check.mag_explained(undo), scaled_check.mag_explained(undo));
+                assert!(a.zip(b).is_some_and(|(a, b)| close(a, b)), "{k}: ×{scale}");
+            }
+        }
+    }
+}
+
 /// A level sensor turning about the vertical only (a vehicle, a turntable) at 0.4–1.5 rad/s
 /// for 60 s at 100 Hz, with a magnetometer (NED field, hard iron), noise-free.
 fn turning_about_the_vertical() -> Vec<ImuSample> {
