@@ -74,9 +74,7 @@ impl RecordingBias {
     /// most, or with `β` shortened to [`MAX_BIAS`] (`H̃` regularised by `10⁻¹⁰` of its largest
     /// diagonal entry); 0 where `H̃` is singular.
     pub(crate) fn gain(&self) -> f64 {
-        let ridge = self.curvature.diagonal().max() * 1e-10;
-        let curvature = self.curvature + Matrix3::identity() * ridge;
-        let Some(beta) = curvature.cholesky().map(|c| c.solve(&self.moment)) else {
+        let Some(beta) = best_bias(&self.curvature, &self.moment) else {
             return 0.0;
         };
         let beta = beta * f64::min(1.0, MAX_BIAS / beta.norm());
@@ -87,6 +85,15 @@ impl RecordingBias {
             0.0
         }
     }
+}
+
+/// The bias `β = curvature⁻¹·moment` that maximises `c·momentᵀβ − (c/2)·βᵀ·curvature·β`
+/// (any `c > 0`), the curvature regularised by `10⁻¹⁰` of its largest diagonal entry; `None`
+/// where it is singular.
+pub(crate) fn best_bias(curvature: &Matrix3<f64>, moment: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let ridge = curvature.diagonal().max() * 1e-10;
+    let regularised = curvature + Matrix3::identity() * ridge;
+    regularised.cholesky().map(|c| c.solve(moment))
 }
 
 /// A 3×3 matrix, rows first.

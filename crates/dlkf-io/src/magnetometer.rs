@@ -74,7 +74,7 @@
 //! and 100 Hz up to 3.4°, but at 30 rad/s up to 52°, so that fast spins show less (under every
 //! reading alike), as do slow accelerometers.
 
-use crate::bias::{matrix, BiasSums, Matrix};
+use crate::bias::{best_bias, matrix, BiasSums, Matrix};
 use crate::units_check::{
     tied_with, AxisMap, Moments, Reading, AS_GIVEN, INTEGRATIONS, NAMED, REVERSED, SCALED,
 };
@@ -433,11 +433,7 @@ impl BiasTerms {
     /// The bias that explains most, `curvature⁻¹·moment` (the curvature regularised by
     /// `10⁻¹⁰` of its largest diagonal entry); zero where it is singular.
     fn bias(&self) -> Vector3<f64> {
-        let ridge = self.curvature.diagonal().max() * 1e-10;
-        let curvature = self.curvature + Matrix3::identity() * ridge;
-        curvature
-            .cholesky()
-            .map_or(Vector3::zeros(), |c| c.solve(&self.moment))
+        best_bias(&self.curvature, &self.moment).unwrap_or_else(Vector3::zeros)
     }
 
     /// The scatter explained with the bias `beta`, at least `explained`.
@@ -637,11 +633,12 @@ impl MagCheck {
         if !(given.is_finite() && finite(&drift) && explained.iter().flatten().all(finite)) {
             return;
         }
+        let given_per_window = given.explained_with(given.bias()).min(scatter);
         for (k, e) in explained.into_iter().enumerate() {
             if let Some(e) = e {
                 self.explained[k] += e;
                 self.given[k].add(&given);
-                self.given_per_window[k] += given.explained_with(given.bias()).min(scatter);
+                self.given_per_window[k] += given_per_window;
                 self.drift[k] += drift;
                 self.scatter[k] += scatter;
             }
@@ -670,9 +667,6 @@ impl MagCheck {
         contradicted: impl Fn(MagReading) -> bool,
     ) -> Option<MagProblem> {
         let same_as_given = [AxisMap::IDENTITY, AxisMap::REVERSED].map(MagReading::Columns);
-        // each reading against the readings as given (with a bias) over the same windows; a
-        // reading that explains no more than the drift model does there shows no turn: it is
-        // not tried
         // one bias for the recording, from the windows where the readings as given turned
         let beta = self.given[0].bias();
         let recording_wide = beta.norm() <= RECORDING_BIAS;
@@ -685,6 +679,9 @@ impl MagCheck {
             };
             (self.scatter[k] > 0.0).then(|| explained / self.scatter[k])
         };
+        // each reading against the readings as given (with a bias) over the same windows; a
+        // reading that explains no more than the drift model does there shows no turn: it is
+        // not tried
         let mut others: Vec<(MagReading, f64, f64)> = readings()
             .filter(|r| !same_as_given.contains(r) && !contradicted(*r))
             .filter_map(|r| {
