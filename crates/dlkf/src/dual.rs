@@ -346,6 +346,7 @@ impl<T: Real> Dlkf<T> {
         &self,
         g: &GravityState<T>,
         z: &Vector3<T>,
+        measurement: &Vector3<T>,
         direct: bool,
     ) -> Result<(T, bool), Rejection> {
         if self.in_startup() {
@@ -362,7 +363,7 @@ impl<T: Real> Dlkf<T> {
             r = c.lowpass_std * c.lowpass_std;
         }
         if let (Some(gate), false) = (self.norm_gate(), direct) {
-            if self.sustained(gate, g, z) {
+            if self.sustained(gate, g, z, measurement) {
                 return Err(Rejection::SustainedAcceleration);
             }
         }
@@ -380,17 +381,28 @@ impl<T: Real> Dlkf<T> {
         Ok((r, inside))
     }
 
-    /// Whether [`LowpassNormGate`] skips the low-passed vector for the raw gravity sample `z`:
-    /// its averaged deviation is beyond `max_deviation`, except for a raw sample on the far side
-    /// with a quiet gyro (the low-pass shrinks across a turn the gyro missed, and the stage must
-    /// restart, §6: hence the raw sample, not the low-passed one) and, before a rest norm is
-    /// known, after `max_skip_time` of it.
+    /// Whether [`LowpassNormGate`] skips the low-passed vector `measurement` for the raw gravity
+    /// sample `z`: its averaged deviation is beyond `max_deviation`, or it points into the other
+    /// hemisphere than the prediction (in a slow loop the low-passed vector passes through a
+    /// norm of about `g` while pointing nearly opposite gravity, docs/extensions.md §1b); except
+    /// for a raw sample on the far side with a quiet gyro (the low-pass shrinks across a turn the
+    /// gyro missed, and the stage must restart, §6: hence the raw sample, not the low-passed one)
+    /// and, before a rest norm is known, after `max_skip_time` of a deviation beyond
+    /// `max_deviation`.
     #[inline(always)]
-    fn sustained(&self, gate: &LowpassNormGate<T>, g: &GravityState<T>, z: &Vector3<T>) -> bool {
+    fn sustained(
+        &self,
+        gate: &LowpassNormGate<T>,
+        g: &GravityState<T>,
+        z: &Vector3<T>,
+        measurement: &Vector3<T>,
+    ) -> bool {
+        let x = to_na(g.kf.vector);
         let recovering = g.rest_norm.is_none() && g.sustained_time > gate.max_skip_time;
-        g.lowpass_norm_deviation >= gate.max_deviation
+        let opposite = measurement.dot(&x) < T::zero();
+        (g.lowpass_norm_deviation >= gate.max_deviation || opposite)
             && !recovering
-            && !self.on_far_side(z, &to_na(g.kf.vector))
+            && !self.on_far_side(z, &x)
     }
 
     /// How the gravity stage starts at the raw gravity sample `z`: with the start-up's
@@ -581,7 +593,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let before = to_na(g.kf.vector);
         let rest_finite =
             self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias);
-        let report = match self.accel_variance(&g, &z, direct) {
+        let report = match self.accel_variance(&g, &z, &measurement, direct) {
             Err(reason) => {
                 g.far_side_time = T::zero(); // "in a row": a skipped sample breaks the run
                 gated(reason, &measurement, &before)

@@ -67,7 +67,8 @@ pub enum Rejection {
     /// The angle between the measured and the predicted gravity exceeds the innovation gate.
     AccelerationInnovation,
     /// The low-passed accelerometer vector's norm has stayed [`crate::LowpassNormGate`]'s
-    /// `max_deviation` or more from `g`: a sustained acceleration (a turn, a loop) that the
+    /// `max_deviation` or more from `g`, or the vector points more than 90° from the predicted
+    /// gravity while the gyro reports a turn: a sustained acceleration (a turn, a loop) that the
     /// low-pass could not average out. The sample still fed the low-pass and the timers.
     SustainedAcceleration,
     /// The magnetometer sample is bit-identical to the previous one (a held value, not a new
@@ -104,7 +105,7 @@ impl core::fmt::Display for Rejection {
                 "accelerometer direction far from the predicted gravity"
             }
             Self::SustainedAcceleration => {
-                "low-passed accelerometer norm away from gravity (sustained acceleration)"
+                "low-passed accelerometer away from gravity (sustained acceleration)"
             }
             Self::RepeatedSample => "magnetometer sample repeats the previous one",
             Self::StageDisabled => "magnetic stage switched off",

@@ -218,7 +218,9 @@ pub struct AccelConsistency<T> {
 /// it. The deviation `| ‖a_f‖ − g_ref |` is itself low-passed with `averaging_time` (so that a
 /// shock, which the low-pass spreads over its time constant, does not close the gate); at
 /// `max_deviation` or beyond, the low-passed vector is skipped
-/// ([`crate::Rejection::SustainedAcceleration`]) and the gyro carries the attitude. `g_ref` is
+/// ([`crate::Rejection::SustainedAcceleration`]) and the gyro carries the attitude; so is a
+/// low-passed vector more than 90° from the predicted gravity (in a slow loop it passes through
+/// a norm of about `g` while pointing nearly opposite gravity), whatever its norm. `g_ref` is
 /// the nearer of `gravity` and the accelerometer's own magnitude at the last rest phase
 /// (`rest_bias`'s detector), so that an accelerometer whose norm is off passes; before the
 /// first rest it is `gravity`, and the gate then lets samples through again after
@@ -231,7 +233,7 @@ pub struct AccelConsistency<T> {
 pub struct LowpassNormGate<T> {
     /// The averaged deviation `| ‖a_f‖ − g_ref |` at or beyond which the low-passed vector is
     /// skipped, m/s² (> 0). Default 0.8 m/s² (tuned: 0.7 and below made the BROAD trials worse,
-    /// 1.0 let a 2 g loop of 25 s through; docs/extensions.md §1b).
+    /// 1.2 lets a 1.5 g loop of 40 s through; docs/extensions.md §1b).
     pub max_deviation: T,
     /// Time constant of the deviation's own low-pass, s (> 0). Default 1 s.
     pub averaging_time: T,

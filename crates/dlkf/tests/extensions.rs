@@ -391,7 +391,7 @@ fn the_low_pass_norm_gate_holds_the_tilt_through_loops_and_turns() {
     };
     // name, motion, seconds, and worst tilt error bounds (°): the default below, without the
     // gate above, paper() below
-    let cases: [(&str, Box<Motion>, f64, [f64; 3]); 8] = [
+    let cases: [(&str, Box<Motion>, f64, [f64; 3]); 9] = [
         (
             "1.5 g loop of 10 s",
             Box::new(vertical_loop(1.5, 10.0)),
@@ -409,6 +409,15 @@ fn the_low_pass_norm_gate_holds_the_tilt_through_loops_and_turns() {
             Box::new(vertical_loop(3.0, 10.0)),
             20.0,
             [1.0, 100.0, 1.0],
+        ),
+        // slow: the low-passed vector passes through a norm of about g while pointing nearly
+        // opposite gravity (the norm alone let it through: 97° off); paper() restarts at the top
+        // (§6), where its raw samples have the norm g and point opposite gravity
+        (
+            "2 g loop of 40 s",
+            Box::new(vertical_loop(2.0, 40.0)),
+            80.0,
+            [1.0, 170.0, 170.0],
         ),
         (
             "45° turn, 25 m/s",
