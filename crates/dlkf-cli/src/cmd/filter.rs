@@ -230,11 +230,11 @@ fn no_estimate(reader: &ImuReader) -> anyhow::Error {
 /// and the rows with an estimate and with a heading.
 #[derive(Default)]
 struct RowTallies {
-    gyro_rejected: (u64, Option<String>),
+    gyro_rejected: Tally,
     /// In the order of [`GLITCH_LIMITS`].
-    glitches: [(u64, Option<String>); 4],
-    numerical: (u64, Option<String>),
-    stage_restarts: (u64, Option<String>),
+    glitches: [Tally; 4],
+    numerical: Tally,
+    stage_restarts: Tally,
     estimated: u64,
     headed: u64,
 }
@@ -255,7 +255,7 @@ impl RowTallies {
             if strict {
                 anyhow::bail!("{at}: the filter rejected the gyro sample ({reason}), expected an angular rate a sensor can report");
             }
-            count(&mut self.gyro_rejected, format!("{at}: {reason}"));
+            self.gyro_rejected.note(reader, format!("{at}: {reason}"));
         }
         let skipped = [
             used.accel_glitch,
@@ -279,13 +279,13 @@ impl RowTallies {
                     limit.expected
                 );
             }
-            count(&mut self.glitches[k], at);
+            self.glitches[k].note(reader, at);
         }
         if used.numerical {
-            count(&mut self.numerical, place(reader));
+            self.numerical.note(reader, place(reader));
         }
         if used.restarted {
-            count(&mut self.stage_restarts, place(reader));
+            self.stage_restarts.note(reader, place(reader));
         }
         self.estimated += u64::from(estimate.is_some());
         self.headed += u64::from(estimate.is_some_and(|e| e.yaw().is_some()));
@@ -294,13 +294,13 @@ impl RowTallies {
 
     /// The warnings of the rejected gyro samples and of the glitches.
     fn warn_rejections(&self) {
-        if let (n, Some(first)) = &self.gyro_rejected {
+        if let Some((n, first)) = self.gyro_rejected.seen() {
             eprintln!(
                 "dlkf: warning: the filter rejected the gyro sample of {n} row(s), which were not propagated (first: {first}; use --strict to reject them)"
             );
         }
-        for (limit, (n, first)) in GLITCH_LIMITS.iter().zip(&self.glitches) {
-            if let Some(first) = first {
+        for (limit, tally) in GLITCH_LIMITS.iter().zip(&self.glitches) {
+            if let Some((n, first)) = tally.seen() {
                 eprintln!(
                     "dlkf: warning: {n} {} reading(s) {} were skipped as glitches (first: {first}; use --strict to reject them)",
                     limit.sensor, limit.beyond
@@ -311,12 +311,12 @@ impl RowTallies {
 
     /// The warnings of the restarts of a stage and of the numerical failures.
     fn warn_restarts_and_failures(&self) {
-        if let (n, Some(first)) = &self.stage_restarts {
+        if let Some((n, first)) = self.stage_restarts.seen() {
             eprintln!(
                 "dlkf: warning: {n} row(s) started a stage again from their accelerometer or magnetometer reading, which lay on the far side of the estimate: the sensor turned without the gyro reporting it (saturated or lost? a wrong gyro axis, sign or unit?); the orientation jumps there (first: {first})"
             );
         }
-        if let (n, Some(first)) = &self.numerical {
+        if let Some((n, first)) = self.numerical.seen() {
             eprintln!(
                 "dlkf: warning: the accelerometer or magnetometer update of {n} row(s) failed numerically and was skipped (first: {first}); expected settings and values of sensible magnitude (check the noise settings and the units)"
             );
@@ -339,12 +339,10 @@ struct StreamNotes {
     gap_told: bool,
     rows: u64,
     /// Timestamps earlier than the previous row's.
-    restarts: (u64, Option<String>),
+    restarts: Tally,
     /// Gaps: time steps at which the filter started again ([`RESTARTED`]), and time steps longer
     /// than [`dlkf_io::units_check::LONG_STEP`] it propagated across ([`PROPAGATED`]).
-    gaps: [(u64, Option<String>); 2],
-    /// The line of the first gap of each kind.
-    first_gap_lines: [u64; 2],
+    gaps: [Tally; 2],
 }
 
 /// On a live input the unit check is asked every this many rows until it finds a mistake.
@@ -370,9 +368,8 @@ impl StreamNotes {
             unit_told: false,
             gap_told: false,
             rows: 0,
-            restarts: (0, None),
+            restarts: Tally::default(),
             gaps: Default::default(),
-            first_gap_lines: [0; 2],
         }
     }
 
@@ -395,10 +392,10 @@ impl StreamNotes {
                 "{}: the timestamp went back from {p} s to {s} s",
                 place(reader)
             );
-            if self.live && self.restarts.1.is_none() {
+            if self.live && self.restarts.first.is_none() {
                 eprintln!("dlkf: warning: {first}: {RESTART} ({LATER})");
             }
-            count(&mut self.restarts, first);
+            self.restarts.note(reader, first);
         }
         went_back
     }
@@ -430,10 +427,7 @@ impl StreamNotes {
                     dlkf_io::four_decimals(t - p),
                     dlkf_io::Shortest(p)
                 );
-                if self.gaps[kind].1.is_none() {
-                    self.first_gap_lines[kind] = reader.line();
-                }
-                count(&mut self.gaps[kind], first);
+                self.gaps[kind].note(reader, first);
             }
         }
         if self.live && self.rows % LIVE_UNIT_CHECK_ROWS == 0 {
@@ -463,8 +457,9 @@ impl StreamNotes {
         }
         let first = self
             .told_gaps(problem.as_ref())
-            .filter_map(|kind| Some((kind, self.gaps[kind].1.as_ref()?)))
-            .min_by_key(|&(kind, _)| self.first_gap_lines[kind]);
+            .filter_map(|kind| Some((kind, self.gaps[kind].first.as_ref()?)))
+            .min_by_key(|&(_, &(_, line))| line)
+            .map(|(kind, (first, _))| (kind, first));
         if let Some((kind, first)) = first {
             eprintln!("dlkf: warning: {first}: {} ({LATER})", GAP_MEANING[kind]);
             self.gap_told = true;
@@ -480,11 +475,11 @@ impl StreamNotes {
                 reader.bad_rows()
             );
         }
-        if let (n, Some(first)) = &self.restarts {
+        if let Some((n, first)) = self.restarts.seen() {
             eprintln!("dlkf: warning: the timestamps went back {n} time(s), each {RESTART} (first: {first})");
         }
         for kind in self.told_gaps(problem) {
-            if let (n, Some(first)) = &self.gaps[kind] {
+            if let Some((n, first)) = self.gaps[kind].seen() {
                 let step = match (kind, self.max_time_step) {
                     (RESTARTED, Some(max)) => max,
                     _ => dlkf_io::units_check::LONG_STEP,
@@ -504,10 +499,26 @@ fn place(reader: &ImuReader) -> String {
     format!("{}: line {}", reader.file(), reader.line())
 }
 
-/// Counts one more in `counter`, keeping the first's description.
-fn count(counter: &mut (u64, Option<String>), first: String) {
-    counter.0 += 1;
-    counter.1.get_or_insert(first);
+/// How many rows something happened at, and the first of them: its message and line.
+#[derive(Default)]
+struct Tally {
+    n: u64,
+    first: Option<(String, u64)>,
+}
+
+impl Tally {
+    /// Counts the row `reader` read last, with its `message` if it is the first.
+    fn note(&mut self, reader: &ImuReader, message: String) {
+        self.n += 1;
+        self.first.get_or_insert((message, reader.line()));
+    }
+
+    /// The count and the first message, if anything was counted.
+    fn seen(&self) -> Option<(u64, &str)> {
+        self.first
+            .as_ref()
+            .map(|(message, _)| (self.n, message.as_str()))
+    }
 }
 
 /// Whether `path` is read as it arrives (standard input, a pipe, a FIFO), not a file.
