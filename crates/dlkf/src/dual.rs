@@ -34,6 +34,18 @@ pub const FAR_SIDE_RESTART_TIME: f64 = 1.0;
 /// keeps this restart from acting, not the one after a collapse.
 pub const FAR_SIDE_MAX_RATE: f64 = 0.087;
 
+/// The longest the low-pass norm gate ([`crate::LowpassNormGate`]) skips a low-passed vector
+/// for pointing into the other hemisphere than the predicted gravity, in a row, s; after that
+/// the estimate, not the low-pass, is taken to be wrong and the vector is used again.
+///
+/// In a slow loop the low-passed vector passes through a norm of about `g` while pointing nearly
+/// opposite gravity, for 10–23 s in the 1.5–3 g loops of 40–60 s a review measured (34 s in a
+/// 2 g loop of 70 s). But an estimate more than 90° off (a turn the gyro missed, a stale state
+/// restored) sees the same while the sensor keeps turning faster than [`FAR_SIDE_MAX_RATE`]
+/// (below it, [`FAR_SIDE_RESTART_TIME`] restarts the stage): without a limit it stayed wrong
+/// for as long as the sensor moved.
+pub const MAX_OPPOSITE_TIME: f64 = 30.0;
+
 /// Values derived once from [`Settings`] (VQF's "coefficients"): what the update equations use.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
@@ -274,8 +286,9 @@ impl<T: Real> Dlkf<T> {
     /// low-passed vector, or the raw sample that replaced it) with the rest detector's new state
     /// `rest`: the accelerometer's norm at rest [`GravityState::rest_norm`] (m/s², from a
     /// reading within `g/2` of `g`), the deviation of `‖measurement‖` from the nearer of it and
-    /// `gravity` (m/s²) low-passed with `averaging_time`, and how long that has stayed beyond
-    /// `max_deviation` (s). Nothing without the gate.
+    /// `gravity` (m/s²) low-passed with `averaging_time`, how long that has stayed beyond
+    /// `max_deviation` (s), and how long `measurement` has pointed into the other hemisphere than
+    /// the predicted gravity ([`GravityState::opposite_time`], s). Nothing without the gate.
     #[inline(always)]
     fn update_norm_gate(
         &self,
@@ -304,6 +317,11 @@ impl<T: Real> Dlkf<T> {
             g.lowpass_norm_deviation + (deviation - g.lowpass_norm_deviation) * a;
         g.sustained_time = if g.lowpass_norm_deviation >= gate.max_deviation {
             g.sustained_time + g.since_sample
+        } else {
+            T::zero()
+        };
+        g.opposite_time = if measurement.dot(&to_na(g.kf.vector)) < T::zero() {
+            g.opposite_time + g.since_sample
         } else {
             T::zero()
         };
@@ -383,8 +401,9 @@ impl<T: Real> Dlkf<T> {
 
     /// Whether [`LowpassNormGate`] skips the low-passed vector `measurement` for the raw gravity
     /// sample `z`: its averaged deviation is beyond `max_deviation`, or it points into the other
-    /// hemisphere than the prediction (in a slow loop the low-passed vector passes through a
-    /// norm of about `g` while pointing nearly opposite gravity, docs/extensions.md §1b); except
+    /// hemisphere than the prediction, for at most [`MAX_OPPOSITE_TIME`] in a row (in a slow loop
+    /// the low-passed vector passes through a norm of about `g` while pointing nearly opposite
+    /// gravity, docs/extensions.md §1b); except
     /// for a raw sample on the far side with a quiet gyro (the low-pass shrinks across a turn the
     /// gyro missed, and the stage must restart, §6: hence the raw sample, not the low-passed one)
     /// and, before a rest norm is known, after `max_skip_time` of a deviation beyond
@@ -399,7 +418,8 @@ impl<T: Real> Dlkf<T> {
     ) -> bool {
         let x = to_na(g.kf.vector);
         let recovering = g.rest_norm.is_none() && g.sustained_time > gate.max_skip_time;
-        let opposite = measurement.dot(&x) < T::zero();
+        let opposite =
+            measurement.dot(&x) < T::zero() && g.opposite_time <= T::lit(MAX_OPPOSITE_TIME);
         (g.lowpass_norm_deviation >= gate.max_deviation || opposite)
             && !recovering
             && !self.on_far_side(z, &x)
@@ -469,6 +489,7 @@ impl<T: Real> Dlkf<T> {
             far_side_time: T::zero(),
             lowpass_norm_deviation: T::zero(),
             sustained_time: T::zero(),
+            opposite_time: T::zero(),
             rest_norm: None,
         });
         self.state.time = T::zero();
@@ -611,6 +632,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
                     if outcome == Outcome::Restarted {
                         g.filtered = from_na(&z); // a low-pass across the turn means nothing
                         (g.lowpass_norm_deviation, g.sustained_time) = (T::zero(), T::zero());
+                        g.opposite_time = T::zero();
                         g.far_side_time = T::zero();
                         // the field estimate, propagated by the same gyro, is as wrong: the
                         // next magnetometer sample initialises the magnetic stage again. Now,

@@ -74,7 +74,9 @@ pub use calibration::{
     Calibration, CalibrationEntry, CalibrationError, CalibrationSection, ImuCalibration,
     ImuCalibrationError,
 };
-pub use dual::{Coefficients, Dlkf, StateError, FAR_SIDE_MAX_RATE, FAR_SIDE_RESTART_TIME};
+pub use dual::{
+    Coefficients, Dlkf, StateError, FAR_SIDE_MAX_RATE, FAR_SIDE_RESTART_TIME, MAX_OPPOSITE_TIME,
+};
 pub use estimate::Estimate;
 pub use euler::EulerAngles;
 pub use filter::OrientationFilter;

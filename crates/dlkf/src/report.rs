@@ -68,8 +68,10 @@ pub enum Rejection {
     AccelerationInnovation,
     /// The low-passed accelerometer vector's norm has stayed [`crate::LowpassNormGate`]'s
     /// `max_deviation` or more from `g`, or the vector points more than 90° from the predicted
-    /// gravity while the gyro reports a turn: a sustained acceleration (a turn, a loop) that the
-    /// low-pass could not average out. The sample still fed the low-pass and the timers.
+    /// gravity (for at most [`crate::MAX_OPPOSITE_TIME`] in a row): a sustained acceleration (a
+    /// turn, a loop) that the low-pass could not average out. Not for a raw sample on the far
+    /// side with a quiet gyro (a turn the gyro missed). The sample still fed the low-pass and the
+    /// timers.
     SustainedAcceleration,
     /// The magnetometer sample is bit-identical to the previous one (a held value, not a new
     /// measurement).

@@ -83,10 +83,14 @@ impl<T: Real> BiasState<T> {
     pub(crate) fn update_at_rest(&mut self, s: &RestBias<T>, gyro: &Vector3<T>) {
         let innovation_variance = self.variance + s.measurement_std * s.measurement_std;
         let b = to_na(self.bias);
-        // innovation gate (χ², 3 dof, p ≈ 0.001): a sample that disagrees with the bias estimate
-        // by more than its uncertainty allows is motion, not bias (e.g. the slow start of a move
-        // that the detector, lagging by its low-pass, still calls rest)
-        if (gyro - b).norm_squared() > T::lit(16.0) * innovation_variance {
+        // innovation gate, 4σ per axis: a sample that disagrees with the bias estimate by more
+        // than its uncertainty allows is motion, not bias (the slow start of a move that the
+        // detector, lagging by its low-pass, still calls rest; a slow swing). Per axis, as the
+        // clip: with the default 0.5 °/s initial uncertainty the first samples may lie 2.06 °/s
+        // from zero on every axis, beyond the 2 °/s clip (as a 3-D χ² radius, 2.06 °/s in all,
+        // a bias of 1.5 °/s on each axis was never learned)
+        let d = (gyro - b).amax();
+        if d * d > T::lit(16.0) * innovation_variance {
             return;
         }
         let k = self.variance / innovation_variance;

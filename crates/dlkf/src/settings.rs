@@ -172,7 +172,9 @@ pub struct RestBias<T> {
     pub measurement_std: T,
     /// Bias random walk, rad/s/√s. Default 1e-4.
     pub random_walk: T,
-    /// Initial one-sigma bias uncertainty, rad/s. Default 0.5 °/s.
+    /// Initial one-sigma bias uncertainty, rad/s. Default 0.5 °/s. It also sets how far from zero
+    /// the first samples at rest may lie per axis (4σ: 2.06 °/s with the default noise), so keep
+    /// it at least a quarter of `clip`.
     pub initial_std: T,
     /// Largest plausible bias magnitude per axis, rad/s; estimates are clipped to it. Default 2 °/s.
     pub clip: T,
@@ -220,7 +222,8 @@ pub struct AccelConsistency<T> {
 /// `max_deviation` or beyond, the low-passed vector is skipped
 /// ([`crate::Rejection::SustainedAcceleration`]) and the gyro carries the attitude; so is a
 /// low-passed vector more than 90° from the predicted gravity (in a slow loop it passes through
-/// a norm of about `g` while pointing nearly opposite gravity), whatever its norm. `g_ref` is
+/// a norm of about `g` while pointing nearly opposite gravity), whatever its norm, for at most
+/// [`crate::MAX_OPPOSITE_TIME`] in a row (then the estimate is taken to be wrong). `g_ref` is
 /// the nearer of `gravity` and the accelerometer's own magnitude at the last rest phase
 /// (`rest_bias`'s detector), so that an accelerometer whose norm is off passes; before the
 /// first rest it is `gravity`, and the gate then lets samples through again after

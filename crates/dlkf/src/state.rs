@@ -74,6 +74,11 @@ pub struct GravityState<T> {
     /// beyond, s. Zero when absent from a serialised state.
     #[cfg_attr(feature = "serde", serde(default))]
     pub sustained_time: T,
+    /// How long the low-passed vector has pointed into the other hemisphere than the predicted
+    /// gravity, in a row, s (with [`crate::LowpassNormGate`]; see [`crate::MAX_OPPOSITE_TIME`]).
+    /// Zero when absent from a serialised state.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub opposite_time: T,
     /// The accelerometer's magnitude the last time the rest detector reported rest (its
     /// low-passed reading, if within `g/2` of `g`), m/s², with [`crate::LowpassNormGate`]: the reference of its norm
     /// test, so that an accelerometer whose norm is off is measured against itself. `None`
@@ -194,6 +199,7 @@ impl<T: Real> GravityState<T> {
                 self.far_side_time,
                 self.lowpass_norm_deviation,
                 self.sustained_time,
+                self.opposite_time,
             ])
             && self.since_consistent.is_none_or(|t| t.is_finite())
             && self.rest_norm.is_none_or(|n| n.is_finite())
@@ -309,6 +315,7 @@ impl<T: Real> State<T> {
                 g.far_side_time,
                 g.lowpass_norm_deviation,
                 g.sustained_time,
+                g.opposite_time,
             ]) && g.rest_norm.is_none_or(|n| n > T::zero())
         });
         let magnetic = self.magnetic.is_none_or(|m| {

@@ -54,11 +54,52 @@ fn gyro_bias_is_estimated_at_rest_and_can_be_saved() {
     assert!(g.set_bias([f64::NAN, 0.0, 0.0], 0.1).is_err());
 }
 
+/// A bias within the clip (2 °/s) on every axis is learned: 1.5 °/s on each axis is 2.6 °/s
+/// long, which the bias filter's gate, when it was a 3-D χ² radius (2.06 °/s with the initial
+/// 0.5 °/s uncertainty), never let through: the estimate stayed at zero through every rest.
+#[test]
+fn a_bias_longer_than_the_initial_uncertainty_allows_is_learned() {
+    let bias = [1.5f64.to_radians(); 3];
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(4);
+    feed_rest(&mut f, &q_deg(10.0, 5.0, 30.0), bias, 2000, &mut rng);
+    assert!(f.at_rest());
+    for (i, (est, truth)) in f.bias().into_iter().zip(bias).enumerate() {
+        assert!((est - truth).abs() < 2e-4, "axis {i}: {est} vs {truth}");
+    }
+}
+
+/// The start of a move that the detector, lagging by its low-pass, still calls rest is not
+/// learned as bias: after 1.6 s at rest (the bias filter's first updates, gain near 1), a turn
+/// about the vertical speeding up at 10 °/s² (the accelerometer unchanged). Measured over 20
+/// seeds: the estimate moves by at most 0.16 °/s (0.15 with a 3-D χ² gate), 0.9–1.1 °/s without
+/// a gate.
+#[test]
+fn the_start_of_a_move_is_not_learned_as_bias() {
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(6);
+    let q = Quaternion::identity();
+    feed_rest(&mut f, &q, [0.0; 3], 160, &mut rng);
+    assert!(f.at_rest());
+    let before = f.bias()[2];
+    let mut moved = 0.0_f64;
+    for k in 1..=100 {
+        let rate = (10.0 * k as f64 * DT).to_radians();
+        let gyro = add([0.0, 0.0, rate], rng.gauss3(1.7e-3));
+        f.update(gyro, add(accel_at_rest(&q), rng.gauss3(0.05)), None, DT);
+        moved = moved.max((f.bias()[2] - before).abs());
+    }
+    let moved = moved.to_degrees();
+    assert!(moved < 0.3, "the bias moved by {moved:.3} °/s");
+}
+
 #[test]
 fn bias_estimate_is_clipped_to_the_plausible_range() {
-    // a 5 °/s "bias" (beyond the 2 °/s clip) at rest
+    // a 5 °/s "bias" (beyond the 2 °/s clip) at rest, with a detector and a prior that let
+    // it through (the default gate, 4σ of the initial 0.5 °/s per axis, would keep it out)
     let rest = RestBias {
         max_rate: 10f64.to_radians(),
+        initial_std: 2f64.to_radians(),
         ..RestBias::default()
     };
     let mut f = Dlkf::new(Settings {
@@ -74,7 +115,12 @@ fn bias_estimate_is_clipped_to_the_plausible_range() {
         2000,
         &mut rng,
     );
-    assert!(f.bias()[0] <= 2f64.to_radians() + 1e-12);
+    // learned, and clipped
+    assert!(
+        (f.bias()[0] - 2f64.to_radians()).abs() < 1e-12,
+        "{:?}",
+        f.bias()
+    );
 }
 
 #[test]

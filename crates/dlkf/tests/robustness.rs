@@ -1028,6 +1028,33 @@ fn a_loop_the_gyro_follows_restarts_nothing() {
     }
 }
 
+/// An estimate more than 90° off on a sensor that keeps turning faster than
+/// [`dlkf::FAR_SIDE_MAX_RATE`] (so no restart) sees its low-passed vector opposite the
+/// prediction, as at the top of a slow loop: the norm gate skips it for at most
+/// [`dlkf::MAX_OPPOSITE_TIME`], then uses it again. Turned over by 170° unseen, then turning
+/// about the vertical at 30 °/s: within 5° after 48 s (without the limit it stayed 170° off for
+/// as long as it turned; before the direction test, 25 s).
+#[test]
+fn a_wrong_estimate_on_a_turning_sensor_is_mended() {
+    let (mut f, turned) = turned_over_unseen(Settings::default(), 1000);
+    let rate = 30f64.to_radians();
+    let mut settled = None;
+    for k in 1..=6000 {
+        let q = Quaternion::from_axis_angle([0.0, 0.0, 1.0], rate * k as f64 * 0.01) * turned;
+        let gyro = q.conjugate().rotate([0.0, 0.0, rate]);
+        f.update(gyro, accel_at_rest(&q), Some(mag_reading(&q)), 0.01);
+        let e = f.estimate().unwrap().tilt_quaternion();
+        let error = e.angle_to(&tilt_of(&q)).to_degrees();
+        match (error < 5.0, settled) {
+            (true, None) => settled = Some(k as f64 * 0.01),
+            (false, _) => settled = None,
+            _ => {}
+        }
+    }
+    let settled = settled.expect("still more than 5° off after 60 s");
+    assert!(settled < 55.0, "within 5° from {settled:.1} s on");
+}
+
 /// Between a gravity restart and the next magnetometer sample (sensors read at different rates)
 /// the stale field gives no heading; that sample initialises the magnetic stage again.
 #[test]
