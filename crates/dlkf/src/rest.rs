@@ -81,19 +81,18 @@ impl<T: Real> BiasState<T> {
     /// At rest the gyro measures the bias: `z = ω`, `R = measurement_std²`; the estimate is then
     /// clipped to `±clip` per axis.
     pub(crate) fn update_at_rest(&mut self, s: &RestBias<T>, gyro: &Vector3<T>) {
-        let innovation_variance = self.variance + s.measurement_std * s.measurement_std;
+        let r = s.measurement_std * s.measurement_std;
         let b = to_na(self.bias);
-        // innovation gate, 4σ per axis: a sample that disagrees with the bias estimate by more
-        // than its uncertainty allows is motion, not bias (the slow start of a move that the
-        // detector, lagging by its low-pass, still calls rest; a slow swing). Per axis, as the
-        // clip: with the default 0.5 °/s initial uncertainty the first samples may lie 2.06 °/s
-        // from zero on every axis, beyond the 2 °/s clip (as a 3-D χ² radius, 2.06 °/s in all,
-        // a bias of 1.5 °/s on each axis was never learned)
-        let d = (gyro - b).amax();
-        if d * d > T::lit(16.0) * innovation_variance {
+        // innovation gate: a sample that disagrees with the bias estimate by more than its
+        // uncertainty allows is motion, not bias (the slow start of a move that the detector,
+        // lagging by its low-pass, still calls rest; a slow swing). For the noise the χ² radius
+        // of 3 degrees of freedom (p ≈ 0.001); for the estimate's own uncertainty the corner of
+        // the box of 4σ per axis: initially 3.5 °/s, beyond the clip's corner, where 4σ in all
+        // (2.06 °/s) never let a bias of 1.5 °/s on each axis through
+        if (gyro - b).norm_squared() > T::lit(16.0) * (T::lit(3.0) * self.variance + r) {
             return;
         }
-        let k = self.variance / innovation_variance;
+        let k = self.variance / (self.variance + r);
         let b = b + (gyro - b) * k;
         self.bias = from_na(&b.map(|v| min(max(v, -s.clip), s.clip)));
         self.variance *= T::one() - k;

@@ -173,8 +173,8 @@ pub struct RestBias<T> {
     /// Bias random walk, rad/s/√s. Default 1e-4.
     pub random_walk: T,
     /// Initial one-sigma bias uncertainty, rad/s. Default 0.5 °/s. It also sets how far from zero
-    /// the first samples at rest may lie per axis (4σ: 2.06 °/s with the default noise), so keep
-    /// it at least a quarter of `clip`.
+    /// the first samples at rest may lie (4σ on every axis: 3.5 °/s in all), so keep it at least
+    /// a quarter of `clip`.
     pub initial_std: T,
     /// Largest plausible bias magnitude per axis, rad/s; estimates are clipped to it. Default 2 °/s.
     pub clip: T,

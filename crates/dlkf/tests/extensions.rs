@@ -55,8 +55,9 @@ fn gyro_bias_is_estimated_at_rest_and_can_be_saved() {
 }
 
 /// A bias within the clip (2 °/s) on every axis is learned: 1.5 °/s on each axis is 2.6 °/s
-/// long, which the bias filter's gate, when it was a 3-D χ² radius (2.06 °/s with the initial
-/// 0.5 °/s uncertainty), never let through: the estimate stayed at zero through every rest.
+/// long, which the bias filter's gate, when it allowed for the estimate's uncertainty once
+/// (`16(p_b + R)`: 2.06 °/s with the initial 0.5 °/s), never let through: the estimate stayed at
+/// zero through every rest.
 #[test]
 fn a_bias_longer_than_the_initial_uncertainty_allows_is_learned() {
     let bias = [1.5f64.to_radians(); 3];
@@ -72,8 +73,8 @@ fn a_bias_longer_than_the_initial_uncertainty_allows_is_learned() {
 /// The start of a move that the detector, lagging by its low-pass, still calls rest is not
 /// learned as bias: after 1.6 s at rest (the bias filter's first updates, gain near 1), a turn
 /// about the vertical speeding up at 10 °/s² (the accelerometer unchanged). Measured over 20
-/// seeds: the estimate moves by at most 0.16 °/s (0.15 with a 3-D χ² gate), 0.9–1.1 °/s without
-/// a gate.
+/// seeds: the estimate moves by at most 0.17 °/s (0.15 with the gate before, which did not allow
+/// for the estimate's uncertainty on every axis), 0.9–1.1 °/s without a gate.
 #[test]
 fn the_start_of_a_move_is_not_learned_as_bias() {
     let mut f = Dlkf::new(Settings::default()).unwrap();
@@ -96,7 +97,7 @@ fn the_start_of_a_move_is_not_learned_as_bias() {
 #[test]
 fn bias_estimate_is_clipped_to_the_plausible_range() {
     // a 5 °/s "bias" (beyond the 2 °/s clip) at rest, with a detector and a prior that let
-    // it through (the default gate, 4σ of the initial 0.5 °/s per axis, would keep it out)
+    // it through (the default gate, 3.5 °/s from the initial 0.5 °/s, would keep it out)
     let rest = RestBias {
         max_rate: 10f64.to_radians(),
         initial_std: 2f64.to_radians(),
