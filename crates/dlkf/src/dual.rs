@@ -207,6 +207,7 @@ impl<T: Real> Dlkf<T> {
         self.state.bias = BiasState {
             bias,
             variance: std * std,
+            ..BiasState::default()
         };
         Ok(())
     }
@@ -507,7 +508,9 @@ impl<T: Real> Dlkf<T> {
         if let (Some(s), Some(gyro)) = (self.settings.rest_bias, self.state.last_gyro) {
             let gyro = to_na(gyro);
             if rest.feed_accel(&s, accel, &gyro, dt) {
-                bias.update_at_rest(&s, &gyro);
+                bias.update_at_rest(&s, &gyro, dt);
+            } else {
+                bias.candidate_time = T::zero();
             }
         }
         (rest, bias)

@@ -85,6 +85,7 @@ pub use magnetic::MAG_GLITCH_RUN_TIME;
 pub use quaternion::Quaternion;
 pub use real::Real;
 pub use report::{Outcome, Rejection, Report, UpdateReport};
+pub use rest::BIAS_REOPEN_TIME;
 pub use settings::{
     AccelAdaptation, AccelConsistency, AccelInnovationGate, FieldReference, GyroSample,
     HeadingModel, LowpassNormGate, MagGate, MagneticModel, ProcessNoiseModel, RestBias, Settings,

@@ -62,12 +62,30 @@ impl<T: Real> RestState<T> {
     }
 }
 
+/// How long the samples at rest must disagree with the bias estimate (outside the bias filter's
+/// gate) while agreeing with each other (each within 5σ of the gyro noise of their mean), in a
+/// row, before they are taken for a new bias, s: the estimate's variance then goes back to the
+/// initial one, so that the next samples pass the gate and are learned.
+///
+/// Once the estimate has converged the gate admits about 0.5 °/s, so a bias that changed since
+/// (a shock, a power cycle with a stale `set_bias`), or a wrong one learned from a slow rotation
+/// that the detector took for rest, was rejected at every rest until the random walk had regrown
+/// the variance: a step of 0.75–1.5 °/s per axis was not learned within 60 s of rest, one of
+/// 2.5 °/s not within an hour. The start of a move changes its rate within a second; a slow
+/// swing that the detector calls rest keeps its rate near the peak of its sine for a while (a
+/// 10° swing with a 40 s period within 0.6 °/s for 12 s; a 20° one of 60 s for 22 s): with 10 s
+/// those two were learned as bias (5.6° and 6.4° of tilt against 1.7° and 2.4°), with 30 s none
+/// of the five swings tested (docs/extensions.md §2). A steady turn that slow is learned, as it
+/// would be at the first rest.
+pub const BIAS_REOPEN_TIME: f64 = 30.0;
+
 impl<T: Real> BiasState<T> {
     /// The initial estimate: zero bias with the settings' initial uncertainty.
     pub(crate) fn initial(s: &RestBias<T>) -> Self {
         Self {
             bias: [T::zero(); 3],
             variance: s.initial_std * s.initial_std,
+            ..Self::default()
         }
     }
 
@@ -79,8 +97,8 @@ impl<T: Real> BiasState<T> {
     }
 
     /// At rest the gyro measures the bias: `z = ω`, `R = measurement_std²`; the estimate is then
-    /// clipped to `±clip` per axis.
-    pub(crate) fn update_at_rest(&mut self, s: &RestBias<T>, gyro: &Vector3<T>) {
+    /// clipped to `±clip` per axis. `dt`: the time since the previous accelerometer sample, s.
+    pub(crate) fn update_at_rest(&mut self, s: &RestBias<T>, gyro: &Vector3<T>, dt: T) {
         let r = s.measurement_std * s.measurement_std;
         let b = to_na(self.bias);
         // innovation gate: a sample that disagrees with the bias estimate by more than its
@@ -90,11 +108,33 @@ impl<T: Real> BiasState<T> {
         // the box of 4σ per axis: initially 3.5 °/s, beyond the clip's corner, where 4σ in all
         // (2.06 °/s) never let a bias of 1.5 °/s on each axis through
         if (gyro - b).norm_squared() > T::lit(16.0) * (T::lit(3.0) * self.variance + r) {
+            self.reject(s, gyro, dt, r);
             return;
         }
+        self.candidate_time = T::zero();
         let k = self.variance / (self.variance + r);
         let b = b + (gyro - b) * k;
         self.bias = from_na(&b.map(|v| min(max(v, -s.clip), s.clip)));
         self.variance *= T::one() - k;
+    }
+
+    /// A sample at rest outside the gate (`r`: its noise variance): it continues the candidate
+    /// when within the noise radius of its mean, else starts a new one; a candidate that lasts
+    /// [`BIAS_REOPEN_TIME`] resets the variance to the initial one.
+    fn reject(&mut self, s: &RestBias<T>, gyro: &Vector3<T>, dt: T, r: T) {
+        let mean = to_na(self.candidate);
+        let continues =
+            self.candidate_time > T::zero() && (gyro - mean).norm_squared() <= T::lit(25.0) * r;
+        if continues {
+            let time = self.candidate_time + dt;
+            self.candidate = from_na(&(mean + (gyro - mean) * (dt / time)));
+            self.candidate_time = time;
+        } else {
+            (self.candidate, self.candidate_time) = (from_na(gyro), dt);
+        }
+        if self.candidate_time >= T::lit(BIAS_REOPEN_TIME) {
+            self.variance = s.initial_std * s.initial_std;
+            self.candidate_time = T::zero();
+        }
     }
 }

@@ -157,6 +157,15 @@ pub struct BiasState<T> {
     pub bias: Vec3<T>,
     /// Variance of each bias component, (rad/s)².
     pub variance: T,
+    /// A possible new bias: the mean of the samples at rest that the bias filter's gate has
+    /// rejected in a row while they agreed with each other, rad/s (see
+    /// [`crate::BIAS_REOPEN_TIME`]). Zero when absent from a serialised state.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub candidate: Vec3<T>,
+    /// How long those samples have agreed with [`Self::candidate`], s. Zero when absent from a
+    /// serialised state.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub candidate_time: T,
 }
 
 /// The rest detector's memory.
@@ -289,8 +298,11 @@ impl<T: Real> State<T> {
                 }
         });
         let bias_ok = finite(&self.bias.bias)
+            && finite(&self.bias.candidate)
             && self.bias.variance.is_finite()
-            && self.bias.variance >= T::zero();
+            && self.bias.variance >= T::zero()
+            && self.bias.candidate_time.is_finite()
+            && self.bias.candidate_time >= T::zero();
         let clock_ok = finite(&[self.time, self.last_dt])
             && finite(&self.last_rate)
             && self.last_gyro.is_none_or(|g| finite(&g));

@@ -94,6 +94,68 @@ fn the_start_of_a_move_is_not_learned_as_bias() {
     assert!(moved < 0.3, "the bias moved by {moved:.3} °/s");
 }
 
+/// A bias that changes after the estimate has converged (a shock, a stale `set_bias`) is
+/// rejected by the tight gate at first, and learned once the rest has disagreed with the estimate
+/// steadily for [`dlkf::BIAS_REOPEN_TIME`]: a step of 1.5 °/s per axis after 20 s at rest. (It was
+/// not learned within 60 s; the random walk would have reopened the gate after about an hour.)
+#[test]
+fn a_bias_that_changes_is_learned_again() {
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(1);
+    let q = q_deg(10.0, 5.0, 30.0);
+    feed_rest(&mut f, &q, [0.0; 3], 2000, &mut rng);
+    let step = [
+        1.5f64.to_radians(),
+        -1.5f64.to_radians(),
+        1.5f64.to_radians(),
+    ];
+    let error = |f: &Dlkf<f64>| {
+        (0..3)
+            .map(|i| (f.bias()[i] - step[i]).abs())
+            .fold(0.0, f64::max)
+    };
+    feed_rest(&mut f, &q, step, 2500, &mut rng);
+    assert!(
+        error(&f) > 1f64.to_radians(),
+        "learned before {} s",
+        dlkf::BIAS_REOPEN_TIME
+    );
+    feed_rest(&mut f, &q, step, 1000, &mut rng);
+    assert!(error(&f) < 0.05f64.to_radians(), "{:?}", f.bias());
+}
+
+/// A slow swing that the rest detector calls rest (10° about x with a 40 s period: up to
+/// 1.57 °/s) keeps its rate within the noise near its sine's peak for 12 s: not long enough to be
+/// taken for a new bias ([`dlkf::BIAS_REOPEN_TIME`]). With 10 s it was, and the estimate moved
+/// by 1.5 °/s (the tilt 5.6° off); the tight gate alone lets it move by 0.6 °/s.
+#[test]
+fn a_slow_swing_is_not_learned_as_a_new_bias() {
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    let mut rng = Rng::new(2);
+    let q0 = q_deg(20.0, 20.0, 0.0);
+    feed_rest(&mut f, &q0, [0.0; 3], 2000, &mut rng);
+    let before = f.bias();
+    let w = TAU / 40.0;
+    let mut moved = 0.0_f64;
+    for k in 1..=12000 {
+        let t = k as f64 * DT;
+        let q =
+            q0 * Quaternion::from_axis_angle([1.0, 0.0, 0.0], 10f64.to_radians() * (w * t).sin());
+        let rate = 10f64.to_radians() * w * (w * t).cos();
+        let gyro = add([rate, 0.0, 0.0], rng.gauss3(1.7e-3));
+        f.update(
+            gyro,
+            add(accel_at_rest(&q), rng.gauss3(0.05)),
+            Some(mag_reading(&q)),
+            DT,
+        );
+        let b = f.bias();
+        moved = moved.max((0..3).map(|i| (b[i] - before[i]).abs()).fold(0.0, f64::max));
+    }
+    let moved = moved.to_degrees();
+    assert!(moved < 1.0, "the bias moved by {moved:.2} °/s");
+}
+
 #[test]
 fn bias_estimate_is_clipped_to_the_plausible_range() {
     // a 5 °/s "bias" (beyond the 2 °/s clip) at rest, with a detector and a prior that let
