@@ -308,11 +308,7 @@ impl<T: Real> Dlkf<T> {
         }
         // the nearer reference: a miscalibrated sensor passes, and so does a good one after the
         // rest detector took a steady acceleration for rest
-        let norm = measurement.norm();
-        let deviation = self.settings.norm_deviation(norm);
-        let deviation = g
-            .rest_norm
-            .map_or(deviation, |n| min(deviation, (norm - n).abs()));
+        let deviation = self.reference_deviation(g, measurement.norm());
         let a = lowpass_gain(g.since_sample, gate.averaging_time);
         g.lowpass_norm_deviation =
             g.lowpass_norm_deviation + (deviation - g.lowpass_norm_deviation) * a;
@@ -326,6 +322,43 @@ impl<T: Real> Dlkf<T> {
         } else {
             T::zero()
         };
+    }
+
+    /// The deviation of an accelerometer norm `norm` (m/s²) from the nearer of `gravity` and the
+    /// accelerometer's norm at the last rest ([`GravityState::rest_norm`]), m/s².
+    #[inline(always)]
+    fn reference_deviation(&self, g: &GravityState<T>, norm: T) -> T {
+        let deviation = self.settings.norm_deviation(norm);
+        g.rest_norm
+            .map_or(deviation, |n| min(deviation, (norm - n).abs()))
+    }
+
+    /// [`crate::MotionBias`]: learns the gyro bias from the gravity stage's accepted correction from
+    /// `before` to `g`'s vector of the raw gravity sample `z`, unless at rest (the rest
+    /// detector's new state `rest`), in the start-up phase, or with `‖z‖` off the reference.
+    #[inline(always)]
+    fn learn_bias_in_motion(
+        &self,
+        bias: &mut BiasState<T>,
+        g: &GravityState<T>,
+        z: &Vector3<T>,
+        before: &Vector3<T>,
+        rest: &RestState<T>,
+    ) {
+        let (Some(m), Some(r)) = (&self.settings.motion_bias, &self.settings.rest_bias) else {
+            return;
+        };
+        if rest.at_rest || self.in_startup() {
+            return;
+        }
+        // `reference_deviation(g, ‖z‖) < max_norm_deviation` without the root (a call into
+        // software on a Cortex-M4F): within the deviation of either reference
+        let (squared, d) = (z.norm_squared(), m.max_norm_deviation);
+        let quiet = norm_within(squared, self.settings.gravity, d)
+            || g.rest_norm.is_some_and(|n| norm_within(squared, n, d));
+        if quiet {
+            bias.learn_in_motion(m, r.clip, before, &to_na(g.kf.vector), g.since_sample);
+        }
     }
 
     /// [`crate::AccelConsistency`]'s test of the raw gravity measurement `z` against the
@@ -517,6 +550,13 @@ impl<T: Real> Dlkf<T> {
     }
 }
 
+/// Whether a norm whose square is `squared` lies within `deviation` of `reference` (m/s²).
+#[inline(always)]
+fn norm_within<T: Real>(squared: T, reference: T, deviation: T) -> bool {
+    let (low, high) = (reference - deviation, reference + deviation);
+    squared < high * high && (low <= T::zero() || squared > low * low)
+}
+
 /// The report of a measurement that a gate rejected, with the innovation it would have had.
 fn gated<T: Real>(reason: Rejection, z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
     Report {
@@ -610,7 +650,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         if let Err(reason) = self.settings.plausible_accel(z.norm_squared()) {
             return Report::rejected(reason);
         }
-        let (rest, bias) = self.rest_and_bias(&f, g.since_sample);
+        let (rest, mut bias) = self.rest_and_bias(&f, g.since_sample);
         let direct = self.use_directly(&mut g, &z);
         let measurement = self.gravity_measurement(&mut g, &z, direct);
         self.update_norm_gate(&mut g, &measurement, &rest);
@@ -632,6 +672,9 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
                     };
                     let outcome = restart.apply(&mut kf);
                     g.kf = kf.state();
+                    if outcome == Outcome::Accepted && inside {
+                        self.learn_bias_in_motion(&mut bias, &g, &z, &before, &rest);
+                    }
                     if outcome == Outcome::Restarted {
                         g.filtered = from_na(&z); // a low-pass across the turn means nothing
                         (g.lowpass_norm_deviation, g.sustained_time) = (T::zero(), T::zero());

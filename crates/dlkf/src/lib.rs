@@ -60,6 +60,7 @@ mod euler;
 mod filter;
 mod frame;
 mod magnetic;
+mod motion;
 mod quaternion;
 mod real;
 mod report;
@@ -88,8 +89,8 @@ pub use report::{Outcome, Rejection, Report, UpdateReport};
 pub use rest::BIAS_REOPEN_TIME;
 pub use settings::{
     AccelAdaptation, AccelConsistency, AccelInnovationGate, FieldReference, GyroSample,
-    HeadingModel, LowpassNormGate, MagGate, MagneticModel, ProcessNoiseModel, RestBias, Settings,
-    SettingsError, Startup, STANDARD_GRAVITY,
+    HeadingModel, LowpassNormGate, MagGate, MagneticModel, MotionBias, ProcessNoiseModel, RestBias,
+    Settings, SettingsError, Startup, STANDARD_GRAVITY,
 };
 pub use stage::StageState;
 pub use state::{

@@ -113,9 +113,13 @@ impl<T: Real> BiasState<T> {
         }
         self.candidate_time = T::zero();
         let k = self.variance / (self.variance + r);
-        let b = b + (gyro - b) * k;
-        self.bias = from_na(&b.map(|v| min(max(v, -s.clip), s.clip)));
+        self.set_clipped(&(b + (gyro - b) * k), s.clip);
         self.variance *= T::one() - k;
+    }
+
+    /// Stores the bias estimate `b` (rad/s) clipped to `±clip` per axis.
+    pub(crate) fn set_clipped(&mut self, b: &Vector3<T>, clip: T) {
+        self.bias = from_na(&b.map(|v| min(max(v, -clip), clip)));
     }
 
     /// A sample at rest outside the gate (`r`: its noise variance): it continues the candidate

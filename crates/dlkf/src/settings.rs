@@ -180,6 +180,31 @@ pub struct RestBias<T> {
     pub clip: T,
 }
 
+/// Gyro bias estimation in motion (beyond the paper): the gravity stage's corrections, which a
+/// gyro bias makes systematic, are integrated into the bias estimate of [`RestBias`]. A residual
+/// bias `e` (rad/s) turns the predicted gravity `x⁻` by `−e × x⁻` per second, which the
+/// accelerometer's corrections `Δx = x⁺ − x⁻` undo: on average `x⁻ × Δx / ‖x⁻‖² = e⊥·dt`, the part
+/// of `e` across gravity (the vertical part is unobservable from the accelerometer). Each
+/// accepted correction therefore adds `x⁻ × Δx / (‖x⁻‖²·time_constant)` to the bias, clipped to
+/// `rest_bias.clip`: an integral feedback, as in a Mahony filter, on the paper's linear stage.
+/// Learned only from corrections that an acceleration is unlikely to have caused: accepted
+/// inside the innovation gate, after the start-up phase, not at rest (where `rest_bias`
+/// measures the bias directly), from a sample whose norm lies within `max_norm_deviation` of
+/// `g` (or of the accelerometer's norm at the last rest, see [`LowpassNormGate`]). A sustained
+/// turn, whose centripetal acceleration tilts the estimate while the gyro turns it, looks like
+/// a bias to any such rule; the norm test keeps most of it out (docs/extensions.md §2b). Has no
+/// effect without `rest_bias` (whose estimate it changes); uses gyro and accelerometer only.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MotionBias<T> {
+    /// Time constant of the integral feedback, s: a constant residual bias is learned in about
+    /// this time plus the gravity stage's own. Default 60 s.
+    pub time_constant: T,
+    /// Largest norm deviation `| ‖a‖ − g |` of an accelerometer sample whose correction is
+    /// learned from, m/s². Default 0.3 m/s².
+    pub max_norm_deviation: T,
+}
+
 /// When the accelerometer low-pass stands aside (beyond the paper): samples that agree with the
 /// predicted gravity within their noise for `min_duration` carry no linear acceleration, so they
 /// are used directly, with the sensor's noise `accel_noise_std`; otherwise the low-passed vector is
@@ -386,6 +411,12 @@ pub struct Settings<T> {
     /// Default `Some` with the [`RestBias`] defaults.
     #[cfg_attr(feature = "serde", serde(default))]
     pub rest_bias: Option<RestBias<T>>,
+    /// Gyro bias estimation in motion, from the gravity stage's corrections; no effect without
+    /// `rest_bias`.
+    /// `None` (paper): the bias changes only at rest. Default `Some` with the [`MotionBias`]
+    /// defaults.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub motion_bias: Option<MotionBias<T>>,
     /// Magnetometer noise, one sigma per axis per sample, magnetometer units. `R_m = σ_m²·I`.
     /// Paper 0.5, default 0.7 (µT).
     pub mag_noise_std: T,
@@ -534,6 +565,15 @@ impl<T: Real> Default for RestBias<T> {
     }
 }
 
+impl<T: Real> Default for MotionBias<T> {
+    fn default() -> Self {
+        Self {
+            time_constant: T::lit(60.0),
+            max_norm_deviation: T::lit(0.3),
+        }
+    }
+}
+
 impl<T: Real> Default for Startup<T> {
     fn default() -> Self {
         Self {
@@ -561,6 +601,7 @@ impl<T: Real> Default for Settings<T> {
             accel_consistency: Some(AccelConsistency::default()),
             accel_lowpass_norm_gate: Some(LowpassNormGate::default()),
             rest_bias: Some(RestBias::default()),
+            motion_bias: Some(MotionBias::default()),
             mag_noise_std: T::lit(0.7),
             magnetic_model: MagneticModel::Heading(HeadingModel::default()),
             mag_gate: Some(MagGate::default()),
@@ -592,6 +633,7 @@ impl<T: Real> Settings<T> {
             accel_lowpass_norm_gate: None,
             accel_innovation_gate: None,
             rest_bias: None,
+            motion_bias: None,
             mag_noise_std: T::lit(0.5),
             magnetic_model: MagneticModel::Vector,
             mag_gate: Some(MagGate::paper()),
@@ -798,6 +840,18 @@ impl<T: Real> Settings<T> {
             ] {
                 check(ok, field, requirement)?;
             }
+        }
+        if let Some(m) = &self.motion_bias {
+            check(
+                positive(m.time_constant),
+                "motion_bias.time_constant",
+                "finite and > 0 (s)",
+            )?;
+            check(
+                positive(m.max_norm_deviation),
+                "motion_bias.max_norm_deviation",
+                "finite and > 0 (m/s²)",
+            )?;
         }
         if let MagneticModel::Heading(h) = &self.magnetic_model {
             check(

@@ -206,8 +206,9 @@ fn ablation() -> [Ablation; 6] {
             .map_or(d.accel_noise_std, |c| c.lowpass_std),
         ..lowpass
     };
-    let rest = Settings {
+    let bias = Settings {
         rest_bias: d.rest_bias,
+        motion_bias: d.motion_bias,
         ..p
     };
     let heading = Settings {
@@ -229,7 +230,8 @@ fn ablation() -> [Ablation; 6] {
         accel_lowpass_norm_gate: lowpass.accel_lowpass_norm_gate,
         accel_adaptation: None,
         accel_noise_std: lowpass.accel_noise_std,
-        rest_bias: rest.rest_bias,
+        rest_bias: bias.rest_bias,
+        motion_bias: bias.motion_bias,
         magnetic_model: heading.magnetic_model,
         mag_gate: heading.mag_gate,
         skip_repeated_mag: heading.skip_repeated_mag,
@@ -250,10 +252,10 @@ fn ablation() -> [Ablation; 6] {
             lowpass_only,
         ),
         (
-            "paper_rest_bias",
-            "paper-rest-bias",
-            "paper + rest gyro-bias estimation (`rest_bias`)",
-            rest,
+            "paper_gyro_bias",
+            "paper-gyro-bias",
+            "paper + gyro-bias estimation at rest and in motion (`rest_bias`, `motion_bias`)",
+            bias,
         ),
         (
             "paper_heading",
@@ -449,7 +451,7 @@ fn write_section(
     let singles: Vec<String> = [
         "paper_lowpass",
         "paper_lowpass_only",
-        "paper_rest_bias",
+        "paper_gyro_bias",
         "paper_heading",
         "paper_startup",
     ]
