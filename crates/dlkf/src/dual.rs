@@ -197,7 +197,8 @@ impl<T: Real> Dlkf<T> {
     /// Sets the gyro bias (rad/s) and its one-sigma uncertainty (rad/s), e.g. restored from
     /// non-volatile memory or measured by `dlkf calib gyro`; it is subtracted from every gyro
     /// sample, also when bias estimation ([`Settings::rest_bias`]) is off, and it is not clipped
-    /// to [`crate::RestBias::clip`] (which bounds only the filter's own updates at rest). Refuses
+    /// to [`crate::RestBias::clip`] (which bounds only the filter's own updates, at rest and in
+    /// motion: an axis set beyond it keeps its value). Refuses
     /// non-finite or negative values, and a `std` whose square (the variance kept in the state)
     /// overflows.
     pub fn set_bias(&mut self, bias: Vec3<T>, std: T) -> Result<(), StateError> {

@@ -117,9 +117,16 @@ impl<T: Real> BiasState<T> {
         self.variance *= T::one() - k;
     }
 
-    /// Stores the bias estimate `b` (rad/s) clipped to `±clip` per axis.
+    /// Stores the updated bias estimate `b` (rad/s) clipped to `±clip` per axis, except on an
+    /// axis whose estimate lies beyond the clip already (set so with `Dlkf::set_bias`, e.g. from
+    /// `dlkf calib gyro`), which keeps its value: the filter's own updates do not undo a
+    /// calibration.
     pub(crate) fn set_clipped(&mut self, b: &Vector3<T>, clip: T) {
-        self.bias = from_na(&b.map(|v| min(max(v, -clip), clip)));
+        for (estimate, updated) in self.bias.iter_mut().zip(b.iter()) {
+            if estimate.abs() <= clip {
+                *estimate = min(max(*updated, -clip), clip);
+            }
+        }
     }
 
     /// A sample at rest outside the gate (`r`: its noise variance): it continues the candidate

@@ -176,7 +176,9 @@ pub struct RestBias<T> {
     /// the first samples at rest may lie (4σ on every axis: 3.5 °/s in all), so keep it at least
     /// a quarter of `clip`.
     pub initial_std: T,
-    /// Largest plausible bias magnitude per axis, rad/s; estimates are clipped to it. Default 2 °/s.
+    /// Largest plausible bias magnitude per axis, rad/s; the filter's estimates (at rest and in
+    /// motion) are clipped to it, and an axis set beyond it with `Dlkf::set_bias` is left as set.
+    /// Default 2 °/s.
     pub clip: T,
 }
 

@@ -1,7 +1,8 @@
 //! Gyro bias estimation in motion (`Settings::motion_bias`, docs/extensions.md §2b), checked
 //! against known truth: a bias that appears while the sensor moves is learned across gravity and
-//! removes the tilt error it causes; a sustained turn, a rotation about gravity and the clip are
-//! not learned as bias; invalid settings are refused.
+//! removes the tilt error it causes; a sustained turn and a rotation about gravity are not learned
+//! as bias; the learned bias stays within the clip, a calibrated one beyond it is kept; invalid
+//! settings are refused.
 
 mod common;
 use common::*;
@@ -117,6 +118,31 @@ fn a_bias_learned_in_motion_is_clipped() {
         "{:?} against the clip {clip} °/s",
         end.bias_dps
     );
+}
+
+/// A bias beyond the clip that the user set (`set_bias`, e.g. from `dlkf calib gyro`) is not
+/// clipped by the updates in motion: that axis keeps its value, the others are learned.
+#[test]
+fn a_calibrated_bias_beyond_the_clip_is_kept() {
+    let bias = [4f64.to_radians(), 0.0, 0.0];
+    let mut f = Dlkf::new(Settings::default()).unwrap();
+    f.set_bias(bias, 0.01f64.to_radians()).unwrap();
+    let mut rng = Rng::new(5);
+    let gyro = add(
+        [0.0, 0.0, 10f64.to_radians()],
+        add(bias, [0.0, 0.5f64.to_radians(), 0.0]),
+    );
+    for _ in 0..30_000 {
+        f.update(
+            add(gyro, rng.gauss3(1.7e-3)),
+            add([0.0, 0.0, -G], rng.gauss3(0.02)),
+            None,
+            DT,
+        );
+    }
+    assert_eq!(f.bias()[0], bias[0]);
+    let y = f.bias()[1].to_degrees();
+    assert!((y - 0.5).abs() < 0.1, "{:?}", f.bias());
 }
 
 /// `time_constant` and `max_norm_deviation` must be finite and positive.
