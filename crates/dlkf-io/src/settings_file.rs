@@ -648,6 +648,7 @@ const DOCS: &[(&str, &str, Example)] = &[
     ("motion_bias", "Gyro bias estimation in motion: the gravity stage's accepted corrections, which a residual bias makes systematic, are integrated into rest_bias's estimate (its part across gravity; within rest_bias.clip); not at rest, in start-up, or from a sample whose norm is off g. No effect without rest_bias. `motion_bias = false` (above the first table) switches it off.", Present),
     ("motion_bias.time_constant", "Time constant of the integral feedback, s (> 0): a constant residual bias is learned in about this time.", Present),
     ("motion_bias.max_norm_deviation", "Largest norm deviation | ‖a‖ − g | (or from the norm at the last rest) of an accelerometer sample whose correction is learned from, m/s² (> 0).", Present),
+    ("motion_bias.max_rate", "Largest angular rate (bias subtracted) at which corrections are learned from, rad/s (> 0): in a faster rotation a tilt offset looks like a bias of the rate times the offset.", Present),
     ("magnetic_model", "The magnetic stage's model: the [magnetic_model.heading] table (heading-only stage: the magnetometer never changes tilt) or `magnetic_model = \"vector\"` above the first table (the paper's 3-state filter on the field vector).", Present),
     ("magnetic_model.heading", "Parameters of the heading-only model.", Present),
     ("magnetic_model.heading.process_noise", "Extra heading process noise, rad²/s (absorbs gyro scale and vertical-bias errors).", Present),

@@ -336,7 +336,8 @@ impl<T: Real> Dlkf<T> {
 
     /// [`crate::MotionBias`]: learns the gyro bias from the gravity stage's accepted correction from
     /// `before` to `g`'s vector of the raw gravity sample `z`, unless at rest (the rest
-    /// detector's new state `rest`), in the start-up phase, or with `‖z‖` off the reference.
+    /// detector's new state `rest`), in the start-up phase, turning faster than `max_rate`, or
+    /// with `‖z‖` off the reference.
     #[inline(always)]
     fn learn_bias_in_motion(
         &self,
@@ -349,7 +350,8 @@ impl<T: Real> Dlkf<T> {
         let (Some(m), Some(r)) = (&self.settings.motion_bias, &self.settings.rest_bias) else {
             return;
         };
-        if rest.at_rest || self.in_startup() {
+        let rate_squared = to_na(self.state.last_rate).norm_squared();
+        if rest.at_rest || self.in_startup() || rate_squared > m.max_rate * m.max_rate {
             return;
         }
         // `reference_deviation(g, ‖z‖) < max_norm_deviation` without the root (a call into

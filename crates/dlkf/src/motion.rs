@@ -13,8 +13,9 @@ impl<T: Real> BiasState<T> {
     /// the prediction by `−e × x⁻·dt`, which the correction undoes, so `x⁻ × Δx / ‖x⁻‖²` is
     /// `e⊥·dt` on average (rad). That rate, clipped to `±clip` per axis, times
     /// `dt/time_constant` is added to the bias, itself clipped to `±clip` (rad/s): both clips
-    /// are taken on the cross product, so that one division serves. A non-finite result (a
-    /// degenerate `before`) leaves the estimate as it was.
+    /// are taken on the cross product, so that one division serves; the change is added to
+    /// [`BiasState::moved_in_motion`]. A non-finite result (a degenerate `before`) leaves the
+    /// estimate as it was.
     pub(crate) fn learn_in_motion(
         &mut self,
         s: &MotionBias<T>,
@@ -28,9 +29,12 @@ impl<T: Real> BiasState<T> {
         let turn = before
             .cross(&(after - before))
             .map(|v| min(max(v, -bound), bound));
-        let learned = to_na(self.bias) + turn * (T::one() / (length_squared * s.time_constant));
+        let old = to_na(self.bias);
+        let learned = old + turn * (T::one() / (length_squared * s.time_constant));
         if all_finite(&from_na(&learned)) {
             self.set_clipped(&learned, clip);
+            let moved = to_na(self.moved_in_motion) + (to_na(self.bias) - old);
+            self.moved_in_motion = from_na(&moved);
         }
     }
 }

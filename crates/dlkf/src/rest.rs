@@ -99,6 +99,7 @@ impl<T: Real> BiasState<T> {
     /// At rest the gyro measures the bias: `z = ω`, `R = measurement_std²`; the estimate is then
     /// clipped to `±clip` per axis. `dt`: the time since the previous accelerometer sample, s.
     pub(crate) fn update_at_rest(&mut self, s: &RestBias<T>, gyro: &Vector3<T>, dt: T) {
+        self.widen_after_motion(s);
         let r = s.measurement_std * s.measurement_std;
         let b = to_na(self.bias);
         // innovation gate: a sample that disagrees with the bias estimate by more than its
@@ -115,6 +116,23 @@ impl<T: Real> BiasState<T> {
         let k = self.variance / (self.variance + r);
         self.set_clipped(&(b + (gyro - b) * k), s.clip);
         self.variance *= T::one() - k;
+    }
+
+    /// At the first sample at rest after the bias estimation in motion moved the estimate: the
+    /// variance becomes at least the squared length of that move (up to the initial variance),
+    /// so that the gate admits the bias the estimate had before, and the move is forgotten.
+    /// Without it, a wrong bias learned in motion (a fast turn about a tilted axis, before
+    /// `MotionBias::max_rate`) was rejected at the rest that followed for [`BIAS_REOPEN_TIME`],
+    /// the tilt of a still sensor drifting meanwhile (9–10° in a review's case).
+    // out of line: inlined, it changed the Cortex-M4's opt-level "s" inlining of the whole
+    // accelerometer update (+290–420 instructions per update, the paper preset's too, which
+    // never calls it); called only at rest
+    #[inline(never)]
+    fn widen_after_motion(&mut self, s: &RestBias<T>) {
+        let moved = to_na(self.moved_in_motion).norm_squared();
+        let widened = min(moved, s.initial_std * s.initial_std);
+        self.variance = max(self.variance, widened);
+        self.moved_in_motion = [T::zero(); 3];
     }
 
     /// Stores the updated bias estimate `b` (rad/s) clipped to `±clip` per axis, except on an

@@ -191,11 +191,15 @@ pub struct RestBias<T> {
 /// `rest_bias.clip`: an integral feedback, as in a Mahony filter, on the paper's linear stage.
 /// Learned only from corrections that an acceleration is unlikely to have caused: accepted
 /// inside the innovation gate, after the start-up phase, not at rest (where `rest_bias`
-/// measures the bias directly), from a sample whose norm lies within `max_norm_deviation` of
-/// `g` (or of the accelerometer's norm at the last rest, see [`LowpassNormGate`]). A sustained
-/// turn, whose centripetal acceleration tilts the estimate while the gyro turns it, looks like
-/// a bias to any such rule; the norm test keeps most of it out (docs/extensions.md §2b). Has no
-/// effect without `rest_bias` (whose estimate it changes); uses gyro and accelerometer only.
+/// measures the bias directly), while the sensor turns slower than `max_rate`, from a sample
+/// whose norm lies within `max_norm_deviation` of `g` (or of the accelerometer's norm at the
+/// last rest, see [`LowpassNormGate`]). A sustained turn, whose centripetal acceleration tilts
+/// the estimate while the gyro turns it, looks like a bias to any such rule: the norm test
+/// keeps out turns whose lateral acceleration exceeds about 2.4 m/s² (a bank beyond about 14°),
+/// the rate limit fast ones; gentler, slower curves are learned (docs/extensions.md §2b). Each
+/// axis is clipped to `rest_bias.clip` (one set beyond it with `Dlkf::set_bias` keeps its
+/// value), and what it changes widens the rest filter's gate at the next rest. Has no effect
+/// without `rest_bias` (whose estimate it changes); uses gyro and accelerometer only.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MotionBias<T> {
@@ -205,6 +209,11 @@ pub struct MotionBias<T> {
     /// Largest norm deviation `| ‖a‖ − g |` of an accelerometer sample whose correction is
     /// learned from, m/s². Default 0.3 m/s².
     pub max_norm_deviation: T,
+    /// Largest angular rate (bias subtracted) at which corrections are learned from, rad/s.
+    /// Default 30 °/s: in a faster rotation any tilt offset (a centripetal acceleration, a
+    /// misaligned accelerometer, a gyro scale error) looks like a bias of the rate times the
+    /// offset, while the tilt error of a true bias across the rotation axis averages out.
+    pub max_rate: T,
 }
 
 /// When the accelerometer low-pass stands aside (beyond the paper): samples that agree with the
@@ -572,6 +581,7 @@ impl<T: Real> Default for MotionBias<T> {
         Self {
             time_constant: T::lit(60.0),
             max_norm_deviation: T::lit(0.3),
+            max_rate: T::lit(30f64.to_radians()),
         }
     }
 }
@@ -853,6 +863,11 @@ impl<T: Real> Settings<T> {
                 positive(m.max_norm_deviation),
                 "motion_bias.max_norm_deviation",
                 "finite and > 0 (m/s²)",
+            )?;
+            check(
+                positive(m.max_rate),
+                "motion_bias.max_rate",
+                "finite and > 0 (rad/s)",
             )?;
         }
         if let MagneticModel::Heading(h) = &self.magnetic_model {

@@ -166,6 +166,13 @@ pub struct BiasState<T> {
     /// serialised state.
     #[cfg_attr(feature = "serde", serde(default))]
     pub candidate_time: T,
+    /// How far the bias estimation in motion ([`crate::MotionBias`]) has moved [`Self::bias`]
+    /// since the last sample at rest, rad/s per body axis: at the next rest the variance is
+    /// widened to at least its squared length (up to the initial one), so that the rest filter's
+    /// gate lets the true bias in at once if motion taught a wrong one. Zero when absent from a
+    /// serialised state.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub moved_in_motion: Vec3<T>,
 }
 
 /// The rest detector's memory.
@@ -299,6 +306,7 @@ impl<T: Real> State<T> {
         });
         let bias_ok = finite(&self.bias.bias)
             && finite(&self.bias.candidate)
+            && finite(&self.bias.moved_in_motion)
             && self.bias.variance.is_finite()
             && self.bias.variance >= T::zero()
             && self.bias.candidate_time.is_finite()
