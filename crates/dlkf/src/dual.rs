@@ -335,7 +335,7 @@ impl<T: Real> Dlkf<T> {
     }
 
     /// [`crate::MotionBias`]: learns the gyro bias from the gravity stage's accepted correction from
-    /// `before` to `g`'s vector of the raw gravity sample `z`, unless at rest (the rest
+    /// `before` to `g`'s corrected vector (`z`: the raw gravity sample), unless at rest (the rest
     /// detector's new state `rest`), in the start-up phase, turning faster than `max_rate`, or
     /// with `‖z‖` off the reference.
     #[inline(always)]

@@ -11,9 +11,10 @@ impl<T: Real> BiasState<T> {
     /// Learns from one accepted gravity correction, from the predicted gravity `before` to the
     /// corrected `after` (m/s²), `dt` seconds after the previous one: a residual bias `e` turns
     /// the prediction by `−e × x⁻·dt`, which the correction undoes, so `x⁻ × Δx / ‖x⁻‖²` is
-    /// `e⊥·dt` on average (rad). That rate, clipped to `±clip` per axis, times
-    /// `dt/time_constant` is added to the bias, itself clipped to `±clip` (rad/s): both clips
-    /// are taken on the cross product, so that one division serves; the change is added to
+    /// `e⊥·dt` on average (rad). That angle over `dt` (the rate `e⊥`), clipped to `±clip` per
+    /// axis, times `dt/time_constant` is added to the bias, itself clipped to `±clip` (rad/s;
+    /// [`BiasState::set_clipped`]). The rate clip is applied to the cross product (bound
+    /// `clip·‖x⁻‖²·dt`), so that one division serves; the change is added to
     /// [`BiasState::moved_in_motion`]. A non-finite result (a degenerate `before`) leaves the
     /// estimate as it was.
     pub(crate) fn learn_in_motion(

@@ -206,8 +206,9 @@ pub struct MotionBias<T> {
     /// Time constant of the integral feedback, s: a constant residual bias is learned in about
     /// this time plus the gravity stage's own. Default 60 s.
     pub time_constant: T,
-    /// Largest norm deviation `| ‖a‖ − g |` of an accelerometer sample whose correction is
-    /// learned from, m/s². Default 0.3 m/s².
+    /// Largest norm deviation of an accelerometer sample whose correction is learned from, from
+    /// `g` or from the accelerometer's norm at the last rest, whichever is nearer, m/s².
+    /// Default 0.3 m/s².
     pub max_norm_deviation: T,
     /// Largest angular rate (bias subtracted) at which corrections are learned from, rad/s.
     /// Default 30 °/s: in a faster rotation any tilt offset (a centripetal acceleration, a
