@@ -334,10 +334,10 @@ impl<T: Real> Dlkf<T> {
             .map_or(deviation, |n| min(deviation, (norm - n).abs()))
     }
 
-    /// [`crate::MotionBias`]: learns the gyro bias from the gravity stage's accepted correction from
-    /// `before` to `g`'s corrected vector (`z`: the raw gravity sample), unless at rest (the rest
-    /// detector's new state `rest`), in the start-up phase, turning faster than `max_rate`, or
-    /// with `‖z‖` off the reference.
+    /// [`crate::MotionBias`]: learns the gyro bias from the gravity stage's accepted correction
+    /// from `before` to `g`'s corrected vector (`z`: the raw gravity sample), unless at rest (the
+    /// rest detector's new state `rest`), in the start-up phase, turning faster than `max_rate`,
+    /// or with `‖z‖` off the reference.
     #[inline(always)]
     fn learn_bias_in_motion(
         &self,

@@ -98,7 +98,8 @@ impl<T: Real> BiasState<T> {
 
     /// At rest the gyro measures the bias: `z = ω`, `R = measurement_std²`; the estimate is then
     /// clipped to `±clip` per axis, except on an axis already beyond it (set with
-    /// `Dlkf::set_bias`), which keeps its value. `dt`: the time since the previous accelerometer sample, s.
+    /// `Dlkf::set_bias`), which keeps its value. `dt`: the time since the previous accelerometer
+    /// sample, s.
     pub(crate) fn update_at_rest(&mut self, s: &RestBias<T>, gyro: &Vector3<T>, dt: T) {
         self.widen_after_motion(s);
         let r = s.measurement_std * s.measurement_std;

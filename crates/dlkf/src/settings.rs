@@ -187,8 +187,9 @@ pub struct RestBias<T> {
 /// bias `e` (rad/s) turns the predicted gravity `x⁻` by `−e × x⁻` per second, which the
 /// accelerometer's corrections `Δx = x⁺ − x⁻` undo: on average `x⁻ × Δx / ‖x⁻‖² = e⊥·dt`, the part
 /// of `e` across gravity (the vertical part is unobservable from the accelerometer). Each
-/// accepted correction therefore adds `x⁻ × Δx / (‖x⁻‖²·time_constant)` to the bias, clipped to
-/// `rest_bias.clip`: an integral feedback, as in a Mahony filter, on the paper's linear stage.
+/// accepted correction therefore adds `x⁻ × Δx / (‖x⁻‖²·time_constant)` to the bias (its rate,
+/// the same over `dt` instead of `time_constant`, first clipped to `rest_bias.clip` per axis): an
+/// integral feedback, as in a Mahony filter, on the paper's linear stage.
 /// Learned only from corrections that an acceleration is unlikely to have caused: accepted
 /// inside the innovation gate, after the start-up phase, not at rest (where `rest_bias`
 /// measures the bias directly), while the sensor turns slower than `max_rate`, from a sample
