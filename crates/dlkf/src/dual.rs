@@ -335,15 +335,15 @@ impl<T: Real> Dlkf<T> {
     }
 
     /// [`crate::MotionBias`]: learns the gyro bias from the gravity stage's accepted correction
-    /// from `before` to `g`'s corrected vector (`z`: the raw gravity sample), unless at rest (the
-    /// rest detector's new state `rest`), in the start-up phase, turning faster than `max_rate`,
-    /// or with `‖z‖` off the reference.
+    /// from `before` to `g`'s corrected vector, unless at rest (the rest detector's new state
+    /// `rest`), in the start-up phase, turning faster than `max_rate`, or with the raw gravity
+    /// sample's norm `norm` (m/s²) off the reference.
     #[inline(always)]
     fn learn_bias_in_motion(
         &self,
         bias: &mut BiasState<T>,
         g: &GravityState<T>,
-        z: &Vector3<T>,
+        norm: T,
         before: &Vector3<T>,
         rest: &RestState<T>,
     ) {
@@ -354,12 +354,7 @@ impl<T: Real> Dlkf<T> {
         if rest.at_rest || self.in_startup() || rate_squared > m.max_rate * m.max_rate {
             return;
         }
-        // `reference_deviation(g, ‖z‖) < max_norm_deviation` without the root (a call into
-        // software on a Cortex-M4F): within the deviation of either reference
-        let (squared, d) = (z.norm_squared(), m.max_norm_deviation);
-        let quiet = norm_within(squared, self.settings.gravity, d)
-            || g.rest_norm.is_some_and(|n| norm_within(squared, n, d));
-        if quiet {
+        if self.reference_deviation(g, norm) < m.max_norm_deviation {
             bias.learn_in_motion(m, r.clip, before, &to_na(g.kf.vector), g.since_sample);
         }
     }
@@ -394,13 +389,14 @@ impl<T: Real> Dlkf<T> {
     /// gate, or why it is skipped: the consistency norm gate and the §3 norm rule on the raw
     /// sample, the low-passed vector's norm gate ([`Self::sustained`]), then the innovation
     /// gate, which after `max_gyro_only_time` of skips lets samples through again (recovery)
-    /// until one falls inside the gate. `direct`: see
+    /// until one falls inside the gate. `norm`: `‖z‖` (m/s²). `direct`: see
     /// [`Self::use_directly`]. During start-up every sample is used with `accel_noise_std`.
     #[inline(always)]
     fn accel_variance(
         &self,
         g: &GravityState<T>,
         z: &Vector3<T>,
+        norm: T,
         measurement: &Vector3<T>,
         direct: bool,
     ) -> Result<(T, bool), Rejection> {
@@ -408,7 +404,6 @@ impl<T: Real> Dlkf<T> {
             return Ok((self.coefficients.accel_variance, true));
         }
         let rate_squared = self.state.last_gyro.map(|w| to_na(w).norm_squared());
-        let norm = z.norm();
         let mut r = self.settings.accel_variance(norm, rate_squared)?;
         if let (Some(c), false) = (self.consistency(), direct) {
             let gated = g.since_consistent.is_some_and(|t| t <= c.norm_gate_time);
@@ -553,13 +548,6 @@ impl<T: Real> Dlkf<T> {
     }
 }
 
-/// Whether a norm whose square is `squared` lies within `deviation` of `reference` (m/s²).
-#[inline(always)]
-fn norm_within<T: Real>(squared: T, reference: T, deviation: T) -> bool {
-    let (low, high) = (reference - deviation, reference + deviation);
-    squared < high * high && (low <= T::zero() || squared > low * low)
-}
-
 /// The report of a measurement that a gate rejected, with the innovation it would have had.
 fn gated<T: Real>(reason: Rejection, z: &Vector3<T>, x: &Vector3<T>) -> Report<T> {
     Report {
@@ -660,7 +648,8 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let before = to_na(g.kf.vector);
         let rest_finite =
             self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias);
-        let report = match self.accel_variance(&g, &z, &measurement, direct) {
+        let norm = z.norm();
+        let report = match self.accel_variance(&g, &z, norm, &measurement, direct) {
             Err(reason) => {
                 g.far_side_time = T::zero(); // "in a row": a skipped sample breaks the run
                 gated(reason, &measurement, &before)
@@ -676,7 +665,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
                     let outcome = restart.apply(&mut kf);
                     g.kf = kf.state();
                     if outcome == Outcome::Accepted && inside {
-                        self.learn_bias_in_motion(&mut bias, &g, &z, &before, &rest);
+                        self.learn_bias_in_motion(&mut bias, &g, norm, &before, &rest);
                     }
                     if outcome == Outcome::Restarted {
                         g.filtered = from_na(&z); // a low-pass across the turn means nothing
