@@ -7,7 +7,9 @@ use crate::magnetic::Context;
 use crate::real::{all_finite, checked_gyro, checked_vector, min};
 use crate::rest::{growing_memory_gain, lowpass_gain};
 use crate::stage::{transition, Restart, StageState, VectorKf};
-use crate::state::{BiasState, FieldState, GravityState, MagneticState, RestState, State};
+use crate::state::{
+    BiasState, FieldState, GravityState, MagneticState, RestState, State, TurnState,
+};
 use crate::vector::{cov_to_na, from_na, product, to_na};
 use crate::{
     AccelConsistency, Estimate, GyroSample, LowpassNormGate, MagneticModel, OrientationFilter,
@@ -62,6 +64,8 @@ pub struct Coefficients<T> {
     pub declination: [T; 2],
     /// Cosine of the accelerometer innovation gate's `max_angle`, when that gate is on.
     pub accel_gate_cos: Option<T>,
+    /// Cosine of [`crate::SteadyTurn::max_axis_change`], when steady turns are on.
+    pub turn_axis_cos: Option<T>,
 }
 
 /// A [`State`] that [`Dlkf::set_state`] refused.
@@ -118,6 +122,7 @@ impl<T: Real> Dlkf<T> {
                 },
                 declination: declination_sin_cos(settings.declination),
                 accel_gate_cos: settings.accel_innovation_gate.map(|g| g.max_angle.cos()),
+                turn_axis_cos: settings.steady_turn.map(|t| t.max_axis_change.cos()),
             },
             state: State {
                 bias: settings
@@ -216,6 +221,15 @@ impl<T: Real> Dlkf<T> {
     /// Whether the rest detector currently reports the sensor at rest.
     pub fn at_rest(&self) -> bool {
         self.state.rest.at_rest
+    }
+
+    /// Whether the steady-turn detector ([`crate::SteadyTurn`]) reports a steady turn through
+    /// at least `min_angle` at the last accelerometer sample (its axis is used when projecting on
+    /// it brings the accelerometer's norm nearer to `g`).
+    pub fn in_steady_turn(&self) -> bool {
+        self.settings
+            .steady_turn
+            .is_some_and(|t| self.state.turn.angle >= t.min_angle)
     }
 
     /// Whether the filter is in its start-up phase (fast convergence, gates bypassed).
@@ -357,6 +371,42 @@ impl<T: Real> Dlkf<T> {
         if self.reference_deviation(g, norm) < m.max_norm_deviation {
             bias.learn_in_motion(m, r.clip, before, &to_na(g.kf.vector), g.since_sample);
         }
+    }
+
+    /// [`crate::SteadyTurn`]: the turn detector's new state after the rest detector's new state
+    /// `rest`, and, in a steady turn, the gravity measurement along its axis (the low-passed
+    /// gravity measurement projected on it) with its variance, unless the projection leaves the
+    /// norm no nearer to the reference (see [`Self::reference_deviation`]) than it was, or the §3
+    /// norm rule rejects the projected norm.
+    #[inline(always)]
+    fn steady_turn(
+        &self,
+        g: &GravityState<T>,
+        rest: &RestState<T>,
+    ) -> (TurnState<T>, Option<(Vector3<T>, T)>) {
+        let mut turn = self.state.turn;
+        let (Some(s), Some(cos), Some(f)) = (
+            &self.settings.steady_turn,
+            self.coefficients.turn_axis_cos,
+            rest.accel_lowpass.map(to_na),
+        ) else {
+            return (turn, None);
+        };
+        let rate = to_na(rest.gyro_lowpass) - to_na(self.state.bias.bias);
+        let Some((axis, speed)) = turn.feed(s, cos, &f, &rate, g.since_sample) else {
+            return (turn, None);
+        };
+        let z = -f; // the low-passed gravity measurement (z = −f)
+        let along = axis.dot(&z);
+        if self.reference_deviation(g, along.abs()) >= self.reference_deviation(g, z.norm()) {
+            return (turn, None);
+        }
+        let rate_squared = self.state.last_gyro.map(|w| to_na(w).norm_squared());
+        let Ok(r) = self.settings.accel_variance(along.abs(), rate_squared) else {
+            return (turn, None);
+        };
+        let tilt = self.settings.gravity * s.rate_error / speed; // axis direction error × g
+        (turn, Some((axis * along, r + tilt * tilt)))
     }
 
     /// [`crate::AccelConsistency`]'s test of the raw gravity measurement `z` against the
@@ -503,6 +553,7 @@ impl<T: Real> Dlkf<T> {
         let s = &mut self.state;
         (s.gravity, s.magnetic) = (None, None);
         (s.rest.steady_time, s.rest.at_rest) = (T::zero(), false);
+        s.turn.angle = T::zero(); // nor turn steadily
         Report::rejected(Rejection::TimeGap)
     }
 
@@ -642,14 +693,20 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
             return Report::rejected(reason);
         }
         let (rest, mut bias) = self.rest_and_bias(&f, g.since_sample);
+        let (turn, along_axis) = self.steady_turn(&g, &rest);
         let direct = self.use_directly(&mut g, &z);
         let measurement = self.gravity_measurement(&mut g, &z, direct);
         self.update_norm_gate(&mut g, &measurement, &rest);
+        let measurement = along_axis.map_or(measurement, |(m, _)| m);
         let before = to_na(g.kf.vector);
-        let rest_finite =
-            self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias);
+        let rest_finite = self.settings.rest_bias.is_none()
+            || rest.is_finite() && all_finite(&bias.bias) && turn.angle.is_finite();
         let norm = z.norm();
-        let report = match self.accel_variance(&g, &z, norm, &measurement, direct) {
+        let variance = match along_axis {
+            Some((_, r)) => Ok((r, true)),
+            None => self.accel_variance(&g, &z, norm, &measurement, direct),
+        };
+        let report = match variance {
             Err(reason) => {
                 g.far_side_time = T::zero(); // "in a row": a skipped sample breaks the run
                 gated(reason, &measurement, &before)
@@ -705,7 +762,7 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         let s = &mut self.state;
         s.gravity = Some(g);
         if self.settings.rest_bias.is_some() {
-            (s.rest, s.bias) = (rest, bias);
+            (s.rest, s.bias, s.turn) = (rest, bias, turn);
         }
         if let (Some(m), Some(field)) = (&mut s.magnetic, coupled) {
             m.field = field;

@@ -68,6 +68,7 @@ mod rest;
 mod settings;
 mod stage;
 mod state;
+mod turn;
 mod vector;
 mod zhu;
 
@@ -90,11 +91,11 @@ pub use rest::BIAS_REOPEN_TIME;
 pub use settings::{
     AccelAdaptation, AccelConsistency, AccelInnovationGate, FieldReference, GyroSample,
     HeadingModel, LowpassNormGate, MagGate, MagneticModel, MotionBias, ProcessNoiseModel, RestBias,
-    Settings, SettingsError, Startup, STANDARD_GRAVITY,
+    Settings, SettingsError, Startup, SteadyTurn, STANDARD_GRAVITY,
 };
 pub use stage::StageState;
 pub use state::{
-    BiasState, FieldCandidate, FieldState, GravityState, MagneticState, RestState, State,
+    BiasState, FieldCandidate, FieldState, GravityState, MagneticState, RestState, State, TurnState,
 };
 pub use vector::{Mat3, Vec3};
 pub use zhu::{Zhu, ZhuSettings, ZhuTransition};

@@ -218,6 +218,49 @@ pub struct MotionBias<T> {
     pub max_rate: T,
 }
 
+/// Gravity along the axis of a steady turn (beyond the paper). While the sensor turns steadily
+/// about a fixed axis, a vector that stays fixed in the body frame cannot be gravity unless it
+/// lies along that axis: gravity is fixed in the navigation frame, so in the body frame it turns
+/// about the rotation axis, and only its component along the axis stays put. A turning car, a
+/// coordinated turn of an aircraft or a rotor keeps its centripetal acceleration fixed in the body
+/// frame, across the vertical rotation axis: the accelerometer then reads a constant vector
+/// tilted from gravity by `atan(a_c/g)` (24° for 4.5 m/s²), which the low-pass cannot average out
+/// and a gentle turn's norm (10.8 m/s² for that one) does not give away, and the gravity stage
+/// followed it. So once the body-frame low-passes of `rest_bias`'s detector have stayed steady
+/// while the sensor turned through `min_angle` at `min_rate` or more (the low-passed
+/// accelerometer within `max_accel_change` of where it was when the turn began, the rotation
+/// axis within `max_axis_change` of its direction then), the gravity measurement is the low-passed
+/// accelerometer vector projected on the rotation axis, with the variance of its direction error
+/// `(g·rate_error/‖ω‖)²` added to the accelerometer's (the §3 norm rule applies to the projected
+/// norm). A true gravity component `g⊥` across the axis would have turned with the sensor and
+/// moved the low-passed vector by `2·g⊥·sin(min_angle/2)`: within `max_accel_change` it is at most
+/// 0.39 m/s² (2.3°) with the defaults. Used only when the projection brings the norm nearer to
+/// `g` (or to the accelerometer's norm at the last rest) than the vector itself, as a centripetal
+/// acceleration does: a turning sensor whose gyro has an unknown bias across the axis sees an
+/// axis tilted by `bias/‖ω‖` and a vector of norm `g`, where the projection would take the wrong
+/// axis for gravity. A turn about an axis that is not vertical (a tilted turntable, a wheel) turns
+/// the accelerometer's reading in the body frame and is not steady. Has no effect without
+/// `rest_bias` (whose low-passes it reads); uses gyro and accelerometer only
+/// (docs/extensions.md §1c).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SteadyTurn<T> {
+    /// Smallest low-passed angular rate (bias subtracted) of a steady turn, rad/s (≥ 0.01: a
+    /// lower one is the gyro's noise, not an axis). Default 5 °/s.
+    pub min_rate: T,
+    /// How far the sensor must have turned steadily before the axis is used, rad. Default 45°.
+    pub min_angle: T,
+    /// Largest change of the low-passed accelerometer vector (body axes) since the steady turn
+    /// began, m/s². Default 0.3 m/s².
+    pub max_accel_change: T,
+    /// Largest change of the low-passed rotation axis's direction since the steady turn began,
+    /// rad, at most π/2. Default 10°.
+    pub max_axis_change: T,
+    /// One-sigma error of the bias-corrected angular rate across the axis, rad/s: it tilts the
+    /// axis by `rate_error/‖ω‖`, whose variance the measurement carries. Default 0.2 °/s.
+    pub rate_error: T,
+}
+
 /// When the accelerometer low-pass stands aside (beyond the paper): samples that agree with the
 /// predicted gravity within their noise for `min_duration` carry no linear acceleration, so they
 /// are used directly, with the sensor's noise `accel_noise_std`; otherwise the low-passed vector is
@@ -430,6 +473,11 @@ pub struct Settings<T> {
     /// defaults.
     #[cfg_attr(feature = "serde", serde(default))]
     pub motion_bias: Option<MotionBias<T>>,
+    /// Gravity along the axis of a steady turn, for a turning vehicle's centripetal
+    /// acceleration; no effect without `rest_bias`. `None` (paper): off. Default `Some` with the
+    /// [`SteadyTurn`] defaults.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub steady_turn: Option<SteadyTurn<T>>,
     /// Magnetometer noise, one sigma per axis per sample, magnetometer units. `R_m = σ_m²·I`.
     /// Paper 0.5, default 0.7 (µT).
     pub mag_noise_std: T,
@@ -588,6 +636,19 @@ impl<T: Real> Default for MotionBias<T> {
     }
 }
 
+impl<T: Real> Default for SteadyTurn<T> {
+    fn default() -> Self {
+        let deg = |x: f64| T::lit(x.to_radians());
+        Self {
+            min_rate: deg(5.0),
+            min_angle: deg(45.0),
+            max_accel_change: T::lit(0.3),
+            max_axis_change: deg(10.0),
+            rate_error: deg(0.2),
+        }
+    }
+}
+
 impl<T: Real> Default for Startup<T> {
     fn default() -> Self {
         Self {
@@ -616,6 +677,7 @@ impl<T: Real> Default for Settings<T> {
             accel_lowpass_norm_gate: Some(LowpassNormGate::default()),
             rest_bias: Some(RestBias::default()),
             motion_bias: Some(MotionBias::default()),
+            steady_turn: Some(SteadyTurn::default()),
             mag_noise_std: T::lit(0.7),
             magnetic_model: MagneticModel::Heading(HeadingModel::default()),
             mag_gate: Some(MagGate::default()),
@@ -648,6 +710,7 @@ impl<T: Real> Settings<T> {
             accel_innovation_gate: None,
             rest_bias: None,
             motion_bias: None,
+            steady_turn: None,
             mag_noise_std: T::lit(0.5),
             magnetic_model: MagneticModel::Vector,
             mag_gate: Some(MagGate::paper()),
@@ -871,6 +934,29 @@ impl<T: Real> Settings<T> {
                 "motion_bias.max_rate",
                 "finite and > 0 (rad/s)",
             )?;
+        }
+        if let Some(t) = &self.steady_turn {
+            check(
+                at_least(0.01)(t.min_rate),
+                "steady_turn.min_rate",
+                "finite and ≥ 0.01 rad/s (below it the gyro's noise is no axis)",
+            )?;
+            check(
+                positive(t.min_angle),
+                "steady_turn.min_angle",
+                "finite and > 0 (rad)",
+            )?;
+            check(
+                positive(t.max_accel_change),
+                "steady_turn.max_accel_change",
+                "finite and > 0 (m/s²)",
+            )?;
+            check(
+                positive(t.max_axis_change) && t.max_axis_change <= T::frac_pi_2(),
+                "steady_turn.max_axis_change",
+                "finite, > 0 and ≤ π/2 (rad)",
+            )?;
+            check(sigma(t.rate_error), "steady_turn.rate_error", SIGMA_RATE)?;
         }
         if let MagneticModel::Heading(h) = &self.magnetic_model {
             check(

@@ -21,6 +21,10 @@ pub struct State<T> {
     pub bias: BiasState<T>,
     /// The rest detector.
     pub rest: RestState<T>,
+    /// The steady-turn detector ([`crate::SteadyTurn`]); all zero when absent from a serialised
+    /// state.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub turn: TurnState<T>,
     /// Time since initialisation (sum of the accepted gyro time steps), s. The filter uses it
     /// only to end the start-up phase ([`crate::Startup::duration`]). In `f32` the sum stops
     /// growing once a time step is less than half its rounding step, from about `dt·2²⁴` on
@@ -189,6 +193,20 @@ pub struct RestState<T> {
     pub at_rest: bool,
 }
 
+/// The steady-turn detector's memory ([`crate::SteadyTurn`]): where the body-frame low-passes of
+/// the rest detector stood when the current steady turn began, and how far the sensor has turned
+/// since.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct TurnState<T> {
+    /// The low-passed accelerometer sample when the turn began, m/s², body axes.
+    pub start_accel: Vec3<T>,
+    /// The low-passed bias-corrected angular rate when the turn began, rad/s, body axes.
+    pub start_rate: Vec3<T>,
+    /// The angle turned through since, rad (0: not in a steady turn).
+    pub angle: T,
+}
+
 fn finite<T: Real>(v: &[T]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -318,6 +336,9 @@ impl<T: Real> State<T> {
             && magnetic_ok
             && bias_ok
             && self.rest.is_finite()
+            && finite(&self.turn.start_accel)
+            && finite(&self.turn.start_rate)
+            && self.turn.angle.is_finite()
             && clock_ok
             && self.counts_ok()
     }
@@ -348,6 +369,12 @@ impl<T: Real> State<T> {
                 m.outside_glitch_limits,
             ])
         });
-        gravity && magnetic && non_negative(&[self.time, self.last_dt, self.rest.steady_time])
+        let clock = [
+            self.time,
+            self.last_dt,
+            self.rest.steady_time,
+            self.turn.angle,
+        ];
+        gravity && magnetic && non_negative(&clock)
     }
 }

@@ -470,11 +470,15 @@ fn worst_tilt_error(settings: Settings<f64>, motion: &Motion, seconds: f64) -> (
 /// its norm off `g`. The default's norm gate skips it and the gyro carries the attitude; the
 /// same settings without the gate show what it prevents, `paper()` what its norm rule on the raw
 /// sample does. Gentle turns, whose low-passed norm stays within `max_deviation`, are not
-/// caught (docs/extensions.md §1b): bounded here so that they cannot get worse unseen.
+/// caught (docs/extensions.md §1b): bounded here so that they cannot get worse unseen. The worst
+/// error of a turn is at its entry, before `steady_turn` takes gravity along its axis (then the
+/// tilt goes, tests/steady_turn.rs); the settings without the gate leave that out too, to show
+/// the gate alone.
 #[test]
 fn the_low_pass_norm_gate_holds_the_tilt_through_loops_and_turns() {
     let without = Settings {
         accel_lowpass_norm_gate: None,
+        steady_turn: None,
         ..Settings::default()
     };
     // vertical loops: pitching up at a constant rate, the centripetal acceleration (c g) constant

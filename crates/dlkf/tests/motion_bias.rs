@@ -91,8 +91,9 @@ fn a_bias_that_appears_in_motion_is_learned_across_gravity() {
 /// A car's sustained turn (17 °/s with 4.5 m/s² of centripetal acceleration, the norm 1 m/s²
 /// above g): the accelerometer pulls the estimate towards the tilted specific force while the
 /// gyro turns it about the true vertical, which the corrections would explain as a bias across
-/// gravity. The norm test keeps it out; without it, the bias estimate would be off by more than
-/// 1 °/s.
+/// gravity. The norm test keeps it out; without it (and without `steady_turn`, which takes
+/// gravity along the turn's axis once the turn is steady, so that nothing is left to learn), the
+/// bias estimate would be off by more than 1 °/s.
 #[test]
 fn a_sustained_turn_is_not_learned_as_bias() {
     let learned = |max_norm_deviation: f64| {
@@ -101,6 +102,7 @@ fn a_sustained_turn_is_not_learned_as_bias() {
                 max_norm_deviation,
                 ..MotionBias::default()
             }),
+            steady_turn: None,
             ..Settings::default()
         };
         let end = level_turn(settings, (17.0, [0.0; 3], 4.5), 60.0, 0.0);
@@ -124,11 +126,13 @@ fn a_fast_turn_is_not_learned_and_a_wrong_bias_is_undone_at_the_next_rest() {
     let rotor = (180.0, [0.0; 3], 2.0);
     let end = level_turn(Settings::default(), rotor, 60.0, 0.0);
     assert!(length(end.bias_dps) < 0.01, "{:?}", end.bias_dps);
+    // without `steady_turn`, whose axis would leave nothing to learn
     let unlimited = Settings {
         motion_bias: Some(MotionBias {
             max_rate: 1e3,
             ..MotionBias::default()
         }),
+        steady_turn: None,
         ..Settings::default()
     };
     let end = level_turn(unlimited, rotor, 60.0, 0.0);

@@ -232,6 +232,7 @@ fn ablation() -> [Ablation; 6] {
         accel_noise_std: lowpass.accel_noise_std,
         rest_bias: bias.rest_bias,
         motion_bias: bias.motion_bias,
+        steady_turn: d.steady_turn,
         magnetic_model: heading.magnetic_model,
         mag_gate: heading.mag_gate,
         skip_repeated_mag: heading.skip_repeated_mag,
