@@ -376,8 +376,7 @@ impl<T: Real> Dlkf<T> {
     /// [`crate::SteadyTurn`]: the turn detector's new state after the rest detector's new state
     /// `rest`, and, in a steady turn, the gravity measurement along its axis (the low-passed
     /// gravity measurement projected on it) with its variance, unless the projection leaves the
-    /// norm no nearer to the reference (see [`Self::reference_deviation`]) than it was, or the §3
-    /// norm rule rejects the projected norm.
+    /// norm no nearer to the reference (see [`Self::reference_deviation`]) than it was.
     #[inline(always)]
     fn steady_turn(
         &self,
@@ -385,28 +384,35 @@ impl<T: Real> Dlkf<T> {
         rest: &RestState<T>,
     ) -> (TurnState<T>, Option<(Vector3<T>, T)>) {
         let mut turn = self.state.turn;
-        let (Some(s), Some(cos), Some(f)) = (
+        let (Some(s), Some(cos), Some(f), Some(r)) = (
             &self.settings.steady_turn,
             self.coefficients.turn_axis_cos,
             rest.accel_lowpass.map(to_na),
+            &self.settings.rest_bias,
         ) else {
             return (turn, None);
         };
-        let rate = to_na(rest.gyro_lowpass) - to_na(self.state.bias.bias);
-        let Some((axis, speed)) = turn.feed(s, cos, &f, &rate, g.since_sample) else {
+        let bias = &self.state.bias;
+        let rate = to_na(rest.gyro_lowpass) - to_na(bias.bias);
+        let tau = r.filter_time;
+        let Some((axis, speed)) = turn.feed(s, cos, &f, &rate, g.since_sample, tau) else {
             return (turn, None);
         };
+        // the axis's direction variance (rad²), from the rate error and the bias's variance; not
+        // before the bias has been measured at rest (nor long after: its variance regrows)
+        let unknown = bias.variance * T::lit(2.0) >= r.initial_std * r.initial_std;
+        let axis_variance = (s.rate_error * s.rate_error + bias.variance) / (speed * speed);
         let z = -f; // the low-passed gravity measurement (z = −f)
-        let along = axis.dot(&z);
-        if self.reference_deviation(g, along.abs()) >= self.reference_deviation(g, z.norm()) {
+        let (along, norm) = (axis.dot(&z), z.norm());
+        // the tilt the projection removes, squared sine, must exceed 3σ of the axis's error
+        let removed = T::one() - along * along / (norm * norm);
+        let nearer = self.reference_deviation(g, along.abs()) < self.reference_deviation(g, norm);
+        if unknown || removed < T::lit(9.0) * axis_variance || !nearer {
             return (turn, None);
         }
-        let rate_squared = self.state.last_gyro.map(|w| to_na(w).norm_squared());
-        let Ok(r) = self.settings.accel_variance(along.abs(), rate_squared) else {
-            return (turn, None);
-        };
-        let tilt = self.settings.gravity * s.rate_error / speed; // axis direction error × g
-        (turn, Some((axis * along, r + tilt * tilt)))
+        let gravity = self.settings.gravity;
+        let r = self.coefficients.accel_variance + gravity * gravity * axis_variance;
+        (turn, Some((axis * along, r)))
     }
 
     /// [`crate::AccelConsistency`]'s test of the raw gravity measurement `z` against the
@@ -699,8 +705,8 @@ impl<T: Real> OrientationFilter<T> for Dlkf<T> {
         self.update_norm_gate(&mut g, &measurement, &rest);
         let measurement = along_axis.map_or(measurement, |(m, _)| m);
         let before = to_na(g.kf.vector);
-        let rest_finite = self.settings.rest_bias.is_none()
-            || rest.is_finite() && all_finite(&bias.bias) && turn.angle.is_finite();
+        let rest_finite =
+            self.settings.rest_bias.is_none() || rest.is_finite() && all_finite(&bias.bias);
         let norm = z.norm();
         let variance = match along_axis {
             Some((_, r)) => Ok((r, true)),

@@ -231,15 +231,23 @@ pub struct MotionBias<T> {
 /// accelerometer within `max_accel_change` of where it was when the turn began, the rotation
 /// axis within `max_axis_change` of its direction then), the gravity measurement is the low-passed
 /// accelerometer vector projected on the rotation axis, with the variance of its direction error
-/// `(g·rate_error/‖ω‖)²` added to the accelerometer's (the §3 norm rule applies to the projected
-/// norm). A true gravity component `g⊥` across the axis would have turned with the sensor and
-/// moved the low-passed vector by `2·g⊥·sin(min_angle/2)`: within `max_accel_change` it is at most
-/// 0.39 m/s² (2.3°) with the defaults. Used only when the projection brings the norm nearer to
-/// `g` (or to the accelerometer's norm at the last rest) than the vector itself, as a centripetal
-/// acceleration does: a turning sensor whose gyro has an unknown bias across the axis sees an
-/// axis tilted by `bias/‖ω‖` and a vector of norm `g`, where the projection would take the wrong
-/// axis for gravity. A turn about an axis that is not vertical (a tilted turntable, a wheel) turns
-/// the accelerometer's reading in the body frame and is not steady. Has no effect without
+/// `(g·rate_error/‖ω‖)²` added to the nominal `accel_noise_std²` (no norm rule or gate: the turn's
+/// steadiness and the tests below stand for them). A true gravity component `g⊥` across the axis
+/// would have turned with the sensor and moved the low-passed vector by `2·g⊥·sin(min_angle/2)`,
+/// shrunk by the low-pass's `1/√(1 + (‖ω‖τ)²)` (τ: `rest_bias.filter_time`), which the test
+/// scales back: within `max_accel_change` it is at most 0.39 m/s² (2.3°) with the defaults. A
+/// turn about an axis that is not vertical (a tilted turntable, a wheel) therefore turns the
+/// accelerometer's reading in the body frame and is not steady. The axis is used only when the
+/// tilt it removes exceeds three standard deviations of its direction error,
+/// `√(rate_error² + σ_b²)/‖ω‖` (σ_b²: `rest_bias`'s variance), not before the bias has been
+/// measured at rest (while that variance is half its initial one or more, as again about an
+/// hour after the last rest), and only when the projection brings the norm nearer to `g` (or to
+/// the accelerometer's norm at the last rest) than the vector itself, as a centripetal
+/// acceleration does: a sensor turning without one whose gyro has a bias `b` across the axis
+/// that the filter does not know sees an axis tilted by `b/‖ω‖` and a vector of norm `g`. With a
+/// centripetal acceleration the norm cannot tell such a bias: the estimate is then `b/‖ω‖` off
+/// instead of about the centripetal tilt, worse when the bias is the larger (a bias of 2 °/s that
+/// appeared after the rest, in a turn of 5 °/s: 20° against 9–14°). Has no effect without
 /// `rest_bias` (whose low-passes it reads); uses gyro and accelerometer only
 /// (docs/extensions.md §1c).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -256,8 +264,9 @@ pub struct SteadyTurn<T> {
     /// Largest change of the low-passed rotation axis's direction since the steady turn began,
     /// rad, at most π/2. Default 10°.
     pub max_axis_change: T,
-    /// One-sigma error of the bias-corrected angular rate across the axis, rad/s: it tilts the
-    /// axis by `rate_error/‖ω‖`, whose variance the measurement carries. Default 0.2 °/s.
+    /// One-sigma error of the bias-corrected angular rate across the axis besides the bias
+    /// filter's own uncertainty (a bias drift since the last rest, misalignment), rad/s: it tilts
+    /// the axis by `rate_error/‖ω‖`, whose variance the measurement carries. Default 0.2 °/s.
     pub rate_error: T,
 }
 

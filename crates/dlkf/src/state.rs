@@ -203,7 +203,8 @@ pub struct TurnState<T> {
     pub start_accel: Vec3<T>,
     /// The low-passed bias-corrected angular rate when the turn began, rad/s, body axes.
     pub start_rate: Vec3<T>,
-    /// The angle turned through since, rad (0: not in a steady turn).
+    /// The angle turned through since, rad, counted up to [`crate::SteadyTurn::min_angle`]
+    /// (0: not in a steady turn).
     pub angle: T,
 }
 

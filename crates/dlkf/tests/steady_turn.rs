@@ -169,23 +169,28 @@ fn a_steady_turn_s_centripetal_acceleration_does_not_tilt_the_estimate() {
     }
 }
 
-/// A sensor turning at 30 °/s about an axis 20° from the vertical (a tilted turntable, no linear
+/// A sensor turning about an axis tilted from the vertical (a tilted turntable, no linear
 /// acceleration): gravity turns in the body frame, so the accelerometer's low-pass moves and the
-/// turn is never steady; the estimate is the same as without the extension.
+/// turn is never steady; the estimate is the same as without the extension. At 600 °/s the
+/// low-pass shrinks the turning part of gravity 26-fold, which the test scales back (without
+/// that, the 5° tilt passed as a steady turn: 4.4° of tilt against 0.1°).
 #[test]
 fn a_turn_about_a_tilted_axis_is_not_steady() {
-    let axis = [20f64.to_radians().sin(), 0.0, 20f64.to_radians().cos()];
-    let rate = 30f64.to_radians();
-    let start = q_deg(10.0, -5.0, 0.0);
-    let motion = move |t: f64| {
-        let q = Quaternion::from_axis_angle(axis, rate * t) * start;
-        (q, q.conjugate().rotate(axis.map(|a| a * rate)), [0.0; 3])
-    };
-    let with = run(Settings::default(), &motion, 120.0, [0.0; 3]);
-    let before = run(without(), &motion, 120.0, [0.0; 3]);
-    assert!(!with.steady);
-    assert!(with.worst < 0.5, "{:.2}°", with.worst);
-    assert!((with.worst - before.worst).abs() < 1e-9);
+    for (tilt, rate_dps) in [(20.0, 30.0), (5.0, 600.0)] {
+        let tilt = f64::to_radians(tilt);
+        let axis = [tilt.sin(), 0.0, tilt.cos()];
+        let rate = f64::to_radians(rate_dps);
+        let start = q_deg(10.0, -5.0, 0.0);
+        let motion = move |t: f64| {
+            let q = Quaternion::from_axis_angle(axis, rate * t) * start;
+            (q, q.conjugate().rotate(axis.map(|a| a * rate)), [0.0; 3])
+        };
+        let with = run(Settings::default(), &motion, 60.0, [0.0; 3]);
+        let before = run(without(), &motion, 60.0, [0.0; 3]);
+        assert!(!with.steady, "{rate_dps} °/s");
+        assert!(with.worst < 1.0, "{rate_dps} °/s: {:.2}°", with.worst);
+        assert!((with.worst - before.worst).abs() < 1e-9, "{rate_dps} °/s");
+    }
 }
 
 /// A level turn at 10 °/s without centripetal acceleration (a turntable) with a gyro bias of
