@@ -23,6 +23,8 @@ struct Tilt {
     worst_late: f64,
     /// Whether the detector reported a steady turn at any sample.
     steady: bool,
+    /// The worst heading error over the second half (9D), degrees.
+    heading_late: f64,
 }
 
 /// Runs a filter with `settings` for 10 s at rest in the motion's starting pose, then `seconds`
@@ -37,6 +39,7 @@ fn run(settings: Settings<f64>, motion: &Motion, seconds: f64, bias_dps: [f64; 3
         worst: 0.0,
         worst_late: 0.0,
         steady: false,
+        heading_late: 0.0,
     };
     let steps = (seconds / DT) as usize;
     for k in 0..1000 + steps {
@@ -57,7 +60,8 @@ fn run(settings: Settings<f64>, motion: &Motion, seconds: f64, bias_dps: [f64; 3
         if k < 1000 {
             continue;
         }
-        let g = f.estimate().unwrap().gravity();
+        let e = f.estimate().unwrap();
+        let g = e.gravity();
         let truth = accel_at_rest(&q).map(|x| -x);
         let cos = (0..3).map(|i| g[i] * truth[i]).sum::<f64>()
             / (G * (0..3).map(|i| g[i] * g[i]).sum::<f64>().sqrt());
@@ -65,6 +69,8 @@ fn run(settings: Settings<f64>, motion: &Motion, seconds: f64, bias_dps: [f64; 3
         tilt.worst = tilt.worst.max(error);
         if t >= seconds / 2.0 {
             tilt.worst_late = tilt.worst_late.max(error);
+            let heading = e.heading().unwrap() - q.to_euler().yaw;
+            tilt.heading_late = tilt.heading_late.max(wrap_deg(heading.to_degrees()).abs());
         }
         tilt.steady |= f.in_steady_turn();
     }
@@ -116,11 +122,13 @@ fn car_circle(
 
 /// Coordinated turns and a car's circle, 120 s each: without `steady_turn` the estimate follows
 /// the specific force, tilted by the centripetal acceleration; with it the tilt is gone once
-/// the sensor has turned steadily through 45° (the entry, before that, is as without).
+/// the sensor has turned steadily through 45° (the entry, before that, is as without), and with
+/// it the 9D heading's error.
 #[test]
 fn a_steady_turn_s_centripetal_acceleration_does_not_tilt_the_estimate() {
     // name, motion, and the worst tilt over the second half: at most with, at least without (°)
-    // (measured: 0.06, 0.05, 0.13, 0.07 and 0.06° with; 9.8, 2.3, 13.4, 16.6 and 18.2° without)
+    // (measured: 0.06, 0.05, 0.13, 0.07 and 0.06° with; 9.8, 2.3, 13.4, 16.6 and 18.2° without;
+    // the heading 0.09, 0.08, 0.25, 0.11 and 0.10° with, 10.4, 2.3, 25.7, 18.7 and 91° without)
     let cases: [(&str, Box<Motion>, [f64; 2]); 5] = [
         (
             "45° bank at 25 m/s",
@@ -152,8 +160,8 @@ fn a_steady_turn_s_centripetal_acceleration_does_not_tilt_the_estimate() {
         let with = run(Settings::default(), &*motion, 120.0, [0.0; 3]);
         let before = run(without(), &*motion, 120.0, [0.0; 3]);
         println!(
-            "{name}: worst {:.2}° / late {:.2}° (without: {:.2}° / {:.2}°)",
-            with.worst, with.worst_late, before.worst, before.worst_late
+            "{name}: worst {:.2}° / late {:.2}° (without: {:.2}° / {:.2}°), heading late {:.2}° ({:.2}°)",
+            with.worst, with.worst_late, before.worst, before.worst_late, with.heading_late, before.heading_late
         );
         assert!(with.steady, "{name}: no steady turn seen");
         assert!(
@@ -165,6 +173,17 @@ fn a_steady_turn_s_centripetal_acceleration_does_not_tilt_the_estimate() {
             before.worst_late > without_at_least,
             "{name} without: {:.2}°",
             before.worst_late
+        );
+        // in 9D the dip gate rejected the field measured against the tilted estimate
+        assert!(
+            with.heading_late < 0.5,
+            "{name}: heading {:.2}°",
+            with.heading_late
+        );
+        assert!(
+            before.heading_late > 2.0,
+            "{name} without: heading {:.2}°",
+            before.heading_late
         );
     }
 }
@@ -213,6 +232,33 @@ fn a_bias_across_the_axis_does_not_pull_the_estimate_onto_it() {
         with.worst_late < before.worst_late + 0.2,
         "{:.2}°",
         with.worst_late
+    );
+}
+
+/// The limit of the extension: a bias across the axis that the filter does not know (2 °/s,
+/// appearing after the rest) in a slow turn (5 °/s) with some centripetal acceleration
+/// (1.5 m/s²): the norm cannot tell it, the axis measured is `atan(2/5)` = 22° off, and the
+/// estimate goes there, where without the extension it is about the centripetal tilt off (9°).
+/// Bounded both ways so that a change of either shows (docs/extensions.md §1c).
+#[test]
+fn an_unknown_bias_larger_than_the_centripetal_tilt_costs_its_own_tilt() {
+    let motion = car_circle(5.0, 1.5);
+    let with = run(Settings::default(), &motion, 300.0, [0.0, -2.0, 0.0]);
+    let before = run(without(), &motion, 300.0, [0.0, -2.0, 0.0]);
+    println!(
+        "with {:.2}° / {:.2}°, without {:.2}° / {:.2}°",
+        with.worst, with.worst_late, before.worst, before.worst_late
+    );
+    assert!(with.steady);
+    assert!(
+        (15.0..25.0).contains(&with.worst_late),
+        "{:.2}°",
+        with.worst_late
+    );
+    assert!(
+        before.worst_late < 12.0,
+        "without: {:.2}°",
+        before.worst_late
     );
 }
 
