@@ -224,8 +224,10 @@ impl<T: Real> Dlkf<T> {
     }
 
     /// Whether the steady-turn detector ([`crate::SteadyTurn`]) reports a steady turn through
-    /// at least `min_angle` at the last accelerometer sample (its axis is used when projecting on
-    /// it brings the accelerometer's norm nearer to `g`).
+    /// at least `min_angle` at the last accelerometer sample; its axis is then used when, in
+    /// addition, the bias has been measured, the tilt removed exceeds 3σ of the axis's error and
+    /// the projection brings the norm nearer to `g` or to the norm at the last rest. Always
+    /// `false` without [`Settings::rest_bias`].
     pub fn in_steady_turn(&self) -> bool {
         self.settings
             .steady_turn
@@ -375,7 +377,8 @@ impl<T: Real> Dlkf<T> {
 
     /// [`crate::SteadyTurn`]: the turn detector's new state after the rest detector's new state
     /// `rest`, and, in a steady turn, the gravity measurement along its axis (the low-passed
-    /// gravity measurement projected on it) with its variance, unless the projection leaves the
+    /// gravity measurement projected on it) with its variance, unless the bias is not known well
+    /// enough, the tilt removed is within 3σ of the axis's error, or the projection leaves the
     /// norm no nearer to the reference (see [`Self::reference_deviation`]) than it was.
     #[inline(always)]
     fn steady_turn(
@@ -552,8 +555,8 @@ impl<T: Real> Dlkf<T> {
     }
 
     /// At a gap ([`Settings::max_time_step`]): the estimate is dropped, so that the next
-    /// measurements initialise it, and the rest detector's time at rest starts again (nobody saw
-    /// the sensor rest across the gap).
+    /// measurements initialise it, and the rest detector's time at rest and the steady turn's
+    /// angle start again (nobody saw the sensor rest or turn steadily across the gap).
     #[inline(always)]
     fn drop_at_gap(&mut self) -> Report<T> {
         let s = &mut self.state;

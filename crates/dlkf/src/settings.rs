@@ -197,7 +197,8 @@ pub struct RestBias<T> {
 /// last rest, see [`LowpassNormGate`]). A sustained turn, whose centripetal acceleration tilts
 /// the estimate while the gyro turns it, looks like a bias to any such rule: the norm test
 /// keeps out turns whose lateral acceleration exceeds about 2.4 m/s² (a bank beyond about 14°),
-/// the rate limit fast ones; gentler, slower curves are learned (docs/extensions.md §2b). Each
+/// the rate limit fast ones; gentler, slower curves are learned (docs/extensions.md §2b), unless
+/// [`SteadyTurn`] holds the estimate on a steady turn's axis, where nothing is left to learn. Each
 /// axis is clipped to `rest_bias.clip` (one set beyond it with `Dlkf::set_bias` keeps its
 /// value), and what it changes widens the rest filter's gate at the next rest. Has no effect
 /// without `rest_bias` (whose estimate it changes); uses gyro and accelerometer only.
@@ -226,28 +227,30 @@ pub struct MotionBias<T> {
 /// frame, across the vertical rotation axis: the accelerometer then reads a constant vector
 /// tilted from gravity by `atan(a_c/g)` (24° for 4.5 m/s²), which the low-pass cannot average out
 /// and a gentle turn's norm (10.8 m/s² for that one) does not give away, and the gravity stage
-/// followed it. So once the body-frame low-passes of `rest_bias`'s detector have stayed steady
+/// would follow it. So once the body-frame low-passes of `rest_bias`'s detector have stayed steady
 /// while the sensor turned through `min_angle` at `min_rate` or more (the low-passed
 /// accelerometer within `max_accel_change` of where it was when the turn began, the rotation
 /// axis within `max_axis_change` of its direction then), the gravity measurement is the low-passed
-/// accelerometer vector projected on the rotation axis, with the variance of its direction error
-/// `(g·rate_error/‖ω‖)²` added to the nominal `accel_noise_std²` (no norm rule or gate: the turn's
-/// steadiness and the tests below stand for them). A true gravity component `g⊥` across the axis
+/// accelerometer vector projected on the rotation axis, with the variance of the axis's direction
+/// error, `g²·(rate_error² + σ_b²)/‖ω‖²` (σ_b²: `rest_bias`'s variance), added to the nominal
+/// `accel_noise_std²` (no norm rule or gate, nor the innovation gate: the turn's steadiness and
+/// the tests below stand for them). A true gravity component `g⊥` across the axis
 /// would have turned with the sensor and moved the low-passed vector by `2·g⊥·sin(min_angle/2)`,
 /// shrunk by the low-pass's `1/√(1 + (‖ω‖τ)²)` (τ: `rest_bias.filter_time`), which the test
 /// scales back: within `max_accel_change` it is at most 0.39 m/s² (2.3°) with the defaults. A
 /// turn about an axis that is not vertical (a tilted turntable, a wheel) therefore turns the
 /// accelerometer's reading in the body frame and is not steady. The axis is used only when the
 /// tilt it removes exceeds three standard deviations of its direction error,
-/// `√(rate_error² + σ_b²)/‖ω‖` (σ_b²: `rest_bias`'s variance), not before the bias has been
-/// measured at rest (while that variance is half its initial one or more, as again about an
-/// hour after the last rest), and only when the projection brings the norm nearer to `g` (or to
-/// the accelerometer's norm at the last rest) than the vector itself, as a centripetal
-/// acceleration does: a sensor turning without one whose gyro has a bias `b` across the axis
-/// that the filter does not know sees an axis tilted by `b/‖ω‖` and a vector of norm `g`. With a
-/// centripetal acceleration the norm cannot tell such a bias: the estimate is then `b/‖ω‖` off
-/// instead of about the centripetal tilt, worse when the bias is the larger (a bias of 2 °/s that
-/// appeared after the rest, in a turn of 5 °/s: 20° against 9–14°). Has no effect without
+/// `√(rate_error² + σ_b²)/‖ω‖`, only while σ_b² is below half `rest_bias.initial_std²` (after a
+/// rest has measured the bias, or a `Dlkf::set_bias` with a small std; about an hour after the
+/// last rest it has regrown to that), and only when the projection brings the norm nearer to
+/// `g` (or to the accelerometer's norm at the last rest) than the vector itself, as a centripetal
+/// acceleration does. (A sensor turning without one, whose gyro has a bias `b` across the axis
+/// that the filter does not know, sees an axis tilted by `b/‖ω‖` and a vector of norm `g`, which
+/// the projection would shorten.) With a centripetal acceleration the norm cannot tell such a
+/// bias: the estimate is then `b/‖ω‖` off instead of about the centripetal tilt, worse when the
+/// bias's is the larger (a bias of 2 °/s that appeared after the rest, in a turn of 5 °/s with
+/// 1.5 m/s²: 20° against 9°). Has no effect without
 /// `rest_bias` (whose low-passes it reads); uses gyro and accelerometer only
 /// (docs/extensions.md §1c).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -256,17 +259,20 @@ pub struct SteadyTurn<T> {
     /// Smallest low-passed angular rate (bias subtracted) of a steady turn, rad/s (≥ 0.01: a
     /// lower one is the gyro's noise, not an axis). Default 5 °/s.
     pub min_rate: T,
-    /// How far the sensor must have turned steadily before the axis is used, rad. Default 45°.
+    /// How far the sensor must have turned steadily before the axis is used, rad (> 0).
+    /// Default 45°.
     pub min_angle: T,
     /// Largest change of the low-passed accelerometer vector (body axes) since the steady turn
-    /// began, m/s². Default 0.3 m/s².
+    /// began, after scaling it back by `√(1 + (‖ω‖·rest_bias.filter_time)²)` (the low-pass's
+    /// shrinking of a component turning with the sensor), m/s² (> 0). Default 0.3 m/s².
     pub max_accel_change: T,
     /// Largest change of the low-passed rotation axis's direction since the steady turn began,
-    /// rad, at most π/2. Default 10°.
+    /// rad (> 0, at most π/2). Default 10°.
     pub max_axis_change: T,
     /// One-sigma error of the bias-corrected angular rate across the axis besides the bias
-    /// filter's own uncertainty (a bias drift since the last rest, misalignment), rad/s: it tilts
-    /// the axis by `rate_error/‖ω‖`, whose variance the measurement carries. Default 0.2 °/s.
+    /// filter's own uncertainty (a bias drift since the last rest, misalignment), rad/s (> 0, its
+    /// square a finite normal float): with the bias filter's variance σ_b² it tilts the axis by
+    /// `√(rate_error² + σ_b²)/‖ω‖`, whose variance the measurement carries. Default 0.2 °/s.
     pub rate_error: T,
 }
 

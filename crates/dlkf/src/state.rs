@@ -204,7 +204,7 @@ pub struct TurnState<T> {
     /// The low-passed bias-corrected angular rate when the turn began, rad/s, body axes.
     pub start_rate: Vec3<T>,
     /// The angle turned through since, rad, counted up to [`crate::SteadyTurn::min_angle`]
-    /// (0: not in a steady turn).
+    /// (0: not in a steady turn; also after a gap).
     pub angle: T,
 }
 
@@ -344,7 +344,8 @@ impl<T: Real> State<T> {
             && self.counts_ok()
     }
 
-    /// `true` when every time and count is ≥ 0 (a negative one would turn a low-pass gain negative)
+    /// `true` when every time and count (the steady turn's angle included) is ≥ 0 (a negative one
+    /// would turn a low-pass gain negative)
     /// and the low-pass norm gate's rest norm, if any, is positive.
     fn counts_ok(&self) -> bool {
         let gravity = self.gravity.is_none_or(|g| {

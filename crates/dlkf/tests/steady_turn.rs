@@ -2,7 +2,8 @@
 //! checked against known truth: a turning car's and a coordinated turn's centripetal
 //! acceleration no longer tilts the estimate once the turn is steady; a turn about an axis that
 //! is not vertical is not steady and changes nothing; a gyro bias across the axis, which tilts
-//! the measured axis, does not pull the estimate onto it; invalid settings and states are refused.
+//! the measured axis, does not pull the estimate onto it without a centripetal acceleration (with
+//! one it does: the limit, bounded); invalid settings and states are refused.
 
 mod common;
 use common::*;
@@ -191,7 +192,7 @@ fn a_steady_turn_s_centripetal_acceleration_does_not_tilt_the_estimate() {
 /// A sensor turning about an axis tilted from the vertical (a tilted turntable, no linear
 /// acceleration): gravity turns in the body frame, so the accelerometer's low-pass moves and the
 /// turn is never steady; the estimate is the same as without the extension. At 600 °/s the
-/// low-pass shrinks the turning part of gravity 26-fold, which the test scales back (without
+/// low-pass shrinks the turning part of gravity about 5-fold, which the test scales back (without
 /// that, the 5° tilt passed as a steady turn: 4.4° of tilt against 0.1°).
 #[test]
 fn a_turn_about_a_tilted_axis_is_not_steady() {
@@ -225,7 +226,7 @@ fn a_bias_across_the_axis_does_not_pull_the_estimate_onto_it() {
         "with {:.2}° / {:.2}°, without {:.2}° / {:.2}°",
         with.worst, with.worst_late, before.worst, before.worst_late
     );
-    // (measured: 3.59° at worst, 0.82° over the second half; without: 3.59° and 0.73°)
+    // (measured: 3.59° at worst, 0.73° over the second half, as without)
     assert!(with.steady);
     assert!(with.worst < before.worst + 0.1, "{:.2}°", with.worst);
     assert!(

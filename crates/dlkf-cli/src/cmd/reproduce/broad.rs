@@ -273,7 +273,7 @@ fn ablation() -> [Ablation; 6] {
         (
             "paper_all",
             "paper-all-extensions",
-            "paper + all four extensions (and the glitch limits `gyro_max_rate`, `accel_max_g`, `max_time_step`, and `steady_turn`, which reads the gyro-bias row's rest detector)",
+            "paper + all four extensions (with the glitch limits `gyro_max_rate`, `accel_max_g` and `max_time_step`, and with `steady_turn`, which reads the gyro-bias row's rest detector)",
             all,
         ),
     ]
