@@ -1,10 +1,11 @@
 //! TOML files: filter settings (`dlkf::Settings<f64>` plus an optional `[zhu]` table of Method B
 //! options) and IMU calibrations (`dlkf::ImuCalibration<f64>`).
 //!
-//! Settings files may omit any field (the default is used) but may not contain unknown keys, so a
-//! misspelt setting is an error rather than silently ignored. An optional setting that is on by
-//! default (e.g. `rest_bias`, `mag_gate`, `accel_lowpass_time`) is switched off with
-//! `name = false`; inside a table, an omitted optional field is off.
+//! Settings files may omit any top-level setting (its default is used) but may not contain
+//! unknown keys, so a misspelt setting is an error rather than silently ignored. An optional
+//! setting that is on by default (e.g. `rest_bias`, `mag_gate`, `accel_lowpass_time`) is switched
+//! off with `name = false`; a table that is given must hold every required field (`dlkf settings
+//! --print-default` prints them all), and inside it an omitted optional field is off.
 
 use dlkf::{FieldReference, ImuCalibration, Settings, SettingsError, ZhuSettings, ZhuTransition};
 use std::fmt::Write as _;
