@@ -231,7 +231,7 @@ impl<T: Real> Dlkf<T> {
     pub fn in_steady_turn(&self) -> bool {
         self.settings
             .steady_turn
-            .is_some_and(|t| self.state.turn.angle >= t.min_angle)
+            .is_some_and(|t| self.state.turn.is_steady(&t))
     }
 
     /// Whether the filter is in its start-up phase (fast convergence, gates bypassed).

@@ -287,6 +287,13 @@ impl<T: Real> RestState<T> {
     }
 }
 
+impl<T: Real> TurnState<T> {
+    /// `true` when every number is finite.
+    pub fn is_finite(&self) -> bool {
+        finite(&self.start_accel) && finite(&self.start_rate) && self.angle.is_finite()
+    }
+}
+
 impl<T: Real> State<T> {
     /// `true` when every number in the state is finite, every time and count is ≥ 0, every
     /// covariance is symmetric positive definite with room for the time update (sixteen times its
@@ -337,9 +344,7 @@ impl<T: Real> State<T> {
             && magnetic_ok
             && bias_ok
             && self.rest.is_finite()
-            && finite(&self.turn.start_accel)
-            && finite(&self.turn.start_rate)
-            && self.turn.angle.is_finite()
+            && self.turn.is_finite()
             && clock_ok
             && self.counts_ok()
     }

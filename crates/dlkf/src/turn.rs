@@ -50,6 +50,11 @@ impl<T: Real> TurnState<T> {
         let speed = speed_squared.sqrt();
         // counted up to `min_angle` only, so that it stays finite whatever the time step
         self.angle = min(self.angle + speed * dt, s.min_angle);
-        (self.angle >= s.min_angle).then(|| (rate / speed, speed))
+        self.is_steady(s).then(|| (rate / speed, speed))
+    }
+
+    /// Whether the sensor has turned steadily through `min_angle`.
+    pub(crate) fn is_steady(&self, s: &SteadyTurn<T>) -> bool {
+        self.angle >= s.min_angle
     }
 }
